@@ -1,0 +1,52 @@
+"""Exception classes of stablefuzzy.
+
+Every error carries its culprit (file, line, key, field, value) in its message, so that the command line can
+print it as one line and exit with code 2.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "ConfigError",
+    "FisFormatError",
+    "NoRuleFiredError",
+    "ParameterError",
+    "SimulationDiverged",
+    "StableFuzzyError",
+]
+
+
+class StableFuzzyError(Exception):
+    """Base class of every error raised by stablefuzzy on bad input."""
+
+
+class ParameterError(StableFuzzyError, ValueError):
+    """A parameter object was created with an invalid value (the message names field and value)."""
+
+
+class FisFormatError(StableFuzzyError, ValueError):
+    """A MATLAB .fis file is malformed; the message names the file, the line and the problem."""
+
+    def __init__(self, path: str, line: int | None, problem: str) -> None:
+        self.path = str(path)
+        self.line = line
+        self.problem = problem
+        where = f"{self.path}:{line}" if line is not None else self.path
+        super().__init__(f"{where}: {problem}")
+
+
+class NoRuleFiredError(StableFuzzyError, ValueError):
+    """No rule fired for an input (the aggregated output set is empty) and the policy is ``"raise"``."""
+
+
+class ConfigError(StableFuzzyError, ValueError):
+    """A configuration file or value is invalid; the message names the key and the value."""
+
+
+class SimulationDiverged(StableFuzzyError, RuntimeError):
+    """A simulation produced NaN/Inf or left the physical bounds; the message names time and batch index."""
+
+    def __init__(self, message: str, *, time: float, batch_index: int) -> None:
+        self.time = float(time)
+        self.batch_index = int(batch_index)
+        super().__init__(message)

@@ -1,0 +1,619 @@
+"""Compiled exact Mamdani inference for piecewise-linear terms (the engine's fast path).
+
+Every piecewise-linear term is a trapezoid ``(a, b, c, d)`` (a triangle has b = c; a = b or c = d is a vertical
+shoulder), so its membership is one of four linear pieces: 0, rising, 1, falling. With min or prod implication
+each implied set is piecewise linear with known breakpoints (its vertices and, for min, the two points where it
+crosses its clip level). Between consecutive breakpoints every implied set is linear, so
+
+- ``sum`` aggregation is linear there and integrates exactly by the trapezoid rule (∫μ and ∫yμ);
+- ``max`` aggregation is the upper envelope of lines, linear between the pairwise crossings, which are added;
+- ``probor`` aggregation is a polynomial of degree m (the number of sets), integrated exactly by Gauss–Legendre
+  with enough nodes.
+
+No grid is involved: the centroid ∫yμ/∫μ is exact up to rounding. Only the implied sets with a positive level
+are visited, and for a rule base that is a complete AND grid (as Table 1 of the paper) only the rules whose
+terms are all active are visited: with triangular strong partitions at most 2 terms per input are non-zero,
+so at most 4 of the 81 Table-1 rules fire and at most 3 output terms are involved.
+
+The array layout (built by :mod:`stablefuzzy.fuzzy.system`):
+
+``in_p``   (n_in, max_terms, 4)   trapezoid parameters of the input terms
+``in_n``   (n_in,)                number of terms per input
+``in_rng`` (n_in, 2)              input ranges (inputs are clipped to them)
+``ant``    (n_rules, n_in)        antecedent term index, −1 = don't care
+``neg``    (n_rules, n_in)        1 = NOT
+``is_or``  (n_rules,)             1 = OR connective
+``wt``     (n_rules,)             rule weights
+``con``    (n_rules, n_out)       consequent term index, −1 = none
+``grid``   (prod n_terms,)        rule index of each AND combination (row-major), −1 = none; empty = no grid
+``out_p``  (n_out, max_terms, 4)  trapezoid parameters of the output terms
+``out_rng`` (n_out, 2)            output ranges (the defuzzification interval)
+``ops``    (4,)                   and_prod, or_probor, imp_prod, agg (0 max, 1 sum, 2 probor, 3 sum per rule)
+``gl_x``, ``gl_w`` (n_gl, n_gl)  Gauss–Legendre nodes/weights on [0, 1]; row k−1 has k nodes
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+AGG_MAX = 0
+AGG_SUM = 1
+AGG_PROBOR = 2
+#: Sum over the implied set of every rule, duplicates not merged: eq. (11)'s area-weighted centres.
+AGG_SUM_PER_RULE = 3
+
+
+@nb.njit(cache=True, inline="always")
+def _trap(x, a, b, c, d):
+    """Trapezoid membership with MATLAB's conventions at shoulders (value 1 on the jump)."""
+    if x < a or x > d:
+        return 0.0
+    if x < b:
+        return (x - a) / (b - a)
+    if x <= c:
+        return 1.0
+    return (d - x) / (d - c)
+
+
+@nb.njit(cache=True, inline="always")
+def _segment_moments(x0, y0, x1, y1, lo, hi):
+    """∫y and ∫t·y over [x0, x1] ∩ [lo, hi] of the line through (x0, y0), (x1, y1)."""
+    if x1 <= x0:
+        return 0.0, 0.0
+    xl = x0 if x0 > lo else lo
+    xr = x1 if x1 < hi else hi
+    if xr <= xl:
+        return 0.0, 0.0
+    s = (y1 - y0) / (x1 - x0)
+    yl = y0 + s * (xl - x0)
+    yr = y0 + s * (xr - x0)
+    w = xr - xl
+    return 0.5 * w * (yl + yr), w / 6.0 * (xl * (2.0 * yl + yr) + xr * (yl + 2.0 * yr))
+
+
+@nb.njit(cache=True, inline="always")
+def _set_value(xa, xb, x0, x1, x2, x3, h):
+    """Values at xa and xb of the implied trapezoid (x0, x1, x2, x3; height h) on a breakpoint interval.
+
+    [xa, xb] contains no vertex inside, so one linear piece holds there; it is chosen at the midpoint.
+    """
+    xm = 0.5 * (xa + xb)
+    if xm < x1:
+        return h * (xa - x0) / (x1 - x0), h * (xb - x0) / (x1 - x0)
+    if xm <= x2:
+        return h, h
+    return h * (x3 - xa) / (x3 - x2), h * (x3 - xb) / (x3 - x2)
+
+
+@nb.njit(cache=True, inline="always")
+def _integrate(terms, levels, m, p, lo, hi, imp_prod, agg, gl_x, gl_w, bp, fa, fb, ts, tx):
+    """∫μ and ∫yμ over [lo, hi] of the aggregate of m implied sets (term index, level).
+
+    Each implied set is a trapezoid of height h: with min implication the term clipped at h, vertices
+    (a, a + h(b − a), d − h(d − c), d); with prod implication the term scaled by h, vertices (a, b, c, d).
+    ``bp``, ``fa``, ``fb``, ``ts``, ``tx`` are scratch buffers (≥ 2 + 4m, ≥ m, ≥ m, ≥ m(m−1)/2 + 2, (m, 4)).
+    """
+    for k in range(m):
+        t = terms[k]
+        a, b, c, d = p[t, 0], p[t, 1], p[t, 2], p[t, 3]
+        h = levels[k]
+        tx[k, 0] = a
+        tx[k, 3] = d
+        if imp_prod or h >= 1.0:
+            tx[k, 1] = b
+            tx[k, 2] = c
+        else:
+            tx[k, 1] = a + h * (b - a)
+            tx[k, 2] = d - h * (d - c)
+    area = 0.0
+    moment = 0.0
+    if agg == AGG_SUM or agg == AGG_SUM_PER_RULE or m == 1:
+        # Linear in the sets: the sum of the closed-form integrals of the three edges of each trapezoid.
+        for k in range(m):
+            h = levels[k]
+            x0, x1, x2, x3 = tx[k, 0], tx[k, 1], tx[k, 2], tx[k, 3]
+            a1, m1 = _segment_moments(x0, 0.0, x1, h, lo, hi)
+            a2, m2 = _segment_moments(x1, h, x2, h, lo, hi)
+            a3, m3 = _segment_moments(x2, h, x3, 0.0, lo, hi)
+            area += a1 + a2 + a3
+            moment += m1 + m2 + m3
+        return area, moment
+
+    # Breakpoints: the range ends and every vertex inside; then insertion sort (nearly sorted input).
+    nb_ = 0
+    bp[nb_] = lo
+    nb_ += 1
+    for k in range(m):
+        for j in range(4):
+            v = tx[k, j]
+            if lo < v < hi and (j == 0 or v > tx[k, j - 1]):
+                bp[nb_] = v
+                nb_ += 1
+    bp[nb_] = hi
+    nb_ += 1
+    for i in range(1, nb_):
+        v = bp[i]
+        j = i - 1
+        while j >= 0 and bp[j] > v:
+            bp[j + 1] = bp[j]
+            j -= 1
+        bp[j + 1] = v
+
+    for i in range(nb_ - 1):
+        xa = bp[i]
+        xb = bp[i + 1]
+        if xb <= xa:
+            continue
+        active = 0
+        for k in range(m):
+            if xb <= tx[k, 0] or xa >= tx[k, 3]:
+                continue
+            fa[active], fb[active] = _set_value(xa, xb, tx[k, 0], tx[k, 1], tx[k, 2], tx[k, 3], levels[k])
+            active += 1
+        if active == 0:
+            continue
+        w = xb - xa
+        if active == 1:
+            ya = fa[0]
+            yb = fb[0]
+            area += 0.5 * w * (ya + yb)
+            moment += w / 6.0 * (xa * (2.0 * ya + yb) + xb * (ya + 2.0 * yb))
+        elif agg == AGG_MAX:
+            # Upper envelope of lines: linear between the pairwise crossings inside (0, 1), which are added.
+            nt = 0
+            ts[nt] = 0.0
+            nt += 1
+            for k in range(active):
+                for j in range(k + 1, active):
+                    da = fa[k] - fa[j]
+                    db = fb[k] - fb[j]
+                    if da * db < 0.0:
+                        ts[nt] = da / (da - db)
+                        nt += 1
+            ts[nt] = 1.0
+            nt += 1
+            for q in range(2, nt - 1):
+                v = ts[q]
+                j = q - 1
+                while j >= 1 and ts[j] > v:
+                    ts[j + 1] = ts[j]
+                    j -= 1
+                ts[j + 1] = v
+            y0 = fa[0]
+            for k in range(1, active):
+                if fa[k] > y0:
+                    y0 = fa[k]
+            x0 = xa
+            for q in range(1, nt):
+                t1 = ts[q]
+                y1 = 0.0
+                for k in range(active):
+                    v1 = fa[k] + (fb[k] - fa[k]) * t1
+                    if v1 > y1:
+                        y1 = v1
+                x1 = xb if q == nt - 1 else xa + w * t1
+                ww = x1 - x0
+                area += 0.5 * ww * (y0 + y1)
+                moment += ww / 6.0 * (x0 * (2.0 * y0 + y1) + x1 * (y0 + 2.0 * y1))
+                x0 = x1
+                y0 = y1
+        else:
+            # probor: 1 − Π(1 − f_k), a polynomial of degree `active`; Gauss–Legendre with
+            # ceil((active + 2) / 2) nodes integrates it and y times it exactly.
+            n_gl = min((active + 3) // 2, gl_x.shape[0])
+            for q in range(n_gl):
+                t = gl_x[n_gl - 1, q]
+                prod = 1.0
+                for k in range(active):
+                    prod *= 1.0 - (fa[k] + (fb[k] - fa[k]) * t)
+                y = 1.0 - prod
+                x = xa + w * t
+                area += w * gl_w[n_gl - 1, q] * y
+                moment += w * gl_w[n_gl - 1, q] * x * y
+    return area, moment
+
+
+@nb.njit(cache=True, inline="always")
+def _and_or(ant, neg, is_or, r, mu, n_in, and_prod, or_probor):
+    """Firing strength of rule r (without its weight) from the membership degrees mu[i, term]."""
+    if is_or[r]:
+        acc = 0.0
+        for i in range(n_in):
+            t = ant[r, i]
+            if t < 0:
+                continue
+            v = mu[i, t]
+            if neg[r, i]:
+                v = 1.0 - v
+            acc = acc + v - acc * v if or_probor else (v if v > acc else acc)
+        return acc
+    acc = 1.0
+    for i in range(n_in):
+        t = ant[r, i]
+        if t < 0:
+            continue
+        v = mu[i, t]
+        if neg[r, i]:
+            v = 1.0 - v
+        if and_prod:
+            acc *= v
+        elif v < acc:
+            acc = v
+    return acc
+
+
+@nb.njit(cache=True, inline="always")
+def _add_set(o, term, level, agg, sets_t, sets_h, counts):
+    """Add an implied set to output o; merge with the same term where the aggregation allows."""
+    n = counts[o]
+    if agg == AGG_MAX or agg == AGG_SUM:
+        for k in range(n):
+            if sets_t[o, k] == term:
+                if agg == AGG_MAX:
+                    if level > sets_h[o, k]:
+                        sets_h[o, k] = level
+                else:
+                    sets_h[o, k] += level  # sum with prod implication only (checked by the caller)
+                return
+    sets_t[o, n] = term
+    sets_h[o, n] = level
+    counts[o] = n + 1
+
+
+@nb.njit(cache=True, inline="always")
+def _one(
+    xrow,
+    wrow,
+    have_firing,
+    in_p,
+    in_n,
+    in_rng,
+    ant,
+    neg,
+    is_or,
+    wt,
+    con,
+    grid,
+    strides,
+    out_p,
+    out_rng,
+    ops,
+    gl_x,
+    gl_w,
+    out,
+    mu,
+    act,
+    nact,
+    sets_t,
+    sets_h,
+    counts,
+    bp,
+    fa,
+    fb,
+    ts,
+    tx,
+):
+    n_in = in_n.shape[0]
+    n_out = out_p.shape[0]
+    n_rules = ant.shape[0]
+    and_prod = ops[0] != 0
+    or_probor = ops[1] != 0
+    imp_prod = ops[2] != 0
+    agg = ops[3]
+    # Merging duplicates by sum is exact only for prod implication (Σ w_r μ = (Σ w_r) μ).
+    merge_agg = agg
+    if agg == AGG_SUM and not imp_prod:
+        merge_agg = AGG_SUM_PER_RULE
+    for o in range(n_out):
+        counts[o] = 0
+    if have_firing:
+        for r in range(n_rules):
+            w = wrow[r]
+            if w > 0.0:
+                for o in range(n_out):
+                    t = con[r, o]
+                    if t >= 0:
+                        _add_set(o, t, w, merge_agg, sets_t, sets_h, counts)
+    else:
+        for i in range(n_in):
+            x = xrow[i]
+            if x < in_rng[i, 0]:
+                x = in_rng[i, 0]
+            elif x > in_rng[i, 1]:
+                x = in_rng[i, 1]
+            nact[i] = 0
+            for t in range(in_n[i]):
+                v = _trap(x, in_p[i, t, 0], in_p[i, t, 1], in_p[i, t, 2], in_p[i, t, 3])
+                mu[i, t] = v
+                if v > 0.0:
+                    act[i, nact[i]] = t
+                    nact[i] += 1
+        if grid.shape[0] > 0:
+            # Complete AND grid: visit only combinations of active terms (mixed-radix counter).
+            total = 1
+            for i in range(n_in):
+                total *= nact[i]
+            for combo in range(total):
+                rem = combo
+                idx = 0
+                acc = 1.0
+                for i in range(n_in - 1, -1, -1):
+                    k = rem % nact[i]
+                    rem //= nact[i]
+                    t = act[i, k]
+                    idx += t * strides[i]
+                    v = mu[i, t]
+                    if and_prod:
+                        acc *= v
+                    elif v < acc:
+                        acc = v
+                r = grid[idx]
+                if r < 0:
+                    continue
+                w = acc * wt[r]
+                if w > 0.0:
+                    for o in range(n_out):
+                        t = con[r, o]
+                        if t >= 0:
+                            _add_set(o, t, w, merge_agg, sets_t, sets_h, counts)
+        else:
+            for r in range(n_rules):
+                w = _and_or(ant, neg, is_or, r, mu, n_in, and_prod, or_probor) * wt[r]
+                if w > 0.0:
+                    for o in range(n_out):
+                        t = con[r, o]
+                        if t >= 0:
+                            _add_set(o, t, w, merge_agg, sets_t, sets_h, counts)
+    for o in range(n_out):
+        if counts[o] == 0:
+            out[o] = np.nan
+            continue
+        area, moment = _integrate(
+            sets_t[o],
+            sets_h[o],
+            counts[o],
+            out_p[o],
+            out_rng[o, 0],
+            out_rng[o, 1],
+            imp_prod,
+            agg,
+            gl_x,
+            gl_w,
+            bp,
+            fa,
+            fb,
+            ts,
+            tx,
+        )
+        out[o] = moment / area if area > 0.0 else np.nan
+
+
+@nb.njit(cache=True)
+def _scratch(n_in, max_in_terms, n_out, max_sets):
+    return (
+        np.empty((n_in, max_in_terms)),
+        np.empty((n_in, max_in_terms), dtype=np.int64),
+        np.empty(n_in, dtype=np.int64),
+        np.empty((n_out, max_sets), dtype=np.int64),
+        np.empty((n_out, max_sets)),
+        np.empty(n_out, dtype=np.int64),
+        np.empty(2 + 4 * max_sets),
+        np.empty(max_sets),
+        np.empty(max_sets),
+        np.empty(max_sets * (max_sets - 1) // 2 + 2),
+        np.empty((max_sets, 4)),
+    )
+
+
+@nb.njit(cache=True)
+def _run(
+    x,
+    w,
+    have_firing,
+    start,
+    stop,
+    in_p,
+    in_n,
+    in_rng,
+    ant,
+    neg,
+    is_or,
+    wt,
+    con,
+    grid,
+    strides,
+    out_p,
+    out_rng,
+    ops,
+    gl_x,
+    gl_w,
+    out,
+):
+    mu, act, nact, sets_t, sets_h, counts, bp, fa, fb, ts, tx = _scratch(
+        in_n.shape[0], in_p.shape[1], out_p.shape[0], ant.shape[0]
+    )
+    for b in range(start, stop):
+        _one(
+            x[0] if have_firing else x[b],
+            w[b] if have_firing else w[0],
+            have_firing,
+            in_p,
+            in_n,
+            in_rng,
+            ant,
+            neg,
+            is_or,
+            wt,
+            con,
+            grid,
+            strides,
+            out_p,
+            out_rng,
+            ops,
+            gl_x,
+            gl_w,
+            out[b],
+            mu,
+            act,
+            nact,
+            sets_t,
+            sets_h,
+            counts,
+            bp,
+            fa,
+            fb,
+            ts,
+            tx,
+        )
+
+
+@nb.njit(cache=True, inline="always")
+def _unpack(fl, it):
+    """Views of the packed arrays (see :func:`pack`)."""
+    n_in, t_in, n_out, t_out, n_rules, n_gl, n_grid = it[0], it[1], it[2], it[3], it[4], it[5], it[6]
+    o = 0
+    in_p = fl[o : o + n_in * t_in * 4].reshape((n_in, t_in, 4))
+    o += n_in * t_in * 4
+    in_rng = fl[o : o + 2 * n_in].reshape((n_in, 2))
+    o += 2 * n_in
+    wt = fl[o : o + n_rules]
+    o += n_rules
+    out_p = fl[o : o + n_out * t_out * 4].reshape((n_out, t_out, 4))
+    o += n_out * t_out * 4
+    out_rng = fl[o : o + 2 * n_out].reshape((n_out, 2))
+    o += 2 * n_out
+    gl_x = fl[o : o + n_gl * n_gl].reshape((n_gl, n_gl))
+    o += n_gl * n_gl
+    gl_w = fl[o : o + n_gl * n_gl].reshape((n_gl, n_gl))
+    j = 7
+    ops = it[j : j + 4]
+    j += 4
+    in_n = it[j : j + n_in]
+    j += n_in
+    ant = it[j : j + n_rules * n_in].reshape((n_rules, n_in))
+    j += n_rules * n_in
+    neg = it[j : j + n_rules * n_in].reshape((n_rules, n_in))
+    j += n_rules * n_in
+    is_or = it[j : j + n_rules]
+    j += n_rules
+    con = it[j : j + n_rules * n_out].reshape((n_rules, n_out))
+    j += n_rules * n_out
+    grid = it[j : j + n_grid]
+    j += n_grid
+    strides = it[j : j + n_in]
+    return in_p, in_n, in_rng, ant, neg, is_or, wt, con, grid, strides, out_p, out_rng, ops, gl_x, gl_w
+
+
+def pack(in_p, in_n, in_rng, ant, neg, is_or, wt, con, grid, strides, out_p, out_rng, ops, gl_x, gl_w):
+    """Pack the system arrays into one float64 and one int64 vector (few arguments: cheap kernel calls)."""
+    fl = np.concatenate(
+        [np.ravel(a).astype(np.float64) for a in (in_p, in_rng, wt, out_p, out_rng, gl_x, gl_w)]
+    )
+    head = [
+        in_p.shape[0],
+        in_p.shape[1],
+        out_p.shape[0],
+        out_p.shape[1],
+        ant.shape[0],
+        gl_x.shape[0],
+        grid.size,
+    ]
+    it = np.concatenate(
+        [np.asarray(head, dtype=np.int64)]
+        + [np.ravel(a).astype(np.int64) for a in (ops, in_n, ant, neg, is_or, con, grid, strides)]
+    )
+    return np.ascontiguousarray(fl), np.ascontiguousarray(it)
+
+
+@nb.njit(cache=True)
+def mamdani_serial(x, w, have_firing, fl, it):
+    """Exact Mamdani outputs ``(batch, n_out)`` (NaN where nothing fired), one thread.
+
+    ``x`` is ``(batch, n_in)`` (inputs) unless ``have_firing``, when ``w`` is ``(batch, n_rules)`` (firing
+    strengths computed elsewhere, e.g. for curved input terms) and ``x`` a ``(1, n_in)`` dummy.
+    ``fl``, ``it``: the system packed by :func:`pack`.
+    """
+    in_p, in_n, in_rng, ant, neg, is_or, wt, con, grid, strides, out_p, out_rng, ops, gl_x, gl_w = _unpack(
+        fl, it
+    )
+    batch = w.shape[0] if have_firing else x.shape[0]
+    out = np.empty((batch, out_p.shape[0]))
+    _run(
+        x,
+        w,
+        have_firing,
+        0,
+        batch,
+        in_p,
+        in_n,
+        in_rng,
+        ant,
+        neg,
+        is_or,
+        wt,
+        con,
+        grid,
+        strides,
+        out_p,
+        out_rng,
+        ops,
+        gl_x,
+        gl_w,
+        out,
+    )
+    return out
+
+
+@nb.njit(cache=True, parallel=True)
+def mamdani_parallel(x, w, have_firing, fl, it, n_chunks):
+    """As :func:`mamdani_serial`, the batch split into ``n_chunks`` chunks run on the available threads."""
+    in_p, in_n, in_rng, ant, neg, is_or, wt, con, grid, strides, out_p, out_rng, ops, gl_x, gl_w = _unpack(
+        fl, it
+    )
+    batch = w.shape[0] if have_firing else x.shape[0]
+    out = np.empty((batch, out_p.shape[0]))
+    n_chunks = max(1, min(batch, n_chunks))
+    size = (batch + n_chunks - 1) // n_chunks
+    for ch in nb.prange(n_chunks):
+        start = ch * size
+        stop = min(batch, start + size)
+        _run(
+            x,
+            w,
+            have_firing,
+            start,
+            stop,
+            in_p,
+            in_n,
+            in_rng,
+            ant,
+            neg,
+            is_or,
+            wt,
+            con,
+            grid,
+            strides,
+            out_p,
+            out_rng,
+            ops,
+            gl_x,
+            gl_w,
+            out,
+        )
+    return out
+
+
+#: Batch size from which the parallel kernel is used.
+PARALLEL_THRESHOLD = 4096
+
+
+def gauss_legendre_table(n_max: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss–Legendre nodes and weights on [0, 1]: row k−1 holds the k-node rule (zero padded)."""
+    gx = np.zeros((n_max, n_max))
+    gw = np.zeros((n_max, n_max))
+    for k in range(1, n_max + 1):
+        xk, wk = np.polynomial.legendre.leggauss(k)
+        gx[k - 1, :k] = 0.5 * (xk + 1.0)
+        gw[k - 1, :k] = 0.5 * wk
+    return gx, gw
