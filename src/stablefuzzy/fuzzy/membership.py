@@ -75,7 +75,8 @@ class MembershipFunction:
 
     def __call__(self, x: ArrayLike) -> NDArray[np.float64]:
         """Membership degree of every element of ``x`` (same shape, float64)."""
-        return self._eval(np.asarray(x, dtype=np.float64))
+        with np.errstate(over="ignore", under="ignore", divide="ignore"):  # exp/power saturate to 0 or 1
+            return self._eval(np.asarray(x, dtype=np.float64))
 
     def _eval(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         raise NotImplementedError

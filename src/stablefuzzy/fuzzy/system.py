@@ -282,7 +282,7 @@ class FuzzySystem:
     @property
     def uses_rule_grid(self) -> bool:
         """True when the rules form a complete AND grid and only active combinations are visited."""
-        return self.compiled.grid.size > 0
+        return self.compiled.inputs_pl and self.compiled.grid.size > 0
 
     # ------------------------------------------------------------------ evaluation
     def _prepare(self, x: ArrayLike) -> tuple[NDArray[np.float64], bool]:
