@@ -37,11 +37,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-AGG_MAX = 0
-AGG_SUM = 1
-AGG_PROBOR = 2
-#: Sum over the implied set of every rule, duplicates not merged: eq. (11)'s area-weighted centres.
-AGG_SUM_PER_RULE = 3
+from stablefuzzy.fuzzy._pl_integrate import AGG_MAX, AGG_SUM, AGG_SUM_PER_RULE, integrate
 
 
 @nb.njit(cache=True, inline="always")
@@ -54,164 +50,6 @@ def _trap(x, a, b, c, d):
     if x <= c:
         return 1.0
     return (d - x) / (d - c)
-
-
-@nb.njit(cache=True, inline="always")
-def _segment_moments(x0, y0, x1, y1, lo, hi):
-    """∫y and ∫t·y over [x0, x1] ∩ [lo, hi] of the line through (x0, y0), (x1, y1)."""
-    if x1 <= x0:
-        return 0.0, 0.0
-    xl = x0 if x0 > lo else lo
-    xr = x1 if x1 < hi else hi
-    if xr <= xl:
-        return 0.0, 0.0
-    s = (y1 - y0) / (x1 - x0)
-    yl = y0 + s * (xl - x0)
-    yr = y0 + s * (xr - x0)
-    w = xr - xl
-    return 0.5 * w * (yl + yr), w / 6.0 * (xl * (2.0 * yl + yr) + xr * (yl + 2.0 * yr))
-
-
-@nb.njit(cache=True, inline="always")
-def _set_value(xa, xb, x0, x1, x2, x3, h):
-    """Values at xa and xb of the implied trapezoid (x0, x1, x2, x3; height h) on a breakpoint interval.
-
-    [xa, xb] contains no vertex inside, so one linear piece holds there; it is chosen at the midpoint.
-    """
-    xm = 0.5 * (xa + xb)
-    if xm < x1:
-        return h * (xa - x0) / (x1 - x0), h * (xb - x0) / (x1 - x0)
-    if xm <= x2:
-        return h, h
-    return h * (x3 - xa) / (x3 - x2), h * (x3 - xb) / (x3 - x2)
-
-
-@nb.njit(cache=True, inline="always")
-def _integrate(terms, levels, m, p, lo, hi, imp_prod, agg, gl_x, gl_w, bp, fa, fb, ts, tx):
-    """∫μ and ∫yμ over [lo, hi] of the aggregate of m implied sets (term index, level).
-
-    Each implied set is a trapezoid of height h: with min implication the term clipped at h, vertices
-    (a, a + h(b − a), d − h(d − c), d); with prod implication the term scaled by h, vertices (a, b, c, d).
-    ``bp``, ``fa``, ``fb``, ``ts``, ``tx`` are scratch buffers (≥ 2 + 4m, ≥ m, ≥ m, ≥ m(m−1)/2 + 2, (m, 4)).
-    """
-    for k in range(m):
-        t = terms[k]
-        a, b, c, d = p[t, 0], p[t, 1], p[t, 2], p[t, 3]
-        h = levels[k]
-        tx[k, 0] = a
-        tx[k, 3] = d
-        if imp_prod or h >= 1.0:
-            tx[k, 1] = b
-            tx[k, 2] = c
-        else:
-            tx[k, 1] = a + h * (b - a)
-            tx[k, 2] = d - h * (d - c)
-    area = 0.0
-    moment = 0.0
-    if agg == AGG_SUM or agg == AGG_SUM_PER_RULE or m == 1:
-        # Linear in the sets: the sum of the closed-form integrals of the three edges of each trapezoid.
-        for k in range(m):
-            h = levels[k]
-            x0, x1, x2, x3 = tx[k, 0], tx[k, 1], tx[k, 2], tx[k, 3]
-            a1, m1 = _segment_moments(x0, 0.0, x1, h, lo, hi)
-            a2, m2 = _segment_moments(x1, h, x2, h, lo, hi)
-            a3, m3 = _segment_moments(x2, h, x3, 0.0, lo, hi)
-            area += a1 + a2 + a3
-            moment += m1 + m2 + m3
-        return area, moment
-
-    # Breakpoints: the range ends and every vertex inside; then insertion sort (nearly sorted input).
-    nb_ = 0
-    bp[nb_] = lo
-    nb_ += 1
-    for k in range(m):
-        for j in range(4):
-            v = tx[k, j]
-            if lo < v < hi and (j == 0 or v > tx[k, j - 1]):
-                bp[nb_] = v
-                nb_ += 1
-    bp[nb_] = hi
-    nb_ += 1
-    for i in range(1, nb_):
-        v = bp[i]
-        j = i - 1
-        while j >= 0 and bp[j] > v:
-            bp[j + 1] = bp[j]
-            j -= 1
-        bp[j + 1] = v
-
-    for i in range(nb_ - 1):
-        xa = bp[i]
-        xb = bp[i + 1]
-        if xb <= xa:
-            continue
-        active = 0
-        for k in range(m):
-            if xb <= tx[k, 0] or xa >= tx[k, 3]:
-                continue
-            fa[active], fb[active] = _set_value(xa, xb, tx[k, 0], tx[k, 1], tx[k, 2], tx[k, 3], levels[k])
-            active += 1
-        if active == 0:
-            continue
-        w = xb - xa
-        if active == 1:
-            ya = fa[0]
-            yb = fb[0]
-            area += 0.5 * w * (ya + yb)
-            moment += w / 6.0 * (xa * (2.0 * ya + yb) + xb * (ya + 2.0 * yb))
-        elif agg == AGG_MAX:
-            # Upper envelope of lines: linear between the pairwise crossings inside (0, 1), which are added.
-            nt = 0
-            ts[nt] = 0.0
-            nt += 1
-            for k in range(active):
-                for j in range(k + 1, active):
-                    da = fa[k] - fa[j]
-                    db = fb[k] - fb[j]
-                    if da * db < 0.0:
-                        ts[nt] = da / (da - db)
-                        nt += 1
-            ts[nt] = 1.0
-            nt += 1
-            for q in range(2, nt - 1):
-                v = ts[q]
-                j = q - 1
-                while j >= 1 and ts[j] > v:
-                    ts[j + 1] = ts[j]
-                    j -= 1
-                ts[j + 1] = v
-            y0 = fa[0]
-            for k in range(1, active):
-                if fa[k] > y0:
-                    y0 = fa[k]
-            x0 = xa
-            for q in range(1, nt):
-                t1 = ts[q]
-                y1 = 0.0
-                for k in range(active):
-                    v1 = fa[k] + (fb[k] - fa[k]) * t1
-                    if v1 > y1:
-                        y1 = v1
-                x1 = xb if q == nt - 1 else xa + w * t1
-                ww = x1 - x0
-                area += 0.5 * ww * (y0 + y1)
-                moment += ww / 6.0 * (x0 * (2.0 * y0 + y1) + x1 * (y0 + 2.0 * y1))
-                x0 = x1
-                y0 = y1
-        else:
-            # probor: 1 − Π(1 − f_k), a polynomial of degree `active`; Gauss–Legendre with
-            # ceil((active + 2) / 2) nodes integrates it and y times it exactly.
-            n_gl = min((active + 3) // 2, gl_x.shape[0])
-            for q in range(n_gl):
-                t = gl_x[n_gl - 1, q]
-                prod = 1.0
-                for k in range(active):
-                    prod *= 1.0 - (fa[k] + (fb[k] - fa[k]) * t)
-                y = 1.0 - prod
-                x = xa + w * t
-                area += w * gl_w[n_gl - 1, q] * y
-                moment += w * gl_w[n_gl - 1, q] * x * y
-    return area, moment
 
 
 @nb.njit(cache=True, inline="always")
@@ -369,7 +207,7 @@ def _one(
         if counts[o] == 0:
             out[o] = np.nan
             continue
-        area, moment = _integrate(
+        area, moment = integrate(
             sets_t[o],
             sets_h[o],
             counts[o],
@@ -507,9 +345,7 @@ def _unpack(fl, it):
 
 def pack(in_p, in_n, in_rng, ant, neg, is_or, wt, con, grid, strides, out_p, out_rng, ops, gl_x, gl_w):
     """Pack the system arrays into one float64 and one int64 vector (few arguments: cheap kernel calls)."""
-    fl = np.concatenate(
-        [np.ravel(a).astype(np.float64) for a in (in_p, in_rng, wt, out_p, out_rng, gl_x, gl_w)]
-    )
+    fl = np.concatenate([np.ravel(a).astype(np.float64) for a in (in_p, in_rng, wt, out_p, out_rng, gl_x, gl_w)])
     head = [
         in_p.shape[0],
         in_p.shape[1],
@@ -534,9 +370,7 @@ def mamdani_serial(x, w, have_firing, fl, it):
     strengths computed elsewhere, e.g. for curved input terms) and ``x`` a ``(1, n_in)`` dummy.
     ``fl``, ``it``: the system packed by :func:`pack`.
     """
-    in_p, in_n, in_rng, ant, neg, is_or, wt, con, grid, strides, out_p, out_rng, ops, gl_x, gl_w = _unpack(
-        fl, it
-    )
+    in_p, in_n, in_rng, ant, neg, is_or, wt, con, grid, strides, out_p, out_rng, ops, gl_x, gl_w = _unpack(fl, it)
     batch = w.shape[0] if have_firing else x.shape[0]
     out = np.empty((batch, out_p.shape[0]))
     _run(
@@ -568,9 +402,7 @@ def mamdani_serial(x, w, have_firing, fl, it):
 @nb.njit(cache=True, parallel=True)
 def mamdani_parallel(x, w, have_firing, fl, it, n_chunks):
     """As :func:`mamdani_serial`, the batch split into ``n_chunks`` chunks run on the available threads."""
-    in_p, in_n, in_rng, ant, neg, is_or, wt, con, grid, strides, out_p, out_rng, ops, gl_x, gl_w = _unpack(
-        fl, it
-    )
+    in_p, in_n, in_rng, ant, neg, is_or, wt, con, grid, strides, out_p, out_rng, ops, gl_x, gl_w = _unpack(fl, it)
     batch = w.shape[0] if have_firing else x.shape[0]
     out = np.empty((batch, out_p.shape[0]))
     n_chunks = max(1, min(batch, n_chunks))

@@ -64,9 +64,7 @@ def defuzzify_sampled(method: str, y: NDArray[np.float64], mu: NDArray[np.float6
     return np.where(empty, np.nan, out)
 
 
-def centroid_quadrature(
-    aggregate_at, lo: float, hi: float, batch: int, *, quad_tol: float
-) -> NDArray[np.float64]:
+def centroid_quadrature(aggregate_at, lo: float, hi: float, batch: int, *, quad_tol: float) -> NDArray[np.float64]:
     """Centroid of aggregated sets by adaptive quadrature (curved terms).
 
     Parameters

@@ -96,9 +96,7 @@ def aggregate(
     return acc
 
 
-def sugeno_outputs(
-    system: FuzzySystem, x: NDArray[np.float64], firing: NDArray[np.float64]
-) -> NDArray[np.float64]:
+def sugeno_outputs(system: FuzzySystem, x: NDArray[np.float64], firing: NDArray[np.float64]) -> NDArray[np.float64]:
     """Sugeno crisp outputs (batch, n_out); NaN where the total firing strength is zero.
 
     ``wtaver``: Σ w_r z_r / Σ w_r; ``wtsum``: Σ w_r z_r (z_r the rule's constant or linear output at x).

@@ -81,9 +81,7 @@ class LinguisticVariable:
             raise ParameterError(f"variable name must be a non-empty string, got {self.name!r}")
         lo, hi = (float(v) for v in self.range)
         if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-            raise ParameterError(
-                f"variable {self.name!r}: range must be finite with lo < hi, got {self.range}"
-            )
+            raise ParameterError(f"variable {self.name!r}: range must be finite with lo < hi, got {self.range}")
         object.__setattr__(self, "range", (lo, hi))
         object.__setattr__(self, "terms", tuple(self.terms))
         names = [t.name for t in self.terms]
@@ -105,9 +103,7 @@ class LinguisticVariable:
         try:
             return self.term_names.index(name)
         except ValueError:
-            raise ParameterError(
-                f"variable {self.name!r} has no term {name!r} (terms: {self.term_names})"
-            ) from None
+            raise ParameterError(f"variable {self.name!r} has no term {name!r} (terms: {self.term_names})") from None
 
     def membership(self, x: ArrayLike) -> NDArray[np.float64]:
         """Degrees of every term at ``x``: shape ``x.shape + (n_terms,)``."""
@@ -157,9 +153,7 @@ def partition_from_centres(
     """
     c = np.asarray(centres, dtype=np.float64).ravel()
     if c.size < 2 or not np.all(np.isfinite(c)) or np.any(np.diff(c) <= 0):
-        raise ParameterError(
-            f"variable {name!r}: centres must be ≥ 2 finite, strictly increasing values, got {c}"
-        )
+        raise ParameterError(f"variable {name!r}: centres must be ≥ 2 finite, strictly increasing values, got {c}")
     feet = np.concatenate(([2 * c[0] - c[1]], c, [2 * c[-1] - c[-2]]))
     labels = _names(c.size, names)
     terms = tuple(

@@ -88,7 +88,5 @@ def rules_from_table(table: Sequence[Sequence[int]] | NDArray[np.int64]) -> tupl
     if t.ndim != 2 or not np.issubdtype(t.dtype, np.integer):
         raise ParameterError(f"rule table must be a 2-D integer array, got shape {t.shape} dtype {t.dtype}")
     return tuple(
-        Rule(antecedent=(i, j), consequent=(int(t[i, j]),))
-        for i in range(t.shape[0])
-        for j in range(t.shape[1])
+        Rule(antecedent=(i, j), consequent=(int(t[i, j]),)) for i in range(t.shape[0]) for j in range(t.shape[1])
     )

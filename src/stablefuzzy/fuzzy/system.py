@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from stablefuzzy.errors import NoRuleFiredError, ParameterError
 from stablefuzzy.fuzzy import _pl_kernel as kernel
 from stablefuzzy.fuzzy import inference
+from stablefuzzy.fuzzy._pl_integrate import AGG_MAX, AGG_PROBOR, AGG_SUM, AGG_SUM_PER_RULE
 from stablefuzzy.fuzzy.defuzzify import (
     DEFAULT_RESOLUTION,
     MAMDANI_METHODS,
@@ -41,7 +42,7 @@ from stablefuzzy.fuzzy.rules import Rule
 
 __all__ = ["Compiled", "FuzzySystem"]
 
-_AGG_CODES = {"max": kernel.AGG_MAX, "sum": kernel.AGG_SUM, "probor": kernel.AGG_PROBOR}
+_AGG_CODES = {"max": AGG_MAX, "sum": AGG_SUM, "probor": AGG_PROBOR}
 _MAX_GL = 64
 
 
@@ -80,9 +81,7 @@ def _trapezoids(variables: tuple[LinguisticVariable, ...], pl: bool) -> NDArray[
     return p
 
 
-def _run_kernel(
-    c: Compiled, x: NDArray[np.float64], w: NDArray[np.float64], have_firing: bool
-) -> NDArray[np.float64]:
+def _run_kernel(c: Compiled, x: NDArray[np.float64], w: NDArray[np.float64], have_firing: bool) -> NDArray[np.float64]:
     batch = w.shape[0] if have_firing else x.shape[0]
     if batch >= kernel.PARALLEL_THRESHOLD:
         return kernel.mamdani_parallel(x, w, have_firing, c.packed_f, c.packed_i, 8 * numba.get_num_threads())
@@ -157,13 +156,9 @@ class FuzzySystem:
         if isinstance(self.no_fire, str):
             choose("no_fire", self.no_fire, ("raise", "midpoint"))
         elif not np.isfinite(float(self.no_fire)):
-            raise ParameterError(
-                f"system {self.name!r}: no_fire default must be finite, got {self.no_fire!r}"
-            )
+            raise ParameterError(f"system {self.name!r}: no_fire default must be finite, got {self.no_fire!r}")
         if not (0.0 < self.quad_tol <= 1e-10):
-            raise ParameterError(
-                f"system {self.name!r}: quad_tol must lie in (0, 1e-10], got {self.quad_tol}"
-            )
+            raise ParameterError(f"system {self.name!r}: quad_tol must lie in (0, 1e-10], got {self.quad_tol}")
         if not self.inputs or not self.outputs:
             raise ParameterError(f"system {self.name!r}: needs at least one input and one output")
         names = [v.name for v in self.inputs + self.outputs]
@@ -186,14 +181,10 @@ class FuzzySystem:
                 )
             for t, var in zip(rule.antecedent, self.inputs, strict=True):
                 if t is not None and t >= var.n_terms:
-                    raise ParameterError(
-                        f"{where}: input {var.name!r} has {var.n_terms} terms, rule names {t + 1}"
-                    )
+                    raise ParameterError(f"{where}: input {var.name!r} has {var.n_terms} terms, rule names {t + 1}")
             for t, var in zip(rule.consequent, self.outputs, strict=True):
                 if t is not None and t >= var.n_terms:
-                    raise ParameterError(
-                        f"{where}: output {var.name!r} has {var.n_terms} terms, rule names {t + 1}"
-                    )
+                    raise ParameterError(f"{where}: output {var.name!r} has {var.n_terms} terms, rule names {t + 1}")
 
     def _compile(self) -> Compiled:
         n_in, n_rules = len(self.inputs), len(self.rules)
@@ -219,11 +210,7 @@ class FuzzySystem:
             strides[i] = strides[i + 1] * sizes[i + 1]
         grid = np.zeros(0, dtype=np.int64)
         is_grid = (
-            n_rules > 0
-            and not is_or.any()
-            and not neg.any()
-            and (ant >= 0).all()
-            and int(np.prod(sizes)) <= 1 << 20
+            n_rules > 0 and not is_or.any() and not neg.any() and (ant >= 0).all() and int(np.prod(sizes)) <= 1 << 20
         )
         if is_grid:
             flat = ant @ strides
@@ -232,7 +219,7 @@ class FuzzySystem:
                 grid[flat] = np.arange(n_rules)
         agg = _AGG_CODES[self.aggregation]
         if self.defuzzification == "area_weighted":
-            agg = kernel.AGG_SUM_PER_RULE
+            agg = AGG_SUM_PER_RULE
         ops = np.array(
             [
                 int(self.and_method == "prod"),
@@ -358,9 +345,7 @@ class FuzzySystem:
                 out[:, o] = defuzzify_sampled(self.defuzzification, y, self._aggregate_for_defuzz(w, o, y))
         return out
 
-    def _aggregate_for_defuzz(
-        self, w: NDArray[np.float64], output: int, y: NDArray[np.float64]
-    ) -> NDArray[np.float64]:
+    def _aggregate_for_defuzz(self, w: NDArray[np.float64], output: int, y: NDArray[np.float64]) -> NDArray[np.float64]:
         if self.defuzzification == "area_weighted":  # eq. (11): centre of sums of the implied sets
             return inference.aggregate(self, w, output, y, aggregation="sum")
         return inference.aggregate(self, w, output, y)
