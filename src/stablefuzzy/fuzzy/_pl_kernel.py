@@ -449,3 +449,55 @@ def gauss_legendre_table(n_max: int) -> tuple[np.ndarray, np.ndarray]:
         gx[k - 1, :k] = 0.5 * (xk + 1.0)
         gw[k - 1, :k] = 0.5 * wk
     return gx, gw
+
+
+@nb.njit(cache=True)
+def mamdani_split_moments(w, fl, it):
+    """From rule firing strengths ``w`` (batch, n_rules): ∫μ and ∫yμ of each aggregated output set over the part
+    of its range below zero and the part above, ``(batch, n_out, 4)`` = (A₋, M₋, A₊, M₊).
+
+    The aggregate is non-decreasing in every firing strength, so these four are monotone in them (A₋, A₊, M₊
+    non-decreasing, M₋ non-increasing): the stability certificates bound the centroid over a box of inputs
+    from the moments at the lower and upper firing strengths.
+    """
+    in_p, in_n, in_rng, ant, neg, is_or, wt, con, grid, strides, out_p, out_rng, ops, gl_x, gl_w = _unpack(fl, it)
+    mu, act, nact, sets_t, sets_h, counts, bp, fa, fb, ts, tx = _scratch(
+        in_n.shape[0], in_p.shape[1], out_p.shape[0], ant.shape[0]
+    )
+    batch = w.shape[0]
+    n_out = out_p.shape[0]
+    imp_prod = ops[2] != 0
+    agg = ops[3]
+    merge_agg = agg
+    if agg == AGG_SUM and not imp_prod:
+        merge_agg = AGG_SUM_PER_RULE
+    out = np.zeros((batch, n_out, 4))
+    for b in range(batch):
+        for o in range(n_out):
+            counts[o] = 0
+        for r in range(ant.shape[0]):
+            level = w[b, r]
+            if level > 0.0:
+                for o in range(n_out):
+                    t = con[r, o]
+                    if t >= 0:
+                        _add_set(o, t, level, merge_agg, sets_t, sets_h, counts)
+        for o in range(n_out):
+            if counts[o] == 0:
+                continue
+            lo = out_rng[o, 0]
+            hi = out_rng[o, 1]
+            split = min(max(0.0, lo), hi)
+            if split > lo:
+                a, m = integrate(
+                    sets_t[o], sets_h[o], counts[o], out_p[o], lo, split, imp_prod, agg, gl_x, gl_w, bp, fa, fb, ts, tx
+                )
+                out[b, o, 0] = a
+                out[b, o, 1] = m
+            if hi > split:
+                a, m = integrate(
+                    sets_t[o], sets_h[o], counts[o], out_p[o], split, hi, imp_prod, agg, gl_x, gl_w, bp, fa, fb, ts, tx
+                )
+                out[b, o, 2] = a
+                out[b, o, 3] = m
+    return out

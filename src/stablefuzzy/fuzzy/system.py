@@ -364,6 +364,27 @@ class FuzzySystem:
             fill = np.full(len(self.outputs), float(self.no_fire))
         return np.where(bad, fill[None, :], out)
 
+    def split_moments(self, firing: ArrayLike) -> NDArray[np.float64]:
+        """∫μ and ∫yμ of each aggregated output set below and above zero, from rule firing strengths.
+
+        Parameters
+        ----------
+        firing : array_like, shape (batch, n_rules)
+            Weighted firing strength of every rule (as :meth:`firing_strengths` returns), in [0, 1].
+
+        Returns
+        -------
+        ndarray, shape (batch, n_out, 4)
+            (A₋, M₋, A₊, M₊): area and first moment over [lo, min(0, hi)] and over [max(0, lo), hi]; the
+            centroid is (M₋ + M₊)/(A₋ + A₊). Exact (closed form); only for :attr:`is_exact` Mamdani systems.
+        """
+        if not self.compiled.exact:
+            raise ValueError(f"system {self.name!r}: split moments need piecewise-linear output terms")
+        w = np.ascontiguousarray(np.atleast_2d(np.asarray(firing, dtype=np.float64)))
+        if w.shape[1] != len(self.rules):
+            raise ValueError(f"system {self.name!r}: firing must have {len(self.rules)} columns, got {w.shape}")
+        return kernel.mamdani_split_moments(w, self.compiled.packed_f, self.compiled.packed_i)
+
     # ------------------------------------------------------------------ introspection
     def firing_strengths(self, x: ArrayLike) -> NDArray[np.float64]:
         """Weighted firing strength of every rule: (n_rules,) or (batch, n_rules)."""

@@ -1,0 +1,521 @@
+"""Sound stability certificates for the fuzzy SMC (eq. (12)) and the fuzzy PD / P(I+D) (eq. (14)).
+
+The paper's condition: the fuzzy controller's crisp output has the sign of the SMC law and at least its
+magnitude, |τ_smc(s̄)| ≤ |τ_fuzzy(s̄)| for every s̄ (eq. (12)), and for the fuzzy PD at every point of the
+state space, with τ_smc evaluated at ŝ = ê + ê̇ (eq. (14)). Then V = ½ sᵀ M s keeps V̇ ≤ 0 outside the
+boundary layer (eq. (6)-(8)). We check it **soundly**, by branch and bound over boxes of the input domain:
+
+1. *Enclosure.* On a box of inputs, every term's membership lies between its values at the box's ends (at 1
+   where the box meets the plateau): triangles and trapezoids are unimodal. Firing strengths (min/prod, NOT,
+   max/probor, weights) are monotone in the memberships, so they lie between rule strengths computed from the
+   lower and the upper memberships. The aggregated set is pointwise non-decreasing in every firing strength,
+   so its area A and its moments M₊ = ∫_{y>0} yμ, M₋ = ∫_{y<0} yμ are monotone too; the exact closed forms
+   at the lower and the upper strengths (:meth:`FuzzySystem.split_moments`) bound them, and the centroid
+   (M₋ + M₊)/A is enclosed by interval division. The SMC law is odd and non-decreasing in s̄, so it is
+   bounded by its values at the ends of the box's range of s̄ (or ŝ).
+2. *Decision.* The margin is relative, r = sign(s̄)·τ_fuzzy / |τ_smc| − 1, and the condition is r ≥ 0
+   (which also demands the same sign). A box whose enclosure gives r ≥ 0 is certified; a box whose midpoint,
+   evaluated exactly, gives r < −ε_round is a *witness* of violation; any other box is bisected (1-D) or split
+   along its longer side (2-D). A box smaller than ``box_tol`` that is neither is reported *undecided*.
+3. *The origin.* At s̄ = 0 both sides vanish; the relative condition is undefined there. The certificate
+   covers ``origin_tol ≤ |s̄|`` (``|ŝ| ≥ origin_tol`` for the fuzzy PD: a thin band along the anti-diagonal is
+   excluded), with ``origin_tol`` a stated fraction of the boundary layer Φ. Inside the boundary layer the
+   SMC law is the smoothed sat(s̄/Φ)(K₁ + K₂|s̄|), which is what the fuzzy controller must dominate.
+
+Rounding: every enclosure is widened by ``1e-12`` of the output range and a violation must exceed ``1e-12``
+in relative margin, far above the ≈1e-15 rounding of the closed-form integrals.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from stablefuzzy.fuzzy.system import FuzzySystem
+
+__all__ = ["Certificate", "certify_fpd", "certify_fsmc", "enclose", "margin_1d", "margin_2d"]
+
+_ROUND = 1e-12
+
+
+@dataclass(frozen=True, slots=True)
+class Certificate:
+    """The verdict of a stability check.
+
+    Attributes
+    ----------
+    condition : str
+        ``"eq12"`` (fuzzy SMC) or ``"eq14"`` (fuzzy PD / P(I+D)).
+    verdict : str
+        ``"holds"``, ``"violated"`` or ``"undecided"``.
+    min_margin : float
+        Smallest relative margin |τ_fuzzy|/|τ_smc| − 1 (signed) found at exactly evaluated points [-].
+    worst_point : tuple of float
+        Where ``min_margin`` occurs, in the certificate's input coordinates (s̄ [N·m-equivalent sliding
+        variable, 1/s·rad] for eq. 12; (ê̇, ê) normalised for eq. 14).
+    certified_lower_bound : float
+        A proven lower bound of the margin over every certified box [-] (≥ 0 when the verdict is holds).
+    witness : tuple of float or None
+        A point where the condition fails (verdict violated).
+    undecided_box : tuple or None
+        The box left undecided when ``box_tol`` stopped the search.
+    domain : dict
+        The domain checked, with the excluded neighbourhood of the origin.
+    method : str
+        How the verdict was reached.
+    n_boxes : int
+        Number of boxes examined.
+    """
+
+    condition: str
+    verdict: str
+    min_margin: float
+    worst_point: tuple[float, ...]
+    certified_lower_bound: float
+    witness: tuple[float, ...] | None
+    undecided_box: tuple[tuple[float, float], ...] | None
+    domain: dict[str, Any]
+    method: str
+    n_boxes: int
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def holds(self) -> bool:
+        """True when the condition is proven on the whole domain."""
+        return self.verdict == "holds"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready form (``certificates.json``)."""
+        return {
+            "condition": self.condition,
+            "holds": self.holds,
+            "verdict": self.verdict,
+            "min_margin": self.min_margin,
+            "worst_point": list(self.worst_point),
+            "certified_lower_bound": self.certified_lower_bound,
+            "witness": None if self.witness is None else list(self.witness),
+            "undecided_box": None if self.undecided_box is None else [list(b) for b in self.undecided_box],
+            "domain": self.domain,
+            "method": self.method,
+            "n_boxes": self.n_boxes,
+            **self.extra,
+        }
+
+
+# ---------------------------------------------------------------------------------------------- enclosure
+def _membership_bounds(system: FuzzySystem, lo: NDArray[np.float64], hi: NDArray[np.float64]):
+    """Per input, (mu_min, mu_max) of every term over [lo, hi] (batch, n_terms); trapezoid terms only."""
+    c = system.compiled
+    out = []
+    for i, var in enumerate(system.inputs):
+        p = c.in_p[i, : var.n_terms]  # (n_terms, 4)
+        xl = np.clip(lo[:, i], *var.range)[:, None]
+        xh = np.clip(hi[:, i], *var.range)[:, None]
+        mu_l = var.membership(xl[:, 0])
+        mu_h = var.membership(xh[:, 0])
+        mu_min = np.minimum(mu_l, mu_h)
+        meets_plateau = (xl <= p[None, :, 2]) & (xh >= p[None, :, 1])
+        mu_max = np.where(meets_plateau, 1.0, np.maximum(mu_l, mu_h))
+        out.append((mu_min, mu_max))
+    return out
+
+
+def _firing_bounds(system: FuzzySystem, bounds) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    c = system.compiled
+    batch = bounds[0][0].shape[0]
+    n_rules = len(system.rules)
+    lo_deg = np.empty((batch, n_rules, len(system.inputs)))
+    hi_deg = np.empty_like(lo_deg)
+    for i, (mn, mx) in enumerate(bounds):
+        idx = np.maximum(c.ant[:, i], 0)
+        neg = c.neg[:, i].astype(bool)
+        dl, dh = mn[:, idx], mx[:, idx]
+        dl, dh = np.where(neg, 1.0 - dh, dl), np.where(neg, 1.0 - dl, dh)
+        care = c.ant[:, i] >= 0
+        lo_deg[:, :, i] = np.where(care, dl, np.nan)
+        hi_deg[:, :, i] = np.where(care, dh, np.nan)
+
+    def combine(deg: NDArray[np.float64]) -> NDArray[np.float64]:
+        a = np.where(np.isnan(deg), 1.0, deg)
+        o = np.where(np.isnan(deg), 0.0, deg)
+        w_and = np.prod(a, axis=2) if system.and_method == "prod" else np.min(a, axis=2)
+        w_or = 1.0 - np.prod(1.0 - o, axis=2) if system.or_method == "probor" else np.max(o, axis=2)
+        return np.where(c.is_or.astype(bool), w_or, w_and) * c.wt
+
+    return combine(lo_deg), combine(hi_deg)
+
+
+def enclose(
+    system: FuzzySystem, lo: NDArray[np.float64], hi: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Sound bounds of the crisp output of an exact Mamdani system over boxes of inputs.
+
+    Parameters
+    ----------
+    system : FuzzySystem
+        Mamdani, piecewise-linear input and output terms (``is_exact`` and ``compiled.inputs_pl``).
+    lo, hi : ndarray, shape (batch, n_in)
+        The boxes, in the units of the inputs (clipped to the input ranges as the system does).
+
+    Returns
+    -------
+    (ndarray, ndarray), each (batch, n_out)
+        Lower and upper bounds of the centroid over each box (the output range where nothing may fire).
+    """
+    if not (system.is_exact and system.compiled.inputs_pl):
+        raise ValueError(f"system {system.name!r}: certificates need piecewise-linear input and output terms")
+    w_lo, w_hi = _firing_bounds(system, _membership_bounds(system, lo, hi))
+    m_lo = system.split_moments(w_lo)
+    m_hi = system.split_moments(w_hi)
+    a_lo = m_lo[..., 0] + m_lo[..., 2]
+    a_hi = m_hi[..., 0] + m_hi[..., 2]
+    num_lo = m_lo[..., 3] + m_hi[..., 1]  # M₊ at the lower strengths, M₋ (≤ 0) at the upper
+    num_hi = m_hi[..., 3] + m_lo[..., 1]
+    rng = system.compiled.out_rng
+    width = rng[:, 1] - rng[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c_lo = np.where(num_lo >= 0, num_lo / a_hi, num_lo / a_lo)
+        c_hi = np.where(num_hi >= 0, num_hi / a_lo, num_hi / a_hi)
+    empty = ~(a_lo > 0)  # something may not fire: only the range is known
+    c_lo = np.where(empty, rng[:, 0], np.maximum(c_lo, rng[:, 0]) - _ROUND * width)
+    c_hi = np.where(empty, rng[:, 1], np.minimum(c_hi, rng[:, 1]) + _ROUND * width)
+    return c_lo, c_hi
+
+
+# ---------------------------------------------------------------------------------------------- margins
+def margin_1d(
+    fuzzy: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+    law: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+    s: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Relative margin r = sign(s)·τ_fuzzy(s)/|τ_smc(s)| − 1 at points s ≠ 0 (eq. (12) holds where r ≥ 0)."""
+    return np.sign(s) * fuzzy(s) / np.abs(law(s)) - 1.0
+
+
+def margin_2d(
+    fuzzy: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+    law: Callable[[NDArray[np.float64]], NDArray[np.float64]],
+    x: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Relative margin at normalised states x = (ê̇, ê) (batch, 2), against τ_smc(ŝ = ê̇ + ê) (eq. (14))."""
+    s = x.sum(axis=1)
+    return np.sign(s) * fuzzy(x) / np.abs(law(s)) - 1.0
+
+
+def _box_margin_lower(
+    f_lo: NDArray[np.float64],
+    f_hi: NDArray[np.float64],
+    law_a: NDArray[np.float64],
+    law_b: NDArray[np.float64],
+    positive: NDArray[np.bool_],
+) -> NDArray[np.float64]:
+    """Lower bound of r over boxes on one side of s = 0, law increasing: |law| ∈ [|law_a|, |law_b|]."""
+    # Positive side: r = f / law, f ∈ [f_lo, f_hi], law ∈ [law_a, law_b] > 0.
+    # Negative side: r = −f / |law|, −f ∈ [−f_hi, −f_lo].
+    g_lo = np.where(positive, f_lo, -f_hi)
+    la, lb = np.abs(law_a), np.abs(law_b)
+    small, large = np.minimum(la, lb), np.maximum(la, lb)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(g_lo >= 0, g_lo / large, g_lo / small) - 1.0
+
+
+def _finish(condition, verdict, best_r, best_x, lower, witness, undecided, domain, method, n_boxes, extra):
+    return Certificate(
+        condition=condition,
+        verdict=verdict,
+        min_margin=float(best_r),
+        worst_point=tuple(float(v) for v in np.atleast_1d(best_x)),
+        certified_lower_bound=float(lower),
+        witness=None if witness is None else tuple(float(v) for v in np.atleast_1d(witness)),
+        undecided_box=undecided,
+        domain=domain,
+        method=method,
+        n_boxes=int(n_boxes),
+        extra=extra,
+    )
+
+
+def certify_fsmc(
+    smc: Any,
+    fsmc: Any,
+    *,
+    domain: float,
+    origin_tol: float | None = None,
+    box_tol: float | None = None,
+    max_boxes: int = 2_000_000,
+) -> Certificate:
+    """Certify eq. (12) for a fuzzy SMC over s̄ ∈ [−domain, −origin_tol] ∪ [origin_tol, domain].
+
+    Parameters
+    ----------
+    smc : object
+        The SMC law it fuzzifies: ``smc.switching_torque(s_bar)`` = sat(s̄/Φ)(K₁ + K₂|s̄|) [N·m], odd and
+        non-decreasing, and ``smc.boundary_layer`` Φ [rad/s].
+    fsmc : object
+        The fuzzy SMC: ``fsmc.system`` (one-input exact Mamdani system on the normalised s̄/``fsmc.input_scale``)
+        and ``fsmc.output_scale`` [N·m per unit output]; its crisp torque is ``output_scale · u(s̄ / input_scale)``.
+    domain : float
+        Largest |s̄| checked [rad/s].
+    origin_tol : float, optional
+        Excluded neighbourhood of s̄ = 0 [rad/s]; default 1e-6·Φ.
+    box_tol : float, optional
+        Smallest box width before a box is reported undecided [rad/s]; default 1e-9·domain.
+    max_boxes : int
+        Budget of boxes; when exhausted the remaining boxes make the verdict undecided.
+    """
+    phi = float(smc.boundary_layer)
+    origin_tol = 1e-6 * phi if origin_tol is None else float(origin_tol)
+    box_tol = 1e-9 * domain if box_tol is None else float(box_tol)
+    if not (0 < origin_tol < domain):
+        raise ValueError(f"certify_fsmc: need 0 < origin_tol < domain, got {origin_tol}, {domain}")
+    system: FuzzySystem = fsmc.system
+    n_scale = float(fsmc.input_scale)
+    g = float(fsmc.output_scale)
+
+    def fuzzy(s: NDArray[np.float64]) -> NDArray[np.float64]:
+        return g * system.evaluate((s / n_scale)[:, None])[:, 0]
+
+    # Initial boxes: the input vertices (scaled) and a geometric grid towards the origin, on both sides.
+    verts = np.unique(np.abs(system.compiled.in_p[0, : system.inputs[0].n_terms].ravel()) * n_scale)
+    verts = verts[(verts > origin_tol) & (verts < domain)]
+    first = verts.min() if verts.size else domain
+    geo = np.geomspace(origin_tol, first, max(2, int(np.ceil(np.log2(first / origin_tol))) + 1))
+    edges = np.unique(np.concatenate((geo, verts, [domain])))
+    pos = np.stack((edges[:-1], edges[1:]), axis=1)
+    boxes = np.vstack((pos, -pos[:, ::-1]))
+    return _branch_and_bound_1d(
+        boxes,
+        fuzzy,
+        smc.switching_torque,
+        system,
+        n_scale,
+        g,
+        box_tol,
+        max_boxes,
+        {
+            "s_bar_min": origin_tol,
+            "s_bar_max": domain,
+            "unit": "rad/s",
+            "origin": f"|s̄| < {origin_tol:.3g} excluded (both sides vanish at 0)",
+        },
+    )
+
+
+def _branch_and_bound_1d(boxes, fuzzy, law, system, n_scale, g, box_tol, max_boxes, domain):
+    best_r, best_x = np.inf, 0.0
+    lower = np.inf
+    n_boxes = 0
+    while boxes.size:
+        n_boxes += boxes.shape[0]
+        a, b = boxes[:, 0], boxes[:, 1]
+        mid = 0.5 * (a + b)
+        r_mid = margin_1d(fuzzy, law, mid)
+        k = int(np.argmin(r_mid))
+        if r_mid[k] < best_r:
+            best_r, best_x = r_mid[k], mid[k]
+        if r_mid[k] < -_ROUND:
+            return _finish(
+                "eq12",
+                "violated",
+                best_r,
+                best_x,
+                lower,
+                mid[k],
+                None,
+                domain,
+                "branch and bound: exact point evaluation found a violation",
+                n_boxes,
+                {},
+            )
+        f_lo, f_hi = enclose(system, (a / n_scale)[:, None], (b / n_scale)[:, None])
+        positive = a > 0
+        r_lo = _box_margin_lower(g * f_lo[:, 0], g * f_hi[:, 0], law(a), law(b), positive)
+        done = r_lo >= 0
+        if done.any():
+            lower = min(lower, float(r_lo[done].min()))
+        rest = boxes[~done]
+        if rest.size == 0:
+            break
+        width = rest[:, 1] - rest[:, 0]
+        if (width < box_tol).any() or n_boxes > max_boxes:
+            j = int(np.argmin(width))
+            return _finish(
+                "eq12",
+                "undecided",
+                best_r,
+                best_x,
+                lower,
+                None,
+                ((float(rest[j, 0]), float(rest[j, 1])),),
+                domain,
+                "branch and bound stopped by box_tol / max_boxes",
+                n_boxes,
+                {},
+            )
+        m = 0.5 * (rest[:, 0] + rest[:, 1])
+        boxes = np.vstack((np.stack((rest[:, 0], m), 1), np.stack((m, rest[:, 1]), 1)))
+    return _finish(
+        "eq12",
+        "holds",
+        best_r,
+        best_x,
+        lower,
+        None,
+        None,
+        domain,
+        "branch and bound with interval enclosures of the exact centroid (sound)",
+        n_boxes,
+        {},
+    )
+
+
+def certify_fpd(
+    smc: Any,
+    fpd: Any,
+    *,
+    domain: tuple[tuple[float, float], tuple[float, float]] = ((-1.0, 1.0), (-1.0, 1.0)),
+    origin_tol: float | None = None,
+    box_tol: float | None = None,
+    max_boxes: int = 2_000_000,
+    condition: str = "eq14",
+) -> Certificate:
+    """Certify eq. (14) for a two-input fuzzy PD (or P(I+D)) over a box of its normalised inputs.
+
+    Parameters
+    ----------
+    smc : object
+        ``smc.switching_torque(s_bar)`` [N·m] and ``smc.boundary_layer`` Φ [rad/s].
+    fpd : object
+        ``fpd.system`` (two-input exact Mamdani system on normalised inputs x₁, x₂), ``fpd.surface_scale``
+        N_s [rad/s] with s̄ = N_s·(x₁ + x₂) (eq. (13)), and ``fpd.output_scale`` [N·m per unit output].
+    domain : ((lo, hi), (lo, hi))
+        The box of normalised inputs checked [-].
+    origin_tol : float, optional
+        Excluded band |x₁ + x₂| < origin_tol around the anti-diagonal [-]; default 1 % of the boundary layer,
+        0.01·Φ/N_s. (Boxes must be narrower than the band to decide the relative condition next to it, and the
+        band runs the whole length of the domain: a band of 1e-6·Φ as for the fuzzy SMC would need ~10⁸ boxes.)
+    box_tol : float, optional
+        Smallest box side before a box is reported undecided [-]; default 1e-3·origin_tol.
+    """
+    system: FuzzySystem = fpd.system
+    ns = float(fpd.surface_scale)
+    g = float(fpd.output_scale)
+    origin_tol = 1e-2 * float(smc.boundary_layer) / ns if origin_tol is None else float(origin_tol)
+    box_tol = 1e-3 * origin_tol if box_tol is None else float(box_tol)
+
+    def fuzzy(x: NDArray[np.float64]) -> NDArray[np.float64]:
+        return g * system.evaluate(x)[:, 0]
+
+    def law(s_hat: NDArray[np.float64]) -> NDArray[np.float64]:
+        return smc.switching_torque(ns * s_hat)
+
+    (l1, h1), (l2, h2) = domain
+    # Initial boxes: the cells between the input terms' vertices.
+    cuts = []
+    for i, (lo, hi) in enumerate(domain):
+        v = system.compiled.in_p[i, : system.inputs[i].n_terms].ravel()
+        cuts.append(np.unique(np.concatenate(([lo, hi], v[(v > lo) & (v < hi)]))))
+    g1, g2 = np.meshgrid(np.arange(cuts[0].size - 1), np.arange(cuts[1].size - 1), indexing="ij")
+    boxes = np.stack(
+        (cuts[0][g1.ravel()], cuts[0][g1.ravel() + 1], cuts[1][g2.ravel()], cuts[1][g2.ravel() + 1]), axis=1
+    )
+    dom = {
+        "x1": [l1, h1],
+        "x2": [l2, h2],
+        "surface_scale_rad_per_s": ns,
+        "origin": f"|x1 + x2| < {origin_tol:.3g} excluded (both sides vanish on the anti-diagonal)",
+    }
+    best_r, best_x, lower, n_boxes = np.inf, (0.0, 0.0), np.inf, 0
+    while boxes.size:
+        n_boxes += boxes.shape[0]
+        s_lo = boxes[:, 0] + boxes[:, 2]
+        s_hi = boxes[:, 1] + boxes[:, 3]
+        inside_band = (s_lo > -origin_tol) & (s_hi < origin_tol)
+        boxes, s_lo, s_hi = boxes[~inside_band], s_lo[~inside_band], s_hi[~inside_band]
+        if boxes.size == 0:
+            break
+        mid = np.stack((0.5 * (boxes[:, 0] + boxes[:, 1]), 0.5 * (boxes[:, 2] + boxes[:, 3])), axis=1)
+        s_mid = mid.sum(axis=1)
+        valid = np.abs(s_mid) >= origin_tol
+        if valid.any():
+            r_mid = margin_2d(fuzzy, law, mid[valid])
+            k = int(np.argmin(r_mid))
+            if r_mid[k] < best_r:
+                best_r, best_x = r_mid[k], tuple(mid[valid][k])
+            if r_mid[k] < -_ROUND:
+                return _finish(
+                    condition,
+                    "violated",
+                    best_r,
+                    best_x,
+                    lower,
+                    mid[valid][k],
+                    None,
+                    dom,
+                    "2-D branch and bound: exact point evaluation found a violation",
+                    n_boxes,
+                    {},
+                )
+        # A box whose part outside the band lies on one side of it is decided against the law on that part.
+        pos_side = (s_lo > -origin_tol) & (s_hi >= origin_tol)
+        neg_side = (s_hi < origin_tol) & (s_lo <= -origin_tol)
+        one_side = pos_side | neg_side
+        done = np.zeros(boxes.shape[0], dtype=bool)
+        if one_side.any():
+            bx = boxes[one_side]
+            f_lo, f_hi = enclose(system, bx[:, [0, 2]], bx[:, [1, 3]])
+            positive = pos_side[one_side]
+            sa = np.where(positive, np.maximum(s_lo[one_side], origin_tol), s_lo[one_side])
+            sb = np.where(positive, s_hi[one_side], np.minimum(s_hi[one_side], -origin_tol))
+            r_lo = _box_margin_lower(g * f_lo[:, 0], g * f_hi[:, 0], law(sa), law(sb), positive)
+            ok = r_lo >= 0
+            if ok.any():
+                lower = min(lower, float(r_lo[ok].min()))
+            done[np.flatnonzero(one_side)[ok]] = True
+        rest = boxes[~done]
+        if rest.size == 0:
+            break
+        w1, w2 = rest[:, 1] - rest[:, 0], rest[:, 3] - rest[:, 2]
+        if (np.maximum(w1, w2) < box_tol).any() or n_boxes > max_boxes:
+            j = int(np.argmin(np.maximum(w1, w2)))
+            und = ((float(rest[j, 0]), float(rest[j, 1])), (float(rest[j, 2]), float(rest[j, 3])))
+            return _finish(
+                condition,
+                "undecided",
+                best_r,
+                best_x,
+                lower,
+                None,
+                und,
+                dom,
+                "2-D branch and bound stopped by box_tol / max_boxes",
+                n_boxes,
+                {},
+            )
+        split1 = w1 >= w2
+        m1 = 0.5 * (rest[:, 0] + rest[:, 1])
+        m2 = 0.5 * (rest[:, 2] + rest[:, 3])
+        left = rest.copy()
+        right = rest.copy()
+        left[split1, 1] = m1[split1]
+        right[split1, 0] = m1[split1]
+        left[~split1, 3] = m2[~split1]
+        right[~split1, 2] = m2[~split1]
+        boxes = np.vstack((left, right))
+    return _finish(
+        condition,
+        "holds",
+        best_r,
+        best_x,
+        lower,
+        None,
+        None,
+        dom,
+        "2-D branch and bound with interval enclosures of the exact centroid (sound)",
+        n_boxes,
+        {},
+    )
