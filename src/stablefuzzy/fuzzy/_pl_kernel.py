@@ -460,9 +460,9 @@ def mamdani_split_moments(w, fl, it):
     non-decreasing, M₋ non-increasing): the stability certificates bound the centroid over a box of inputs
     from the moments at the lower and upper firing strengths.
     """
-    in_p, in_n, in_rng, ant, neg, is_or, wt, con, grid, strides, out_p, out_rng, ops, gl_x, gl_w = _unpack(fl, it)
-    mu, act, nact, sets_t, sets_h, counts, bp, fa, fb, ts, tx = _scratch(
-        in_n.shape[0], in_p.shape[1], out_p.shape[0], ant.shape[0]
+    _, in_n, _, ant, _, _, _, con, _, _, out_p, out_rng, ops, gl_x, gl_w = _unpack(fl, it)
+    _, _, _, sets_t, sets_h, counts, bp, fa, fb, ts, tx = _scratch(
+        in_n.shape[0], 1, out_p.shape[0], ant.shape[0]
     )
     batch = w.shape[0]
     n_out = out_p.shape[0]
