@@ -1,0 +1,124 @@
+"""Figures of fuzzy systems: a variable's terms and a two-input system's control surface.
+
+Every function returns a :class:`matplotlib.figure.Figure` built directly (no pyplot, no global state, never
+shown); save it with ``fig.savefig(path)``, which uses the Agg renderer for PNG.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from stablefuzzy.fuzzy.partitions import LinguisticVariable
+from stablefuzzy.fuzzy.system import FuzzySystem
+
+__all__ = ["plot_surface", "plot_terms"]
+
+_SAMPLES = 1001
+
+
+def _axes(ax: Axes | None) -> tuple[Figure, Axes]:
+    if ax is None:
+        fig = Figure(figsize=(6.4, 4.0), layout="constrained")
+        return fig, fig.add_subplot()
+    fig = ax.get_figure()
+    if not isinstance(fig, Figure):  # a SubFigure: draw on it, return the figure that owns it
+        fig = fig.figure  # type: ignore[union-attr]
+    return fig, ax
+
+
+def plot_terms(variable: LinguisticVariable, *, ax: Axes | None = None) -> Figure:
+    """Plot the membership function of every term of ``variable`` over its range, one line per term.
+
+    Piecewise-linear terms are drawn through their exact vertices (no sampling corners off); curved terms on
+    1001 points.
+
+    Parameters
+    ----------
+    variable : LinguisticVariable
+        An input or Mamdani output variable (Sugeno output functions are not membership functions).
+    ax : matplotlib.axes.Axes, optional
+        Draw into these axes; default a new figure.
+
+    Returns
+    -------
+    Figure
+        The figure holding the axes (lines labelled with the term names, in order).
+
+    Raises
+    ------
+    ValueError
+        ``variable`` has Sugeno output terms (constant / linear).
+    """
+    kinds = {t.mf.matlab_name for t in variable.terms}
+    if kinds & {"constant", "linear"}:
+        raise ValueError(f"variable {variable.name!r}: Sugeno output functions have no membership to plot")
+    fig, ax = _axes(ax)
+    lo, hi = variable.range
+    base = np.linspace(lo, hi, _SAMPLES)
+    for term in variable.terms:
+        x = base
+        if term.mf.piecewise_linear:
+            xs, _ = term.mf.vertices()
+            x = np.union1d(base, xs[(xs >= lo) & (xs <= hi)])
+        ax.plot(x, term.mf(x), label=term.name)
+    ax.set_xlim(lo, hi)
+    ax.set_ylim(-0.02, 1.05)
+    ax.set_xlabel(variable.name)
+    ax.set_ylabel("membership")
+    ax.set_title(f"terms of {variable.name}")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.18), ncol=min(variable.n_terms, 9), fontsize="small")
+    return fig
+
+
+def plot_surface(system: FuzzySystem, *, output: int = 0, resolution: int = 61, ax: Axes | None = None) -> Figure:
+    """Control surface of a two-input system: heat map of one output with contour lines and a colour bar.
+
+    The ``resolution × resolution`` grid over the input ranges is evaluated as one batch with the system's own
+    (exact) defuzzification.
+
+    Parameters
+    ----------
+    system : FuzzySystem
+        A system with exactly two inputs.
+    output : int
+        Index of the output to draw.
+    resolution : int
+        Grid points per input, ≥ 2.
+    ax : matplotlib.axes.Axes, optional
+        Draw into these axes; default a new figure.
+
+    Returns
+    -------
+    Figure
+        The figure: a ``QuadMesh`` (the heat map), the contour set and a colour bar.
+
+    Raises
+    ------
+    ValueError
+        The system does not have two inputs, ``output`` is out of range or ``resolution`` < 2.
+    NoRuleFiredError
+        Some grid point fires no rule and the system's ``no_fire`` policy is ``"raise"``.
+    """
+    if system.n_inputs != 2:
+        raise ValueError(f"system {system.name!r}: a control surface needs 2 inputs, it has {system.n_inputs}")
+    if not 0 <= output < system.n_outputs:
+        raise ValueError(f"system {system.name!r}: output {output} out of range (it has {system.n_outputs})")
+    if isinstance(resolution, bool) or not isinstance(resolution, int | np.integer) or resolution < 2:
+        raise ValueError(f"plot_surface: resolution must be an integer ≥ 2, got {resolution!r}")
+    (x_var, y_var), out_var = system.inputs, system.outputs[output]
+    xs = np.linspace(*x_var.range, resolution)
+    ys = np.linspace(*y_var.range, resolution)
+    gx, gy = np.meshgrid(xs, ys)  # rows follow the second input (the vertical axis)
+    z = system.evaluate(np.column_stack((gx.ravel(), gy.ravel())))[:, output].reshape(gx.shape)
+    fig, ax = _axes(ax)
+    mesh = ax.pcolormesh(gx, gy, z, shading="gouraud", cmap="RdBu_r", vmin=out_var.range[0], vmax=out_var.range[1])
+    if np.ptp(z) > 0:
+        contours = ax.contour(gx, gy, z, levels=9, colors="k", linewidths=0.6)
+        ax.clabel(contours, fontsize="x-small")
+    fig.colorbar(mesh, ax=ax, label=out_var.name)
+    ax.set_xlabel(x_var.name)
+    ax.set_ylabel(y_var.name)
+    ax.set_title(f"{system.name}: {out_var.name}({x_var.name}, {y_var.name})")
+    return fig
