@@ -1,0 +1,241 @@
+"""Automatic synthesis: SMC → stable fuzzy SMC (eq. (10)-(12)) → stable fuzzy PD / P(I+D) (eq. (13)-(14)).
+
+Both syntheses place the output membership centres so that the fuzzy law dominates the SMC law it comes from
+with a requested relative margin, |τ_fuzzy| ≥ (1 + margin)|τ_smc|, while staying tight, and return the law
+with its (sound) certificate from :mod:`stablefuzzy.stability`.
+
+Method (both). The crisp output is G·u, where the shape u depends only on the *normalised* output centres
+c₁ < … < c_h = 1 (odd symmetric design) and G scales it exactly. So the synthesis (1) chooses the shape that
+makes the ratio ρ = |τ_fuzzy|/|τ_smc| as flat as possible — it minimises max ρ / min ρ on a dense grid
+(max taken outside a small neighbourhood of 0, min everywhere), over c parametrised by positive increments
+(Nelder–Mead on their logarithms, started from the SMC law sampled at the input peaks); then (2) sets G so
+that min ρ = 1 + margin exactly; then (3) certifies soundly. If the certificate finds a lower margin than the
+grid did (a dip between grid points), G is raised by the missing factor and the certificate repeated.
+
+Why not simply put each centre at (1 + margin)·τ_smc of its input peak: with min–max–centroid inference the
+small-signal gain near s̄ = 0 depends on how far the PS term reaches beyond Z, i.e. on the *spacing* of the
+output centres; centres following a saturated SMC law crowd together and the gain at zero collapses.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import minimize
+
+from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SwitchingLaw
+from stablefuzzy.errors import ParameterError
+from stablefuzzy.fuzzy.partitions import STANDARD_TERM_NAMES, dense_partition, partition_from_centres
+from stablefuzzy.fuzzy.rules import Rule, diagonal_rule_table, rules_from_table
+from stablefuzzy.fuzzy.system import FuzzySystem
+from stablefuzzy.stability import Certificate, certify_fpd, certify_fsmc
+
+__all__ = ["SynthesisResult", "synthesize_fpd", "synthesize_fsmc"]
+
+
+@dataclass(frozen=True, slots=True)
+class SynthesisResult:
+    """A synthesised fuzzy law with its certificate and how tight it is.
+
+    Attributes
+    ----------
+    law : FuzzySMCLaw or FuzzyPDLaw
+        The synthesised law.
+    certificate : Certificate
+        Its stability certificate (eq. (12) or (14)).
+    margin : float
+        The margin requested [-].
+    max_ratio : float
+        Largest |τ_fuzzy|/|τ_smc| found densely outside the neighbourhood of 0 (``tight_from``) [-].
+    slack : float
+        ``max_ratio − (1 + margin)`` [-].
+    tight_from : float
+        |s̄| [rad/s] (fuzzy SMC) or |ŝ| [-] (fuzzy PD) from which ``max_ratio`` is measured.
+    iterations : int
+        Fixed-point iterations used.
+    """
+
+    law: Any
+    certificate: Certificate
+    margin: float
+    max_ratio: float
+    slack: float
+    tight_from: float
+    iterations: int
+
+
+def _names(n: int) -> tuple[str, ...] | None:
+    return STANDARD_TERM_NAMES.get(n)
+
+
+def _shape(theta: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Normalised positive centres from log-increments: strictly increasing, the last equal to 1."""
+    c = np.cumsum(np.exp(theta - theta.max()) + 1e-4)  # every gap ≥ 1e-4 of the largest: a valid partition
+    return c / c[-1]
+
+
+def _odd_partition(c_pos: NDArray[np.float64], names: tuple[str, ...] | None):
+    centres = np.concatenate((-c_pos[::-1], [0.0], c_pos))
+    return partition_from_centres("tau", centres, range=(-1.0, 1.0), names=names)
+
+
+def _optimise_shape(ratio_of, theta0: NDArray[np.float64], max_evaluations: int):
+    """Minimise log(max ρ / min ρ) over the log-increments; returns (theta, min ρ, max ρ) for scale 1."""
+
+    def spread(theta: NDArray[np.float64]) -> float:
+        r_min, r_max = ratio_of(_shape(theta))
+        return float(np.log(r_max / r_min)) if r_min > 0 else 1e6
+
+    res = minimize(spread, theta0, method="Nelder-Mead",
+                   options={"maxfev": max_evaluations, "xatol": 1e-4, "fatol": 1e-6})
+    theta = res.x if res.fun <= spread(theta0) else theta0
+    return theta, res.nfev
+
+
+def _initial_theta(targets: NDArray[np.float64]) -> NDArray[np.float64]:
+    inc = np.diff(np.concatenate(([0.0], targets)))
+    floor = 0.05 * targets[-1] / targets.size  # keep every gap open (see the module docstring)
+    return np.log(np.maximum(inc, floor))
+
+
+def synthesize_fsmc(
+    smc: SwitchingLaw,
+    *,
+    domain: float,
+    n_terms: int = 9,
+    spacing: float = 1.0,
+    margin: float = 0.05,
+    samples: int = 2049,
+    max_evaluations: int = 600,
+) -> SynthesisResult:
+    """Fuzzy SMC that satisfies eq. (12) with ``margin`` on |s̄| ≤ ``domain``.
+
+    Parameters
+    ----------
+    smc : SwitchingLaw
+        The SMC law to fuzzify.
+    domain : float
+        s̄ range of the fuzzy input, N [rad/s]: the certificate covers |s̄| ≤ N (inputs saturate beyond).
+    n_terms : int
+        Odd number of terms per variable (9: NVL … PVL).
+    spacing : float
+        Exponent of :func:`~stablefuzzy.fuzzy.partitions.dense_partition` (> 1 packs terms near zero) [-].
+    margin : float
+        Requested relative margin ≥ 0 [-].
+    samples : int
+        Grid of s̄ in (0, N] for the shape optimisation (geometric near 0, uniform beyond).
+    """
+    if n_terms < 3 or n_terms % 2 == 0:
+        raise ParameterError(f"synthesize_fsmc: n_terms must be odd and ≥ 3, got {n_terms}")
+    if not margin >= 0:
+        raise ParameterError(f"synthesize_fsmc: margin must be ≥ 0, got {margin}")
+    names = _names(n_terms)
+    inp = dense_partition("s_bar", n_terms, (-1.0, 1.0), spacing=spacing, names=names)
+    rules = tuple(Rule(antecedent=(k,), consequent=(k,)) for k in range(n_terms))
+    peaks = np.array([t.mf.peak for t in inp.terms]) * domain
+    half = n_terms // 2
+    tight_from = float(peaks[half + 1])
+    s = np.unique(np.concatenate((np.geomspace(1e-4 * tight_from, tight_from, samples // 4),
+                                  np.linspace(tight_from, domain, samples))))
+    tau = smc.switching_torque(s)
+    outer = s >= tight_from
+
+    def law_for(c_pos: NDArray[np.float64], scale: float) -> FuzzySMCLaw:
+        system = FuzzySystem((inp,), (_odd_partition(c_pos, names),), rules, name="fsmc")
+        return FuzzySMCLaw(system, domain, scale)
+
+    def ratio_of(c_pos: NDArray[np.float64]) -> tuple[float, float]:
+        r = law_for(c_pos, 1.0).torque(s) / tau
+        return float(r.min()), float(r[outer].max())
+
+    theta, n_eval = _optimise_shape(ratio_of, _initial_theta(smc.switching_torque(peaks[half + 1 :])), max_evaluations)
+    c_pos = _shape(theta)
+    r_min, _ = ratio_of(c_pos)
+    scale = (1.0 + margin) / r_min
+    for _ in range(6):
+        law = law_for(c_pos, scale)
+        cert = certify_fsmc(smc, law, domain=domain)
+        if cert.verdict != "violated":
+            break
+        scale *= (1.0 + margin) / (1.0 + cert.min_margin) * (1 + 1e-9)
+    r = law.torque(s) / tau
+    max_ratio = float(r[outer].max())
+    return SynthesisResult(law, cert, margin, max_ratio, max_ratio - (1 + margin), tight_from, n_eval)
+
+
+def synthesize_fpd(
+    smc: SwitchingLaw,
+    *,
+    n_terms: int = 9,
+    spacing: float = 1.0,
+    margin: float = 0.05,
+    surface_scale: float | None = None,
+    grid: int = 121,
+    max_evaluations: int = 400,
+    condition: str = "eq14",
+    names: tuple[str, str] = ("edot", "e"),
+) -> SynthesisResult:
+    """Table-1 fuzzy PD (or P(I+D)) that satisfies eq. (14) with ``margin`` on its input box [−1, 1]².
+
+    Parameters
+    ----------
+    smc : SwitchingLaw
+        The SMC law (through the fuzzy SMC) it is derived from.
+    n_terms : int
+        Odd number of terms per variable (9 × 9 rules as Table 1; 7 × 7 supported).
+    spacing : float
+        Exponent of the input partitions (> 1 packs terms near zero) [-].
+    margin : float
+        Requested relative margin ≥ 0 [-].
+    surface_scale : float, optional
+        N_s of eq. (13) [rad/s]; default Φ / (first input peak), so that the Z → PS transition of ŝ spans the
+        SMC's boundary layer.
+    grid : int
+        Points per axis of the dense grid of the shape optimisation.
+    names : (str, str)
+        Input names (``("edot", "e")`` for the fuzzy PD, ``("e", "edot_plus_integral")`` for the P(I+D)).
+    """
+    if n_terms < 3 or n_terms % 2 == 0:
+        raise ParameterError(f"synthesize_fpd: n_terms must be odd and ≥ 3, got {n_terms}")
+    if not margin >= 0:
+        raise ParameterError(f"synthesize_fpd: margin must be ≥ 0, got {margin}")
+    term_names = _names(n_terms)
+    in1 = dense_partition(names[0], n_terms, (-1.0, 1.0), spacing=spacing, names=term_names)
+    in2 = dense_partition(names[1], n_terms, (-1.0, 1.0), spacing=spacing, names=term_names)
+    peaks = np.array([t.mf.peak for t in in1.terms])
+    half = n_terms // 2
+    ns = float(smc.boundary_layer / peaks[half + 1]) if surface_scale is None else float(surface_scale)
+    rules = rules_from_table(diagonal_rule_table(n_terms))
+    g = np.linspace(-1.0, 1.0, grid)
+    x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    x = x[x.sum(axis=1) > 1e-9]
+    s_hat = x.sum(axis=1)
+    tau = smc.switching_torque(ns * s_hat)
+    tight_from = float(peaks[half + 1])
+    outer = s_hat >= tight_from
+
+    def law_for(c_pos: NDArray[np.float64], scale: float) -> FuzzyPDLaw:
+        system = FuzzySystem((in1, in2), (_odd_partition(c_pos, term_names),), rules, name="fpd")
+        return FuzzyPDLaw(system, ns, scale)
+
+    def ratio_of(c_pos: NDArray[np.float64]) -> tuple[float, float]:
+        r = law_for(c_pos, 1.0).torque(x) / tau
+        return float(r.min()), float(r[outer].max())
+
+    s_of = np.concatenate((peaks[half + 1 : -1], [2.0]))  # output term k stands for ŝ = peak k; the last, ŝ = 2
+    theta, n_eval = _optimise_shape(ratio_of, _initial_theta(smc.switching_torque(ns * s_of)), max_evaluations)
+    c_pos = _shape(theta)
+    r_min, _ = ratio_of(c_pos)
+    scale = (1.0 + margin) / r_min
+    for _ in range(6):
+        law = law_for(c_pos, scale)
+        cert = certify_fpd(smc, law, condition=condition)
+        if cert.verdict != "violated":
+            break
+        scale *= (1.0 + margin) / (1.0 + cert.min_margin) * (1 + 1e-9)
+    r = law.torque(x) / tau
+    max_ratio = float(r[outer].max())
+    return SynthesisResult(law, cert, margin, max_ratio, max_ratio - (1 + margin), tight_from, n_eval)
