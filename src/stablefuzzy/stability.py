@@ -35,6 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from stablefuzzy.fuzzy._pl_kernel import mamdani_enclose
 from stablefuzzy.fuzzy.system import FuzzySystem
 
 __all__ = ["Certificate", "certify_fpd", "certify_fsmc", "enclose", "margin_1d", "margin_2d"]
@@ -107,48 +108,6 @@ class Certificate:
 
 
 # ---------------------------------------------------------------------------------------------- enclosure
-def _membership_bounds(system: FuzzySystem, lo: NDArray[np.float64], hi: NDArray[np.float64]):
-    """Per input, (mu_min, mu_max) of every term over [lo, hi] (batch, n_terms); trapezoid terms only."""
-    c = system.compiled
-    out = []
-    for i, var in enumerate(system.inputs):
-        p = c.in_p[i, : var.n_terms]  # (n_terms, 4)
-        xl = np.clip(lo[:, i], *var.range)[:, None]
-        xh = np.clip(hi[:, i], *var.range)[:, None]
-        mu_l = var.membership(xl[:, 0])
-        mu_h = var.membership(xh[:, 0])
-        mu_min = np.minimum(mu_l, mu_h)
-        meets_plateau = (xl <= p[None, :, 2]) & (xh >= p[None, :, 1])
-        mu_max = np.where(meets_plateau, 1.0, np.maximum(mu_l, mu_h))
-        out.append((mu_min, mu_max))
-    return out
-
-
-def _firing_bounds(system: FuzzySystem, bounds) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    c = system.compiled
-    batch = bounds[0][0].shape[0]
-    n_rules = len(system.rules)
-    lo_deg = np.empty((batch, n_rules, len(system.inputs)))
-    hi_deg = np.empty_like(lo_deg)
-    for i, (mn, mx) in enumerate(bounds):
-        idx = np.maximum(c.ant[:, i], 0)
-        neg = c.neg[:, i].astype(bool)
-        dl, dh = mn[:, idx], mx[:, idx]
-        dl, dh = np.where(neg, 1.0 - dh, dl), np.where(neg, 1.0 - dl, dh)
-        care = c.ant[:, i] >= 0
-        lo_deg[:, :, i] = np.where(care, dl, np.nan)
-        hi_deg[:, :, i] = np.where(care, dh, np.nan)
-
-    def combine(deg: NDArray[np.float64]) -> NDArray[np.float64]:
-        a = np.where(np.isnan(deg), 1.0, deg)
-        o = np.where(np.isnan(deg), 0.0, deg)
-        w_and = np.prod(a, axis=2) if system.and_method == "prod" else np.min(a, axis=2)
-        w_or = 1.0 - np.prod(1.0 - o, axis=2) if system.or_method == "probor" else np.max(o, axis=2)
-        return np.where(c.is_or.astype(bool), w_or, w_and) * c.wt
-
-    return combine(lo_deg), combine(hi_deg)
-
-
 def enclose(
     system: FuzzySystem, lo: NDArray[np.float64], hi: NDArray[np.float64]
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -168,22 +127,12 @@ def enclose(
     """
     if not (system.is_exact and system.compiled.inputs_pl):
         raise ValueError(f"system {system.name!r}: certificates need piecewise-linear input and output terms")
-    w_lo, w_hi = _firing_bounds(system, _membership_bounds(system, lo, hi))
-    m_lo = system.split_moments(w_lo)
-    m_hi = system.split_moments(w_hi)
-    a_lo = m_lo[..., 0] + m_lo[..., 2]
-    a_hi = m_hi[..., 0] + m_hi[..., 2]
-    num_lo = m_lo[..., 3] + m_hi[..., 1]  # M₊ at the lower strengths, M₋ (≤ 0) at the upper
-    num_hi = m_hi[..., 3] + m_lo[..., 1]
-    rng = system.compiled.out_rng
-    width = rng[:, 1] - rng[:, 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        c_lo = np.where(num_lo >= 0, num_lo / a_hi, num_lo / a_lo)
-        c_hi = np.where(num_hi >= 0, num_hi / a_lo, num_hi / a_hi)
-    empty = ~(a_lo > 0)  # something may not fire: only the range is known
-    c_lo = np.where(empty, rng[:, 0], np.maximum(c_lo, rng[:, 0]) - _ROUND * width)
-    c_hi = np.where(empty, rng[:, 1], np.minimum(c_hi, rng[:, 1]) + _ROUND * width)
-    return c_lo, c_hi
+    c = system.compiled
+    box = mamdani_enclose(
+        np.ascontiguousarray(lo, dtype=np.float64), np.ascontiguousarray(hi, dtype=np.float64), c.packed_f, c.packed_i
+    )
+    width = c.out_rng[:, 1] - c.out_rng[:, 0]
+    return box[..., 0] - _ROUND * width, box[..., 1] + _ROUND * width
 
 
 # ---------------------------------------------------------------------------------------------- margins
