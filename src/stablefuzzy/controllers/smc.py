@@ -1,0 +1,279 @@
+"""Sliding-mode steer control, eq. (3)-(9), with gains computed from the uncertainty bounds.
+
+Control torque (steer row of eq. (3)): τ = [M̂ u + Q̂]_steer + τ_smc(s̄), u = θ̈_d + Λ(θ̇_d − θ̇), with the
+switching term of eq. (9) and a boundary layer, τ_smc = sat(s̄/Φ)(K₁ + K₂|s̄|), s̄ = −s = ė + λe (eq. (5),
+(10)); the torque becomes a voltage through the nominal inverse motor (:mod:`.actuation`). With
+``computed_torque=False`` the bracket is dropped and K₁, K₂ are made "large enough to eliminate the need for
+the computed torque component" (section 4): this is the SMC the fuzzy SMC fuzzifies.
+
+Gains (:func:`smc_gains`), eq. (8): with M(θ̈ − u) = τ_smc − (W(θ, θ̇, u) ψ + d) (eq. (4)), ψ = Ω − Ω̂,
+
+    K₁ = ( Σⱼ W̄ⱼ ψ̄ⱼ + d̄ + δ + ē_emf ) / ρ_min,     K₂ = Σⱼ (bound of |Ṁ_sj|)/2,
+
+- W̄ⱼ bounds |W_steer,j| over the declared :class:`OperatingEnvelope` (W's steer row is v̇, u_s, ω², vω and the
+  two friction columns sgn(ω)(1 − b(v)), sgn(ω) b(v), b the standstill weight; each entry is a product of
+  envelope variables, so its bound is the product of their bounds; the friction pair is a convex
+  combination, bounded jointly by the larger end of b's range);
+- ψ̄ⱼ = max over the uncertainty box of |Ω_j − Ω̂_j| with computed torque, of |Ω_j| without (Ω̂ = 0);
+- d̄: the disturbance bound of the enabled effects; δ > 0 the reaching margin;
+- ρ_min: the smallest ratio of actual to nominal motor torque per ampere-volt, η Kt / R over the box against
+  the nominal (the inverse motor scales the delivered torque by ρ); ē_emf the back-EMF compensation error
+  |(η n Kt / R) n (K̂b − Kb)| ω_max;
+- K₂ = 0 for the default model, whose M is constant (Ṁ = 0).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from stablefuzzy.controllers.actuation import (
+    DRIVE,
+    STEER,
+    SpeedLoop,
+    SpeedState,
+    SteerMotorInverse,
+    check_finite,
+    check_positive,
+    steer_and_drive,
+)
+from stablefuzzy.controllers.base import Measurement
+from stablefuzzy.controllers.laws import SwitchingLaw
+from stablefuzzy.errors import ParameterError
+from stablefuzzy.plant.agv import OMEGA_DEPENDENCIES, OMEGA_NAMES, parameter_vector
+from stablefuzzy.plant.effects import Effects
+from stablefuzzy.plant.params import VehicleParams
+from stablefuzzy.plant.uncertainty import ParameterUncertainty
+from stablefuzzy.references import Reference
+
+__all__ = ["OperatingEnvelope", "SMCGains", "SteerSMC", "smc_gains"]
+
+
+@dataclass(frozen=True, slots=True)
+class OperatingEnvelope:
+    """The region of operation over which the SMC gains bound the regressor (eq. (8)).
+
+    Attributes
+    ----------
+    speed_min, speed_max : float
+        Drive speed range [m/s] (the standstill steer friction applies below the blend speed).
+    drive_accel_max : float
+        |v̇| bound [m/s²].
+    steer_rate_max : float
+        |ω| bound [rad/s] (the steer rate limit).
+    steer_rate_error_max : float
+        |ω_d − ω| bound [rad/s].
+    steer_accel_ref_max : float
+        |γ̈_d| bound [rad/s²] (0 a.e. for a sharp trapezoid).
+    steer_angle_error_max : float
+        |γ_d − γ| bound [rad]; with the rate error it bounds |s̄| ≤ rate error + λ·angle error.
+    """
+
+    speed_min: float = 0.5
+    speed_max: float = 1.5
+    drive_accel_max: float = 1.0
+    steer_rate_max: float = 1.0
+    steer_rate_error_max: float = 0.5
+    steer_accel_ref_max: float = 0.5
+    steer_angle_error_max: float = 0.1
+
+    def __post_init__(self) -> None:
+        check_finite("OperatingEnvelope", speed_min=self.speed_min)
+        check_positive(
+            "OperatingEnvelope",
+            speed_max=self.speed_max,
+            drive_accel_max=self.drive_accel_max,
+            steer_rate_max=self.steer_rate_max,
+            steer_rate_error_max=self.steer_rate_error_max,
+            steer_angle_error_max=self.steer_angle_error_max,
+        )
+        check_finite("OperatingEnvelope", steer_accel_ref_max=self.steer_accel_ref_max)
+        if not 0 <= self.speed_min <= self.speed_max:
+            raise ParameterError(f"OperatingEnvelope: need 0 ≤ speed_min ≤ speed_max, got {self}")
+
+    def s_bar_max(self, lambda_: float) -> float:
+        """Largest |s̄| = |ė + λe| in the envelope [rad/s]."""
+        return self.steer_rate_error_max + lambda_ * self.steer_angle_error_max
+
+
+@dataclass(frozen=True, slots=True)
+class SMCGains:
+    """K₁, K₂ of eq. (8)-(9) and how they were obtained.
+
+    Attributes
+    ----------
+    k1 : float
+        [N·m].
+    k2 : float
+        [N·m·s/rad].
+    terms : dict
+        The contributions to K₁ before the division by ρ_min [N·m], by name, plus ``rho_min`` [-].
+    """
+
+    k1: float
+    k2: float
+    terms: dict[str, float] = field(default_factory=dict)
+
+
+def _standstill_weight(v: float, blend: float) -> float:
+    z2 = (v / blend) ** 2
+    return (1 - z2) ** 2 if z2 < 1 else 0.0
+
+
+def smc_gains(
+    uncertainty: ParameterUncertainty,
+    envelope: OperatingEnvelope,
+    *,
+    lambda_: float,
+    computed_torque: bool,
+    delta: float = 2.0,
+    effects: Effects | None = None,
+) -> SMCGains:
+    """K₁ and K₂ of the steer channel from the uncertainty bounds (module docstring, eq. (8)).
+
+    Parameters
+    ----------
+    uncertainty : ParameterUncertainty
+        Nominal plant and parameter box.
+    envelope : OperatingEnvelope
+        Where the bounds must hold.
+    lambda_ : float
+        λ of the sliding surface [1/s].
+    computed_torque : bool
+        True: ψ̄ is the mismatch |Ω − Ω̂|; False: |Ω| (no computed-torque part).
+    delta : float
+        δ > 0 [N·m].
+    effects : Effects, optional
+        For the disturbance bound d̄ (none by default).
+    """
+    check_positive("smc_gains", lambda_=lambda_, delta=delta)
+    env = envelope
+    nominal = uncertainty.nominal
+    if computed_torque:
+        psi = uncertainty.psi_bar()
+    else:
+        psi = np.zeros(len(OMEGA_NAMES))
+        est = np.abs(uncertainty.parameter_estimate())
+        for j, deps in enumerate(OMEGA_DEPENDENCIES):
+            names = tuple(d for d in deps if d in uncertainty.bounds)
+            psi[j] = float(np.max(np.abs(parameter_vector(uncertainty.vertices(names))[:, j]))) if names else est[j]
+    col = {name: j for j, name in enumerate(OMEGA_NAMES)}
+    u_s = env.steer_accel_ref_max + lambda_ * env.steer_rate_error_max
+    blend = nominal.vehicle.friction_blend_speed
+    b_hi = _standstill_weight(env.speed_min, blend)
+    b_lo = _standstill_weight(env.speed_max, blend)
+    friction = max(psi[col["tsf_roll"]] * (1 - b) + psi[col["tsf_stand"]] * b for b in (b_lo, b_hi))
+    terms = {
+        "coupling N·v̇": env.drive_accel_max * psi[col["N"]],
+        "inertia Mω·u": u_s * psi[col["Mw"]],
+        "Cs1·ω²": env.steer_rate_max**2 * psi[col["Cs1"]],
+        "Cs2·vω": env.speed_max * env.steer_rate_max * psi[col["Cs2"]],
+        "steer friction": friction,
+    }
+    dbar = 0.0 if effects is None else float(uncertainty.disturbance_bound(effects)[STEER])
+    terms["disturbance d̄"] = dbar
+    terms["margin δ"] = float(delta)
+    # Actuator mismatch: delivered torque = ρ τ + (η n Kt / R) n (K̂b − Kb) ω.
+    m = nominal.steer_motor
+    names = tuple(
+        f"steer_motor.{f}"
+        for f in ("resistance", "torque_constant", "efficiency", "back_emf_constant")
+        if f"steer_motor.{f}" in uncertainty.bounds
+    )
+    verts = uncertainty.vertices(names) if names else None
+    if verts is not None:
+        r = verts.column("steer_motor.resistance")
+        kt = verts.column("steer_motor.torque_constant")
+        eta = verts.column("steer_motor.efficiency")
+        kb = verts.column("steer_motor.back_emf_constant")
+        rho = (eta * kt / r) / (m.efficiency * m.torque_constant / m.resistance)
+        emf = np.abs(eta * m.gear_ratio * kt / r * m.gear_ratio * (m.back_emf_constant - kb)) * env.steer_rate_max
+        rho_min, emf_max = float(rho.min()), float(emf.max())
+    else:
+        rho_min, emf_max = 1.0, 0.0
+    terms["back-EMF mismatch"] = emf_max
+    total = sum(terms.values())
+    terms["rho_min"] = rho_min
+    return SMCGains(k1=total / rho_min, k2=0.0, terms=terms)
+
+
+class SMCState(NamedTuple):
+    """The drive loop's state (the SMC itself is static)."""
+
+    drive: SpeedState
+
+
+def computed_torque(model: VehicleParams, y: Measurement, r: Reference, lambdas: NDArray[np.float64]) -> NDArray:
+    """Steer row of M̂u + Q̂ (eq. (3)) [N·m]: N̂ u_d + M̂ω u_s + Ĉs1 ω² + Ĉs2 v ω + τ̂sf(v) sat(ω/0.05).
+
+    The friction estimate uses a saturation of width 0.05 rad/s (the plant's stick band) instead of sgn(ω)
+    so that the estimate does not chatter at rest.
+    """
+    v = y.velocity[:, DRIVE]
+    w = y.velocity[:, STEER]
+    u = r.acceleration + lambdas * (r.velocity - y.velocity)
+    z2 = (v / model.friction_blend_speed) ** 2
+    b = np.where(z2 < 1, (1 - z2) ** 2, 0.0)
+    tsf = model.steer_friction_rolling * (1 - b) + model.steer_friction_standstill * b
+    return (
+        model.coupling_inertia * u[..., DRIVE]
+        + model.steer_inertia * u[..., STEER]
+        + model.cs1 * w * w
+        + model.cs2 * v * w
+        + tsf * np.clip(w / 0.05, -1.0, 1.0)
+    )
+
+
+@dataclass(frozen=True, slots=True)
+class SteerSMC:
+    """Sliding-mode steer controller with boundary layer (eq. (3)-(9)) and a drive speed loop.
+
+    Attributes
+    ----------
+    law : SwitchingLaw
+        K₁, K₂, Φ.
+    lambda_ : float
+        λ of s̄ = ė + λe [1/s].
+    actuator : SteerMotorInverse
+        Torque → voltage.
+    drive : SpeedLoop
+        Drive speed loop.
+    model : VehicleParams or None
+        Nominal vehicle for the computed-torque part; None drops it (the SMC the fuzzy SMC fuzzifies).
+    control_period : float
+        [s].
+    """
+
+    law: SwitchingLaw
+    lambda_: float
+    actuator: SteerMotorInverse
+    drive: SpeedLoop
+    model: VehicleParams | None = None
+    control_period: float = 0.01
+
+    def __post_init__(self) -> None:
+        check_positive("SteerSMC", lambda_=self.lambda_, control_period=self.control_period)
+
+    @property
+    def sliding_lambda(self) -> NDArray[np.float64]:
+        return np.array([5.0, self.lambda_])
+
+    def reset(self, batch: int) -> Any:
+        return SMCState(self.drive.reset(batch))
+
+    def steer_torque(self, y: Measurement, r: Reference) -> NDArray[np.float64]:
+        """Commanded steer torque (batch,) [N·m]."""
+        s_bar = (r.velocity[..., STEER] - y.velocity[:, STEER]) + self.lambda_ * (
+            r.position[..., STEER] - y.position[:, STEER]
+        )
+        tau = self.law.switching_torque(s_bar)
+        if self.model is not None:
+            tau = tau + computed_torque(self.model, y, r, np.array([5.0, self.lambda_]))
+        return tau
+
+    def step(self, state: SMCState, t: float, y: Measurement, r: Reference) -> tuple[NDArray[np.float64], SMCState]:
+        out, drive = steer_and_drive(self.steer_torque(y, r), self.actuator, self.drive, state.drive, y.velocity, r)
+        return out, SMCState(drive)
