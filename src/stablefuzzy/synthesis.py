@@ -138,8 +138,9 @@ def synthesize_fsmc(
     peaks = np.array([t.mf.peak for t in inp.terms]) * domain
     half = n_terms // 2
     tight_from = float(peaks[half + 1])
+    kink = [smc.boundary_layer] if smc.boundary_layer < domain else []  # where the ratio is least
     s = np.unique(np.concatenate((np.geomspace(1e-4 * tight_from, tight_from, samples // 4),
-                                  np.linspace(tight_from, domain, samples))))
+                                  np.linspace(tight_from, domain, samples), kink)))
     tau = smc.switching_torque(s)
     outer = s >= tight_from
 
@@ -158,7 +159,7 @@ def synthesize_fsmc(
     for _ in range(6):
         law = law_for(c_pos, scale)
         cert = certify_fsmc(smc, law, domain=domain)
-        if cert.verdict != "violated":
+        if cert.verdict != "violated" and cert.min_margin >= margin:
             break
         scale *= (1.0 + margin) / (1.0 + cert.min_margin) * (1 + 1e-9)
     r = law.torque(s) / tau
@@ -211,7 +212,8 @@ def synthesize_fpd(
     rules = rules_from_table(diagonal_rule_table(n_terms))
     g = np.linspace(-1.0, 1.0, grid)
     x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
-    x = x[x.sum(axis=1) > 1e-9]
+    # Both inputs share one partition and Table 1 is symmetric, so u(x₁, x₂) = u(x₂, x₁): half the grid.
+    x = x[(x.sum(axis=1) > 1e-9) & (x[:, 0] >= x[:, 1])]
     s_hat = x.sum(axis=1)
     tau = smc.switching_torque(ns * s_hat)
     tight_from = float(peaks[half + 1])
@@ -233,7 +235,7 @@ def synthesize_fpd(
     for _ in range(6):
         law = law_for(c_pos, scale)
         cert = certify_fpd(smc, law, condition=condition)
-        if cert.verdict != "violated":
+        if cert.verdict != "violated" and cert.min_margin >= margin:
             break
         scale *= (1.0 + margin) / (1.0 + cert.min_margin) * (1 + 1e-9)
     r = law.torque(x) / tau

@@ -1,0 +1,109 @@
+"""Synthesis SMC → stable fuzzy SMC → fuzzy PD: certified, with the requested margin, tight, odd, validated."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from _stability_designs import (
+    FSMC_DOMAIN,
+    SMC,
+    default_fpd_band,
+    dense_fpd_grid,
+    dense_s_bar,
+    fpd_margins,
+    fsmc_margins,
+    synthesised_fpd,
+    synthesised_fsmc,
+)
+from stablefuzzy.errors import ParameterError
+from stablefuzzy.synthesis import synthesize_fpd, synthesize_fsmc
+
+MARGIN = 0.05  # the synthesis' default requested margin
+# The synthesis enforces the margin exactly (to 1e-9) at the points it examines: its design grid (which holds
+# the SMC law's kink s̄ = ±Φ, where the ratio is least) and the certificate's box midpoints. Between those
+# points the margin may dip by (ratio slope) × (distance); we accept 1e-6, i.e. 0.002 % of the margin.
+MARGIN_TOL = 1e-6
+
+
+@pytest.mark.parametrize("spacing", [1.0, 1.5, 2.0])
+def test_synthesised_fsmc_is_certified_with_the_requested_margin(spacing: float) -> None:
+    result = synthesised_fsmc(spacing)
+    cert = result.certificate
+    assert cert.condition == "eq12"
+    assert cert.verdict == "holds"
+    assert cert.certified_lower_bound >= 0.0  # proven on every box, not sampled
+    assert cert.min_margin >= MARGIN - MARGIN_TOL
+    s = dense_s_bar(cert.domain["s_bar_min"], FSMC_DOMAIN, extra=(SMC.boundary_layer,))
+    r = fsmc_margins(SMC, result.law, s)
+    assert r.min() >= MARGIN - MARGIN_TOL
+    # Tightness is reported: the largest ratio beyond the first input peak, and its excess over 1 + margin.
+    assert result.margin == MARGIN
+    assert np.isfinite(result.max_ratio) and np.isfinite(result.slack)
+    assert result.slack == pytest.approx(result.max_ratio - (1.0 + MARGIN), rel=1e-15, abs=1e-15)  # definition
+    outer = np.abs(s) >= result.tight_from
+    dense_max = float((r[outer] + 1.0).max())
+    # max_ratio is measured on the synthesis grid (≈2.5k points), the dense grid is 400× finer: they agree to
+    # 1e-3, the ratio's variation between neighbouring synthesis points.
+    assert result.max_ratio == pytest.approx(dense_max, rel=1e-3)
+
+
+@pytest.mark.parametrize("n_terms", [9, 7])
+def test_synthesised_fpd_is_certified_with_the_requested_margin(n_terms: int) -> None:
+    result = synthesised_fpd(n_terms)
+    cert = result.certificate
+    law = result.law
+    assert cert.condition == "eq14"
+    assert law.system.n_inputs == 2 and len(law.system.rules) == n_terms * n_terms  # a full Table-1 grid
+    assert cert.verdict == "holds"
+    assert cert.certified_lower_bound >= 0.0
+    assert cert.min_margin >= MARGIN - MARGIN_TOL
+    x = dense_fpd_grid(default_fpd_band(SMC, law))
+    r = fpd_margins(SMC, law, x)
+    assert r.min() >= MARGIN - MARGIN_TOL
+    assert np.isfinite(result.max_ratio) and np.isfinite(result.slack)
+    assert result.slack == pytest.approx(result.max_ratio - (1.0 + MARGIN), rel=1e-15, abs=1e-15)
+    outer = np.abs(x.sum(axis=1)) >= result.tight_from
+    dense_max = float((r[outer] + 1.0).max())
+    # As for the fuzzy SMC, but the synthesis grid is 121² against the dense 1000²: agreement to 1 %.
+    assert result.max_ratio == pytest.approx(dense_max, rel=1e-2)
+
+
+@pytest.mark.parametrize("spacing", [1.0, 2.0])
+def test_synthesised_fsmc_is_odd(spacing: float) -> None:
+    law = synthesised_fsmc(spacing).law
+    s = np.concatenate((np.geomspace(1e-3, FSMC_DOMAIN, 5000), np.linspace(1e-3, FSMC_DOMAIN, 5000)))
+    tau = law.torque(s)
+    # The design is symmetric by construction (centres −c, 0, c; mirrored inputs), so the exact centroid is odd
+    # up to its rounding, ≈1e-16 of the output scale; 1e-12 relative (with |τ| ≥ 0.1 N·m here) is far above it.
+    assert np.abs(tau).min() > 0.1
+    np.testing.assert_allclose(-law.torque(-s), tau, rtol=1e-12, atol=0.0)
+
+
+@pytest.mark.parametrize("n_terms", [9, 7])
+def test_synthesised_fpd_is_odd(n_terms: int) -> None:
+    law = synthesised_fpd(n_terms).law
+    rng = np.random.default_rng(5)
+    x = rng.uniform(-1.0, 1.0, (20_000, 2))
+    x = x[np.abs(x.sum(axis=1)) >= 1e-3]
+    tau = law.torque(x)
+    # Odd to rounding as above; the 7-term partitions' centres (linspace thirds) are symmetric only to 1 ulp,
+    # which moves the centroid by ~1e-16 relative. 1e-12 relative, with |τ| ≥ 0.1 N·m at |ŝ| ≥ 1e-3.
+    assert np.abs(tau).min() > 0.1
+    np.testing.assert_allclose(-law.torque(-x), tau, rtol=1e-12, atol=0.0)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"n_terms": 8}, "odd"),
+        ({"n_terms": 1}, "odd"),
+        ({"margin": -0.01}, "margin"),
+        ({"margin": float("nan")}, "margin"),
+    ],
+)
+def test_bad_arguments_raise_parameter_error(kwargs: dict, match: str) -> None:
+    with pytest.raises(ParameterError, match=match):
+        synthesize_fsmc(SMC, domain=FSMC_DOMAIN, **kwargs)
+    with pytest.raises(ParameterError, match=match):
+        synthesize_fpd(SMC, **kwargs)
