@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize
 
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SwitchingLaw
@@ -33,7 +33,7 @@ from stablefuzzy.fuzzy.rules import Rule, diagonal_rule_table, rules_from_table
 from stablefuzzy.fuzzy.system import FuzzySystem
 from stablefuzzy.stability import Certificate, certify_fpd, certify_fsmc
 
-__all__ = ["SynthesisResult", "synthesize_fpd", "synthesize_fsmc"]
+__all__ = ["SynthesisResult", "fpd_law", "fsmc_law", "output_centres", "synthesize_fpd", "synthesize_fsmc"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,6 +80,49 @@ def _shape(theta: NDArray[np.float64]) -> NDArray[np.float64]:
 def _odd_partition(c_pos: NDArray[np.float64], names: tuple[str, ...] | None):
     centres = np.concatenate((-c_pos[::-1], [0.0], c_pos))
     return partition_from_centres("tau", centres, range=(-1.0, 1.0), names=names)
+
+
+def fsmc_law(
+    output_centres: ArrayLike, *, spacing: float, input_scale: float, output_scale: float
+) -> FuzzySMCLaw:
+    """The fuzzy SMC law with the given positive normalised output centres (0 < c₁ < … < c_h = 1).
+
+    n = 2h + 1 terms per variable; input partition ``dense_partition(n, spacing)`` on [−1, 1]; odd output.
+    """
+    c_pos = np.asarray(output_centres, dtype=np.float64)
+    n = 2 * c_pos.size + 1
+    names = _names(n)
+    inp = dense_partition("s_bar", n, (-1.0, 1.0), spacing=spacing, names=names)
+    rules = tuple(Rule(antecedent=(k,), consequent=(k,)) for k in range(n))
+    system = FuzzySystem((inp,), (_odd_partition(c_pos, names),), rules, name="fsmc")
+    return FuzzySMCLaw(system, float(input_scale), float(output_scale))
+
+
+def fpd_law(
+    output_centres: ArrayLike,
+    *,
+    spacing: float,
+    surface_scale: float,
+    output_scale: float,
+    names: tuple[str, str] = ("edot", "e"),
+) -> FuzzyPDLaw:
+    """The Table-1 fuzzy PD law with the given positive normalised output centres (see :func:`fsmc_law`)."""
+    c_pos = np.asarray(output_centres, dtype=np.float64)
+    n = 2 * c_pos.size + 1
+    term_names = _names(n)
+    in1 = dense_partition(names[0], n, (-1.0, 1.0), spacing=spacing, names=term_names)
+    in2 = dense_partition(names[1], n, (-1.0, 1.0), spacing=spacing, names=term_names)
+    system = FuzzySystem(
+        (in1, in2), (_odd_partition(c_pos, term_names),), rules_from_table(diagonal_rule_table(n)), name="fpd"
+    )
+    return FuzzyPDLaw(system, float(surface_scale), float(output_scale))
+
+
+def output_centres(law: FuzzySMCLaw | FuzzyPDLaw) -> NDArray[np.float64]:
+    """The positive normalised output centres of a synthesised law (what :func:`fsmc_law` / :func:`fpd_law` take)."""
+    var = law.system.outputs[0]
+    peaks = np.array([t.mf.peak for t in var.terms])
+    return peaks[var.n_terms // 2 + 1 :]
 
 
 def _optimise_shape(ratio_of, theta0: NDArray[np.float64], max_evaluations: int):
@@ -134,7 +177,6 @@ def synthesize_fsmc(
         raise ParameterError(f"synthesize_fsmc: margin must be ≥ 0, got {margin}")
     names = _names(n_terms)
     inp = dense_partition("s_bar", n_terms, (-1.0, 1.0), spacing=spacing, names=names)
-    rules = tuple(Rule(antecedent=(k,), consequent=(k,)) for k in range(n_terms))
     peaks = np.array([t.mf.peak for t in inp.terms]) * domain
     half = n_terms // 2
     tight_from = float(peaks[half + 1])
@@ -145,8 +187,7 @@ def synthesize_fsmc(
     outer = s >= tight_from
 
     def law_for(c_pos: NDArray[np.float64], scale: float) -> FuzzySMCLaw:
-        system = FuzzySystem((inp,), (_odd_partition(c_pos, names),), rules, name="fsmc")
-        return FuzzySMCLaw(system, domain, scale)
+        return fsmc_law(c_pos, spacing=spacing, input_scale=domain, output_scale=scale)
 
     def ratio_of(c_pos: NDArray[np.float64]) -> tuple[float, float]:
         r = law_for(c_pos, 1.0).torque(s) / tau
@@ -205,11 +246,9 @@ def synthesize_fpd(
         raise ParameterError(f"synthesize_fpd: margin must be ≥ 0, got {margin}")
     term_names = _names(n_terms)
     in1 = dense_partition(names[0], n_terms, (-1.0, 1.0), spacing=spacing, names=term_names)
-    in2 = dense_partition(names[1], n_terms, (-1.0, 1.0), spacing=spacing, names=term_names)
     peaks = np.array([t.mf.peak for t in in1.terms])
     half = n_terms // 2
     ns = float(smc.boundary_layer / peaks[half + 1]) if surface_scale is None else float(surface_scale)
-    rules = rules_from_table(diagonal_rule_table(n_terms))
     g = np.linspace(-1.0, 1.0, grid)
     x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
     # Both inputs share one partition and Table 1 is symmetric, so u(x₁, x₂) = u(x₂, x₁): half the grid.
@@ -220,8 +259,7 @@ def synthesize_fpd(
     outer = s_hat >= tight_from
 
     def law_for(c_pos: NDArray[np.float64], scale: float) -> FuzzyPDLaw:
-        system = FuzzySystem((in1, in2), (_odd_partition(c_pos, term_names),), rules, name="fpd")
-        return FuzzyPDLaw(system, ns, scale)
+        return fpd_law(c_pos, spacing=spacing, surface_scale=ns, output_scale=scale, names=names)
 
     def ratio_of(c_pos: NDArray[np.float64]) -> tuple[float, float]:
         r = law_for(c_pos, 1.0).torque(x) / tau

@@ -28,7 +28,7 @@ from stablefuzzy.controllers.smc import OperatingEnvelope, SMCGains, SteerSMC, s
 from stablefuzzy.errors import ParameterError
 from stablefuzzy.plant.effects import Effects
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
-from stablefuzzy.stability import Certificate
+from stablefuzzy.stability import Certificate, certify_fpd, certify_fsmc
 from stablefuzzy.synthesis import SynthesisResult, synthesize_fpd, synthesize_fsmc
 
 __all__ = ["ControllerSuite", "DesignSpec", "design_controllers"]
@@ -125,12 +125,22 @@ class ControllerSuite:
         }
 
 
+def _given(smc: SwitchingLaw, law: Any, spec: DesignSpec) -> SynthesisResult:
+    """A given law with its certificate (no synthesis): eq. (12) for one input, eq. (14) for two."""
+    if law.system.n_inputs == 1:
+        cert = certify_fsmc(smc, law, domain=law.input_scale)
+    else:
+        cert = certify_fpd(smc, law)
+    return SynthesisResult(law, cert, spec.margin, float("nan"), float("nan"), float("nan"), 0)
+
+
 def design_controllers(
     uncertainty: ParameterUncertainty,
     spec: DesignSpec = DesignSpec(),
     *,
     effects: Effects | None = None,
     only: tuple[str, ...] | None = None,
+    laws: dict[str, Any] | None = None,
 ) -> ControllerSuite:
     """Design the suite for the nominal plant of ``uncertainty`` (module docstring).
 
@@ -144,7 +154,11 @@ def design_controllers(
         Enabled disturbances, for d̄.
     only : tuple of str, optional
         Build only these controllers (and what they depend on).
+    laws : dict, optional
+        Given fuzzy laws (``fsmc``: FuzzySMCLaw, ``fpd``: FuzzyPDLaw) used instead of synthesising; they are
+        certified all the same.
     """
+    laws = laws or {}
     plant = uncertainty.nominal
     ts = spec.control_period
     drive = SpeedLoop.from_plant(plant, spec.speed, control_period=ts, voltage_limit=plant.drive_motor.command_limit)
@@ -181,7 +195,10 @@ def design_controllers(
         )
         controllers["fsmc"] = FuzzySMC(syntheses["fsmc"].law, spec.lambda_, act, drive, ts)
     if want & {"fpd", "fpid"}:
-        syntheses["fpd"] = synthesize_fpd(law, n_terms=spec.n_terms, spacing=spec.spacing, margin=spec.margin)
+        if "fpd" in laws:
+            syntheses["fpd"] = _given(law, laws["fpd"], spec)
+        else:
+            syntheses["fpd"] = synthesize_fpd(law, n_terms=spec.n_terms, spacing=spec.spacing, margin=spec.margin)
         if "fpd" in want:
             controllers["fpd"] = FuzzyPD(syntheses["fpd"].law, spec.lambda_, act, drive, ts)
         if "fpid" in want:

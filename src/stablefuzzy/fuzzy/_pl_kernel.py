@@ -34,6 +34,8 @@ The array layout (built by :mod:`stablefuzzy.fuzzy.system`):
 
 from __future__ import annotations
 
+import functools
+
 import numba as nb
 import numpy as np
 
@@ -440,14 +442,17 @@ def mamdani_parallel(x, w, have_firing, fl, it, n_chunks):
 PARALLEL_THRESHOLD = 4096
 
 
+@functools.lru_cache(maxsize=64)
 def gauss_legendre_table(n_max: int) -> tuple[np.ndarray, np.ndarray]:
-    """Gauss–Legendre nodes and weights on [0, 1]: row k−1 holds the k-node rule (zero padded)."""
+    """Gauss–Legendre nodes and weights on [0, 1]: row k−1 holds the k-node rule (zero padded); read-only, cached."""
     gx = np.zeros((n_max, n_max))
     gw = np.zeros((n_max, n_max))
     for k in range(1, n_max + 1):
         xk, wk = np.polynomial.legendre.leggauss(k)
         gx[k - 1, :k] = 0.5 * (xk + 1.0)
         gw[k - 1, :k] = 0.5 * wk
+    gx.flags.writeable = False
+    gw.flags.writeable = False
     return gx, gw
 
 

@@ -190,7 +190,8 @@ class FuzzySystem:
         n_in, n_rules = len(self.inputs), len(self.rules)
         inputs_pl = all(v.piecewise_linear for v in self.inputs)
         outputs_pl = self.kind == "mamdani" and all(v.piecewise_linear for v in self.outputs)
-        n_gl = min(_MAX_GL, max(2, (n_rules + 3) // 2))
+        # Gauss–Legendre nodes are only needed by probor aggregation.
+        n_gl = min(_MAX_GL, max(2, (n_rules + 3) // 2)) if self.aggregation == "probor" else 1
         exact = (
             outputs_pl
             and self.defuzzification in ("centroid", "area_weighted")

@@ -213,8 +213,10 @@ def _png(source: FigureSource, dpi: int) -> bytes:
         source.savefig(buffer, format="png", dpi=dpi)  # type: ignore[union-attr]
         source = buffer.getvalue()
     if not isinstance(source, bytes | bytearray) or not bytes(source[:8]) == PNG_SIGNATURE:
-        raise ValueError(f"Image.source must be a matplotlib Figure or PNG bytes, got {type(source).__name__}"
-                         + (" without the PNG signature" if isinstance(source, bytes | bytearray) else ""))
+        raise ValueError(
+            f"Image.source must be a matplotlib Figure or PNG bytes, got {type(source).__name__}"
+            + (" without the PNG signature" if isinstance(source, bytes | bytearray) else "")
+        )
     return bytes(source)
 
 
@@ -343,9 +345,11 @@ def _chunks(title: str, sections: Sequence[Section], subtitle: str) -> Iterator[
     for i, section in enumerate(sections):
         if not isinstance(section, Section):
             raise TypeError(f"sections[{i}] must be a Section, got {type(section).__name__}")
-    yield ('<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
-           '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
-           f"<title>{_esc(title)}</title>\n<style>{_CSS}</style>\n</head>\n<body>\n")
+    yield (
+        '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
+        f"<title>{_esc(title)}</title>\n<style>{_CSS}</style>\n</head>\n<body>\n"
+    )
     yield f"<header><h1>{_esc(title)}</h1>" + (f"<p>{_esc(subtitle)}</p>" if subtitle else "") + "</header>\n"
     if len(sections) > 1:
         items = "".join(f'<li><a href="#section-{i + 1}">{_esc(s.heading)}</a></li>' for i, s in enumerate(sections))

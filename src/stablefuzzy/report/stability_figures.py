@@ -83,12 +83,27 @@ def plot_fsmc_margin(smc: Any, fsmc: Any, certificate: Certificate, *, ax: Axes 
     ax.axvline(-phi, color="0.4", linestyle="--", linewidth=0.8, label="boundary layer ±Φ")
     ax.axvline(phi, color="0.4", linestyle="--", linewidth=0.8)
     w = float(certificate.worst_point[0])
-    ax.plot([w], np.sign(w) * fsmc.torque(np.array([w])), linestyle="none", marker="v", color="C3", markersize=8,
-            label=f"worst point, margin {certificate.min_margin:.3g}")
+    ax.plot(
+        [w],
+        np.sign(w) * fsmc.torque(np.array([w])),
+        linestyle="none",
+        marker="v",
+        color="C3",
+        markersize=8,
+        label=f"worst point, margin {certificate.min_margin:.3g}",
+    )
     if certificate.witness is not None:
         v = float(certificate.witness[0])
-        ax.plot([v], np.sign(v) * fsmc.torque(np.array([v])), linestyle="none", marker="x", color="C3",
-                markersize=10, markeredgewidth=2, label="witness of violation")
+        ax.plot(
+            [v],
+            np.sign(v) * fsmc.torque(np.array([v])),
+            linestyle="none",
+            marker="x",
+            color="C3",
+            markersize=10,
+            markeredgewidth=2,
+            label="witness of violation",
+        )
     ax.set_xlim(-domain, domain)
     ax.set_xlabel("s̄ [rad/s]")
     ax.set_ylabel("torque [N·m]")
@@ -154,14 +169,37 @@ def plot_fpd_margin(
     mesh = ax.pcolormesh(g1, g2, r, shading="nearest", cmap="RdBu", norm=norm)
     if r_min < 0.0 < r_max:
         ax.contour(g1, g2, r, levels=[0.0], colors="C3", linewidths=1.0)
-    ax.fill_between(x1, -x1 - tol, -x1 + tol, facecolor="none", edgecolor="0.3", hatch="////", linewidth=0.0,
-                    label=f"excluded |ŝ| < {tol:.3g}")
+    ax.fill_between(
+        x1,
+        -x1 - tol,
+        -x1 + tol,
+        facecolor="none",
+        edgecolor="0.3",
+        hatch="////",
+        linewidth=0.0,
+        label=f"excluded |ŝ| < {tol:.3g}",
+    )
     wp = certificate.worst_point
-    ax.plot([wp[0]], [wp[1]], linestyle="none", marker="v", color="k", markersize=8,
-            label=f"worst point, margin {certificate.min_margin:.3g}")
+    ax.plot(
+        [wp[0]],
+        [wp[1]],
+        linestyle="none",
+        marker="v",
+        color="k",
+        markersize=8,
+        label=f"worst point, margin {certificate.min_margin:.3g}",
+    )
     if certificate.witness is not None:
-        ax.plot([certificate.witness[0]], [certificate.witness[1]], linestyle="none", marker="x", color="k",
-                markersize=10, markeredgewidth=2, label="witness of violation")
+        ax.plot(
+            [certificate.witness[0]],
+            [certificate.witness[1]],
+            linestyle="none",
+            marker="x",
+            color="k",
+            markersize=10,
+            markeredgewidth=2,
+            label="witness of violation",
+        )
     fig.colorbar(mesh, ax=ax, label="relative margin r [-]")
     names = [v.name for v in fpd.system.inputs]
     ax.set_xlim(l1, h1)

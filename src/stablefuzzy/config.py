@@ -1,0 +1,370 @@
+"""The experiment configuration: one TOML file for plant, effects, uncertainty, scenario and controllers.
+
+Validated with pydantic (``extra="forbid"`` everywhere: an unknown key is an error); every failure becomes a
+:class:`~stablefuzzy.errors.ConfigError` whose one-line message names the file, the dotted key and the value.
+:data:`DEFAULT_CONFIG_TOML` is the complete default configuration, commented (``stablefuzzy init-config``).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from stablefuzzy.controllers.smc import OperatingEnvelope
+from stablefuzzy.errors import ConfigError, StableFuzzyError
+from stablefuzzy.experiments.design import DesignSpec
+from stablefuzzy.plant.effects import (
+    Backlash,
+    Disturbance,
+    Effects,
+    MeasurementNoise,
+    Quantisation,
+    RateLimit,
+    RoadGrade,
+    SteerStops,
+)
+from stablefuzzy.plant.params import PARAMETER_NAMES, PlantParams
+from stablefuzzy.plant.uncertainty import ParameterUncertainty
+from stablefuzzy.references import ConstantVelocity, ReferenceTrajectory, Trapezoid
+
+__all__ = ["DEFAULT_CONFIG_TOML", "Config", "load_config"]
+
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+Finite = Annotated[float, Field(allow_inf_nan=False)]
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+
+
+def _check_names(values: dict[str, float], what: str) -> dict[str, float]:
+    for name, x in values.items():
+        if name not in PARAMETER_NAMES:
+            raise ValueError(f"unknown parameter {name!r} in {what}")
+        if not math.isfinite(x):
+            raise ValueError(f"{what}[{name!r}] = {x!r} is not finite")
+    return values
+
+
+class PlantSection(_Model):
+    """``[plant]``: the parameter file ("" = packaged estimates) and per-parameter overrides."""
+
+    parameters: str = ""
+    overrides: dict[str, Finite] = Field(default_factory=dict)
+
+    @field_validator("overrides")
+    @classmethod
+    def _names(cls, v: dict[str, float]) -> dict[str, float]:
+        return _check_names(v, "plant.overrides")
+
+
+class PerturbedSection(_Model):
+    """``[perturbed]``: the perturbed plant of the comparison (factors multiply, values replace)."""
+
+    factors: dict[str, Positive] = Field(
+        default_factory=lambda: {"vehicle.steer_inertia": 1.5, "vehicle.mass": 1.3, "vehicle.drive_mass": 1.3}
+    )
+    values: dict[str, Finite] = Field(default_factory=lambda: {"vehicle.steer_friction_rolling": 40.0})
+
+    @field_validator("factors", "values")
+    @classmethod
+    def _names(cls, v: dict[str, float]) -> dict[str, float]:
+        return _check_names(v, "perturbed")
+
+
+class EffectsSection(_Model):
+    """``[effects]``: each effect on or off (parameters at their documented defaults)."""
+
+    rate_limit: bool = True
+    backlash: bool = False
+    steer_stops: bool = False
+    quantisation: bool = False
+    noise: bool = False
+    delay: bool = False
+    road_grade: bool = False
+    steer_disturbance: NonNegative = 0.0
+    seed: int = 0
+
+    def build(self) -> Effects:
+        """The :class:`Effects` object."""
+        dist = Disturbance(constant=(0.0, self.steer_disturbance)) if self.steer_disturbance else None
+        return Effects(
+            rate_limit=RateLimit() if self.rate_limit else None,
+            backlash=Backlash() if self.backlash else None,
+            stops=SteerStops() if self.steer_stops else None,
+            quantisation=Quantisation() if self.quantisation else None,
+            noise=MeasurementNoise() if self.noise else None,
+            delay=self.delay,
+            road_grade=RoadGrade() if self.road_grade else None,
+            disturbance=dist,
+        )
+
+
+class ProfileSection(_Model):
+    """``[scenario.profile]``: the trapezoidal steer-angle profile."""
+
+    start: NonNegative = 1.0
+    ramp_time: Positive = 2.0
+    amplitude: Finite = 0.35
+    hold: Positive = 4.0
+    return_time: Positive = 2.0
+    final_hold: Positive = 3.0
+
+
+class ScenarioSection(_Model):
+    """``[scenario]``: speed, duration, sampling."""
+
+    speed: Positive = 1.0
+    t_final: Positive = 12.0
+    control_period: Positive = 0.01
+    plant_dt: Positive = 0.001
+    profile: ProfileSection = Field(default_factory=ProfileSection)
+
+    def reference(self) -> ReferenceTrajectory:
+        """The drive (constant speed) and steer (trapezoid) reference."""
+        return ReferenceTrajectory(drive=ConstantVelocity(self.speed), steer=Trapezoid(**self.profile.model_dump()))
+
+    @property
+    def holds(self) -> list[tuple[float, float]]:
+        """The two hold phases of the trapezoid (plateau, final) [s]."""
+        p = self.profile
+        t1 = p.start + p.ramp_time
+        t2 = t1 + p.hold
+        t3 = t2 + p.return_time
+        return [(t1, t2), (t3, min(t3 + p.final_hold, self.t_final))]
+
+    @property
+    def ramps_end(self) -> list[float]:
+        """End times of the two ramps [s]."""
+        return [h[0] for h in self.holds]
+
+
+class EnvelopeSection(_Model):
+    """``[design.envelope]``: the operating envelope of the SMC gain computation (eq. (8))."""
+
+    speed_min: NonNegative = 0.5
+    speed_max: Positive = 1.5
+    drive_accel_max: Positive = 1.0
+    steer_rate_max: Positive = 1.0
+    steer_rate_error_max: Positive = 0.5
+    steer_accel_ref_max: NonNegative = 0.5
+    steer_angle_error_max: Positive = 0.1
+
+
+class DesignSection(_Model):
+    """``[design]``: the controller design (see :class:`~stablefuzzy.experiments.design.DesignSpec`)."""
+
+    lambda_: Positive = Field(5.0, alias="lambda")
+    boundary_layer: Positive = 0.4
+    delta: Positive = 2.0
+    n_terms: Annotated[int, Field(ge=3, le=15)] = 9
+    spacing: Positive = 1.0
+    margin: NonNegative = 0.05
+    integral_gain: Positive = 1.0
+    pid_bandwidth: Positive = 8.0
+    envelope: EnvelopeSection = Field(default_factory=EnvelopeSection)
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+
+    @field_validator("n_terms")
+    @classmethod
+    def _odd(cls, v: int) -> int:
+        if v % 2 == 0:
+            raise ValueError(f"n_terms must be odd, got {v}")
+        return v
+
+
+class FuzzyLawSection(_Model):
+    """``[controllers.fsmc]`` / ``[controllers.fpd]``: a synthesised law (written by ``stablefuzzy synth``).
+
+    With it, ``run`` and ``verify`` use this law (and certify it) instead of synthesising one.
+    """
+
+    output_centres: list[Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)]]
+    input_scale: Positive
+    output_scale: Positive
+
+    @field_validator("output_centres")
+    @classmethod
+    def _increasing(cls, v: list[float]) -> list[float]:
+        if len(v) < 1 or any(b <= a for a, b in itertools.pairwise(v)) or v[-1] != 1.0:
+            raise ValueError(f"output_centres must increase strictly to 1.0, got {v}")
+        return v
+
+
+class ControllersSection(_Model):
+    """``[controllers]``: optional fixed fuzzy laws."""
+
+    fsmc: FuzzyLawSection | None = None
+    fpd: FuzzyLawSection | None = None
+
+
+class Config(_Model):
+    """The whole configuration."""
+
+    plant: PlantSection = Field(default_factory=PlantSection)
+    perturbed: PerturbedSection = Field(default_factory=PerturbedSection)
+    effects: EffectsSection = Field(default_factory=EffectsSection)
+    scenario: ScenarioSection = Field(default_factory=ScenarioSection)
+    design: DesignSection = Field(default_factory=DesignSection)
+    controllers: ControllersSection = Field(default_factory=ControllersSection)
+
+    def fixed_laws(self) -> dict[str, Any]:
+        """The fuzzy laws given in ``[controllers]`` (name → law), built with the design's spacing."""
+        from stablefuzzy.synthesis import fpd_law, fsmc_law
+
+        laws: dict[str, Any] = {}
+        c, sp = self.controllers, self.design.spacing
+        if c.fsmc is not None:
+            laws["fsmc"] = fsmc_law(
+                c.fsmc.output_centres, spacing=sp, input_scale=c.fsmc.input_scale, output_scale=c.fsmc.output_scale
+            )
+        if c.fpd is not None:
+            laws["fpd"] = fpd_law(
+                c.fpd.output_centres, spacing=sp, surface_scale=c.fpd.input_scale, output_scale=c.fpd.output_scale
+            )
+        return laws
+
+    def uncertainty(self) -> ParameterUncertainty:
+        """Nominal plant (with overrides) and its uncertainty box, from the parameter file."""
+        unc = ParameterUncertainty.load(self.plant.parameters or None)
+        if self.plant.overrides:
+            unc = ParameterUncertainty(unc.nominal.with_values(self.plant.overrides), unc.bounds)
+        return unc
+
+    def nominal_plant(self) -> PlantParams:
+        """The nominal plant."""
+        return self.uncertainty().nominal
+
+    def perturbed_plant(self) -> PlantParams:
+        """The perturbed plant of the comparison."""
+        base = self.nominal_plant()
+        arr = dict(zip(PARAMETER_NAMES, base.to_array(), strict=True))
+        values = {k: arr[k] * f for k, f in self.perturbed.factors.items()} | dict(self.perturbed.values)
+        return base.with_values(values)
+
+    def design_spec(self) -> DesignSpec:
+        """The :class:`DesignSpec`."""
+        d = self.design
+        return DesignSpec(
+            lambda_=d.lambda_,
+            boundary_layer=d.boundary_layer,
+            delta=d.delta,
+            n_terms=d.n_terms,
+            spacing=d.spacing,
+            margin=d.margin,
+            integral_gain=d.integral_gain,
+            pid_bandwidth=d.pid_bandwidth,
+            speed=self.scenario.speed,
+            control_period=self.scenario.control_period,
+            envelope=OperatingEnvelope(**d.envelope.model_dump()),
+        )
+
+
+def _describe(err: ValidationError, where: str) -> str:
+    first = err.errors()[0]
+    key = ".".join(str(p) for p in first["loc"])
+    value = first.get("input")
+    msg = first["msg"]
+    if first["type"] == "extra_forbidden":
+        return f"{where}: unknown key {key!r}"
+    return f"{where}: {key} = {value!r}: {msg}"
+
+
+def load_config(path: str | Path | None = None) -> Config:
+    """Read and validate a configuration file (None: the defaults).
+
+    Raises
+    ------
+    ConfigError
+        Unreadable file, TOML syntax error (with line), unknown key, wrong type, unphysical value — the
+        message names the file, the key and the value.
+    """
+    if path is None:
+        return Config()
+    p = Path(path)
+    try:
+        raw: dict[str, Any] = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"{p}: no such configuration file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{p}: TOML syntax error: {exc}") from None
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read: {exc.strerror}") from None
+    try:
+        config = Config.model_validate(raw)
+        # Build what the file describes so that physical errors surface here with the file's name.
+        config.nominal_plant()
+        config.perturbed_plant()
+        config.design_spec()
+        config.effects.build()
+        config.scenario.reference()
+        config.fixed_laws()
+    except ValidationError as exc:
+        raise ConfigError(_describe(exc, str(p))) from None
+    except StableFuzzyError as exc:
+        raise ConfigError(f"{p}: {exc}") from None
+    return config
+
+
+DEFAULT_CONFIG_TOML = """\
+# stablefuzzy configuration: every key with its default. Units: SI (m, s, rad, N·m, V).
+# The plant parameters are engineering estimates (not the identified Carryall): see docs/plant.md.
+
+[plant]
+parameters = ""              # parameter TOML file ("" = the packaged estimates, with their [uncertainty] box)
+overrides = {}               # e.g. { "vehicle.steer_inertia" = 5.5 }: names as in the parameter file
+
+[perturbed]                  # the perturbed plant of the comparison (notes sec. 3 robustness variant)
+factors = { "vehicle.steer_inertia" = 1.5, "vehicle.mass" = 1.3, "vehicle.drive_mass" = 1.3 }
+values = { "vehicle.steer_friction_rolling" = 40.0 }   # N·m, raised toward the standstill value (50)
+
+[effects]                    # true switches an effect on, with its documented default parameters
+rate_limit = true            # steer-rate governor, 1 rad/s
+backlash = false             # 0.01 rad gear play
+steer_stops = false          # ±0.5 rad
+quantisation = false         # 12-bit steer encoder
+noise = false                # Gaussian measurement noise (seeded)
+delay = false                # one-sample computation delay
+road_grade = false           # random road grade (seeded)
+steer_disturbance = 0.0      # constant steer disturbance torque [N·m]
+seed = 0                     # seed of every random effect
+
+[scenario]
+speed = 1.0                  # drive speed [m/s]
+t_final = 12.0               # duration [s]
+control_period = 0.01        # Ts [s]
+plant_dt = 0.001             # RK4 step [s], divides Ts
+
+[scenario.profile]           # trapezoidal steer-angle profile [s, rad]
+start = 1.0
+ramp_time = 2.0
+amplitude = 0.35             # 20 degrees
+hold = 4.0
+return_time = 2.0
+final_hold = 3.0
+
+[design]
+lambda = 5.0                 # λ of s = ė + λe [1/s]
+boundary_layer = 0.4         # Φ [rad/s]
+delta = 2.0                  # δ of eq. (8) [N·m]
+n_terms = 9                  # terms per fuzzy variable (NVL … PVL)
+spacing = 1.0                # membership density near zero (1 = uniform, > 1 denser)
+margin = 0.05                # stability margin of the fuzzy laws (eq. 12, 14)
+integral_gain = 1.0          # kᵢ of the fuzzy P(I+D) [1/s]
+pid_bandwidth = 8.0          # PID pole placement ω_c [rad/s]
+
+[design.envelope]            # where the SMC gains bound the regressor (eq. 8)
+speed_min = 0.5              # [m/s]
+speed_max = 1.5              # [m/s]
+drive_accel_max = 1.0        # [m/s²]
+steer_rate_max = 1.0         # [rad/s]
+steer_rate_error_max = 0.5   # [rad/s]
+steer_accel_ref_max = 0.5    # [rad/s²]
+steer_angle_error_max = 0.1  # [rad]
+"""

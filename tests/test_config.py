@@ -1,0 +1,55 @@
+"""Configuration: the commented default parses to the defaults; bad input names the key and the value."""
+
+import tomllib
+
+import pytest
+
+from stablefuzzy.config import DEFAULT_CONFIG_TOML, Config, load_config
+from stablefuzzy.errors import ConfigError
+
+
+def test_default_toml_is_the_default_config(tmp_path):
+    parsed = Config.model_validate(tomllib.loads(DEFAULT_CONFIG_TOML))
+    assert parsed == Config()
+    path = tmp_path / "cfg.toml"
+    path.write_text(DEFAULT_CONFIG_TOML)
+    cfg = load_config(path)
+    assert cfg.design_spec().lambda_ == 5.0 and cfg.scenario.holds == [(3.0, 7.0), (9.0, 12.0)]
+    assert cfg.scenario.ramps_end == [3.0, 9.0]
+
+
+def test_perturbed_plant_applies_factors_and_values():
+    cfg = Config()
+    nom, per = cfg.nominal_plant(), cfg.perturbed_plant()
+    assert per.vehicle.steer_inertia == pytest.approx(1.5 * nom.vehicle.steer_inertia, rel=1e-15)
+    assert per.vehicle.mass == pytest.approx(1.3 * nom.vehicle.mass, rel=1e-15)
+    assert per.vehicle.steer_friction_rolling == 40.0
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("[scenario]\nspeeed = 1.0\n", r"unknown key 'scenario.speeed'"),
+        ("[scenario]\nt_final = -3.0\n", r"scenario.t_final = -3.0"),
+        ("[scenario]\nt_final = 'long'\n", r"scenario.t_final = 'long'"),
+        ("[design]\nn_terms = 8\n", r"design.n_terms = 8.*odd"),
+        ('[plant]\noverrides = { "vehicle.wings" = 2.0 }\n', r"unknown parameter 'vehicle.wings'"),
+        ('[plant]\noverrides = { "vehicle.steer_inertia" = -5.0 }\n', r"steer_inertia"),
+        ("[scenario\n", r"TOML syntax error"),
+        (
+            "[controllers.fsmc]\noutput_centres = [0.5, 0.4, 1.0]\ninput_scale = 1.0\noutput_scale = 90.0\n",
+            r"output_centres",
+        ),
+    ],
+)
+def test_bad_config_names_key_and_value(tmp_path, text, match):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=match) as info:
+        load_config(path)
+    assert str(path) in str(info.value) and "\n" not in str(info.value)
+
+
+def test_missing_file():
+    with pytest.raises(ConfigError, match="no such configuration file"):
+        load_config("/nonexistent/cfg.toml")
