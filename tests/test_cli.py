@@ -11,7 +11,6 @@ import pytest
 from click.testing import CliRunner
 
 from stablefuzzy.cli import main
-from stablefuzzy.fuzzy import FuzzySystem, diagonal_rule_table, rules_from_table, uniform_partition
 from stablefuzzy.io import load_fis
 
 DATA = Path(__file__).resolve().parent / "data"
@@ -39,11 +38,6 @@ def assert_one_line_error(code: int, out: str, err: str, *fragments: str) -> Non
 
 def parse_rows(text: str) -> np.ndarray:
     return np.array([[float(v) for v in line.split()] for line in text.splitlines()])
-
-
-def table1_fpd() -> FuzzySystem:
-    edot, e, u = (uniform_partition(name, 9) for name in ("edot", "e", "u"))
-    return FuzzySystem(inputs=(edot, e), outputs=(u,), rules=rules_from_table(diagonal_rule_table(9)), name="fpd")
 
 
 # ------------------------------------------------------------------------------------------ fis eval
@@ -208,14 +202,3 @@ def test_plot_writes_png_atomically(name: str, tmp_path: Path) -> None:
     assert (code, stdout, err) == (0, "", "")
     assert out.read_bytes().startswith(b"\x89PNG\r\n\x1a\n") and out.stat().st_size > 1000
     assert [p.name for p in tmp_path.iterdir()] == [out.name]  # no temporary file left behind
-
-
-def test_run_writes_the_table1_results(tmp_path: Path) -> None:
-    out_dir = tmp_path / "results"
-    code, out, err = cli("run", "--out", out_dir)
-    assert code == 0 and err == ""
-    assert sorted(p.name for p in out_dir.iterdir()) == ["fpd.fis", "fpd_surface.png", "fpd_terms.png"]
-    assert load_fis(out_dir / "fpd.fis") == table1_fpd()
-    assert "u(0, 0) = 0\n" in out
-    assert "u(1, 1) = 0.91666666666666663" in out and "difference 0" in out  # 1 − 0.25/3 to the last digit
-    assert "evaluations/s" in out

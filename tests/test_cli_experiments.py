@@ -1,0 +1,88 @@
+"""CLI of the experiment: init-config, synth → verify (exit 0 / 1), run with a synthesised configuration, bad input."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+import tomli_w
+from click.testing import CliRunner
+
+from stablefuzzy.cli import main
+from stablefuzzy.config import Config
+
+
+def cli(*args: object) -> tuple[int, str, str]:
+    with CliRunner().isolation() as (out, err, _):
+        code = main([str(a) for a in args])
+        sys.stdout.flush()
+        sys.stderr.flush()
+        return code, out.getvalue().decode(), err.getvalue().decode()
+
+
+@pytest.fixture(scope="module")
+def synthesised(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("synth") / "cfg.toml"
+    code, out, err = cli("synth", "--out", path)
+    assert code == 0, err
+    assert "fsmc: eq12 holds" in out and "fpd: eq14 holds" in out
+    return path
+
+
+def test_init_config_prints_the_defaults():
+    code, out, err = cli("init-config")
+    assert code == 0 and err == ""
+    assert Config.model_validate(tomllib.loads(out)) == Config()
+
+
+def test_synth_writes_a_loadable_config(synthesised):
+    doc = tomllib.loads(synthesised.read_text())
+    centres = doc["controllers"]["fsmc"]["output_centres"]
+    assert centres[-1] == 1.0 and all(b > a for a, b in itertools.pairwise(centres))
+    assert doc["controllers"]["fpd"]["output_scale"] > 0
+
+
+def test_verify_holds_then_planted_violation(synthesised, tmp_path):
+    out_dir = tmp_path / "v"
+    code, _out, err = cli("verify", "--config", synthesised, "--out", out_dir)
+    assert code == 0, err
+    certs = json.loads((out_dir / "certificates.json").read_text())
+    assert set(certs) == {"fsmc", "fpd", "fpid"}
+    assert all(c["holds"] for c in certs.values())
+    assert certs["fsmc"]["condition"] == "eq12" and certs["fpd"]["condition"] == "eq14"
+    doc = tomllib.loads(synthesised.read_text())
+    doc["controllers"]["fsmc"]["output_scale"] *= 0.9  # planted: 10 % too weak everywhere
+    weak = tmp_path / "weak.toml"
+    weak.write_text(tomli_w.dumps(doc))
+    code, _out, err = cli("verify", "--config", weak, "--out", tmp_path / "w")
+    assert code == 1
+    certs = json.loads((tmp_path / "w" / "certificates.json").read_text())
+    assert certs["fsmc"]["holds"] is False and certs["fsmc"]["verdict"] == "violated"
+    assert certs["fpd"]["holds"] is True
+
+
+def test_run_with_the_synthesised_config(synthesised, tmp_path):
+    out_dir = tmp_path / "results"
+    code, out, err = cli("run", "--config", synthesised, "--out", out_dir)
+    assert code == 0, err
+    doc = json.loads((out_dir / "metrics.json").read_text())
+    assert doc["certificates"]["fsmc"]["holds"] is True
+    assert (out_dir / "report.html").stat().st_size > 100_000
+    assert "does not hold" in out or "holds" in out
+
+
+@pytest.mark.parametrize(
+    ("text", "fragment"),
+    [("[scenario]\nspeed = -1\n", "scenario.speed = -1"), ("[oops]\nx = 1\n", "unknown key 'oops'")],
+)
+def test_bad_config_is_one_line_exit_2(tmp_path, text, fragment):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text)
+    for command in ("run", "verify"):
+        code, _out, err = cli(command, "--config", bad, "--out", tmp_path / "o")
+        assert code == 2 and err.count("\n") == 1 and fragment in err and "Traceback" not in err
+    assert not (tmp_path / "o").exists()  # nothing written
