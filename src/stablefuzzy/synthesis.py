@@ -71,9 +71,12 @@ def _names(n: int) -> tuple[str, ...] | None:
     return STANDARD_TERM_NAMES.get(n)
 
 
+_GAP_FLOOR = 0.1  # relative floor of every gap between output centres: no lopsided, crowded terms
+
+
 def _shape(theta: NDArray[np.float64]) -> NDArray[np.float64]:
     """Normalised positive centres from log-increments: strictly increasing, the last equal to 1."""
-    c = np.cumsum(np.exp(theta - theta.max()) + 1e-4)  # every gap ≥ 1e-4 of the largest: a valid partition
+    c = np.cumsum(np.exp(theta - theta.max()) + _GAP_FLOOR)  # every gap ≥ _GAP_FLOOR of the largest
     return c / c[-1]
 
 

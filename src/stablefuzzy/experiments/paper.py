@@ -30,8 +30,8 @@ from stablefuzzy.controllers.smc import SteerSMC
 from stablefuzzy.experiments.design import ControllerSuite, design_controllers
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.simulate import SimulationResult, simulate
-from stablefuzzy.stability import lyapunov_rate_positive_fraction
-from stablefuzzy.synthesis import synthesize_fsmc
+from stablefuzzy.stability import certify_fsmc, lyapunov_rate_positive_fraction
+from stablefuzzy.synthesis import fsmc_law, output_centres
 
 __all__ = ["RUN_CONTROLLERS", "PaperResult", "evaluate_run", "run_paper", "write_json_atomic"]
 
@@ -204,7 +204,7 @@ def _claims(runs: dict[str, dict[str, dict[str, float]]], sweeps: dict[str, list
         ev = ", ".join(
             f"{r['value']:g}: RMS {r['rms_error_deg']:.3f}°, TV {r['voltage_tv_per_s']:.2f} V/s" for r in rows
         )
-        out.append({"claim": f"a {label} gives a smaller error and more chatter", "holds": holds, "evidence": ev})
+        out.append({"claim": f"{label} gives a smaller error and more chatter", "holds": holds, "evidence": ev})
     hf, hp = nom["fpd"]["hold_error_deg"], nom["fpid"]["hold_error_deg"]
     out.append(
         {
@@ -241,25 +241,20 @@ def _sweeps(config: Config, suite: ControllerSuite, nominal: PlantBatch) -> dict
                 **{k: m[k] for k in ("rms_error_deg", "hold_error_deg", "voltage_tv_per_s")},
             }
         )
+    # Membership density: the paper's variable is the spacing of the (input) terms around the origin, so the
+    # synthesised output terms are kept and only the input partition is packed denser near zero; each variant
+    # is certified again (denser inputs move firing outwards, which only raises |τ_fsmc|).
     rows_mf = []
     fsmc: FuzzySMC = suite.controllers["fsmc"]
-    for spacing in (1.0, 1.5, 2.0):
-        syn = synthesize_fsmc(
-            smc.law,
-            domain=spec.envelope.s_bar_max(spec.lambda_),
-            n_terms=spec.n_terms,
-            spacing=spacing,
-            margin=spec.margin,
-        )
-        ctrl = dataclasses.replace(fsmc, law=syn.law)
+    base = fsmc.law
+    for spacing in (spec.spacing, 1.5 * spec.spacing, 2.0 * spec.spacing):
+        law = fsmc_law(output_centres(base), spacing=spacing, input_scale=base.input_scale,
+                       output_scale=base.output_scale)
+        cert = certify_fsmc(smc.law, law, domain=law.input_scale)
+        ctrl = dataclasses.replace(fsmc, law=law)
         m = evaluate_run(config, _simulate(config, nominal, ctrl), boundary_layer=spec.boundary_layer)[0]
-        rows_mf.append(
-            {
-                "value": spacing,
-                "controller": "fsmc",
-                **{k: m[k] for k in ("rms_error_deg", "hold_error_deg", "voltage_tv_per_s")},
-            }
-        )
+        rows_mf.append({"value": spacing, "controller": "fsmc", "certified": cert.holds, **{k: m[k] for k in
+                        ("rms_error_deg", "hold_error_deg", "voltage_tv_per_s")}})
     return {"boundary_layer": rows_bl, "mf_spacing": rows_mf}
 
 

@@ -1,0 +1,211 @@
+"""Closed loop of every controller of the default suite on the default trapezoid (0 → 20° → 0, 12 s, Ts = 10 ms).
+
+Measured values (nominal plant; perturbed plant: Mω × 1.5, rolling steer friction 15 → 40 N·m, mass and
+drive mass + 30 %), [deg]:
+
+    controller  RMS nom / pert   hold nom / pert   final error nom
+    PI          2.23 / 4.16      2.17 / 2.23       2.33
+    PD          3.10 / 6.72      2.69 / 7.14       2.69   (its friction dead band)
+    PID         0.34 / 0.61      0.01 / 0.37       0.00
+    SMC         0.61 / 1.72      0.59 / 1.76       0.59
+    SMC_CT      0.30 / 13.4      0.35 / 10.0       0.35   (perturbed: never breaks away)
+    FSMC        0.58 / 1.47      0.56 / 1.51       0.56
+    FPD         0.27 / 0.89      0.23 / 0.87       0.23
+    FP(I+D)     0.18 / 0.52      0.17 / 0.35       0.15
+
+The simulation is deterministic (no noise), so the margins below guard against changes of the design, not
+against randomness; each is stated where it is used. docs/controllers.md discusses the numbers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from stablefuzzy.experiments.design import ControllerSuite
+from stablefuzzy.metrics import steering_metrics
+from stablefuzzy.plant import ParameterUncertainty, PlantParams
+from stablefuzzy.plant.agv import DRIVE, GAMMA, STEER
+from stablefuzzy.references import default_reference
+from stablefuzzy.simulate import SimulationResult, simulate
+
+NAMES = ("pi", "pd", "pid", "smc", "smc_ct", "fsmc", "fpd", "fpid")
+T_FINAL = 12.0
+LIMIT = 10.0  # [V], the ±10 V command range
+
+
+def perturbed_plant(nominal: PlantParams) -> PlantParams:
+    """Issue 4's robustness plant: Mω × 1.5, rolling steer friction raised toward standstill, mass + 30 %.
+
+    "Mass" is both the physical mass (road grade only) and the equivalent drive mass Mv that enters M.
+    """
+    v = nominal.vehicle
+    return nominal.with_values(
+        {
+            "vehicle.steer_inertia": 1.5 * v.steer_inertia,
+            "vehicle.steer_friction_rolling": 40.0,
+            "vehicle.mass": 1.3 * v.mass,
+            "vehicle.drive_mass": 1.3 * v.drive_mass,
+        }
+    )
+
+
+def _metrics(r: SimulationResult) -> dict[str, float]:
+    m = steering_metrics(
+        r.t,
+        r.reference.position[..., STEER],
+        r.states[..., GAMMA],
+        r.voltage[..., STEER],
+        holds=[(3.0, 7.0), (9.0, 12.0)],
+        ramps_end=[3.0, 9.0],
+        amplitude=0.35,
+        voltage_limit=LIMIT,
+    )
+    out = {k: float(np.asarray(v)[0]) for k, v in m.items()}
+    out["final_error_deg"] = float(np.degrees(r.reference.position[0, -1, STEER] - r.states[0, -1, GAMMA]))
+    out["max_abs_steer_v"] = float(np.abs(r.voltage[0, :, STEER]).max())
+    out["max_abs_drive_v"] = float(np.abs(r.voltage[0, :, DRIVE]).max())
+    out["max_abs_angle_deg"] = float(np.degrees(np.abs(r.states[0, :, GAMMA]).max()))
+    return out
+
+
+@pytest.fixture(scope="module")
+def runs(suite: ControllerSuite, uncertainty: ParameterUncertainty) -> dict[str, dict[str, dict[str, float]]]:
+    ref = default_reference()
+    plants = {"nominal": uncertainty.nominal, "perturbed": perturbed_plant(uncertainty.nominal)}
+    return {
+        where: {k: _metrics(simulate(p, suite.controllers[k], ref, t_final=T_FINAL)) for k in NAMES}
+        for where, p in plants.items()
+    }
+
+
+def test_suite_has_every_controller(suite: ControllerSuite) -> None:
+    assert set(suite.controllers) == set(NAMES)
+
+
+@pytest.mark.parametrize("where", ["nominal", "perturbed"])
+def test_voltage_within_limit(runs, where: str) -> None:
+    for name, m in runs[where].items():
+        assert m["max_abs_steer_v"] <= LIMIT and m["max_abs_drive_v"] <= LIMIT, name
+        # The command is clipped, so ≤ 10 V is guaranteed; the informative fact is that no controller ever
+        # reaches the limit on this profile (measured max 3.2 V, FP(I+D)): the clip does none of the work.
+        assert m["saturated_fraction"] == 0.0, name
+
+
+def test_every_controller_tracks_the_nominal_trapezoid(runs) -> None:
+    nominal = runs["nominal"]
+    for name, m in nominal.items():
+        # 3.5°: the issue's bound; the worst is the PD at 3.10° (13 % below), held off by its dead band.
+        assert m["rms_error_deg"] < 3.5, name
+    for name in ("pid", "smc", "smc_ct", "fsmc", "fpd", "fpid"):
+        # Within 1° of the reference at t = 12 s: the worst of these is the SMC at 0.59° (40 % margin).
+        assert abs(nominal[name]["final_error_deg"]) < 1.0, name
+    # Does not hold for PI and PD (measured 2.33° and 2.69°): the PD stops at the edge of its friction dead band
+    # (test_friction_dead_band); the PI (pole 3.7 rad/s fixed by the motor's damping) overshoots the ramp end,
+    # sticks, and its integral has not unwound the 15 N·m of friction 3 s later.
+    assert abs(nominal["pi"]["final_error_deg"]) > 1.0 and abs(nominal["pd"]["final_error_deg"]) > 1.0
+
+
+def _first_reach(torque_of, target: float, top: float) -> float:
+    """Smallest x ≥ 0 with torque_of(x) = target, on a grid where torque_of is increasing (checked)."""
+    x = np.linspace(0.0, top, 20001)
+    tau = torque_of(x)
+    assert np.all(np.diff(tau) > 0) and tau[-1] > target
+    return float(np.interp(target, tau, x))
+
+
+@pytest.mark.parametrize("where", ["nominal", "perturbed"])
+def test_friction_dead_band(suite: ControllerSuite, uncertainty: ParameterUncertainty, runs, where: str) -> None:
+    """Without integral action the steer sticks once the commanded torque at rest is below the dry friction.
+
+    At rest (ω = ė = 0, on the hold) the command is a function of e alone, so the steer stays wherever
+    |τ(e)| ≤ τsf: |e| ≤ e*, τ(e*) = τsf (notes sec. 4: Φ τsf/(K₁λ) for the SMC).
+    """
+    plant = uncertainty.nominal if where == "nominal" else perturbed_plant(uncertainty.nominal)
+    tsf = plant.vehicle.steer_friction_rolling  # v = 1 m/s is above the blend speed
+    c = suite.controllers
+    m = plant.steer_motor
+    k_u = m.efficiency * m.gear_ratio * m.torque_constant * m.amplifier_gain / m.resistance
+    lam = c["smc"].lambda_
+    band = {
+        "pd": tsf / (k_u * c["pd"].kp),
+        "smc": float(c["smc"].law.inverse(tsf)) / lam,
+        "fsmc": _first_reach(c["fsmc"].law.torque, tsf, 0.3) / lam,
+        "fpd": _first_reach(
+            lambda x: c["fpd"].law.torque(np.column_stack([np.zeros_like(x), x])), tsf, 0.3
+        ) * c["fpd"].law.surface_scale / lam,
+    }
+    for name, e_star in band.items():
+        final = abs(np.radians(runs[where][name]["final_error_deg"]))
+        # 1e-3 relative: the stick model of the plant holds ω inside a 0.05 rad/s band, not at exactly 0.
+        assert final <= e_star * (1 + 1e-3), name
+    # The PD approaches slowly (overdamped) and stops at the edge: measured 0.99999 (nominal) and 0.9976
+    # (perturbed, heavier steer) of the band; 1 % covers both.
+    assert abs(np.radians(runs[where]["pd"]["final_error_deg"])) == pytest.approx(band["pd"], rel=1e-2)
+    if where == "nominal":  # the numbers of docs/controllers.md [deg]
+        np.testing.assert_allclose(np.degrees([band[k] for k in ("pd", "smc", "fsmc", "fpd")]),
+                                   [2.686, 0.749, 0.542, 0.382], atol=1e-3)
+
+
+@pytest.mark.parametrize("where", ["nominal", "perturbed"])
+def test_fsmc_close_to_smc(runs, where: str) -> None:
+    """Paper, section 6: the FSMC performs like the SMC it fuzzifies. Holds: RMS ratio 0.94 (nominal), 0.85."""
+    ratio = runs[where]["fsmc"]["rms_error_deg"] / runs[where]["smc"]["rms_error_deg"]
+    assert 0.7 < ratio < 1.3  # the issue's ±30 %
+
+
+def test_fpd_compared_with_fsmc(runs) -> None:
+    """Paper: FPD ≈ FSMC. Holds within ±30 %, at the edge: the FPD is more accurate, RMS ratio 0.70 nominal and
+    0.72 perturbed. Its certified output scale is about 2× the FSMC's (the anti-diagonal ripple of Table 1 makes
+    eq. (14) bind at the ripple's minima), so it is stiffer (voltage TV 1.55 against 1.08 V/s). Asserted: the
+    measured ratios with ±0.05 for design and grid changes (the synthesis is deterministic)."""
+    for where, ratio in (("nominal", 0.70), ("perturbed", 0.72)):
+        measured = runs[where]["fpd"]["rms_error_deg"] / runs[where]["fsmc"]["rms_error_deg"]
+        assert measured == pytest.approx(ratio, abs=0.05), where
+
+
+@pytest.mark.parametrize(("where", "bound"), [("nominal", 0.85), ("perturbed", 0.5)])
+def test_fpid_lowers_the_hold_error_of_fpd(runs, where: str, bound: float) -> None:
+    """Paper, Fig. 5: integral action improves the hold. Holds: ratio 0.76 nominal (bound 0.85), 0.41 perturbed
+    (bound 0.5) — the integral removes more of the larger dead band that the raised friction causes."""
+    assert runs[where]["fpid"]["hold_error_deg"] < bound * runs[where]["fpd"]["hold_error_deg"]
+
+
+def test_does_pid_suffer_most_on_the_perturbed_plant(suite: ControllerSuite, runs) -> None:
+    """Paper, section 1: conventional controllers "perform poorly in the presence of significant parametric
+    uncertainty". For the PID it does NOT hold here. Degradation = perturbed RMS / nominal RMS, measured:
+    PID 1.78, PI 1.87, PD 2.17, FSMC 2.55, SMC 2.82, FP(I+D) 2.84, FPD 3.36, SMC_CT 45.
+
+    The perturbation is dominated by the friction raise 15 → 40 N·m: every controller without integral action
+    keeps a dead band proportional to τsf (test_friction_dead_band), whereas the PID's integral removes it.
+    The PI and PD do suffer most in absolute terms among the controllers that move (4.2° and 6.7°), and the
+    computed-torque SMC fails outright (below)."""
+    rms = {k: (runs["nominal"][k]["rms_error_deg"], runs["perturbed"][k]["rms_error_deg"]) for k in NAMES}
+    degradation = {k: pert / nom for k, (nom, pert) in rms.items()}
+    assert degradation["pid"] < 2.0  # 1.78
+    for name in ("smc", "fsmc", "fpd", "fpid"):
+        assert degradation[name] > 2.4, name  # smallest of these 2.55 (FSMC)
+    assert rms["pid"][1] < 1.0  # 0.61°: second best on the perturbed plant, after the FP(I+D) (0.52°)
+    assert min(rms["pi"][1], rms["pd"][1]) > 4 * rms["pid"][1]
+    # SMC_CT: the perturbed plant lies outside the design box (rolling friction box 10.5 … 22.5 N·m). K₁ covers
+    # only the mismatch (33.8 N·m), and the computed-torque friction estimate τ̂sf sat(ω/0.05) is 0 at rest, so
+    # K₁ + M̂ω u (≈ 38 N·m) never exceeds the 40 N·m of stiction: the steer does not leave 0.
+    assert suite.gains["smc_ct"].k1 < 40.0
+    assert runs["perturbed"]["smc_ct"]["max_abs_angle_deg"] < 0.05
+    assert degradation["smc_ct"] > 10.0
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_batch_equals_single_runs(suite: ControllerSuite, uncertainty: ParameterUncertainty, name: str) -> None:
+    """Four plants of the uncertainty box at once equal four single runs (every controller is batch-first)."""
+    plants = uncertainty.sample(4, seed=2024)
+    ref = default_reference()
+    controller = suite.controllers[name]
+    batch = simulate(plants, controller, ref, t_final=T_FINAL)
+    for i in range(4):
+        single = simulate(plants.member(i), controller, ref, t_final=T_FINAL)
+        # The same arithmetic per member: equal to rounding (measured: bit for bit). x reaches 12 m, so 1e-12
+        # relative plus 1e-12 absolute.
+        np.testing.assert_allclose(batch.states[i], single.states[0], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(batch.voltage[i], single.voltage[0], rtol=1e-12, atol=1e-12)
+    assert np.ptp(batch.states[:, -1, GAMMA]) > 0  # the members really differ
