@@ -8,21 +8,29 @@ from __future__ import annotations
 import re
 import sys
 import time
-from collections.abc import Iterable
 from pathlib import Path
 from typing import TextIO
 
 import click
 import numpy as np
+import tomli_w
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
+from rich.console import Console
+from rich.table import Table
 
 from stablefuzzy import __version__
+from stablefuzzy.cli_study import study
+from stablefuzzy.config import DEFAULT_CONFIG_TOML, load_config
 from stablefuzzy.errors import NoRuleFiredError, StableFuzzyError
-from stablefuzzy.fuzzy import FuzzySystem, LinguisticVariable, diagonal_rule_table, rules_from_table, uniform_partition
-from stablefuzzy.io import load_fis, save_fis
+from stablefuzzy.experiments.design import design_controllers
+from stablefuzzy.experiments.paper import run_paper, write_json_atomic
+from stablefuzzy.fuzzy import FuzzySystem, LinguisticVariable
+from stablefuzzy.io import load_fis
 from stablefuzzy.io._atomic import atomic_write
 from stablefuzzy.report.fuzzy_figures import plot_surface, plot_terms
+from stablefuzzy.report.paper_report import metric_rows, write_outputs
+from stablefuzzy.synthesis import output_centres
 
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _FIELD_SEP_RE = re.compile(r"\s*,\s*|\s+")
@@ -173,54 +181,105 @@ def fis_plot(file: Path, out: Path) -> None:
     _save_figure(_figure(load_fis(file)), out)
 
 
-# ------------------------------------------------------------------------------------------ run
-def _table1_fuzzy_pd() -> FuzzySystem:
-    """The paper's Table-1 fuzzy PD: inputs ê̇ and ê, nine uniform triangles on [−1, 1] each, 81 rules."""
-    edot, e, u = (uniform_partition(name, 9, (-1.0, 1.0)) for name in ("edot", "e", "u"))
-    return FuzzySystem(inputs=(edot, e), outputs=(u,), rules=rules_from_table(diagonal_rule_table(9)), name="fpd")
+# ------------------------------------------------------------------------------------------ experiments
+_CONFIG = click.option(
+    "--config", "config_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+    help="Configuration TOML (default: the built-in defaults; see 'stablefuzzy init-config').",
+)
 
 
-def _run_summary(system: FuzzySystem) -> Iterable[str]:
-    u00 = float(system.evaluate(np.zeros(2))[0])
-    u11 = float(system.evaluate(np.ones(2))[0])
-    g = np.linspace(-1.0, 1.0, 201)
-    grid = np.column_stack([a.ravel() for a in np.meshgrid(g, g)])
-    odd = float(np.max(np.abs(system.evaluate(grid) + system.evaluate(-grid))))
-    batch = np.random.default_rng(0).uniform(-1.0, 1.0, (100_000, 2))
-    system.evaluate(batch[:1000])  # warm-up (compiled kernels, caches)
-    t0 = time.perf_counter()
-    system.evaluate(batch)
-    rate = batch.shape[0] / (time.perf_counter() - t0)
-    yield f"u(0, 0) = {u00:.17g}"
-    yield f"u(1, 1) = {u11:.17g}  (1 - 0.25/3 = {1 - 0.25 / 3:.17g}, difference {u11 - (1 - 0.25 / 3):.3g})"
-    yield f"max |u(x) + u(-x)| over a 201 x 201 grid = {odd:.3g}"
-    yield f"batch of 100,000 random inputs: {rate:,.0f} evaluations/s"
+def _console() -> Console:
+    return Console(width=140, highlight=False)
+
+
+@app.command("init-config")
+def init_config() -> None:
+    """Print the complete default configuration, commented."""
+    click.echo(DEFAULT_CONFIG_TOML, nl=False)
 
 
 @app.command("run")
-@click.option(
-    "--out",
-    type=click.Path(file_okay=False, path_type=Path),
-    default=Path("results"),
-    show_default=True,
-    help="Directory for the figures and the .fis file.",
-)
-def run(out: Path) -> None:
-    """Evaluate and plot the paper's Table-1 fuzzy PD (the paper experiment replaces this in a later version)."""
-    out.mkdir(parents=True, exist_ok=True)
-    system = _table1_fuzzy_pd()
-    _save_figure(plot_surface(system), out / "fpd_surface.png")
-    fig = Figure(figsize=(6.4, 6.4), layout="constrained")
-    for var, ax in zip(system.inputs, fig.subplots(2, 1), strict=True):
-        plot_terms(var, ax=ax)
-    _save_figure(fig, out / "fpd_terms.png")
-    save_fis(system, out / "fpd.fis")
-    click.echo(
-        f"Table-1 fuzzy PD ({len(system.rules)} rules, exact: {system.is_exact}, rule grid: {system.uses_rule_grid})"
-    )
-    for line in _run_summary(system):
-        click.echo(f"  {line}")
-    click.echo(f"wrote {out / 'fpd_surface.png'}, {out / 'fpd_terms.png'}, {out / 'fpd.fis'}")
+@_CONFIG
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("results"), show_default=True,
+              help="Output directory (metrics.json, figures, trajectories, report.html).")
+def run(config_path: Path | None, out: Path) -> None:
+    """The paper's experiment: every controller on the nominal and the perturbed AGV, figures and report."""
+    t0 = time.perf_counter()
+    config = load_config(config_path)
+    console = _console()
+    with console.status("starting") as status:
+        result = run_paper(config, progress=lambda msg: status.update(msg))
+        status.update("writing figures and the report")
+        report = write_outputs(result, out)
+    table = Table(title="Steer tracking (e = γ_d − γ)")
+    cols = ("plant", "controller", "rms_error_deg", "max_error_deg", "hold_error_deg", "voltage_tv_per_s",
+            "voltage_hf_fraction", "saturated_fraction")
+    for c in cols:
+        table.add_column(c, justify="right")
+    for row in metric_rows(result):
+        table.add_row(*(f"{row[c]:.4g}" if isinstance(row[c], float) else str(row[c]) for c in cols))
+    console.print(table)
+    for name, cert in result.suite.certificates.items():
+        console.print(f"certificate {name} ({cert.condition}): {cert.verdict}, min margin {cert.min_margin:.4g}")
+    for claim in result.claims:
+        console.print(f"[{'green' if claim['holds'] else 'red'}]{'holds' if claim['holds'] else 'does not hold'}"
+                      f"[/] {claim['claim']}: {claim['evidence']}")
+    console.print(f"wrote {out}/ (report: {report}) in {time.perf_counter() - t0:.1f} s")
+
+
+@app.command("verify")
+@_CONFIG
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="Directory for certificates.json (default: print only).")
+def verify(config_path: Path | None, out: Path | None) -> int:
+    """Certify the fuzzy SMC (eq. 12), fuzzy PD and P(I+D) (eq. 14). Exit 0: all hold, 1: one is violated."""
+    config = load_config(config_path)
+    console = _console()
+    with console.status("designing and certifying"):
+        suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build(),
+                                   only=("fsmc", "fpd", "fpid"), laws=config.fixed_laws())
+    table = Table(title="Stability certificates")
+    for c in ("controller", "condition", "verdict", "min margin", "certified lower bound", "worst point", "boxes"):
+        table.add_column(c, justify="right")
+    for name, cert in suite.certificates.items():
+        table.add_row(name, cert.condition, cert.verdict, f"{cert.min_margin:.4g}",
+                      f"{cert.certified_lower_bound:.3g}", ", ".join(f"{v:.4g}" for v in cert.worst_point),
+                      str(cert.n_boxes))
+    console.print(table)
+    if out is not None:
+        write_json_atomic(out / "certificates.json", {k: c.to_dict() for k, c in suite.certificates.items()})
+        console.print(f"wrote {out / 'certificates.json'}")
+    return 0 if all(c.holds for c in suite.certificates.values()) else 1
+
+
+@app.command("synth")
+@_CONFIG
+@click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
+              help="Configuration TOML to write, with the synthesised fuzzy laws under [controllers].")
+def synth(config_path: Path | None, out: Path) -> int:
+    """Synthesise the stable fuzzy SMC and fuzzy PD and write a configuration that uses them."""
+    config = load_config(config_path)
+    with _console().status("synthesising"):
+        suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build(),
+                                   only=("fsmc", "fpd"))
+    doc = config.model_dump(by_alias=True, exclude={"controllers"})
+    fsmc, fpd = suite.syntheses["fsmc"].law, suite.syntheses["fpd"].law
+    doc["controllers"] = {
+        "fsmc": {"output_centres": output_centres(fsmc).tolist(), "input_scale": fsmc.input_scale,
+                 "output_scale": fsmc.output_scale},
+        "fpd": {"output_centres": output_centres(fpd).tolist(), "input_scale": fpd.surface_scale,
+                "output_scale": fpd.output_scale},
+    }
+    with atomic_write(out) as fh:
+        fh.write("# stablefuzzy configuration with synthesised, certified fuzzy laws (stablefuzzy synth)\n")
+        fh.write(tomli_w.dumps(doc))
+    for name, cert in suite.certificates.items():
+        click.echo(f"{name}: {cert.condition} {cert.verdict} (min margin {cert.min_margin:.4g})")
+    click.echo(f"wrote {out}")
+    return 0 if all(c.holds for c in suite.certificates.values()) else 1
+
+
+app.add_command(study)
 
 
 # ------------------------------------------------------------------------------------------ entry point
@@ -231,7 +290,7 @@ def _one_line(message: str) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; turn library errors into one line on stderr and exit code 2."""
     try:
-        app.main(args=argv, prog_name="stablefuzzy", standalone_mode=False)
+        rv = app.main(args=argv, prog_name="stablefuzzy", standalone_mode=False)
     except click.exceptions.Exit as exc:
         return int(exc.exit_code or 0)
     except click.ClickException as exc:
@@ -247,7 +306,7 @@ def main(argv: list[str] | None = None) -> int:
     except (StableFuzzyError, OSError, ValueError) as exc:
         click.echo(f"stablefuzzy: error: {_one_line(str(exc))}", err=True)
         return 2
-    return 0
+    return int(rv) if isinstance(rv, int) else 0
 
 
 if __name__ == "__main__":  # pragma: no cover

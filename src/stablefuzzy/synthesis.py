@@ -200,12 +200,16 @@ def synthesize_fsmc(
     c_pos = _shape(theta)
     r_min, _ = ratio_of(c_pos)
     scale = (1.0 + margin) / r_min
+    # The final check also looks at a fine grid (the certificate's own minimum is taken at box midpoints).
+    fine = np.unique(np.concatenate((np.geomspace(1e-6 * tight_from, domain, 100_001), [smc.boundary_layer])))
+    tau_fine = smc.switching_torque(fine)
     for _ in range(6):
         law = law_for(c_pos, scale)
         cert = certify_fsmc(smc, law, domain=domain)
-        if cert.verdict != "violated" and cert.min_margin >= margin:
+        worst = min(cert.min_margin, float((law.torque(fine) / tau_fine).min()) - 1.0)
+        if cert.verdict != "violated" and worst >= margin:
             break
-        scale *= (1.0 + margin) / (1.0 + cert.min_margin) * (1 + 1e-9)
+        scale *= (1.0 + margin) / (1.0 + worst) * (1 + 1e-9)
     r = law.torque(s) / tau
     max_ratio = float(r[outer].max())
     return SynthesisResult(law, cert, margin, max_ratio, max_ratio - (1 + margin), tight_from, n_eval)

@@ -117,12 +117,14 @@ class ControllerSuite:
 
     @property
     def certificates(self) -> dict[str, Certificate]:
-        """``fsmc`` (eq. 12), ``fpd`` and ``fpid`` (eq. 14; the same law)."""
-        return {
-            "fsmc": self.syntheses["fsmc"].certificate,
-            "fpd": self.syntheses["fpd"].certificate,
-            "fpid": self.syntheses["fpd"].certificate,
-        }
+        """``fsmc`` (eq. 12), ``fpd`` and ``fpid`` (eq. 14; the same law), those that were designed."""
+        out = {}
+        if "fsmc" in self.syntheses:
+            out["fsmc"] = self.syntheses["fsmc"].certificate
+        if "fpd" in self.syntheses:
+            out["fpd"] = self.syntheses["fpd"].certificate
+            out["fpid"] = self.syntheses["fpd"].certificate
+        return out
 
 
 def _given(smc: SwitchingLaw, law: Any, spec: DesignSpec) -> SynthesisResult:
@@ -186,13 +188,13 @@ def design_controllers(
         controllers["smc_ct"] = SteerSMC(law_ct, spec.lambda_, act, drive, plant.vehicle, ts)
     syntheses: dict[str, SynthesisResult] = {}
     if "fsmc" in want:
-        syntheses["fsmc"] = synthesize_fsmc(
-            law,
-            domain=spec.envelope.s_bar_max(spec.lambda_),
-            n_terms=spec.n_terms,
-            spacing=spec.spacing,
-            margin=spec.margin,
-        )
+        if "fsmc" in laws:
+            syntheses["fsmc"] = _given(law, laws["fsmc"], spec)
+        else:
+            syntheses["fsmc"] = synthesize_fsmc(
+                law, domain=spec.envelope.s_bar_max(spec.lambda_), n_terms=spec.n_terms, spacing=spec.spacing,
+                margin=spec.margin,
+            )
         controllers["fsmc"] = FuzzySMC(syntheses["fsmc"].law, spec.lambda_, act, drive, ts)
     if want & {"fpd", "fpid"}:
         if "fpd" in laws:

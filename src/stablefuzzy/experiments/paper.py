@@ -262,7 +262,8 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None) 
     """Design, simulate, measure and judge (module docstring). ``progress`` receives one-line stage notes."""
     note = progress or (lambda _msg: None)
     note("designing the controllers (SMC gains from the bounds; fuzzy syntheses and certificates)")
-    suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build())
+    suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build(),
+                               laws=config.fixed_laws())
     plants = PlantBatch.from_params([config.nominal_plant(), config.perturbed_plant()])
     results: dict[str, SimulationResult] = {}
     runs: dict[str, dict[str, dict[str, float]]] = {p: {} for p in PLANTS}

@@ -1,0 +1,218 @@
+"""``stablefuzzy study …``: the studies of :mod:`stablefuzzy.experiments.studies` on the command line.
+
+A thin layer: parse and validate the options (a bad value is a :class:`click.BadParameter` naming the option,
+which the application's ``main()`` prints as one line with exit code 2), run the study with a rich progress
+bar on stderr, and print a short table of its results on stdout. The application registers the group with
+``app.add_command(study)``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from collections.abc import Callable, Iterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import click
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from stablefuzzy.config import load_config
+from stablefuzzy.experiments import studies
+
+__all__ = ["study"]
+
+_KNOWN = ("pi", "pd", "pid", "smc", "smc_ct", "fsmc", "fpd", "fpid")
+
+
+class _NumberList(click.ParamType):
+    """A comma-separated list of distinct finite numbers > 0, e.g. ``0.1,0.2,0.4``."""
+
+    name = "LIST"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> tuple[float, ...]:
+        if isinstance(value, tuple):
+            return value
+        text = str(value)
+        items = [p.strip() for p in text.split(",")]
+        try:
+            numbers = tuple(float(p) for p in items)
+        except ValueError:
+            self.fail(f"{text!r} is not a comma-separated list of numbers (e.g. 0.1,0.2,0.4)", param, ctx)
+        bad = [p for p, v in zip(items, numbers, strict=True) if not (math.isfinite(v) and v > 0)]
+        if bad:
+            self.fail(f"{bad[0]!r} in {text!r}: every value must be a finite number > 0", param, ctx)
+        if len(set(numbers)) != len(numbers):
+            self.fail(f"{text!r} repeats a value", param, ctx)
+        return numbers
+
+
+class _NameList(click.ParamType):
+    """A comma-separated list of distinct controller names."""
+
+    name = "NAMES"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> tuple[str, ...]:
+        if isinstance(value, tuple):
+            return value
+        text = str(value)
+        names = tuple(p.strip() for p in text.split(","))
+        unknown = [n for n in names if n not in _KNOWN]
+        if unknown:
+            self.fail(f"{unknown[0]!r} in {text!r} is not a controller; choose from {', '.join(_KNOWN)}", param, ctx)
+        if len(set(names)) != len(names):
+            self.fail(f"{text!r} repeats a controller", param, ctx)
+        return names
+
+
+def _common(name: str, *, resume: bool = True) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    """The options every study shares: --config, --out (default results/study-NAME) and, optionally, --resume."""
+
+    def decorate(fn: Callable[..., Any]) -> Callable[..., Any]:
+        if resume:
+            fn = click.option("--resume", is_flag=True,
+                              help="Keep the finished parts in --out and compute only the rest (same configuration "
+                                   "and sizes required).")(fn)
+        fn = click.option("--out", type=click.Path(file_okay=False, path_type=Path),
+                          default=Path("results") / f"study-{name}", show_default=True,
+                          help="Directory for study.json, the figures and the saved parts.")(fn)
+        return click.option("--config", "config_file", type=click.Path(dir_okay=False, path_type=Path),
+                            default=None, help="Configuration TOML (default: the packaged defaults).")(fn)
+
+    return decorate
+
+
+@contextlib.contextmanager
+def _progress(title: str) -> Iterator[Callable[[int, int, str], None]]:
+    """A rich progress bar on stderr (a terminal only), fed by the library's ``progress(done, total, label)``."""
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+               TextColumn("{task.fields[label]}"))
+    console = Console(stderr=True)
+    with Progress(*columns, console=console, transient=True, disable=not console.is_terminal) as bar:
+        task = bar.add_task(title, total=None, label="")
+
+        def update(done: int, total: int, label: str) -> None:
+            bar.update(task, completed=done, total=total, label=label)
+
+        yield update
+
+
+def _fmt(x: Any, digits: int = 3) -> str:
+    if x is None:
+        return "—"
+    if isinstance(x, float):
+        return f"{x:.{digits}g}" if math.isfinite(x) else str(x)
+    return str(x)
+
+
+def _print_table(title: str, header: Sequence[str], rows: Sequence[Sequence[Any]], written: Sequence[Path]) -> None:
+    table = Table(title=title)
+    for h in header:
+        table.add_column(h, justify="left" if h == "controller" else "right", min_width=len(h))
+    for row in rows:
+        table.add_row(*(_fmt(v) for v in row))
+    console = Console()
+    if not console.is_terminal:  # a pipe or a file: do not squeeze the table into 80 columns
+        console = Console(width=120)
+    console.print(table)
+    console.print("wrote " + ", ".join(str(p) for p in written), soft_wrap=True)
+
+
+def _print_sweep(doc: dict[str, Any], out: Path, label: str) -> None:
+    rows = [(r["value"], r["controller"], r["rms_error_deg"], r["hold_error_deg"], r["voltage_tv_per_s"],
+             r["voltage_hf_fraction"]) for r in doc["rows"]]
+    _print_table(f"{label}: accuracy vs chatter (nominal plant)",
+                 (label, "controller", "RMS [deg]", "hold [deg]", "TV [V/s]", "HF fraction"), rows,
+                 (out / "study.json", out / "study.png"))
+
+
+@click.group()
+def study() -> None:
+    """Studies beyond the paper's comparison: boundary layer, membership density, robustness, complexity."""
+
+
+@study.command("boundary-layer")
+@click.option("--widths", type=_NumberList(), default=",".join(map(str, studies.BOUNDARY_LAYER_WIDTHS)),
+              show_default=True, help="Boundary layers Φ [rad/s], comma-separated.")
+@_common("boundary-layer")
+def boundary_layer(widths: tuple[float, ...], config_file: Path | None, out: Path, resume: bool) -> None:
+    """SMC and its fuzzy SMC for each boundary layer Φ: tracking error versus chatter."""
+    config = load_config(config_file)
+    with _progress("boundary layer") as progress:
+        doc = studies.boundary_layer_study(config, widths=widths, out_dir=out, resume=resume, progress=progress)
+    _print_sweep(doc, out, "Φ [rad/s]")
+
+
+@study.command("mf-density")
+@click.option("--spacings", type=_NumberList(), default=",".join(map(str, studies.MF_SPACINGS)),
+              show_default=True, help="Partition exponents (1 = uniform, larger = denser near zero), comma-separated.")
+@click.option("--with-fpd/--without-fpd", default=True, show_default=True,
+              help="Include the fuzzy PD (its synthesis takes ≈ 11 s per spacing with 9 terms; the fuzzy SMC ≈ 1 s).")
+@_common("mf-density")
+def mf_density(spacings: tuple[float, ...], with_fpd: bool, config_file: Path | None, out: Path, resume: bool) -> None:
+    """Fuzzy SMC (and fuzzy PD) for each membership density: tracking error versus chatter."""
+    config = load_config(config_file)
+    with _progress("membership density") as progress:
+        doc = studies.mf_density_study(config, spacings=spacings, with_fpd=with_fpd, out_dir=out, resume=resume,
+                                       progress=progress)
+    _print_sweep(doc, out, "spacing")
+
+
+@study.command("robustness")
+@click.option("--samples", type=click.IntRange(min=1), default=1000, show_default=True,
+              help="Plants drawn from the uncertainty box.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True, help="Seed of the plant sample.")
+@click.option("--chunk-size", type=click.IntRange(min=1), default=250, show_default=True,
+              help="Plants per vectorised batch and per saved chunk.")
+@click.option("--controllers", type=_NameList(), default=",".join(studies.ROBUSTNESS_CONTROLLERS),
+              show_default=True, help="Controllers to compare, comma-separated.")
+@_common("robustness")
+def robustness(samples: int, seed: int, chunk_size: int, controllers: tuple[str, ...], config_file: Path | None,
+               out: Path, resume: bool) -> None:
+    """Monte Carlo over the uncertainty box: percentiles of every metric per controller, box plots."""
+    config = load_config(config_file)
+    try:
+        with _progress("robustness") as progress:
+            doc = studies.robustness_study(config, samples=samples, seed=seed, chunk_size=chunk_size,
+                                           controllers=controllers, out_dir=out, resume=resume, progress=progress)
+    except KeyboardInterrupt:
+        click.echo(f"stablefuzzy: interrupted; the finished chunks are kept in {out} (rerun with --resume)", err=True)
+        raise click.Abort() from None
+    rows = []
+    for c in doc["controllers"]:
+        p = doc["percentiles"][c]
+        rows.append((c, doc["diverged"][c], p["rms_error_deg"]["p50"], p["rms_error_deg"]["p95"],
+                     p["hold_error_deg"]["p50"], p["hold_error_deg"]["p95"], p["voltage_tv_per_s"]["p50"]))
+    _print_table(f"Robustness: {samples} plants (seed {seed}); errors [deg], TV [V/s]",
+                 ("controller", "diverged", "RMS p50", "RMS p95", "hold p50", "hold p95", "TV p50"),
+                 rows, (out / "study.json", out / "robustness.png", out / "members.npz"))
+
+
+def _odd(ctx: click.Context, param: click.Parameter, value: int) -> int:
+    if value % 2 == 0:
+        raise click.BadParameter(f"{value} must be odd", ctx=ctx, param=param)
+    return value
+
+
+@study.command("complexity")
+@click.option("--n-terms", type=click.IntRange(min=3, max=15), default=7, show_default=True, callback=_odd,
+              help="Terms per input (odd): n × n P(I+D) against the n × n × n three-input fuzzy PID.")
+@click.option("--repeats", type=click.IntRange(min=1), default=7, show_default=True,
+              help="Timing repeats (the median is reported).")
+@click.option("--batch", type=click.IntRange(min=1), default=10_000, show_default=True,
+              help="Batch size of the exact-path timing.")
+@_common("complexity", resume=False)
+def complexity(n_terms: int, repeats: int, batch: int, config_file: Path | None, out: Path) -> None:
+    """Rule count, evaluation time and tracking of the P(I+D) against the three-input fuzzy PID."""
+    config = load_config(config_file)
+    with _progress("complexity") as progress:
+        doc = studies.complexity_study(config, out_dir=out, n_terms=n_terms, repeats=repeats, batch=batch,
+                                       progress=progress)
+    rows = [(r["controller"], r["rules"], 1e6 * r["eval_one_s"], 1e6 * r["eval_batch_s"] / doc["batch"],
+             1e6 * r["eval_sampled_s"] / doc["sampled_batch"], r["rms_error_deg"], r["hold_error_deg"])
+            for r in doc["rows"]]
+    _print_table("Complexity: evaluation [µs] (median on this machine), errors [deg]",
+                 ("controller", "rules", "1 input", "exact/input", "sampled/input", "RMS", "hold"), rows,
+                 (out / "study.json", out / "complexity.png"))
