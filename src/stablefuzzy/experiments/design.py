@@ -31,7 +31,7 @@ from stablefuzzy.plant.uncertainty import ParameterUncertainty
 from stablefuzzy.stability import Certificate, certify_fpd, certify_fsmc
 from stablefuzzy.synthesis import SynthesisResult, synthesize_fpd, synthesize_fsmc
 
-__all__ = ["ControllerSuite", "DesignSpec", "design_controllers"]
+__all__ = ["ControllerSuite", "DesignSpec", "actuator_region", "design_controllers"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -205,4 +205,30 @@ def design_controllers(
             controllers["fpd"] = FuzzyPD(syntheses["fpd"].law, spec.lambda_, act, drive, ts)
         if "fpid" in want:
             controllers["fpid"] = FuzzyPID(syntheses["fpd"].law, spec.lambda_, spec.integral_gain, act, drive, ts)
+    region = actuator_region(law, act, spec)
+    syntheses = {
+        k: dataclasses.replace(v, certificate=dataclasses.replace(v.certificate, extra={"actuator_region": region}))
+        for k, v in syntheses.items()
+    }
     return ControllerSuite(controllers, gains, syntheses, dataclasses.replace(spec))
+
+
+def actuator_region(law: SwitchingLaw, actuator: SteerMotorInverse, spec: DesignSpec) -> dict[str, Any]:
+    """Where the certificates' guarantee survives the actuator limits, in the (e, ė) plane.
+
+    With the command saturated, the delivered torque is min(|τ_fuzzy|, τ_cap(ω)); since |τ_fuzzy| ≥ |τ_smc|,
+    V̇ ≤ 0 is kept wherever |τ_smc(s̄)| ≤ τ_cap(ω), i.e. |ė + λe| ≤ s̄_lim = τ_smc⁻¹(τ_cap). τ_cap is the
+    nominal actuator's quasi-static torque at the envelope's largest steer rate (current and voltage limits).
+    """
+    omega = spec.envelope.steer_rate_max
+    cap = float(actuator.torque_capacity(omega))
+    top = law.k1 + law.k2 * spec.envelope.s_bar_max(spec.lambda_)
+    s_lim = float(law.inverse(cap)) if cap < top else float("inf")
+    return {
+        "torque_capacity_nm": cap,
+        "at_steer_rate_rad_per_s": omega,
+        "s_bar_limit_rad_per_s": s_lim,
+        "lambda_per_s": spec.lambda_,
+        "region": f"|ė + {spec.lambda_:g}·e| ≤ {s_lim:.4g} rad/s (e [rad], ė [rad/s]) for |ω| ≤ {omega:g} rad/s"
+        if s_lim != float("inf") else f"the whole (e, ė) plane for |ω| ≤ {omega:g} rad/s (K₁ ≤ τ_cap)",
+    }
