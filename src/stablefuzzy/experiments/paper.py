@@ -192,8 +192,8 @@ def _claims(runs: dict[str, dict[str, dict[str, float]]], sweeps: dict[str, list
         )
     out.append({"claim": "FPD ≈ FSMC ≈ SMC", "holds": c1["holds"] and c2["holds"], "evidence": ev})
     for key, label in (
-        ("boundary_layer", "narrower boundary layer (SMC)"),
-        ("mf_spacing", "denser MFs near zero (FSMC)"),
+        ("boundary_layer", "a narrower boundary layer (SMC)"),
+        ("mf_spacing", "denser membership functions near zero (FSMC)"),
     ):
         rows = sorted(sweeps[key], key=lambda r: r["value"])
         if key == "boundary_layer":
