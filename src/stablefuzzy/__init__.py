@@ -2,16 +2,51 @@
 
 Implements Wijesoma & Kodagoda, "Design of stable fuzzy controllers for an AGV" (IROS 2000): the AGV plant
 (eq. 1-2), sliding-mode control (eq. 3-9), the fuzzy SMC (eq. 10-12), the fuzzy PD of Table 1 (eq. 13-14) and
-the fuzzy P(I+D).
+the fuzzy P(I+D). The curated API below is what users import; ``docs/equations.md`` maps the paper to the code.
 """
 
 from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
 
+from stablefuzzy.config import Config, load_config
+from stablefuzzy.experiments.design import DesignSpec, design_controllers
+from stablefuzzy.fuzzy import FuzzySystem, diagonal_rule_table, rules_from_table, uniform_partition
+from stablefuzzy.io import load_fis, save_fis, save_fll
+from stablefuzzy.plant import ParameterUncertainty, PlantBatch, PlantParams, load_params
+from stablefuzzy.references import default_reference
+from stablefuzzy.simulate import SimulationResult, simulate
+from stablefuzzy.stability import Certificate, certify_fpd, certify_fsmc
+from stablefuzzy.synthesis import synthesize_fpd, synthesize_fsmc
+
 try:
     __version__ = version("stablefuzzy")
 except PackageNotFoundError:  # pragma: no cover - running from a source tree without installation
     __version__ = "0.0.0"
 
-__all__ = ["__version__"]
+__all__ = [
+    "Certificate",
+    "Config",
+    "DesignSpec",
+    "FuzzySystem",
+    "ParameterUncertainty",
+    "PlantBatch",
+    "PlantParams",
+    "SimulationResult",
+    "__version__",
+    "certify_fpd",
+    "certify_fsmc",
+    "default_reference",
+    "design_controllers",
+    "diagonal_rule_table",
+    "load_config",
+    "load_fis",
+    "load_params",
+    "rules_from_table",
+    "save_fis",
+    "save_fll",
+    "simulate",
+    "synthesize_fpd",
+    "synthesize_fsmc",
+    "uniform_partition",
+]
