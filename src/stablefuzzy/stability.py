@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from stablefuzzy.fuzzy._pl_kernel import mamdani_enclose
+from stablefuzzy.fuzzy._pl_bounds import mamdani_enclose
 from stablefuzzy.fuzzy.system import FuzzySystem
 
 __all__ = ["Certificate", "certify_fpd", "certify_fsmc", "enclose", "margin_1d", "margin_2d"]

@@ -29,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from stablefuzzy.errors import NoRuleFiredError, ParameterError
 from stablefuzzy.fuzzy import _pl_kernel as kernel
 from stablefuzzy.fuzzy import inference
+from stablefuzzy.fuzzy._pl_bounds import mamdani_split_moments
 from stablefuzzy.fuzzy._pl_integrate import AGG_MAX, AGG_PROBOR, AGG_SUM, AGG_SUM_PER_RULE
 from stablefuzzy.fuzzy.defuzzify import (
     DEFAULT_RESOLUTION,
@@ -384,7 +385,7 @@ class FuzzySystem:
         w = np.ascontiguousarray(np.atleast_2d(np.asarray(firing, dtype=np.float64)))
         if w.shape[1] != len(self.rules):
             raise ValueError(f"system {self.name!r}: firing must have {len(self.rules)} columns, got {w.shape}")
-        return kernel.mamdani_split_moments(w, self.compiled.packed_f, self.compiled.packed_i)
+        return mamdani_split_moments(w, self.compiled.packed_f, self.compiled.packed_i)
 
     # ------------------------------------------------------------------ introspection
     def firing_strengths(self, x: ArrayLike) -> NDArray[np.float64]:
