@@ -1,0 +1,49 @@
+"""Compile (and cache on disk) every numba kernel once, at installation: ``python -m stablefuzzy._compile``.
+
+The kernels use ``cache=True``; their first call in a fresh environment compiles them (≈ 40 s in all on the
+project's 2-core machine). The Makefile runs this module right after ``pip install`` so that the first
+``stablefuzzy run`` does not pay for it.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+
+def compile_kernels() -> float:
+    """Call every compiled kernel on tiny inputs; returns the seconds it took."""
+    t0 = time.perf_counter()
+    from stablefuzzy.controllers.base import SteerPD
+    from stablefuzzy.fuzzy import (
+        FuzzySystem,
+        GaussMF,
+        LinguisticVariable,
+        Rule,
+        Term,
+        diagonal_rule_table,
+        rules_from_table,
+        uniform_partition,
+    )
+    from stablefuzzy.plant import load_params
+    from stablefuzzy.references import default_reference
+    from stablefuzzy.simulate import simulate
+    from stablefuzzy.stability import enclose
+
+    fpd = FuzzySystem(
+        (uniform_partition("a", 9), uniform_partition("b", 9)), (uniform_partition("u", 9),),
+        rules_from_table(diagonal_rule_table(9)),
+    )
+    fpd.evaluate(np.zeros((1, 2)))  # serial kernel
+    fpd.evaluate(np.zeros((5000, 2)))  # parallel kernel
+    fpd.split_moments(fpd.firing_strengths(np.zeros((1, 2))))
+    enclose(fpd, np.zeros((1, 2)), np.full((1, 2), 0.1))
+    curved = LinguisticVariable("x", (0.0, 1.0), (Term("g", GaussMF((0.3, 0.5))),))
+    FuzzySystem((curved,), (uniform_partition("y", 3),), (Rule((0,), (1,)),)).evaluate([0.5])  # from firing
+    simulate(load_params(), SteerPD(0.01, kp=10.0, kd=1.0), default_reference(), t_final=0.02)
+    return time.perf_counter() - t0
+
+
+if __name__ == "__main__":  # pragma: no cover - run by the Makefile
+    print(f"stablefuzzy: compiled kernels in {compile_kernels():.1f} s")
