@@ -13,9 +13,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from stablefuzzy.controllers.actuation import SpeedLoop, SteerMotorInverse
+from stablefuzzy.controllers.actuation import IntegralState, SpeedLoop, SteerMotorInverse
 from stablefuzzy.controllers.base import Measurement
-from stablefuzzy.controllers.fuzzy_pd import FuzzyPID, FuzzyPIDState
+from stablefuzzy.controllers.fuzzy_pd import FuzzyPID
 from stablefuzzy.controllers.fuzzy_pid3 import FuzzyPID3, three_input_system
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw
 from stablefuzzy.controllers.pid import tune_pid
@@ -188,7 +188,7 @@ def test_fpid_integral_clamped_without_saturation(suite: ControllerSuite) -> Non
     assert ki_int[1598] < 1.0
     np.testing.assert_array_equal(ki_int[1600:], 1.0)
     # A state beyond the clamp (e.g. handed over from elsewhere) is brought back to it in one step.
-    over = FuzzyPIDState(np.array([5.0]), ctrl.drive.reset(1))
+    over = IntegralState(np.array([5.0]), ctrl.drive.reset(1))
     _, after = ctrl.step(over, 0.0, y, r)
     assert ctrl.integral_gain * after.integral[0] == 1.0
 

@@ -20,18 +20,17 @@ input is clipped and integrating further would only delay the recovery).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from stablefuzzy.controllers.actuation import (
-    STEER,
+    IntegralSteerController,
     SpeedLoop,
-    SpeedState,
+    StaticSteerController,
     SteerMotorInverse,
     check_positive,
-    steer_and_drive,
+    steer_errors,
 )
 from stablefuzzy.controllers.base import Measurement
 from stablefuzzy.controllers.laws import FuzzyPDLaw
@@ -40,20 +39,8 @@ from stablefuzzy.references import Reference
 __all__ = ["FuzzyPD", "FuzzyPID"]
 
 
-def _errors(y: Measurement, r: Reference) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    e = r.position[..., STEER] - y.position[:, STEER]
-    de = r.velocity[..., STEER] - y.velocity[:, STEER]
-    return np.broadcast_to(e, de.shape), de
-
-
-class FuzzyPDState(NamedTuple):
-    """The drive loop's state (the fuzzy PD is static)."""
-
-    drive: SpeedState
-
-
 @dataclass(frozen=True, slots=True)
-class FuzzyPD:
+class FuzzyPD(StaticSteerController):
     """Fuzzy PD steer controller, inputs (ê̇, ê) = (ė, λe)/N_s.
 
     Attributes
@@ -79,35 +66,18 @@ class FuzzyPD:
     def __post_init__(self) -> None:
         check_positive("FuzzyPD", lambda_=self.lambda_, control_period=self.control_period)
 
-    @property
-    def sliding_lambda(self) -> NDArray[np.float64]:
-        return np.array([5.0, self.lambda_])
-
-    def reset(self, batch: int) -> FuzzyPDState:
-        return FuzzyPDState(self.drive.reset(batch))
-
     def inputs(self, y: Measurement, r: Reference) -> NDArray[np.float64]:
         """Normalised inputs (batch, 2) = (ė/N_s, λe/N_s)."""
-        e, de = _errors(y, r)
+        e, de = steer_errors(y, r)
         return np.stack((de, self.lambda_ * e), axis=1) / self.law.surface_scale
 
-    def step(
-        self, state: FuzzyPDState, t: float, y: Measurement, r: Reference
-    ) -> tuple[NDArray[np.float64], FuzzyPDState]:
-        tau = self.law.torque(self.inputs(y, r))
-        out, drive = steer_and_drive(tau, self.actuator, self.drive, state.drive, y.velocity, r)
-        return out, FuzzyPDState(drive)
-
-
-class FuzzyPIDState(NamedTuple):
-    """∫ê dt [s] per member, and the drive loop's state."""
-
-    integral: NDArray[np.float64]
-    drive: SpeedState
+    def steer_torque(self, y: Measurement, r: Reference) -> NDArray[np.float64]:
+        """τ_fpd (batch,) [N·m]."""
+        return self.law.torque(self.inputs(y, r))
 
 
 @dataclass(frozen=True, slots=True)
-class FuzzyPID:
+class FuzzyPID(IntegralSteerController):
     """Fuzzy P(I+D) steer controller, inputs (ê, ê̇ + kᵢ∫ê dt) (module docstring).
 
     Attributes
@@ -139,23 +109,12 @@ class FuzzyPID:
         )
 
     @property
-    def sliding_lambda(self) -> NDArray[np.float64]:
-        return np.array([5.0, self.lambda_])
+    def surface_scale(self) -> float:
+        """N_s of the law [rad/s]."""
+        return self.law.surface_scale
 
-    def reset(self, batch: int) -> FuzzyPIDState:
-        return FuzzyPIDState(np.zeros(batch), self.drive.reset(batch))
-
-    def step(
-        self, state: FuzzyPIDState, t: float, y: Measurement, r: Reference
-    ) -> tuple[NDArray[np.float64], FuzzyPIDState]:
-        e, de = _errors(y, r)
-        ns = self.law.surface_scale
-        e_hat = self.lambda_ * e / ns
-        x = np.stack((e_hat, de / ns + self.integral_gain * state.integral), axis=1)
-        tau = self.law.torque(x)
-        out, drive = steer_and_drive(tau, self.actuator, self.drive, state.drive, y.velocity, r)
-        limit = self.actuator.motor.command_limit
-        saturated = (np.abs(out[:, STEER]) >= limit) & (np.sign(out[:, STEER]) == np.sign(e_hat))
-        integral = np.where(saturated, state.integral, state.integral + e_hat * self.control_period)
-        bound = 1.0 / self.integral_gain
-        return out, FuzzyPIDState(np.clip(integral, -bound, bound), drive)
+    def integral_torque(
+        self, e_hat: NDArray[np.float64], edot_hat: NDArray[np.float64], i_hat: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """τ at inputs (ê, ê̇ + kᵢ∫ê) [N·m]."""
+        return self.law.torque(np.stack((e_hat, edot_hat + i_hat), axis=1))

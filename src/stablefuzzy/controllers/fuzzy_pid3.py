@@ -10,25 +10,20 @@ same partitions and scales as the 7 × 7 P(I+D) it is compared with.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from stablefuzzy.controllers.actuation import (
-    STEER,
+    IntegralSteerController,
     SpeedLoop,
-    SpeedState,
     SteerMotorInverse,
     check_positive,
-    steer_and_drive,
 )
-from stablefuzzy.controllers.base import Measurement
 from stablefuzzy.controllers.laws import FuzzyPDLaw
 from stablefuzzy.errors import ParameterError
 from stablefuzzy.fuzzy.rules import Rule
 from stablefuzzy.fuzzy.system import FuzzySystem
-from stablefuzzy.references import Reference
 
 __all__ = ["FuzzyPID3", "three_input_system"]
 
@@ -52,15 +47,8 @@ def three_input_system(law: FuzzyPDLaw) -> FuzzySystem:
     return FuzzySystem(inputs, base.outputs, rules, name="fuzzy_pid3")
 
 
-class FuzzyPID3State(NamedTuple):
-    """∫ê dt [s] per member, and the drive loop's state."""
-
-    integral: NDArray[np.float64]
-    drive: SpeedState
-
-
 @dataclass(frozen=True, slots=True)
-class FuzzyPID3:
+class FuzzyPID3(IntegralSteerController):
     """Three-input fuzzy PID steer controller (module docstring).
 
     Attributes
@@ -107,25 +95,8 @@ class FuzzyPID3:
         """Size of the rule base."""
         return len(self.system.rules)
 
-    @property
-    def sliding_lambda(self) -> NDArray[np.float64]:
-        return np.array([5.0, self.lambda_])
-
-    def reset(self, batch: int) -> FuzzyPID3State:
-        return FuzzyPID3State(np.zeros(batch), self.drive.reset(batch))
-
-    def step(
-        self, state: FuzzyPID3State, t: float, y: Measurement, r: Reference
-    ) -> tuple[NDArray[np.float64], FuzzyPID3State]:
-        e = r.position[..., STEER] - y.position[:, STEER]
-        de = r.velocity[..., STEER] - y.velocity[:, STEER]
-        e = np.broadcast_to(e, de.shape)
-        e_hat = self.lambda_ * e / self.surface_scale
-        x = np.stack((e_hat, de / self.surface_scale, self.integral_gain * state.integral), axis=1)
-        tau = self.output_scale * self.system.evaluate(x)[:, 0]
-        out, drive = steer_and_drive(tau, self.actuator, self.drive, state.drive, y.velocity, r)
-        limit = self.actuator.motor.command_limit
-        saturated = (np.abs(out[:, STEER]) >= limit) & (np.sign(out[:, STEER]) == np.sign(e_hat))
-        integral = np.where(saturated, state.integral, state.integral + e_hat * self.control_period)
-        bound = 1.0 / self.integral_gain
-        return out, FuzzyPID3State(np.clip(integral, -bound, bound), drive)
+    def integral_torque(
+        self, e_hat: NDArray[np.float64], edot_hat: NDArray[np.float64], i_hat: NDArray[np.float64]
+    ) -> NDArray[np.float64]:
+        """τ at inputs (ê, ê̇, kᵢ∫ê) [N·m]."""
+        return self.output_scale * self.system.evaluate(np.stack((e_hat, edot_hat, i_hat), axis=1))[:, 0]

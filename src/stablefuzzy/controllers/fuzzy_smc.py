@@ -10,7 +10,6 @@ it fuzzifies, with a certificate.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -18,10 +17,9 @@ from numpy.typing import NDArray
 from stablefuzzy.controllers.actuation import (
     STEER,
     SpeedLoop,
-    SpeedState,
+    StaticSteerController,
     SteerMotorInverse,
     check_positive,
-    steer_and_drive,
 )
 from stablefuzzy.controllers.base import Measurement
 from stablefuzzy.controllers.laws import FuzzySMCLaw
@@ -30,14 +28,8 @@ from stablefuzzy.references import Reference
 __all__ = ["FuzzySMC"]
 
 
-class FuzzySMCState(NamedTuple):
-    """The drive loop's state (the fuzzy SMC is static)."""
-
-    drive: SpeedState
-
-
 @dataclass(frozen=True, slots=True)
-class FuzzySMC:
+class FuzzySMC(StaticSteerController):
     """Fuzzy SMC steer controller.
 
     Attributes
@@ -63,22 +55,9 @@ class FuzzySMC:
     def __post_init__(self) -> None:
         check_positive("FuzzySMC", lambda_=self.lambda_, control_period=self.control_period)
 
-    @property
-    def sliding_lambda(self) -> NDArray[np.float64]:
-        return np.array([5.0, self.lambda_])
-
-    def reset(self, batch: int) -> FuzzySMCState:
-        return FuzzySMCState(self.drive.reset(batch))
-
     def steer_torque(self, y: Measurement, r: Reference) -> NDArray[np.float64]:
         """τ_fsmc(s̄) (batch,) [N·m]."""
         s_bar = (r.velocity[..., STEER] - y.velocity[:, STEER]) + self.lambda_ * (
             r.position[..., STEER] - y.position[:, STEER]
         )
         return self.law.torque(s_bar)
-
-    def step(
-        self, state: FuzzySMCState, t: float, y: Measurement, r: Reference
-    ) -> tuple[NDArray[np.float64], FuzzySMCState]:
-        out, drive = steer_and_drive(self.steer_torque(y, r), self.actuator, self.drive, state.drive, y.velocity, r)
-        return out, FuzzySMCState(drive)

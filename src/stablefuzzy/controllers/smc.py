@@ -25,7 +25,6 @@ Gains (:func:`smc_gains`), eq. (8): with M(θ̈ − u) = τ_smc − (W(θ, θ̇,
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,11 +33,10 @@ from stablefuzzy.controllers.actuation import (
     DRIVE,
     STEER,
     SpeedLoop,
-    SpeedState,
+    StaticSteerController,
     SteerMotorInverse,
     check_finite,
     check_positive,
-    steer_and_drive,
 )
 from stablefuzzy.controllers.base import Measurement
 from stablefuzzy.controllers.laws import SwitchingLaw
@@ -200,12 +198,6 @@ def smc_gains(
     return SMCGains(k1=total / rho_min, k2=0.0, terms=terms)
 
 
-class SMCState(NamedTuple):
-    """The drive loop's state (the SMC itself is static)."""
-
-    drive: SpeedState
-
-
 def computed_torque(model: VehicleParams, y: Measurement, r: Reference, lambdas: NDArray[np.float64]) -> NDArray:
     """Steer row of M̂u + Q̂ (eq. (3)) [N·m]: N̂ u_d + M̂ω u_s + Ĉs1 ω² + Ĉs2 v ω + τ̂sf(v) sat(ω/0.05).
 
@@ -228,7 +220,7 @@ def computed_torque(model: VehicleParams, y: Measurement, r: Reference, lambdas:
 
 
 @dataclass(frozen=True, slots=True)
-class SteerSMC:
+class SteerSMC(StaticSteerController):
     """Sliding-mode steer controller with boundary layer (eq. (3)-(9)) and a drive speed loop.
 
     Attributes
@@ -257,13 +249,6 @@ class SteerSMC:
     def __post_init__(self) -> None:
         check_positive("SteerSMC", lambda_=self.lambda_, control_period=self.control_period)
 
-    @property
-    def sliding_lambda(self) -> NDArray[np.float64]:
-        return np.array([5.0, self.lambda_])
-
-    def reset(self, batch: int) -> Any:
-        return SMCState(self.drive.reset(batch))
-
     def steer_torque(self, y: Measurement, r: Reference) -> NDArray[np.float64]:
         """Commanded steer torque (batch,) [N·m]."""
         s_bar = (r.velocity[..., STEER] - y.velocity[:, STEER]) + self.lambda_ * (
@@ -273,7 +258,3 @@ class SteerSMC:
         if self.model is not None:
             tau = tau + computed_torque(self.model, y, r, np.array([5.0, self.lambda_]))
         return tau
-
-    def step(self, state: SMCState, t: float, y: Measurement, r: Reference) -> tuple[NDArray[np.float64], SMCState]:
-        out, drive = steer_and_drive(self.steer_torque(y, r), self.actuator, self.drive, state.drive, y.velocity, r)
-        return out, SMCState(drive)
