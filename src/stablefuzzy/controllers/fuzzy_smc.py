@@ -15,11 +15,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stablefuzzy.controllers.actuation import (
-    STEER,
     SpeedLoop,
     StaticSteerController,
     SteerMotorInverse,
     check_positive,
+    steer_errors,
 )
 from stablefuzzy.controllers.base import Measurement
 from stablefuzzy.controllers.laws import FuzzySMCLaw
@@ -57,7 +57,6 @@ class FuzzySMC(StaticSteerController):
 
     def steer_torque(self, y: Measurement, r: Reference) -> NDArray[np.float64]:
         """τ_fsmc(s̄) (batch,) [N·m]."""
-        s_bar = (r.velocity[..., STEER] - y.velocity[:, STEER]) + self.lambda_ * (
-            r.position[..., STEER] - y.position[:, STEER]
-        )
+        e, de = steer_errors(y, r)
+        s_bar = de + self.lambda_ * e  # eq. (10)
         return self.law.torque(s_bar)

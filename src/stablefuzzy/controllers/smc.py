@@ -37,6 +37,7 @@ from stablefuzzy.controllers.actuation import (
     SteerMotorInverse,
     check_finite,
     check_positive,
+    steer_errors,
 )
 from stablefuzzy.controllers.base import Measurement
 from stablefuzzy.controllers.laws import SwitchingLaw
@@ -251,9 +252,8 @@ class SteerSMC(StaticSteerController):
 
     def steer_torque(self, y: Measurement, r: Reference) -> NDArray[np.float64]:
         """Commanded steer torque (batch,) [N·m]."""
-        s_bar = (r.velocity[..., STEER] - y.velocity[:, STEER]) + self.lambda_ * (
-            r.position[..., STEER] - y.position[:, STEER]
-        )
+        e, de = steer_errors(y, r)
+        s_bar = de + self.lambda_ * e  # eq. (10)
         tau = self.law.switching_torque(s_bar)
         if self.model is not None:
             tau = tau + computed_torque(self.model, y, r, np.array([5.0, self.lambda_]))

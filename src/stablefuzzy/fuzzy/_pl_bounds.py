@@ -9,8 +9,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from stablefuzzy.fuzzy._pl_integrate import AGG_SUM, AGG_SUM_PER_RULE, integrate
-from stablefuzzy.fuzzy._pl_kernel import _add_set, _scratch, _trap, _unpack
+from stablefuzzy.fuzzy._pl_integrate import integrate
+from stablefuzzy.fuzzy._pl_kernel import _add_set, _decode_ops, _scratch, _trap, _unpack
 
 
 @nb.njit(cache=True, inline="always")
@@ -46,11 +46,7 @@ def mamdani_split_moments(w, fl, it):
     _, _, _, sets_t, sets_h, counts, bp, fa, fb, ts, tx = _scratch(in_n.shape[0], 1, out_p.shape[0], ant.shape[0])
     batch = w.shape[0]
     n_out = out_p.shape[0]
-    imp_prod = ops[2] != 0
-    agg = ops[3]
-    merge_agg = agg
-    if agg == AGG_SUM and not imp_prod:
-        merge_agg = AGG_SUM_PER_RULE
+    _, _, imp_prod, agg, merge_agg = _decode_ops(ops)
     out = np.zeros((batch, n_out, 4))
     for b in range(batch):
         for o in range(n_out):
@@ -86,13 +82,7 @@ def mamdani_enclose(lo, hi, fl, it):
     n_in = in_n.shape[0]
     n_out = out_p.shape[0]
     n_rules = ant.shape[0]
-    and_prod = ops[0] != 0
-    or_probor = ops[1] != 0
-    imp_prod = ops[2] != 0
-    agg = ops[3]
-    merge_agg = agg
-    if agg == AGG_SUM and not imp_prod:
-        merge_agg = AGG_SUM_PER_RULE
+    and_prod, or_probor, imp_prod, agg, merge_agg = _decode_ops(ops)
     batch = lo.shape[0]
     out = np.empty((batch, n_out, 2))
     mom = np.zeros((2, n_out, 4))

@@ -102,6 +102,19 @@ def _add_set(o, term, level, agg, sets_t, sets_h, counts):
 
 
 @nb.njit(cache=True, inline="always")
+def _decode_ops(ops):
+    """(and_prod, or_probor, imp_prod, agg, merge_agg) from the packed operator codes.
+
+    ``merge_agg`` is how implied sets of the same term merge: by max for max aggregation, by sum only with
+    prod implication (Σ w_r μ = (Σ w_r) μ); otherwise every rule keeps its own set.
+    """
+    imp_prod = ops[2] != 0
+    agg = ops[3]
+    merge_agg = AGG_SUM_PER_RULE if (agg == AGG_SUM and not imp_prod) else agg
+    return ops[0] != 0, ops[1] != 0, imp_prod, agg, merge_agg
+
+
+@nb.njit(cache=True, inline="always")
 def _one(
     xrow,
     wrow,
@@ -137,14 +150,7 @@ def _one(
     n_in = in_n.shape[0]
     n_out = out_p.shape[0]
     n_rules = ant.shape[0]
-    and_prod = ops[0] != 0
-    or_probor = ops[1] != 0
-    imp_prod = ops[2] != 0
-    agg = ops[3]
-    # Merging duplicates by sum is exact only for prod implication (Σ w_r μ = (Σ w_r) μ).
-    merge_agg = agg
-    if agg == AGG_SUM and not imp_prod:
-        merge_agg = AGG_SUM_PER_RULE
+    and_prod, or_probor, imp_prod, agg, merge_agg = _decode_ops(ops)
     for o in range(n_out):
         counts[o] = 0
     if have_firing:
