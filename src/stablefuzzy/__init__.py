@@ -9,14 +9,13 @@ from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
 
-from stablefuzzy.config import Config, load_config
-from stablefuzzy.experiments.design import DesignSpec, design_controllers
 from stablefuzzy.fuzzy import FuzzySystem, diagonal_rule_table, rules_from_table, uniform_partition
 from stablefuzzy.io import load_fis, save_fis, save_fll
 from stablefuzzy.plant import ParameterUncertainty, PlantBatch, PlantParams, load_params
 from stablefuzzy.references import default_reference
 from stablefuzzy.simulate import SimulationResult, simulate
 from stablefuzzy.stability import Certificate, certify_fpd, certify_fsmc
+from stablefuzzy.suite import DesignSpec, design_controllers
 from stablefuzzy.synthesis import synthesize_fpd, synthesize_fsmc
 
 try:
@@ -26,7 +25,6 @@ except PackageNotFoundError:  # pragma: no cover - running from a source tree wi
 
 __all__ = [
     "Certificate",
-    "Config",
     "DesignSpec",
     "FuzzySystem",
     "ParameterUncertainty",
@@ -39,7 +37,6 @@ __all__ = [
     "default_reference",
     "design_controllers",
     "diagonal_rule_table",
-    "load_config",
     "load_fis",
     "load_params",
     "rules_from_table",

@@ -24,7 +24,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import minimize
 
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SwitchingLaw
 from stablefuzzy.errors import ParameterError
@@ -134,6 +133,8 @@ def _optimise_shape(ratio_of, theta0: NDArray[np.float64], max_evaluations: int)
     def spread(theta: NDArray[np.float64]) -> float:
         r_min, r_max = ratio_of(_shape(theta))
         return float(np.log(r_max / r_min)) if r_min > 0 else 1e6
+
+    from scipy.optimize import minimize  # deferred: `import stablefuzzy` must not load scipy.optimize
 
     res = minimize(spread, theta0, method="Nelder-Mead",
                    options={"maxfev": max_evaluations, "xatol": 1e-4, "fatol": 1e-6})

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import pytest
 
-from stablefuzzy.experiments.design import ControllerSuite, design_controllers
 from stablefuzzy.plant import ParameterUncertainty
+from stablefuzzy.suite import ControllerSuite, design_controllers
 
 
 @pytest.fixture(scope="session")

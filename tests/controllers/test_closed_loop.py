@@ -22,12 +22,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from stablefuzzy.experiments.design import ControllerSuite
 from stablefuzzy.metrics import steering_metrics
 from stablefuzzy.plant import ParameterUncertainty, PlantParams
 from stablefuzzy.plant.agv import DRIVE, GAMMA, STEER
 from stablefuzzy.references import default_reference
 from stablefuzzy.simulate import SimulationResult, simulate
+from stablefuzzy.suite import ControllerSuite
 
 NAMES = ("pi", "pd", "pid", "smc", "smc_ct", "fsmc", "fpd", "fpid")
 T_FINAL = 12.0

@@ -19,13 +19,13 @@ from stablefuzzy.controllers.fuzzy_pd import FuzzyPID
 from stablefuzzy.controllers.fuzzy_pid3 import FuzzyPID3, three_input_system
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw
 from stablefuzzy.controllers.pid import tune_pid
-from stablefuzzy.experiments.design import ControllerSuite
 from stablefuzzy.fuzzy.partitions import STANDARD_TERM_NAMES, dense_partition, partition_from_centres
 from stablefuzzy.fuzzy.rules import diagonal_rule_table, rules_from_table
 from stablefuzzy.fuzzy.system import FuzzySystem
 from stablefuzzy.plant import ParameterUncertainty
 from stablefuzzy.plant.agv import STEER
 from stablefuzzy.references import Reference
+from stablefuzzy.suite import ControllerSuite
 
 # The exact centroid is a ratio of closed-form integrals; rounding ≈ 1e-15 of the output scale. 1e-12 of the
 # scale separates rounding from any modelling difference by three orders of magnitude.

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from stablefuzzy.cli import main
+from stablefuzzy.app.cli import main
 from stablefuzzy.io import load_fis
 
-DATA = Path(__file__).resolve().parent / "data"
+DATA = Path(__file__).resolve().parents[1] / "data"
 TIPPER = DATA / "tipper.fis"
 SHOWER = DATA / "shower.fis"
 
@@ -170,7 +170,7 @@ def test_help_and_version() -> None:
 def test_module_entry_point_exit_codes(tmp_path: Path) -> None:
     broken = tmp_path / "broken.fis"
     broken.write_text("[System]\nName='x'\n")
-    run = [sys.executable, "-m", "stablefuzzy.cli"]
+    run = [sys.executable, "-m", "stablefuzzy.app.cli"]
     bad = subprocess.run([*run, "fis", "show", str(broken)], capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and bad.stdout == ""
     assert bad.stderr.count("\n") == 1 and "Traceback" not in bad.stderr and f"{broken}:1:" in bad.stderr  # no Type=

@@ -23,14 +23,14 @@ from typing import Any
 import numpy as np
 
 from stablefuzzy import metrics
-from stablefuzzy.config import Config
+from stablefuzzy.app.config import Config
 from stablefuzzy.controllers.fuzzy_smc import FuzzySMC
 from stablefuzzy.controllers.laws import SwitchingLaw
 from stablefuzzy.controllers.smc import SteerSMC
-from stablefuzzy.experiments.design import ControllerSuite, design_controllers
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.simulate import SimulationResult, simulate
 from stablefuzzy.stability import certify_fsmc, lyapunov_rate_positive_fraction
+from stablefuzzy.suite import ControllerSuite, design_controllers
 from stablefuzzy.synthesis import fsmc_law, output_centres
 
 __all__ = ["RUN_CONTROLLERS", "PaperResult", "evaluate_run", "run_paper", "write_json_atomic"]

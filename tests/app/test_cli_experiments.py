@@ -12,8 +12,8 @@ import pytest
 import tomli_w
 from click.testing import CliRunner
 
-from stablefuzzy.cli import main
-from stablefuzzy.config import Config
+from stablefuzzy.app.cli import main
+from stablefuzzy.app.config import Config
 
 
 def cli(*args: object) -> tuple[int, str, str]:

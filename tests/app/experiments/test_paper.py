@@ -7,9 +7,9 @@ from html.parser import HTMLParser
 import numpy as np
 import pytest
 
-from stablefuzzy.config import Config
-from stablefuzzy.experiments.paper import RUN_CONTROLLERS, run_paper
-from stablefuzzy.report.paper_report import write_outputs
+from stablefuzzy.app.config import Config
+from stablefuzzy.app.experiments.paper import RUN_CONTROLLERS, run_paper
+from stablefuzzy.app.report.paper_report import write_outputs
 
 FIGURES = (
     "fig2_smc.png",

@@ -10,9 +10,9 @@ from matplotlib.collections import PolyCollection, QuadMesh
 from matplotlib.figure import Figure
 
 from _stability_designs import FSMC_DOMAIN, SMC, synthesised_fsmc
+from stablefuzzy.app.report.stability_figures import plot_fpd_margin, plot_fsmc_margin
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw
 from stablefuzzy.fuzzy import FuzzySystem, diagonal_rule_table, rules_from_table, uniform_partition
-from stablefuzzy.report.stability_figures import plot_fpd_margin, plot_fsmc_margin
 from stablefuzzy.stability import certify_fpd, certify_fsmc, margin_2d
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"

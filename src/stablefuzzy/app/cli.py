@@ -20,16 +20,16 @@ from rich.console import Console
 from rich.table import Table
 
 from stablefuzzy import __version__
-from stablefuzzy.cli_study import study
-from stablefuzzy.config import DEFAULT_CONFIG_TOML, load_config
+from stablefuzzy.app.cli_study import study
+from stablefuzzy.app.config import DEFAULT_CONFIG_TOML, load_config
+from stablefuzzy.app.experiments.paper import run_paper, write_json_atomic
+from stablefuzzy.app.report.fuzzy_figures import plot_surface, plot_terms
+from stablefuzzy.app.report.paper_report import metric_rows, write_outputs
 from stablefuzzy.errors import NoRuleFiredError, StableFuzzyError
-from stablefuzzy.experiments.design import design_controllers
-from stablefuzzy.experiments.paper import run_paper, write_json_atomic
 from stablefuzzy.fuzzy import FuzzySystem, LinguisticVariable
 from stablefuzzy.io import load_fis
 from stablefuzzy.io._atomic import atomic_write
-from stablefuzzy.report.fuzzy_figures import plot_surface, plot_terms
-from stablefuzzy.report.paper_report import metric_rows, write_outputs
+from stablefuzzy.suite import design_controllers
 from stablefuzzy.synthesis import output_centres
 
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")

@@ -5,10 +5,10 @@ import dataclasses
 import numpy as np
 import pytest
 
-from stablefuzzy.config import Config
+from stablefuzzy.app.config import Config
 from stablefuzzy.controllers.actuation import SteerMotorInverse
 from stablefuzzy.controllers.laws import SwitchingLaw
-from stablefuzzy.experiments.design import actuator_region
+from stablefuzzy.suite import actuator_region
 
 
 def test_whole_plane_when_k1_is_within_the_capacity():

@@ -9,11 +9,11 @@ import pytest
 from matplotlib.collections import QuadMesh
 from matplotlib.figure import Figure
 
+from stablefuzzy.app.report.fuzzy_figures import plot_surface, plot_terms
 from stablefuzzy.fuzzy import FuzzySystem, diagonal_rule_table, rules_from_table, uniform_partition
 from stablefuzzy.io import load_fis
-from stablefuzzy.report.fuzzy_figures import plot_surface, plot_terms
 
-DATA = Path(__file__).resolve().parents[1] / "data"
+DATA = Path(__file__).resolve().parents[2] / "data"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 

@@ -15,14 +15,14 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from stablefuzzy.cli import app, main
-from stablefuzzy.cli_study import study
-from stablefuzzy.config import Config
-from stablefuzzy.experiments import studies
-from stablefuzzy.experiments.design import design_controllers
-from stablefuzzy.experiments.paper import evaluate_run
+from stablefuzzy.app.cli import app, main
+from stablefuzzy.app.cli_study import study
+from stablefuzzy.app.config import Config
+from stablefuzzy.app.experiments import studies
+from stablefuzzy.app.experiments.paper import evaluate_run
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.simulate import simulate
+from stablefuzzy.suite import design_controllers
 
 if "study" not in app.commands:  # until cli.py registers the group itself
     app.add_command(study)

@@ -4,7 +4,7 @@ import tomllib
 
 import pytest
 
-from stablefuzzy.config import DEFAULT_CONFIG_TOML, Config, load_config
+from stablefuzzy.app.config import DEFAULT_CONFIG_TOML, Config, load_config
 from stablefuzzy.errors import ConfigError
 
 

@@ -20,11 +20,11 @@ from pathlib import Path
 
 from matplotlib.figure import Figure
 
-from stablefuzzy.experiments.paper import PLANTS, RUN_CONTROLLERS, PaperResult, write_json_atomic
-from stablefuzzy.report.figures import plot_overlay, plot_response, plot_study, plot_two_responses
-from stablefuzzy.report.fuzzy_figures import plot_surface
-from stablefuzzy.report.html import ClaimsTable, Image, Paragraph, Preformatted, Section, Table, write_report
-from stablefuzzy.report.stability_figures import plot_fpd_margin, plot_fsmc_margin
+from stablefuzzy.app.experiments.paper import PLANTS, RUN_CONTROLLERS, PaperResult, write_json_atomic
+from stablefuzzy.app.report.figures import plot_overlay, plot_response, plot_study, plot_two_responses
+from stablefuzzy.app.report.fuzzy_figures import plot_surface
+from stablefuzzy.app.report.html import ClaimsTable, Image, Paragraph, Preformatted, Section, Table, write_report
+from stablefuzzy.app.report.stability_figures import plot_fpd_margin, plot_fsmc_margin
 
 __all__ = ["METRIC_COLUMNS", "figures", "write_outputs"]
 

@@ -17,7 +17,6 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from stablefuzzy.controllers.smc import OperatingEnvelope
 from stablefuzzy.errors import ConfigError, StableFuzzyError
-from stablefuzzy.experiments.design import DesignSpec
 from stablefuzzy.plant.effects import (
     Backlash,
     Disturbance,
@@ -31,6 +30,7 @@ from stablefuzzy.plant.effects import (
 from stablefuzzy.plant.params import PARAMETER_NAMES, PlantParams
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
 from stablefuzzy.references import ConstantVelocity, ReferenceTrajectory, Trapezoid
+from stablefuzzy.suite import DesignSpec
 
 __all__ = ["DEFAULT_CONFIG_TOML", "Config", "load_config"]
 
@@ -158,7 +158,7 @@ class EnvelopeSection(_Model):
 
 
 class DesignSection(_Model):
-    """``[design]``: the controller design (see :class:`~stablefuzzy.experiments.design.DesignSpec`)."""
+    """``[design]``: the controller design (see :class:`~stablefuzzy.suite.DesignSpec`)."""
 
     lambda_: Positive = Field(5.0, alias="lambda")
     boundary_layer: Positive = 0.4

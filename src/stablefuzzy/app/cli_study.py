@@ -1,4 +1,4 @@
-"""``stablefuzzy study …``: the studies of :mod:`stablefuzzy.experiments.studies` on the command line.
+"""``stablefuzzy study …``: the studies of :mod:`stablefuzzy.app.experiments.studies` on the command line.
 
 A thin layer: parse and validate the options (a bad value is a :class:`click.BadParameter` naming the option,
 which the application's ``main()`` prints as one line with exit code 2), run the study with a rich progress
@@ -19,8 +19,8 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from stablefuzzy.config import load_config
-from stablefuzzy.experiments import studies
+from stablefuzzy.app.config import load_config
+from stablefuzzy.app.experiments import studies
 
 __all__ = ["study"]
 

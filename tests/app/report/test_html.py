@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from stablefuzzy.report.html import (
+from stablefuzzy.app.report.html import (
     PNG_SIGNATURE,
     Claim,
     ClaimsTable,

@@ -1,8 +1,8 @@
 """The studies beyond the paper's comparison: boundary layer, membership density, robustness, rule-base complexity.
 
-Each study designs what it needs (:func:`~stablefuzzy.experiments.design.design_controllers` with ``only=``),
+Each study designs what it needs (:func:`~stablefuzzy.suite.design_controllers` with ``only=``),
 simulates on the nominal plant or on a Monte Carlo sample of the uncertainty box, measures every run with
-:func:`~stablefuzzy.experiments.paper.evaluate_run` and writes ``DIR/study.json`` plus its figures:
+:func:`~stablefuzzy.app.experiments.paper.evaluate_run` and writes ``DIR/study.json`` plus its figures:
 
 - :func:`boundary_layer_study` — SMC and the fuzzy SMC re-synthesised from it, for each boundary layer Φ
   (the accuracy-versus-chatter trade of section 2: a narrower layer tracks closer and chatters more);
@@ -39,16 +39,16 @@ from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from stablefuzzy import __version__
-from stablefuzzy.config import Config
+from stablefuzzy.app.config import Config
+from stablefuzzy.app.experiments.paper import evaluate_run, write_json_atomic
+from stablefuzzy.app.report.figures import plot_study
 from stablefuzzy.controllers.fuzzy_pid3 import FuzzyPID3, three_input_system
 from stablefuzzy.errors import ParameterError, StableFuzzyError
-from stablefuzzy.experiments.design import design_controllers
-from stablefuzzy.experiments.paper import evaluate_run, write_json_atomic
 from stablefuzzy.io._atomic import atomic_write
 from stablefuzzy.metrics import STEERING_KEYS
 from stablefuzzy.plant.params import PlantBatch
-from stablefuzzy.report.figures import plot_study
 from stablefuzzy.simulate import SimulationResult, simulate
+from stablefuzzy.suite import design_controllers
 
 __all__ = ["BOUNDARY_LAYER_WIDTHS", "METRIC_KEYS", "MF_SPACINGS", "ROBUSTNESS_CONTROLLERS", "StudyResumeError",
            "boundary_layer_study", "complexity_study", "config_hash", "mf_density_study", "plot_robustness",
@@ -60,7 +60,7 @@ BOUNDARY_LAYER_WIDTHS = (0.1, 0.2, 0.4, 0.8, 1.6)
 MF_SPACINGS = (1.0, 1.5, 2.0)
 #: Default controllers of :func:`robustness_study`.
 ROBUSTNESS_CONTROLLERS = ("pid", "smc", "fsmc", "fpd", "fpid")
-#: Metrics of every run, in report order (:func:`~stablefuzzy.experiments.paper.evaluate_run`).
+#: Metrics of every run, in report order (:func:`~stablefuzzy.app.experiments.paper.evaluate_run`).
 METRIC_KEYS = (*STEERING_KEYS, "vdot_positive_fraction")
 _KNOWN_CONTROLLERS = ("pi", "pd", "pid", "smc", "smc_ct", "fsmc", "fpd", "fpid")
 _FORMAT = 1  # layout version of the files a study keeps on disk

@@ -1,0 +1,1 @@
+"""stablefuzzy.app.experiments."""
