@@ -23,7 +23,7 @@ from stablefuzzy.controllers.laws import SwitchingLaw
 from stablefuzzy.stability import Certificate, certify_fpd, certify_fsmc
 from stablefuzzy.synthesis import SynthesisResult, synthesize_fpd, synthesize_fsmc
 
-SMC = SwitchingLaw(50.0, 2.0, 0.3)
+SMC = SwitchingLaw(k1=50.0, k2=2.0, boundary_layer=0.3)
 DOMAIN = 1.5  # [rad/s]
 
 

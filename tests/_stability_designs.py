@@ -16,7 +16,7 @@ from stablefuzzy.stability import margin_1d, margin_2d
 from stablefuzzy.synthesis import SynthesisResult, synthesize_fpd, synthesize_fsmc
 
 #: A representative SMC switching law: K₁ = 50 N·m, K₂ = 2 N·m·s/rad, Φ = 0.3 rad/s.
-SMC = SwitchingLaw(50.0, 2.0, 0.3)
+SMC = SwitchingLaw(k1=50.0, k2=2.0, boundary_layer=0.3)
 #: The fuzzy SMC's input range N [rad/s].
 FSMC_DOMAIN = 1.5
 #: The certificates' rounding allowance (``stablefuzzy.stability``): a point is a violation when its relative
@@ -48,7 +48,7 @@ def dense_s_bar(s_min: float, s_max: float, *, n: int = 1_000_000, extra: tuple[
 
 def fsmc_margins(smc: SwitchingLaw, law: FuzzySMCLaw, s: NDArray) -> NDArray:
     """Relative margin of eq. (12) at the points ``s`` [rad/s]."""
-    return margin_1d(law.torque, smc.switching_torque, s)
+    return margin_1d(law.torque, smc.torque, s)
 
 
 def dense_fpd_grid(origin_tol: float, *, n: int = 1000) -> NDArray:
@@ -60,7 +60,7 @@ def dense_fpd_grid(origin_tol: float, *, n: int = 1000) -> NDArray:
 
 def fpd_margins(smc: SwitchingLaw, law: FuzzyPDLaw, x: NDArray) -> NDArray:
     """Relative margin of eq. (14) at normalised states ``x`` (batch, 2), against τ_smc(N_s·ŝ)."""
-    return margin_2d(law.torque, lambda s_hat: smc.switching_torque(law.surface_scale * s_hat), x)
+    return margin_2d(law.torque, lambda s_hat: smc.torque(law.surface_scale * s_hat), x)
 
 
 def default_fpd_band(smc: SwitchingLaw, law: FuzzyPDLaw) -> float:

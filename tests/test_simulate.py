@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from stablefuzzy import metrics as metrics_module
 from stablefuzzy.controllers import OpenLoop, SteerPD
 from stablefuzzy.errors import ParameterError, SimulationDiverged
 from stablefuzzy.plant import (
@@ -162,13 +163,22 @@ def test_record_modes_and_summary() -> None:
     assert summary.t.size == 0 and summary.error is None and summary.reference is None
     np.testing.assert_array_equal(every.t, full.t[::10])
     np.testing.assert_array_equal(every.states, full.states[:, ::10])
-    # the streaming summary equals the reductions of the full trajectories (same sums: rounding only)
+    # the streaming summary equals the metrics module's definitions on the full trajectories (trapezoid rule,
+    # written out here by hand; same sums in another order: rounding only, hence rtol 1e-12)
     e, u, dt = full.error[0], full.voltage[0], 0.01
     sm = summary.summary
-    np.testing.assert_allclose(sm.rms_error[0], np.sqrt(np.mean(e * e, axis=0)), rtol=1e-12)
+    trap = lambda x: (x.sum(axis=0) - 0.5 * (x[0] + x[-1])) * dt  # noqa: E731
+    np.testing.assert_allclose(sm.rms_error[0], np.sqrt(trap(e * e) / 5.0), rtol=1e-12)
     np.testing.assert_allclose(sm.max_abs_error[0], np.abs(e).max(axis=0), rtol=0)
-    np.testing.assert_allclose(sm.integral_abs_error[0], np.abs(e).sum(axis=0) * dt, rtol=1e-12)
+    np.testing.assert_allclose(sm.integral_abs_error[0], trap(np.abs(e)), rtol=1e-12)
+    np.testing.assert_allclose(sm.voltage_square_integral[0], trap(u * u), rtol=1e-12)
     np.testing.assert_allclose(sm.voltage_total_variation[0], np.abs(np.diff(u, axis=0)).sum(axis=0), rtol=1e-12)
+    for j in range(2):
+        np.testing.assert_allclose(sm.rms_error[0, j], metrics_module.rms(e[:, j], full.t), rtol=1e-12)
+    # the result's own metrics are the metrics module's, on the recorded signals, whatever was recorded
+    m_full, m_rec = full.metrics(), metrics.metrics()
+    assert m_full == m_rec
+    assert m_full["rms_error_deg"] == pytest.approx(np.degrees(sm.rms_error[0, 1]), rel=1e-12)
     np.testing.assert_allclose(sm.max_lyapunov[0], full.lyapunov[0].max(), rtol=0)
     np.testing.assert_array_equal(sm.final_state[0], full.states[0, -1])
     assert sm.samples[0] == 501

@@ -78,11 +78,11 @@ def _fires_changed(system: FuzzySystem, x: np.ndarray, changed: set[int]) -> boo
 
 
 def _scaled_fsmc(law: FuzzySMCLaw, factor: float) -> FuzzySMCLaw:
-    return FuzzySMCLaw(law.system, law.input_scale, law.output_scale * factor)
+    return FuzzySMCLaw(system=law.system, input_scale=law.input_scale, output_scale=law.output_scale * factor)
 
 
 def _scaled_fpd(law: FuzzyPDLaw, factor: float) -> FuzzyPDLaw:
-    return FuzzyPDLaw(law.system, law.surface_scale, law.output_scale * factor)
+    return FuzzyPDLaw(system=law.system, surface_scale=law.surface_scale, output_scale=law.output_scale * factor)
 
 
 def _fsmc_dense_min(law: FuzzySMCLaw, cert: Certificate) -> float:
@@ -111,14 +111,15 @@ def test_rebuilding_the_output_keeps_the_design(fsmc: FuzzySMCLaw) -> None:
     system, changed = _with_centres(fsmc.system, _centres(fsmc.system))
     assert changed == set()  # the planted faults below change only what they say
     s = np.linspace(-FSMC_DOMAIN, FSMC_DOMAIN, 1001)
-    np.testing.assert_array_equal(FuzzySMCLaw(system, fsmc.input_scale, fsmc.output_scale).torque(s), fsmc.torque(s))
+    np.testing.assert_array_equal(FuzzySMCLaw(system=system, input_scale=fsmc.input_scale,
+        output_scale=fsmc.output_scale).torque(s), fsmc.torque(s))
 
 
 @pytest.mark.parametrize("k", [0, 1, 2, 3, 5, 6, 7, 8])
 def test_fsmc_lowered_centre_is_caught_inside_the_changed_region(fsmc: FuzzySMCLaw, k: int) -> None:
     system, changed = _lowered(fsmc.system, k)
     assert changed == {j for j in (k - 1, k, k + 1) if 0 <= j < 9}
-    law = FuzzySMCLaw(system, fsmc.input_scale, fsmc.output_scale)
+    law = FuzzySMCLaw(system=system, input_scale=fsmc.input_scale, output_scale=fsmc.output_scale)
     cert = certify_fsmc(SMC, law, domain=FSMC_DOMAIN)
     dense = _fsmc_dense_min(law, cert)
     if dense < -ROUND:  # a real violation: the certificate must find it, at a point the change affects
@@ -137,7 +138,8 @@ def test_fsmc_lowering_a_binding_centre_is_violated(fsmc: FuzzySMCLaw, k: int) -
     # NS and PS border Z, the cell of the least margin (±Φ): their change must be caught (the acceptance case);
     # moving them shifts Z's foot, so Z's centroid leaves 0 and the torque takes the wrong sign next to s̄ = 0.
     system, changed = _lowered(fsmc.system, k)
-    cert = certify_fsmc(SMC, FuzzySMCLaw(system, fsmc.input_scale, fsmc.output_scale), domain=FSMC_DOMAIN)
+    cert = certify_fsmc(SMC, FuzzySMCLaw(system=system, input_scale=fsmc.input_scale,
+        output_scale=fsmc.output_scale), domain=FSMC_DOMAIN)
     assert cert.verdict == "violated"
     assert cert.min_margin < -1.0  # a sign error: τ_fuzzy/|τ_smc| < 0
     assert _fires_changed(system, np.array(cert.witness) / fsmc.input_scale, changed)
@@ -171,7 +173,7 @@ def test_fpd_weaker_output_is_violated_and_stronger_holds(fpd: FuzzyPDLaw) -> No
 
 def test_fpd_lowered_centre_is_caught_inside_the_changed_region(fpd: FuzzyPDLaw) -> None:
     system, changed = _lowered(fpd.system, 5)  # PS, next to Z
-    law = FuzzyPDLaw(system, fpd.surface_scale, fpd.output_scale)
+    law = FuzzyPDLaw(system=system, surface_scale=fpd.surface_scale, output_scale=fpd.output_scale)
     cert = certify_fpd(SMC, law)
     assert cert.verdict == "violated"
     w = np.array(cert.witness)
@@ -189,7 +191,7 @@ def _random_fsmc(n_terms: int, spacing: float, domain: float, inc_pos, inc_neg, 
     out = partition_from_centres("tau", c)
     inp = dense_partition("s_bar", n_terms, (-1.0, 1.0), spacing=spacing)
     rules = tuple(Rule(antecedent=(k,), consequent=(k,)) for k in range(n_terms))
-    law = FuzzySMCLaw(FuzzySystem((inp,), (out,), rules, name="fsmc"), domain, 1.0)
+    law = FuzzySMCLaw(system=FuzzySystem((inp,), (out,), rules, name="fsmc"), input_scale=domain, output_scale=1.0)
     verts = np.abs([p for term in inp.terms for p in term.mf.params]) * domain  # with the kink Φ: where dips are
     side = np.concatenate((np.geomspace(1e-6 * PHI, domain, 400), np.linspace(1e-6 * PHI, domain, 400), [PHI], verts))
     side = side[(side > 0) & (side <= domain)]
@@ -239,7 +241,7 @@ def _random_fpd(spacing: float, inc_pos, inc_neg, factor: float) -> FuzzyPDLaw:
     in1 = dense_partition("edot", 7, (-1.0, 1.0), spacing=spacing)
     in2 = dense_partition("e", 7, (-1.0, 1.0), spacing=spacing)
     system = FuzzySystem((in1, in2), (out,), rules_from_table(diagonal_rule_table(7)), name="fpd")
-    law = FuzzyPDLaw(system, PHI / in1.terms[4].mf.peak, 1.0)
+    law = FuzzyPDLaw(system=system, surface_scale=PHI / in1.terms[4].mf.peak, output_scale=1.0)
     x = dense_fpd_grid(default_fpd_band(SMC, law), n=201)
     r = fpd_margins(SMC, law, x) + 1.0
     unit = 1.0 / r.min() if r.min() > 0 else 1.0 / np.median(np.abs(r))
@@ -408,7 +410,7 @@ def test_fsmc_checks_exactly_outside_the_excluded_neighbourhood(fsmc: FuzzySMCLa
     # Against a law with a 30× thinner boundary layer the fuzzy SMC (made for Φ = 0.3) is too weak for
     # |s̄| < Φ, and identical to the original law (margin ≥ 0.05) for |s̄| ≥ Φ. Excluding |s̄| < 0.31 must
     # therefore certify it, and the default exclusion must find a witness inside |s̄| < Φ.
-    sharp = SwitchingLaw(SMC.k1, SMC.k2, 0.01)
+    sharp = SwitchingLaw(k1=SMC.k1, k2=SMC.k2, boundary_layer=0.01)
     violated = certify_fsmc(sharp, fsmc, domain=FSMC_DOMAIN)
     assert violated.verdict == "violated" and abs(violated.witness[0]) < PHI
     excluded = certify_fsmc(sharp, fsmc, domain=FSMC_DOMAIN, origin_tol=0.31)
@@ -416,7 +418,8 @@ def test_fsmc_checks_exactly_outside_the_excluded_neighbourhood(fsmc: FuzzySMCLa
 
 
 def test_fpd_domain_reports_the_excluded_band(fpd: FuzzyPDLaw) -> None:
-    sharp = SwitchingLaw(SMC.k1, SMC.k2, 0.01)  # too strong for the fuzzy PD near the anti-diagonal, as above
+    # too strong for the fuzzy PD near the anti-diagonal, as above
+    sharp = SwitchingLaw(k1=SMC.k1, k2=SMC.k2, boundary_layer=0.01)
     cert = certify_fpd(sharp, fpd)
     band = 0.01 * 0.01 / fpd.surface_scale  # the default, 1 % of this law's Φ, in ŝ
     assert cert.verdict == "violated"

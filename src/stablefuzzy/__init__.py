@@ -9,14 +9,41 @@ from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
 
-from stablefuzzy.fuzzy import FuzzySystem, diagonal_rule_table, rules_from_table, uniform_partition
+from stablefuzzy.controllers import (
+    Controller,
+    FuzzyPDLaw,
+    FuzzySMCLaw,
+    Measurement,
+    OperatingEnvelope,
+    SteerController,
+    SteerPID,
+    SwitchingLaw,
+    smc_gains,
+    tune_pid,
+)
+from stablefuzzy.errors import (
+    ConfigError,
+    FisFormatError,
+    NoRuleFiredError,
+    ParameterError,
+    SimulationDiverged,
+    StableFuzzyError,
+)
+from stablefuzzy.fuzzy import (
+    FuzzySystem,
+    LinguisticVariable,
+    Rule,
+    diagonal_rule_table,
+    rules_from_table,
+    uniform_partition,
+)
 from stablefuzzy.io import load_fis, save_fis, save_fll
 from stablefuzzy.plant import ParameterUncertainty, PlantBatch, PlantParams, load_params
-from stablefuzzy.references import default_reference
+from stablefuzzy.references import ReferenceTrajectory, Trapezoid, default_reference
 from stablefuzzy.simulate import SimulationResult, simulate
-from stablefuzzy.stability import Certificate, certify_fpd, certify_fsmc
-from stablefuzzy.suite import DesignSpec, design_controllers
-from stablefuzzy.synthesis import synthesize_fpd, synthesize_fsmc
+from stablefuzzy.stability import Certificate, Condition, Verdict, certify, certify_fpd, certify_fsmc
+from stablefuzzy.suite import CONTROLLER_NAMES, RECIPES, ControllerSuite, DesignSpec, design_controllers
+from stablefuzzy.synthesis import SynthesisResult, synthesize_fpd, synthesize_fsmc
 
 try:
     __version__ = version("stablefuzzy")
@@ -24,14 +51,39 @@ except PackageNotFoundError:  # pragma: no cover - running from a source tree wi
     __version__ = "0.0.0"
 
 __all__ = [
+    "CONTROLLER_NAMES",
+    "RECIPES",
     "Certificate",
+    "Condition",
+    "ConfigError",
+    "Controller",
+    "ControllerSuite",
     "DesignSpec",
+    "FisFormatError",
+    "FuzzyPDLaw",
+    "FuzzySMCLaw",
     "FuzzySystem",
+    "LinguisticVariable",
+    "Measurement",
+    "NoRuleFiredError",
+    "OperatingEnvelope",
+    "ParameterError",
     "ParameterUncertainty",
     "PlantBatch",
     "PlantParams",
+    "ReferenceTrajectory",
+    "Rule",
+    "SimulationDiverged",
     "SimulationResult",
+    "StableFuzzyError",
+    "SteerController",
+    "SteerPID",
+    "SwitchingLaw",
+    "SynthesisResult",
+    "Trapezoid",
+    "Verdict",
     "__version__",
+    "certify",
     "certify_fpd",
     "certify_fsmc",
     "default_reference",
@@ -43,7 +95,9 @@ __all__ = [
     "save_fis",
     "save_fll",
     "simulate",
+    "smc_gains",
     "synthesize_fpd",
     "synthesize_fsmc",
+    "tune_pid",
     "uniform_partition",
 ]

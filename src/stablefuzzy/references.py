@@ -24,6 +24,7 @@ from typing import NamedTuple, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stablefuzzy._checks import check_finite, check_nonnegative
 from stablefuzzy.errors import ParameterError
 
 __all__ = [
@@ -66,19 +67,6 @@ class Profile(Protocol):
     def evaluate(self, t: ArrayLike) -> ProfileSample:
         """Position, velocity and acceleration at times ``t`` [s]."""
         ...
-
-
-def _finite(owner: str, **values: float) -> None:
-    for name, x in values.items():
-        if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
-            raise ParameterError(f"{owner}.{name} = {x!r}: must be a finite number")
-
-
-def _nonnegative(owner: str, **values: float) -> None:
-    _finite(owner, **values)
-    for name, x in values.items():
-        if x < 0:
-            raise ParameterError(f"{owner}.{name} = {x!r}: must be >= 0")
 
 
 class _PiecewiseLinear:
@@ -149,12 +137,12 @@ class Trapezoid:
     blend_time: float = 0.0
 
     def __post_init__(self) -> None:
-        _nonnegative("Trapezoid", start=self.start, hold=self.hold, final_hold=self.final_hold,
+        check_nonnegative("Trapezoid", start=self.start, hold=self.hold, final_hold=self.final_hold,
                      blend_time=self.blend_time)
-        _finite("Trapezoid", amplitude=self.amplitude, initial=self.initial)
+        check_finite("Trapezoid", amplitude=self.amplitude, initial=self.initial)
         for name in ("ramp_time", "return_time"):
             x = getattr(self, name)
-            _finite("Trapezoid", **{name: x})
+            check_finite("Trapezoid", **{name: x})
             if not x > 0:
                 raise ParameterError(f"Trapezoid.{name} = {x!r}: must be > 0 (use Step for a jump)")
 
@@ -187,7 +175,7 @@ class Step:
     initial: float = 0.0
 
     def __post_init__(self) -> None:
-        _finite("Step", time=self.time, amplitude=self.amplitude, initial=self.initial)
+        check_finite("Step", time=self.time, amplitude=self.amplitude, initial=self.initial)
 
     def evaluate(self, t: ArrayLike) -> ProfileSample:
         t = np.asarray(t, dtype=float)
@@ -217,8 +205,8 @@ class Sine:
     offset: float = 0.0
 
     def __post_init__(self) -> None:
-        _finite("Sine", amplitude=self.amplitude, phase=self.phase, offset=self.offset)
-        _nonnegative("Sine", frequency=self.frequency)
+        check_finite("Sine", amplitude=self.amplitude, phase=self.phase, offset=self.offset)
+        check_nonnegative("Sine", frequency=self.frequency)
 
     def evaluate(self, t: ArrayLike) -> ProfileSample:
         t = np.asarray(t, dtype=float)
@@ -236,7 +224,7 @@ class ConstantVelocity:
     initial: float = 0.0
 
     def __post_init__(self) -> None:
-        _finite("ConstantVelocity", velocity=self.velocity, initial=self.initial)
+        check_finite("ConstantVelocity", velocity=self.velocity, initial=self.initial)
 
     def evaluate(self, t: ArrayLike) -> ProfileSample:
         t = np.asarray(t, dtype=float)

@@ -23,19 +23,18 @@ the :class:`SimulationSummary` reductions accumulated over every control sample,
 from __future__ import annotations
 
 import math
-import os
-import tempfile
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import IO, Any, ClassVar, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from stablefuzzy.controllers.base import DEFAULT_SLIDING_LAMBDA, Controller, Measurement
 from stablefuzzy.errors import ParameterError, SimulationDiverged
+from stablefuzzy.io._atomic import atomic_write
+from stablefuzzy.metrics.running import RunningSummary, SimulationSummary
+from stablefuzzy.metrics.steering import tracking_metrics
 from stablefuzzy.plant.agv import (
     BEYOND_CURRENT,
     BEYOND_GAMMA,
@@ -120,48 +119,6 @@ _CAUSE = {
 
 
 @dataclass(frozen=True, slots=True, eq=False)
-class SimulationSummary:
-    """Reductions over every control sample of each member (before any divergence), channels (drive, steer).
-
-    Attributes
-    ----------
-    rms_error, max_abs_error, final_error : numpy.ndarray
-        (batch, 2) of e = θ_d − θ [m, rad].
-    integral_abs_error : numpy.ndarray
-        (batch, 2) Σ |e| Ts [m·s, rad·s].
-    voltage_total_variation : numpy.ndarray
-        (batch, 2) Σ |u_{k+1} − u_k| [V] (chatter).
-    voltage_square_integral : numpy.ndarray
-        (batch, 2) Σ u² Ts [V²·s].
-    max_abs_voltage : numpy.ndarray
-        (batch, 2) [V].
-    saturated_fraction : numpy.ndarray
-        (batch, 2) share of samples with |u| at or beyond the plant's command limit [1].
-    max_abs_current : numpy.ndarray
-        (batch, 2) [A].
-    max_lyapunov : numpy.ndarray
-        (batch,) max V = ½ sᵀ M s (eq. (6)).
-    final_state : numpy.ndarray
-        (batch, N_STATE) at t_final (or at divergence).
-    samples : numpy.ndarray
-        (batch,) number of control samples accumulated.
-    """
-
-    rms_error: NDArray[np.float64]
-    max_abs_error: NDArray[np.float64]
-    final_error: NDArray[np.float64]
-    integral_abs_error: NDArray[np.float64]
-    voltage_total_variation: NDArray[np.float64]
-    voltage_square_integral: NDArray[np.float64]
-    max_abs_voltage: NDArray[np.float64]
-    saturated_fraction: NDArray[np.float64]
-    max_abs_current: NDArray[np.float64]
-    max_lyapunov: NDArray[np.float64]
-    final_state: NDArray[np.float64]
-    samples: NDArray[np.int64]
-
-
-@dataclass(frozen=True, slots=True, eq=False)
 class SimulationResult:
     """The outcome of :func:`simulate`. Trajectories are sampled at the recorded control samples ``t``.
 
@@ -197,6 +154,8 @@ class SimulationResult:
         [s].
     sliding_lambda : numpy.ndarray
         (2,) λ used for s [1/s].
+    voltage_limit : numpy.ndarray
+        (batch, 2) command limit of each member's motors [V].
     """
 
     t: NDArray[np.float64]
@@ -215,6 +174,30 @@ class SimulationResult:
     control_period: float
     plant_dt: float
     sliding_lambda: NDArray[np.float64]
+    voltage_limit: NDArray[np.float64]
+
+    def metrics(self, *, cutoff: float = 5.0) -> dict[str, Any]:
+        """The steer channel's tracking and effort metrics (:func:`stablefuzzy.metrics.tracking_metrics`).
+
+        Floats for a single member, (batch,) arrays otherwise. Needs recorded error and voltage
+        (``record="full"`` or ``"metrics"``); with ``record="summary"`` use :attr:`summary`.
+        """
+        if self.error is None or self.voltage is None:
+            raise ParameterError("SimulationResult.metrics: nothing recorded (record='summary'); read .summary")
+        e, u = self.error[..., STEER], self.voltage[..., STEER]
+        limits = np.unique(self.voltage_limit[:, STEER])
+        if limits.size != 1:  # members with different command limits
+            return self._per_member(cutoff)
+        one = e.shape[0] == 1
+        return tracking_metrics(self.t, e[0] if one else e, u[0] if one else u, voltage_limit=float(limits[0]),
+                                cutoff=cutoff)
+
+    def _per_member(self, cutoff: float) -> dict[str, Any]:
+        assert self.error is not None and self.voltage is not None
+        rows = [tracking_metrics(self.t, self.error[b, :, STEER], self.voltage[b, :, STEER],
+                                 voltage_limit=float(self.voltage_limit[b, STEER]), cutoff=cutoff)
+                for b in range(self.error.shape[0])]
+        return {k: np.array([r[k] for r in rows]) for k in rows[0]}
 
     def _arrays(self) -> dict[str, NDArray]:
         out: dict[str, NDArray] = {"t": self.t}
@@ -237,7 +220,7 @@ class SimulationResult:
 
     def save_npz(self, path: str | Path) -> None:
         """Write every recorded array to ``path`` (.npz), atomically (temporary file, then rename)."""
-        with _atomic(path) as fh:
+        with atomic_write(path, binary=True) as fh:
             np.savez(fh, **self._arrays())
 
     def save_csv(self, path: str | Path) -> None:
@@ -262,22 +245,8 @@ class SimulationResult:
                 labels = STATE_NAMES if arr.shape[-1] == N_STATE else ("drive", "steer")
                 cols += [(f"{name}_{c}", arr[..., j]) for j, c in enumerate(labels)]
         table = np.column_stack([a.reshape(-1) for _, a in cols])
-        with _atomic(path, text=True) as fh:
+        with atomic_write(path) as fh:
             np.savetxt(fh, table, delimiter=",", header=",".join(c for c, _ in cols), comments="", fmt="%.17g")
-
-
-@contextmanager
-def _atomic(path: str | Path, text: bool = False) -> Iterator[IO[Any]]:
-    """Write to a temporary file next to ``path``, then rename it over ``path`` (never a partial file)."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w" if text else "wb") as fh:
-            yield fh
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
 
 
 def _initial_state(initial_state: ArrayLike | None, plant: PlantBatch, ref0: Reference) -> NDArray:
@@ -406,7 +375,7 @@ def simulate(
     batch = values.shape[0]
     rec_idx = np.arange(0, n + 1, record_every) if record != "summary" else np.arange(0)
     rec = _Record(record, batch, rec_idx.size)
-    summary = _Summary(batch)
+    summary = RunningSummary(batch)
     success = np.ones(batch, dtype=bool)
     messages: list[str] = []
     size = batch if chunk_size is None else int(chunk_size)
@@ -425,6 +394,7 @@ def simulate(
         torque=rec.get("torque"), sliding=rec.get("sliding"), lyapunov=rec.get("lyapunov"),
         summary=summary.result(), success=success, message="; ".join(messages) or "ok",
         control_period=float(control_period), plant_dt=float(plant_dt), sliding_lambda=lam,
+        voltage_limit=np.stack([values[:, DRIVE_MOTOR + M_UMAX], values[:, STEER_MOTOR + M_UMAX]], axis=1),
     )
 
 
@@ -472,54 +442,7 @@ class _Record:
                 arr[part, j] = np.where(alive if arr.ndim == 2 else alive[:, None], values[name], np.nan)
 
 
-class _Summary:
-    def __init__(self, batch: int) -> None:
-        z = lambda *s: np.zeros((batch, *s))  # noqa: E731
-        self.e2, self.e_max, self.e_abs, self.e_final = z(2), z(2), z(2), z(2)
-        self.tv, self.u2, self.u_max, self.sat, self.i_max = z(2), z(2), z(2), z(2), z(2)
-        self.v_max, self.x_final = z(), z(N_STATE)
-        self.count = np.zeros(batch, dtype=np.int64)
-        self.dt = 0.0
-
-    def add(self, part: slice, alive: NDArray | None, e: NDArray, u: NDArray, u_prev: NDArray, first: bool,
-            limit: NDArray, current: NDArray, lyap: NDArray, state: NDArray, dt: float) -> None:
-        """Accumulate one control sample; members not ``alive`` (None: all alive) are left out."""
-        if alive is not None:  # mask out frozen members (rare: only with on_divergence="stop")
-            a = alive[:, None]
-            e, u, u_prev, current, state = (np.where(a, x, 0.0) for x in (e, u, u_prev, current, state))
-            lyap = np.where(alive, lyap, 0.0)
-        ae = np.abs(e)
-        au = np.abs(u)
-        self.e2[part] += e * e
-        self.e_abs[part] += ae * dt
-        np.maximum(self.e_max[part], ae, out=self.e_max[part])
-        if not first:
-            self.tv[part] += np.abs(u - u_prev)
-        self.u2[part] += u * u * dt
-        np.maximum(self.u_max[part], au, out=self.u_max[part])
-        self.sat[part] += au >= limit
-        np.maximum(self.i_max[part], np.abs(current), out=self.i_max[part])
-        np.maximum(self.v_max[part], lyap, out=self.v_max[part])
-        if alive is None:
-            self.e_final[part] = e
-            self.x_final[part] = state
-            self.count[part] += 1
-        else:
-            self.e_final[part] = np.where(alive[:, None], e, self.e_final[part])
-            self.x_final[part] = np.where(alive[:, None], state, self.x_final[part])
-            self.count[part] += alive
-
-    def result(self) -> SimulationSummary:
-        c = np.maximum(self.count, 1)[:, None]
-        return SimulationSummary(
-            rms_error=np.sqrt(self.e2 / c), max_abs_error=self.e_max, final_error=self.e_final,
-            integral_abs_error=self.e_abs, voltage_total_variation=self.tv, voltage_square_integral=self.u2,
-            max_abs_voltage=self.u_max, saturated_fraction=self.sat / c, max_abs_current=self.i_max,
-            max_lyapunov=self.v_max, final_state=self.x_final, samples=self.count,
-        )
-
-
-def _run(setup: _Setup, values: NDArray, x0: NDArray, part: slice, rec: _Record, summary: _Summary,
+def _run(setup: _Setup, values: NDArray, x0: NDArray, part: slice, rec: _Record, summary: RunningSummary,
          success: NDArray, messages: list[str]) -> None:
     """One chunk of members ``part`` (global indices); writes into ``rec``, ``summary``, ``success``."""
     controller, ref, effects, seed, n, n_sub, period, dt, lam, bounds, every, on_divergence = (
@@ -561,7 +484,8 @@ def _run(setup: _Setup, values: NDArray, x0: NDArray, part: slice, rec: _Record,
         lyap = 0.5 * np.einsum("bi,bij,bj->b", s, m, s)  # V = ½ sᵀ M s, eq. (6)
         current = state[:, CURRENT]
         mask = None if all_alive else alive
-        summary.add(part, mask, e, u, u_prev, k == 0, limit, current, lyap, state, period)
+        summary.add(part, alive=mask, e=e, u=u, u_prev=u_prev, first=k == 0, limit=limit, current=current,
+                    lyap=lyap, state=state, dt=period)
         if rec.arrays and k % every == 0:
             rec.put(part, k // every, mask, states=state, y_pos=y.position, y_vel=y.velocity, error=e, voltage=u,
                     current=current, torque=gain * current, sliding=s, lyapunov=lyap)

@@ -1,37 +1,50 @@
-"""The controller suite of the paper's comparison, designed from the plant and its uncertainty.
+"""The controller suite of the paper's comparison: one registry of recipes, designed from the plant's uncertainty.
 
-:func:`design_controllers` builds, for one design specification:
+:data:`RECIPES` is the one list of the suite's controllers (name, title, condition, builder), in report order:
 
-- ``pid`` (and ``pi``, ``pd``): pole-placement tuned baselines (:func:`~stablefuzzy.controllers.pid.tune_pid`);
+- ``pi``, ``pd``, ``pid``: pole-placement tuned baselines (:func:`~stablefuzzy.controllers.pid.tune_pid`);
 - ``smc``: the boundary-layer SMC without computed torque, K₁ from the bounds with ψ̄ = |Ω| (the law the
   fuzzy SMC fuzzifies, section 4);
 - ``smc_ct``: the full computed-torque SMC of eq. (3), K₁ from the mismatch bounds ψ̄ = |Ω − Ω̂|;
 - ``fsmc``: the fuzzy SMC synthesised from ``smc`` and certified (eq. (12));
 - ``fpd``: the Table-1 fuzzy PD synthesised from ``smc`` and certified (eq. (14));
-- ``fpid``: the fuzzy P(I+D). Its law is the fuzzy PD's law — the same Table-1 function of (x₁, x₂) on the
-  same normalised box — so the eq. (14) certificate of ``fpd`` is its certificate too; only the wiring of the
-  inputs (x₁ = ê, x₂ = ê̇ + kᵢ∫ê) differs.
+- ``fpid``: the fuzzy P(I+D). Its law is the fuzzy PD's function of (x₁, x₂) on the same normalised box, with
+  the inputs renamed to what it is fed (x₁ = ê, x₂ = ê̇ + kᵢ∫ê), so the eq. (14) certificate of ``fpd`` is the
+  certificate of its law too.
+
+Every steer controller but the PID family is a :class:`~stablefuzzy.controllers.steer.SteerController`.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Any
 
-from stablefuzzy.controllers.actuation import SpeedLoop, SteerMotorInverse, check_positive
-from stablefuzzy.controllers.fuzzy_pd import FuzzyPD, FuzzyPID
-from stablefuzzy.controllers.fuzzy_smc import FuzzySMC
-from stablefuzzy.controllers.laws import SwitchingLaw
+from stablefuzzy._checks import check_nonnegative, check_positive
+from stablefuzzy.controllers.actuation import SpeedLoop, SteerMotorInverse
+from stablefuzzy.controllers.base import Controller
+from stablefuzzy.controllers.gains import OperatingEnvelope, SMCGains, smc_gains
+from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SwitchingLaw
 from stablefuzzy.controllers.pid import tune_pid
-from stablefuzzy.controllers.smc import OperatingEnvelope, SMCGains, SteerSMC, smc_gains
+from stablefuzzy.controllers.steer import SteerController
 from stablefuzzy.errors import ParameterError
 from stablefuzzy.plant.effects import Effects
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
-from stablefuzzy.stability import Certificate, certify_fpd, certify_fsmc
+from stablefuzzy.stability import Certificate, Condition, certify
 from stablefuzzy.synthesis import SynthesisResult, synthesize_fpd, synthesize_fsmc
 
-__all__ = ["ControllerSuite", "DesignSpec", "actuator_region", "design_controllers"]
+__all__ = [
+    "CONTROLLER_NAMES",
+    "RECIPES",
+    "ControllerSuite",
+    "DesignSpec",
+    "Recipe",
+    "actuator_region",
+    "design_controllers",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -90,8 +103,7 @@ class DesignSpec:
         )
         if not (isinstance(self.n_terms, int) and self.n_terms >= 3 and self.n_terms % 2 == 1):
             raise ParameterError(f"DesignSpec.n_terms = {self.n_terms!r}: must be an odd integer ≥ 3")
-        if not self.margin >= 0:
-            raise ParameterError(f"DesignSpec.margin = {self.margin!r}: must be ≥ 0")
+        check_nonnegative("DesignSpec", margin=self.margin)
 
 
 @dataclass(frozen=True, slots=True)
@@ -100,49 +112,138 @@ class ControllerSuite:
 
     Attributes
     ----------
-    controllers : dict
-        name → controller (``pi``, ``pd``, ``pid``, ``smc``, ``smc_ct``, ``fsmc``, ``fpd``, ``fpid``).
-    gains : dict
+    controllers : Mapping
+        name → controller, in :data:`RECIPES` order (those that were designed).
+    gains : Mapping
         ``smc`` / ``smc_ct`` → :class:`SMCGains`.
-    syntheses : dict
-        ``fsmc`` / ``fpd`` → :class:`SynthesisResult`.
+    syntheses : Mapping
+        ``fsmc`` / ``fpd`` → :class:`SynthesisResult` (the law and its certificate, with the actuator region).
     spec : DesignSpec
         What it was designed for.
     """
 
-    controllers: dict[str, Any]
-    gains: dict[str, SMCGains]
-    syntheses: dict[str, SynthesisResult]
+    controllers: Mapping[str, Controller]
+    gains: Mapping[str, SMCGains]
+    syntheses: Mapping[str, SynthesisResult]
     spec: DesignSpec
 
     @property
+    def smc_law(self) -> SwitchingLaw:
+        """The SMC law the fuzzy laws are certified against (eq. (9), no computed torque)."""
+        g = self.gains["smc"]
+        return SwitchingLaw(k1=g.k1, k2=g.k2, boundary_layer=self.spec.boundary_layer)
+
+    @property
     def certificates(self) -> dict[str, Certificate]:
-        """``fsmc`` (eq. 12), ``fpd`` and ``fpid`` (eq. 14; the same law), those that were designed."""
-        out = {}
-        if "fsmc" in self.syntheses:
-            out["fsmc"] = self.syntheses["fsmc"].certificate
-        if "fpd" in self.syntheses:
-            out["fpd"] = self.syntheses["fpd"].certificate
-            out["fpid"] = self.syntheses["fpd"].certificate
-        return out
+        """name → certificate, for every designed controller whose recipe has a condition (eq. (12) / (14))."""
+        return {
+            name: self.syntheses[RECIPES[name].synthesis].certificate  # type: ignore[index]
+            for name in self.controllers
+            if RECIPES[name].condition is not None
+        }
 
 
-def _given(smc: SwitchingLaw, law: Any, spec: DesignSpec) -> SynthesisResult:
-    """A given law with its certificate (no synthesis): eq. (12) for one input, eq. (14) for two."""
-    if law.system.n_inputs == 1:
-        cert = certify_fsmc(smc, law, domain=law.input_scale)
-    else:
-        cert = certify_fpd(smc, law)
-    return SynthesisResult(law, cert, spec.margin, float("nan"), float("nan"), float("nan"), 0)
+@dataclass(frozen=True, slots=True)
+class _Design:
+    """What the recipes build from: the nominal plant's parts, the SMC laws and the (lazy) syntheses."""
+
+    uncertainty: ParameterUncertainty
+    spec: DesignSpec
+    gains: Mapping[str, SMCGains]
+    syntheses: dict[str, SynthesisResult]
+    laws: Mapping[str, FuzzySMCLaw | FuzzyPDLaw]
+    drive: SpeedLoop
+    actuator: SteerMotorInverse
+
+    def switching(self, name: str) -> SwitchingLaw:
+        g = self.gains[name]
+        return SwitchingLaw(k1=g.k1, k2=g.k2, boundary_layer=self.spec.boundary_layer)
+
+    def steer(self, law: Any, **options: Any) -> SteerController:
+        return SteerController(law=law, lambda_=self.spec.lambda_, actuator=self.actuator, drive=self.drive,
+                               control_period=self.spec.control_period, **options)
+
+    def synthesis(self, name: str) -> SynthesisResult:
+        """The certified fuzzy law ``fsmc`` or ``fpd``: the given one (certified) or a new synthesis."""
+        if name not in self.syntheses:
+            smc, spec = self.switching("smc"), self.spec
+            if name in self.laws:
+                law = self.laws[name]
+                cert = certify(law, against=smc)
+                self.syntheses[name] = SynthesisResult(law, cert, spec.margin, float("nan"), float("nan"),
+                                                       float("nan"), 0)
+            elif name == "fsmc":
+                self.syntheses[name] = synthesize_fsmc(smc, domain=spec.envelope.s_bar_max(spec.lambda_),
+                                                       n_terms=spec.n_terms, spacing=spec.spacing, margin=spec.margin)
+            else:
+                self.syntheses[name] = synthesize_fpd(smc, n_terms=spec.n_terms, spacing=spec.spacing,
+                                                      margin=spec.margin)
+        return self.syntheses[name]
+
+
+def _pid(kind: str) -> Callable[[_Design], Controller]:
+    def build(d: _Design) -> Controller:
+        return tune_pid(d.uncertainty.nominal, kind, drive=d.drive, bandwidth=d.spec.pid_bandwidth,
+                        control_period=d.spec.control_period)
+
+    return build
+
+
+def _fpid(d: _Design) -> Controller:
+    law = d.synthesis("fpd").law
+    assert isinstance(law, FuzzyPDLaw)
+    return d.steer(law.with_input_names("e", "edot_plus_integral"), integral_gain=d.spec.integral_gain)
+
+
+@dataclass(frozen=True, slots=True)
+class Recipe:
+    """How the suite builds one controller.
+
+    Attributes
+    ----------
+    name : str
+        Key in results and configuration.
+    title : str
+        What the report calls it.
+    condition : Condition or None
+        The paper's stability condition certified for its law (None: not a fuzzy law).
+    synthesis : str or None
+        Which certified law it uses (``fsmc`` / ``fpd``).
+    build : callable
+        ``build(design) -> controller``.
+    """
+
+    name: str
+    title: str
+    condition: Condition | None
+    synthesis: str | None
+    build: Callable[[_Design], Controller]
+
+
+#: The one registry of the suite, in report order.
+RECIPES: Mapping[str, Recipe] = MappingProxyType({r.name: r for r in (
+    Recipe("pi", "PI", None, None, _pid("PI")),
+    Recipe("pd", "PD", None, None, _pid("PD")),
+    Recipe("pid", "PID", None, None, _pid("PID")),
+    Recipe("smc", "SMC with boundary layer (no computed torque)", None, None, lambda d: d.steer(d.switching("smc"))),
+    Recipe("smc_ct", "SMC with computed torque, eq. (3)", None, None,
+           lambda d: d.steer(d.switching("smc_ct"), feedforward=d.uncertainty.nominal.vehicle)),
+    Recipe("fsmc", "fuzzy SMC", Condition.EQ12, "fsmc",
+           lambda d: d.steer(d.synthesis("fsmc").law)),
+    Recipe("fpd", "fuzzy PD (Table 1)", Condition.EQ14, "fpd", lambda d: d.steer(d.synthesis("fpd").law)),
+    Recipe("fpid", "fuzzy P(I+D)", Condition.EQ14, "fpd", _fpid),
+)})
+#: The suite's controller names, in report order.
+CONTROLLER_NAMES: tuple[str, ...] = tuple(RECIPES)
 
 
 def design_controllers(
     uncertainty: ParameterUncertainty,
-    spec: DesignSpec = DesignSpec(),
+    spec: DesignSpec | None = None,
     *,
     effects: Effects | None = None,
     only: tuple[str, ...] | None = None,
-    laws: dict[str, Any] | None = None,
+    laws: Mapping[str, FuzzySMCLaw | FuzzyPDLaw] | None = None,
 ) -> ControllerSuite:
     """Design the suite for the nominal plant of ``uncertainty`` (module docstring).
 
@@ -150,67 +251,40 @@ def design_controllers(
     ----------
     uncertainty : ParameterUncertainty
         Nominal plant and parameter box (the SMC gains come from it).
-    spec : DesignSpec
-        Design choices.
+    spec : DesignSpec, optional
+        Design choices (default ``DesignSpec()``).
     effects : Effects, optional
         Enabled disturbances, for d̄.
     only : tuple of str, optional
-        Build only these controllers (and what they depend on).
-    laws : dict, optional
+        Build only these controllers (and what they depend on), names from :data:`CONTROLLER_NAMES`.
+    laws : mapping, optional
         Given fuzzy laws (``fsmc``: FuzzySMCLaw, ``fpd``: FuzzyPDLaw) used instead of synthesising; they are
         certified all the same.
     """
-    laws = laws or {}
+    spec = DesignSpec() if spec is None else spec
+    unknown = sorted(set(only or ()) - set(RECIPES))
+    if unknown:
+        raise ParameterError(f"design_controllers: unknown controller {unknown[0]!r}; known: {', '.join(RECIPES)}")
     plant = uncertainty.nominal
     ts = spec.control_period
-    drive = SpeedLoop.from_plant(plant, spec.speed, control_period=ts, voltage_limit=plant.drive_motor.command_limit)
-    act = SteerMotorInverse(plant.steer_motor)
-    want = set(only) if only is not None else {"pi", "pd", "pid", "smc", "smc_ct", "fsmc", "fpd", "fpid"}
-    controllers: dict[str, Any] = {}
-    for kind in ("pi", "pd", "pid"):
-        if kind in want:
-            controllers[kind] = tune_pid(
-                plant, kind.upper(), drive=drive, bandwidth=spec.pid_bandwidth, control_period=ts
-            )
     gains = {
-        "smc": smc_gains(
-            uncertainty, spec.envelope, lambda_=spec.lambda_, computed_torque=False, delta=spec.delta, effects=effects
-        ),
-        "smc_ct": smc_gains(
-            uncertainty, spec.envelope, lambda_=spec.lambda_, computed_torque=True, delta=spec.delta, effects=effects
-        ),
+        name: smc_gains(uncertainty, spec.envelope, lambda_=spec.lambda_, computed_torque=ct, delta=spec.delta,
+                        effects=effects)
+        for name, ct in (("smc", False), ("smc_ct", True))
     }
-    law = SwitchingLaw(gains["smc"].k1, gains["smc"].k2, spec.boundary_layer)
-    if "smc" in want:
-        controllers["smc"] = SteerSMC(law, spec.lambda_, act, drive, None, ts)
-    if "smc_ct" in want:
-        law_ct = SwitchingLaw(gains["smc_ct"].k1, gains["smc_ct"].k2, spec.boundary_layer)
-        controllers["smc_ct"] = SteerSMC(law_ct, spec.lambda_, act, drive, plant.vehicle, ts)
-    syntheses: dict[str, SynthesisResult] = {}
-    if "fsmc" in want:
-        if "fsmc" in laws:
-            syntheses["fsmc"] = _given(law, laws["fsmc"], spec)
-        else:
-            syntheses["fsmc"] = synthesize_fsmc(
-                law, domain=spec.envelope.s_bar_max(spec.lambda_), n_terms=spec.n_terms, spacing=spec.spacing,
-                margin=spec.margin,
-            )
-        controllers["fsmc"] = FuzzySMC(syntheses["fsmc"].law, spec.lambda_, act, drive, ts)
-    if want & {"fpd", "fpid"}:
-        if "fpd" in laws:
-            syntheses["fpd"] = _given(law, laws["fpd"], spec)
-        else:
-            syntheses["fpd"] = synthesize_fpd(law, n_terms=spec.n_terms, spacing=spec.spacing, margin=spec.margin)
-        if "fpd" in want:
-            controllers["fpd"] = FuzzyPD(syntheses["fpd"].law, spec.lambda_, act, drive, ts)
-        if "fpid" in want:
-            controllers["fpid"] = FuzzyPID(syntheses["fpd"].law, spec.lambda_, spec.integral_gain, act, drive, ts)
-    region = actuator_region(law, act, spec)
+    design = _Design(
+        uncertainty=uncertainty, spec=spec, gains=gains, syntheses={}, laws=dict(laws or {}),
+        drive=SpeedLoop.from_plant(plant, spec.speed, control_period=ts, voltage_limit=plant.drive_motor.command_limit),
+        actuator=SteerMotorInverse(plant.steer_motor),
+    )
+    want = CONTROLLER_NAMES if only is None else tuple(n for n in CONTROLLER_NAMES if n in only)
+    controllers = {name: RECIPES[name].build(design) for name in want}
+    region = actuator_region(design.switching("smc"), design.actuator, spec)
     syntheses = {
-        k: dataclasses.replace(v, certificate=dataclasses.replace(v.certificate, extra={"actuator_region": region}))
-        for k, v in syntheses.items()
+        k: dataclasses.replace(v, certificate=dataclasses.replace(v.certificate, actuator_region=region))
+        for k, v in design.syntheses.items()
     }
-    return ControllerSuite(controllers, gains, syntheses, dataclasses.replace(spec))
+    return ControllerSuite(MappingProxyType(controllers), MappingProxyType(gains), MappingProxyType(syntheses), spec)
 
 
 def actuator_region(law: SwitchingLaw, actuator: SteerMotorInverse, spec: DesignSpec) -> dict[str, Any]:

@@ -30,7 +30,7 @@ from stablefuzzy.errors import ParameterError
 from stablefuzzy.fuzzy.partitions import STANDARD_TERM_NAMES, dense_partition, partition_from_centres
 from stablefuzzy.fuzzy.rules import Rule, diagonal_rule_table, rules_from_table
 from stablefuzzy.fuzzy.system import FuzzySystem
-from stablefuzzy.stability import Certificate, certify_fpd, certify_fsmc
+from stablefuzzy.stability import Certificate, Condition, certify_fpd, certify_fsmc
 
 __all__ = ["SynthesisResult", "fpd_law", "fsmc_law", "output_centres", "synthesize_fpd", "synthesize_fsmc"]
 
@@ -97,7 +97,7 @@ def fsmc_law(
     inp = dense_partition("s_bar", n, (-1.0, 1.0), spacing=spacing, names=names)
     rules = tuple(Rule(antecedent=(k,), consequent=(k,)) for k in range(n))
     system = FuzzySystem((inp,), (_odd_partition(c_pos, names),), rules, name="fsmc")
-    return FuzzySMCLaw(system, float(input_scale), float(output_scale))
+    return FuzzySMCLaw(system=system, input_scale=float(input_scale), output_scale=float(output_scale))
 
 
 def fpd_law(
@@ -117,7 +117,7 @@ def fpd_law(
     system = FuzzySystem(
         (in1, in2), (_odd_partition(c_pos, term_names),), rules_from_table(diagonal_rule_table(n)), name="fpd"
     )
-    return FuzzyPDLaw(system, float(surface_scale), float(output_scale))
+    return FuzzyPDLaw(system=system, surface_scale=float(surface_scale), output_scale=float(output_scale))
 
 
 def output_centres(law: FuzzySMCLaw | FuzzyPDLaw) -> NDArray[np.float64]:
@@ -187,7 +187,7 @@ def synthesize_fsmc(
     kink = [smc.boundary_layer] if smc.boundary_layer < domain else []  # where the ratio is least
     s = np.unique(np.concatenate((np.geomspace(1e-4 * tight_from, tight_from, samples // 4),
                                   np.linspace(tight_from, domain, samples), kink)))
-    tau = smc.switching_torque(s)
+    tau = smc.torque(s)
     outer = s >= tight_from
 
     def law_for(c_pos: NDArray[np.float64], scale: float) -> FuzzySMCLaw:
@@ -197,13 +197,13 @@ def synthesize_fsmc(
         r = law_for(c_pos, 1.0).torque(s) / tau
         return float(r.min()), float(r[outer].max())
 
-    theta, n_eval = _optimise_shape(ratio_of, _initial_theta(smc.switching_torque(peaks[half + 1 :])), max_evaluations)
+    theta, n_eval = _optimise_shape(ratio_of, _initial_theta(smc.torque(peaks[half + 1 :])), max_evaluations)
     c_pos = _shape(theta)
     r_min, _ = ratio_of(c_pos)
     scale = (1.0 + margin) / r_min
     # The final check also looks at a fine grid (the certificate's own minimum is taken at box midpoints).
     fine = np.unique(np.concatenate((np.geomspace(1e-6 * tight_from, domain, 100_001), [smc.boundary_layer])))
-    tau_fine = smc.switching_torque(fine)
+    tau_fine = smc.torque(fine)
     for _ in range(6):
         law = law_for(c_pos, scale)
         cert = certify_fsmc(smc, law, domain=domain)
@@ -225,7 +225,7 @@ def synthesize_fpd(
     surface_scale: float | None = None,
     grid: int = 121,
     max_evaluations: int = 400,
-    condition: str = "eq14",
+    condition: Condition = Condition.EQ14,
     names: tuple[str, str] = ("edot", "e"),
 ) -> SynthesisResult:
     """Table-1 fuzzy PD (or P(I+D)) that satisfies eq. (14) with ``margin`` on its input box [−1, 1]².
@@ -262,7 +262,7 @@ def synthesize_fpd(
     # Both inputs share one partition and Table 1 is symmetric, so u(x₁, x₂) = u(x₂, x₁): half the grid.
     x = x[(x.sum(axis=1) > 1e-9) & (x[:, 0] >= x[:, 1])]
     s_hat = x.sum(axis=1)
-    tau = smc.switching_torque(ns * s_hat)
+    tau = smc.torque(ns * s_hat)
     tight_from = float(peaks[half + 1])
     outer = s_hat >= tight_from
 
@@ -274,7 +274,7 @@ def synthesize_fpd(
         return float(r.min()), float(r[outer].max())
 
     s_of = np.concatenate((peaks[half + 1 : -1], [2.0]))  # output term k stands for ŝ = peak k; the last, ŝ = 2
-    theta, n_eval = _optimise_shape(ratio_of, _initial_theta(smc.switching_torque(ns * s_of)), max_evaluations)
+    theta, n_eval = _optimise_shape(ratio_of, _initial_theta(smc.torque(ns * s_of)), max_evaluations)
     c_pos = _shape(theta)
     r_min, _ = ratio_of(c_pos)
     scale = (1.0 + margin) / r_min

@@ -13,12 +13,11 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from stablefuzzy.controllers.actuation import IntegralState, SpeedLoop, SteerMotorInverse
+from stablefuzzy.controllers.actuation import SpeedLoop, SteerMotorInverse
 from stablefuzzy.controllers.base import Measurement
-from stablefuzzy.controllers.fuzzy_pd import FuzzyPID
-from stablefuzzy.controllers.fuzzy_pid3 import FuzzyPID3, three_input_system
-from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw
+from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, three_input_law
 from stablefuzzy.controllers.pid import tune_pid
+from stablefuzzy.controllers.steer import SteerController, SteerState
 from stablefuzzy.fuzzy.partitions import STANDARD_TERM_NAMES, dense_partition, partition_from_centres
 from stablefuzzy.fuzzy.rules import diagonal_rule_table, rules_from_table
 from stablefuzzy.fuzzy.system import FuzzySystem
@@ -58,7 +57,8 @@ def _uniform_output_fsmc(suite: ControllerSuite) -> FuzzySMCLaw:
     """The synthesised FSMC's input partition and rules, with 9 uniform (symmetric) output triangles."""
     law = _fsmc(suite)
     uniform = dense_partition("tau", 9, (-1.0, 1.0))
-    return FuzzySMCLaw(dataclasses.replace(law.system, outputs=(uniform,)), law.input_scale, law.output_scale)
+    return FuzzySMCLaw(system=dataclasses.replace(law.system, outputs=(uniform,)), input_scale=law.input_scale,
+        output_scale=law.output_scale)
 
 
 def test_fsmc_inference_monotone_with_symmetric_output_terms(suite: ControllerSuite) -> None:
@@ -116,7 +116,8 @@ def test_fpd_is_close_to_a_function_of_s_hat(suite: ControllerSuite) -> None:
     assert line.max() - line.min() > 1.9
     # Ripple of the engine itself: uniform output triangles.
     uniform = dense_partition("tau", 9, (-1.0, 1.0))
-    plain = FuzzyPDLaw(dataclasses.replace(law.system, outputs=(uniform,)), law.surface_scale, 1.0)
+    plain = FuzzyPDLaw(system=dataclasses.replace(law.system, outputs=(uniform,)), surface_scale=law.surface_scale,
+        output_scale=1.0)
     _, hi_u, lo_u = _antidiagonal_spread(plain)
     assert (hi_u - lo_u).max() == pytest.approx(0.137, abs=0.005)
     # Where eq. (14) binds: on an anti-diagonal beyond the first peak the output varies by up to 1.72× — the
@@ -188,7 +189,7 @@ def test_fpid_integral_clamped_without_saturation(suite: ControllerSuite) -> Non
     assert ki_int[1598] < 1.0
     np.testing.assert_array_equal(ki_int[1600:], 1.0)
     # A state beyond the clamp (e.g. handed over from elsewhere) is brought back to it in one step.
-    over = IntegralState(np.array([5.0]), ctrl.drive.reset(1))
+    over = SteerState(np.array([5.0]), ctrl.drive.reset(1))
     _, after = ctrl.step(over, 0.0, y, r)
     assert ctrl.integral_gain * after.integral[0] == 1.0
 
@@ -200,7 +201,7 @@ def _table1_law(n: int = 7) -> FuzzyPDLaw:
     in2 = dense_partition("edot_plus_integral", n, (-1.0, 1.0), names=names)
     out = partition_from_centres("tau", [-1.0, -0.9, -0.6, 0.0, 0.6, 0.9, 1.0], range=(-1.0, 1.0), names=names)
     system = FuzzySystem((in1, in2), (out,), rules_from_table(diagonal_rule_table(n)), name="fpid7")
-    return FuzzyPDLaw(system, surface_scale=1.2, output_scale=330.0)
+    return FuzzyPDLaw(system=system, surface_scale=1.2, output_scale=330.0)
 
 
 def test_three_input_system_structure_and_slices() -> None:
@@ -212,7 +213,7 @@ def test_three_input_system_structure_and_slices() -> None:
     τ₂(ê, kᵢ∫ê). The line ê̇ = ∫ = 0 is on both. Off those slices they differ (measured: up to 0.88 G).
     """
     law = _table1_law()
-    s3 = three_input_system(law)
+    s3 = three_input_law(law).system
     assert len(s3.rules) == 7**3 == 343
     assert s3.uses_rule_grid and s3.is_exact  # only the ≤ 2³ active combinations are visited
     g = np.linspace(-1.0, 1.0, 121)
@@ -234,9 +235,9 @@ def test_three_input_controller_matches_fpid_at_zero_integral(uncertainty: Param
     plant = uncertainty.nominal
     law = _table1_law()
     act, drive = SteerMotorInverse(plant.steer_motor), SpeedLoop.from_plant(plant, 1.0, control_period=0.01)
-    pid3 = FuzzyPID3(three_input_system(law), law.surface_scale, law.output_scale, 5.0, 1.0, act, drive)
-    fpid = FuzzyPID(law, 5.0, 1.0, act, drive)
-    assert pid3.n_rules == 343 and len(law.system.rules) == 49
+    pid3 = SteerController(law=three_input_law(law), lambda_=5.0, integral_gain=1.0, actuator=act, drive=drive)
+    fpid = SteerController(law=law, lambda_=5.0, integral_gain=1.0, actuator=act, drive=drive)
+    assert len(pid3.law.system.rules) == 343 and len(law.system.rules) == 49
     rng = np.random.default_rng(8)
     n = 300
     y = Measurement(

@@ -1,6 +1,6 @@
 """The SMC switching law (eq. (9)) and its gains K₁, K₂ from the uncertainty bounds (eq. (8)), by hand.
 
-The hand computations follow the formula of the :mod:`stablefuzzy.controllers.smc` docstring,
+The hand computations follow the formula of the :mod:`stablefuzzy.controllers.gains` docstring,
 
     K₁ = (Σⱼ W̄ⱼ ψ̄ⱼ + d̄ + δ + ē_emf) / ρ_min,   K₂ = Σⱼ (bound of |Ṁ_sj|)/2,
 
@@ -20,8 +20,9 @@ from hypothesis import strategies as st
 
 from stablefuzzy.controllers.actuation import SpeedLoop, SteerMotorInverse
 from stablefuzzy.controllers.base import Measurement
+from stablefuzzy.controllers.gains import OperatingEnvelope, smc_gains
 from stablefuzzy.controllers.laws import SwitchingLaw
-from stablefuzzy.controllers.smc import OperatingEnvelope, SteerSMC, computed_torque, smc_gains
+from stablefuzzy.controllers.steer import SteerController, computed_torque
 from stablefuzzy.plant import ParameterBound, ParameterUncertainty
 from stablefuzzy.plant.agv import N_STATE, OMEGA, STEER, V, inertia_matrix
 from stablefuzzy.plant.effects import Disturbance, Effects
@@ -34,19 +35,19 @@ ENV = OperatingEnvelope()
 
 
 # ---------------------------------------------------------------------------------------------- switching law
-def test_switching_torque_numbers() -> None:
+def test_switching_law_torque_numbers() -> None:
     law = SwitchingLaw(k1=40.0, k2=3.0, boundary_layer=0.4)
     # Outside the layer |τ| = K₁ + K₂|s̄| with the sign of s̄ (= opposite to s): 40 + 3·1 = 43, −(40 + 3·2) = −46.
     s_bar = np.array([1.0, -2.0, 0.4, -0.4])
-    np.testing.assert_allclose(law.switching_torque(s_bar), [43.0, -46.0, 41.2, -41.2], rtol=1e-15)
+    np.testing.assert_allclose(law.torque(s_bar), [43.0, -46.0, 41.2, -41.2], rtol=1e-15)
     # Inside: (s̄/Φ)(K₁ + K₂|s̄|): 0.5·40.6 = 20.3 and −0.25·40.3 = −10.075.
-    np.testing.assert_allclose(law.switching_torque([0.2, -0.1]), [20.3, -10.075], rtol=1e-15)
-    assert law.switching_torque(0.0) == 0.0
+    np.testing.assert_allclose(law.torque([0.2, -0.1]), [20.3, -10.075], rtol=1e-15)
+    assert law.torque(0.0) == 0.0
     # K₂ = 0 (the default model): exactly linear inside, K₁ s̄/Φ, and K₁ outside.
     flat = SwitchingLaw(k1=40.0, k2=0.0, boundary_layer=0.4)
     inside = np.linspace(-0.4, 0.4, 81)
-    np.testing.assert_allclose(flat.switching_torque(inside), 100.0 * inside, rtol=1e-15, atol=1e-13)
-    np.testing.assert_array_equal(flat.switching_torque([0.41, 3.0, -0.5]), [40.0, 40.0, -40.0])
+    np.testing.assert_allclose(flat.torque(inside), 100.0 * inside, rtol=1e-15, atol=1e-13)
+    np.testing.assert_array_equal(flat.torque([0.41, 3.0, -0.5]), [40.0, 40.0, -40.0])
 
 
 @given(
@@ -55,20 +56,20 @@ def test_switching_torque_numbers() -> None:
     phi=st.floats(0.01, 2.0),
     s_bar=st.floats(-5.0, 5.0),
 )
-def test_switching_torque_property(k1: float, k2: float, phi: float, s_bar: float) -> None:
-    law = SwitchingLaw(k1, k2, phi)
-    tau = float(law.switching_torque(s_bar))
+def test_switching_law_torque_property(k1: float, k2: float, phi: float, s_bar: float) -> None:
+    law = SwitchingLaw(k1=k1, k2=k2, boundary_layer=phi)
+    tau = float(law.torque(s_bar))
     assert np.sign(tau) == np.sign(s_bar)  # the sign of s̄ = −s (eq. (9): opposite to s)
     magnitude = k1 + k2 * abs(s_bar)
     expected = magnitude if abs(s_bar) >= phi else magnitude * abs(s_bar) / phi
     assert abs(tau) == pytest.approx(expected, rel=1e-14)  # one product and one sum
-    assert float(law.switching_torque(-s_bar)) == -tau  # odd, exactly (clip and abs are symmetric)
+    assert float(law.torque(-s_bar)) == -tau  # odd, exactly (clip and abs are symmetric)
 
 
-def _smc(law: SwitchingLaw, uncertainty: ParameterUncertainty) -> SteerSMC:
+def _smc(law: SwitchingLaw, uncertainty: ParameterUncertainty) -> SteerController:
     plant = uncertainty.nominal
     drive = SpeedLoop.from_plant(plant, 1.0, control_period=0.01)
-    return SteerSMC(law, LAMBDA, SteerMotorInverse(plant.steer_motor), drive, None, 0.01)
+    return SteerController(law=law, lambda_=LAMBDA, actuator=SteerMotorInverse(plant.steer_motor), drive=drive)
 
 
 def test_smc_controller_torque_opposes_s(uncertainty: ParameterUncertainty) -> None:
@@ -92,28 +93,28 @@ def test_smc_controller_torque_opposes_s(uncertainty: ParameterUncertainty) -> N
     np.testing.assert_array_equal(np.sign(u[:, STEER]), np.sign(smc.steer_torque(y0, r)))
 
 
-def test_inverse_inverts_switching_torque() -> None:
-    for law in (SwitchingLaw(40.0, 3.0, 0.4), SwitchingLaw(91.8, 0.0, 0.4)):
+def test_inverse_inverts_switching_law_torque() -> None:
+    for law in (SwitchingLaw(k1=40.0, k2=3.0, boundary_layer=0.4), SwitchingLaw(k1=91.8, k2=0.0, boundary_layer=0.4)):
         top = law.k1 + law.k2 * 2.0
         torque = np.linspace(0.0, top, 1001)
         s = law.inverse(torque)
         # τ(τ⁻¹(t)) = t: a square root and a division, rounding ≈ 1e-15 of the torque scale.
-        np.testing.assert_allclose(law.switching_torque(s), torque, rtol=1e-12, atol=1e-12 * top)
+        np.testing.assert_allclose(law.torque(s), torque, rtol=1e-12, atol=1e-12 * top)
         # τ⁻¹(τ(s̄)) = |s̄| where τ is strictly increasing: everywhere for K₂ > 0, inside the layer for K₂ = 0.
         s_grid = np.linspace(0.0, 2.0 if law.k2 > 0 else law.boundary_layer, 1001)
-        np.testing.assert_allclose(law.inverse(law.switching_torque(s_grid)), s_grid, rtol=1e-10, atol=1e-12)
-    flat = SwitchingLaw(40.0, 0.0, 0.4)
+        np.testing.assert_allclose(law.inverse(law.torque(s_grid)), s_grid, rtol=1e-10, atol=1e-12)
+    flat = SwitchingLaw(k1=40.0, k2=0.0, boundary_layer=0.4)
     # K₂ = 0: torque K₁ is first reached at s̄ = Φ, anything above it never.
     np.testing.assert_array_equal(flat.inverse([0.0, 20.0, 40.0, 40.5]), [0.0, 0.2, 0.4, math.inf])
 
 
 @given(k1=st.floats(1.0, 200.0), k2=st.floats(0.01, 50.0), phi=st.floats(0.01, 2.0), frac=st.floats(0.0, 3.0))
 def test_inverse_property(k1: float, k2: float, phi: float, frac: float) -> None:
-    law = SwitchingLaw(k1, k2, phi)
+    law = SwitchingLaw(k1=k1, k2=k2, boundary_layer=phi)
     t = frac * (k1 + k2 * phi)  # below, at and beyond the layer's edge torque
     s = float(law.inverse(t))
     assert s >= 0
-    assert float(law.switching_torque(s)) == pytest.approx(t, rel=1e-9, abs=1e-9 * k1)  # quadratic root
+    assert float(law.torque(s)) == pytest.approx(t, rel=1e-9, abs=1e-9 * k1)  # quadratic root
 
 
 # ------------------------------------------------------------------------------------------------------ gains

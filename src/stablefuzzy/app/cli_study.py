@@ -21,10 +21,11 @@ from rich.table import Table
 
 from stablefuzzy.app.config import load_config
 from stablefuzzy.app.experiments import studies
+from stablefuzzy.suite import CONTROLLER_NAMES
 
 __all__ = ["study"]
 
-_KNOWN = ("pi", "pd", "pid", "smc", "smc_ct", "fsmc", "fpd", "fpid")
+_KNOWN = CONTROLLER_NAMES
 
 
 class _NumberList(click.ParamType):

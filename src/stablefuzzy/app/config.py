@@ -15,7 +15,7 @@ from typing import Annotated, Any
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from stablefuzzy.controllers.smc import OperatingEnvelope
+from stablefuzzy.controllers.gains import OperatingEnvelope
 from stablefuzzy.errors import ConfigError, StableFuzzyError
 from stablefuzzy.plant.effects import (
     Backlash,

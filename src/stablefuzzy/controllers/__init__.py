@@ -1,9 +1,13 @@
-"""Controllers: the protocol (explicit state, batch-first) and the paper's controllers.
+"""Controllers: the protocol (explicit state, batch-first), the laws of the paper and the composed steer controller.
 
-This package's base module holds the protocol, :class:`Measurement`, an open-loop controller and a plain steer
-PD used to exercise the simulator; the SMC, fuzzy SMC and fuzzy PD / P(I+D) follow in their own modules.
+- :mod:`.base` — the :class:`Controller` protocol, :class:`Measurement`, an open-loop and a plain PD controller;
+- :mod:`.laws` — the static laws: SMC switching term (eq. (9)), fuzzy SMC (eq. (10)-(11)), fuzzy PD (eq. (13));
+- :mod:`.gains` — K₁, K₂ of the SMC from the uncertainty bounds (eq. (8));
+- :mod:`.steer` — :class:`SteerController`, the one sampled-data steer controller wiring any law;
+- :mod:`.actuation` — the servo's inverse and the drive speed loop; :mod:`.pid` — the PI/PD/PID baselines.
 """
 
+from stablefuzzy.controllers.actuation import SpeedLoop, SteerMotorInverse
 from stablefuzzy.controllers.base import (
     DEFAULT_SLIDING_LAMBDA,
     Controller,
@@ -12,5 +16,30 @@ from stablefuzzy.controllers.base import (
     State,
     SteerPD,
 )
+from stablefuzzy.controllers.gains import OperatingEnvelope, SMCGains, smc_gains
+from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SteerLaw, SwitchingLaw, three_input_law
+from stablefuzzy.controllers.pid import SteerPID, tune_pid
+from stablefuzzy.controllers.steer import SteerController, SteerState
 
-__all__ = ["DEFAULT_SLIDING_LAMBDA", "Controller", "Measurement", "OpenLoop", "State", "SteerPD"]
+__all__ = [
+    "DEFAULT_SLIDING_LAMBDA",
+    "Controller",
+    "FuzzyPDLaw",
+    "FuzzySMCLaw",
+    "Measurement",
+    "OpenLoop",
+    "OperatingEnvelope",
+    "SMCGains",
+    "SpeedLoop",
+    "State",
+    "SteerController",
+    "SteerLaw",
+    "SteerMotorInverse",
+    "SteerPD",
+    "SteerPID",
+    "SteerState",
+    "SwitchingLaw",
+    "smc_gains",
+    "three_input_law",
+    "tune_pid",
+]

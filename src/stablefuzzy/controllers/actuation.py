@@ -16,35 +16,21 @@ cruise voltage as feed-forward and clamping anti-windup — so that the drive–
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from stablefuzzy.errors import ParameterError
-from stablefuzzy.plant.agv import cruise_command
+from stablefuzzy._checks import check_finite, check_positive
+from stablefuzzy.plant.agv import DRIVE, STEER, cruise_command
 from stablefuzzy.plant.params import DcMotorParams, PlantParams
 from stablefuzzy.references import Reference
 
-__all__ = ["DRIVE", "STEER", "SpeedLoop", "SteerMotorInverse", "check_finite", "check_positive"]
+if TYPE_CHECKING:
+    from stablefuzzy.controllers.base import Measurement
 
-DRIVE, STEER = 0, 1
-
-
-def check_positive(owner: str, **values: float) -> None:
-    """Raise ParameterError naming the first value that is not a finite number > 0."""
-    for name, x in values.items():
-        if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x) or not x > 0:
-            raise ParameterError(f"{owner}.{name} = {x!r}: must be a finite number > 0")
-
-
-def check_finite(owner: str, **values: float) -> None:
-    """Raise ParameterError naming the first value that is not a finite number."""
-    for name, x in values.items():
-        if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
-            raise ParameterError(f"{owner}.{name} = {x!r}: must be a finite number")
+__all__ = ["DRIVE", "STEER", "SpeedLoop", "SpeedState", "SteerMotorInverse", "steer_and_drive", "steer_errors"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -154,74 +140,7 @@ def steer_and_drive(
     return out, state
 
 
-class DriveState(NamedTuple):
-    """State of a controller whose steer law is static: only the drive loop's."""
-
-    drive: SpeedState
-
-
-class IntegralState(NamedTuple):
-    """∫ê dt [s] per member (normalised steer error), and the drive loop's state."""
-
-    integral: NDArray[np.float64]
-    drive: SpeedState
-
-
-def steer_errors(y: Any, r: Reference) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def steer_errors(y: Measurement, r: Reference) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """e = γ_d − γ [rad] and ė = ω_d − ω [rad/s], (batch,) each."""
     de = r.velocity[..., STEER] - y.velocity[:, STEER]
     return np.broadcast_to(r.position[..., STEER] - y.position[:, STEER], de.shape), de
-
-
-class StaticSteerController:
-    """Mixin of the controllers whose steer torque is a static function of (y, r): SMC, fuzzy SMC, fuzzy PD.
-
-    The subclass (a frozen dataclass) provides ``lambda_``, ``actuator``, ``drive`` and ``steer_torque(y, r)``.
-    """
-
-    __slots__ = ()
-
-    @property
-    def sliding_lambda(self) -> NDArray[np.float64]:
-        """(drive, steer) λ [1/s] of the reported sliding variables (eq. (5))."""
-        return np.array([5.0, self.lambda_])  # type: ignore[attr-defined]
-
-    def reset(self, batch: int) -> DriveState:
-        return DriveState(self.drive.reset(batch))  # type: ignore[attr-defined]
-
-    def step(self, state: DriveState, t: float, y: Any, r: Reference) -> tuple[NDArray[np.float64], DriveState]:
-        tau = self.steer_torque(y, r)  # type: ignore[attr-defined]
-        out, drive = steer_and_drive(tau, self.actuator, self.drive, state.drive, y.velocity, r)  # type: ignore[attr-defined]
-        return out, DriveState(drive)
-
-
-class IntegralSteerController:
-    """Mixin of the fuzzy controllers with integral action: P(I+D) and the three-input fuzzy PID.
-
-    The subclass provides ``lambda_``, ``integral_gain``, ``actuator``, ``drive``, ``surface_scale`` and
-    ``integral_torque(e_hat, edot_hat, i_hat)`` (normalised ê = λe/N_s, ê̇ = ė/N_s, kᵢ∫ê → torque [N·m]).
-    Anti-windup: the integral is frozen while the steer command is saturated in the direction ê would push it
-    (conditional integration) and clamped to |kᵢ∫ê| ≤ 1, the input's range.
-    """
-
-    __slots__ = ()
-
-    @property
-    def sliding_lambda(self) -> NDArray[np.float64]:
-        """(drive, steer) λ [1/s] of the reported sliding variables (eq. (5))."""
-        return np.array([5.0, self.lambda_])  # type: ignore[attr-defined]
-
-    def reset(self, batch: int) -> IntegralState:
-        return IntegralState(np.zeros(batch), self.drive.reset(batch))  # type: ignore[attr-defined]
-
-    def step(self, state: IntegralState, t: float, y: Any, r: Reference) -> tuple[NDArray[np.float64], IntegralState]:
-        e, de = steer_errors(y, r)
-        ns = self.surface_scale  # type: ignore[attr-defined]
-        ki = self.integral_gain  # type: ignore[attr-defined]
-        e_hat = self.lambda_ * e / ns  # type: ignore[attr-defined]
-        tau = self.integral_torque(e_hat, de / ns, ki * state.integral)  # type: ignore[attr-defined]
-        out, drive = steer_and_drive(tau, self.actuator, self.drive, state.drive, y.velocity, r)  # type: ignore[attr-defined]
-        limit = self.actuator.motor.command_limit  # type: ignore[attr-defined]
-        saturated = (np.abs(out[:, STEER]) >= limit) & (np.sign(out[:, STEER]) == np.sign(e_hat))
-        integral = np.where(saturated, state.integral, state.integral + e_hat * self.control_period)  # type: ignore[attr-defined]
-        return out, IntegralState(np.clip(integral, -1.0 / ki, 1.0 / ki), drive)

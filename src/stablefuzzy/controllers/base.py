@@ -16,7 +16,6 @@ per channel; the simulator uses it to report s and V = ½ sᵀ M s (eq. (6)).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, NamedTuple, Protocol, TypeAlias, runtime_checkable
@@ -24,6 +23,7 @@ from typing import Any, NamedTuple, Protocol, TypeAlias, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stablefuzzy._checks import check_finite, check_positive
 from stablefuzzy.errors import ParameterError
 from stablefuzzy.plant.agv import DRIVE, STEER
 from stablefuzzy.references import Reference
@@ -74,18 +74,6 @@ class Controller(Protocol):
         ...
 
 
-def _positive(owner: str, **values: float) -> None:
-    for name, x in values.items():
-        if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x) or not x > 0:
-            raise ParameterError(f"{owner}.{name} = {x!r}: must be a finite number > 0")
-
-
-def _finite(owner: str, **values: float) -> None:
-    for name, x in values.items():
-        if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
-            raise ParameterError(f"{owner}.{name} = {x!r}: must be a finite number")
-
-
 @dataclass(frozen=True, slots=True, eq=False)
 class OpenLoop:
     """Open loop: a constant voltage pair (drive, steer) [V], or a function of time returning one.
@@ -102,7 +90,7 @@ class OpenLoop:
     voltage: ArrayLike | Callable[[float], ArrayLike] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
-        _positive("OpenLoop", control_period=self.control_period)
+        check_positive("OpenLoop", control_period=self.control_period)
         if not callable(self.voltage):
             v = np.array(self.voltage, dtype=float)
             if v.shape[-1:] != (2,) or v.ndim > 2 or not np.all(np.isfinite(v)):
@@ -150,8 +138,8 @@ class SteerPD:
     voltage_limit: float = 10.0
 
     def __post_init__(self) -> None:
-        _positive("SteerPD", control_period=self.control_period, voltage_limit=self.voltage_limit)
-        _finite("SteerPD", kp=self.kp, kd=self.kd, drive_voltage=self.drive_voltage, speed_gain=self.speed_gain)
+        check_positive("SteerPD", control_period=self.control_period, voltage_limit=self.voltage_limit)
+        check_finite("SteerPD", kp=self.kp, kd=self.kd, drive_voltage=self.drive_voltage, speed_gain=self.speed_gain)
 
     @property
     def sliding_lambda(self) -> NDArray[np.float64]:

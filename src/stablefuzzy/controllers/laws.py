@@ -8,33 +8,34 @@
   x₁ + x₂ = ŝ = s̄/N_s.
 
 These are what the stability certificates (:mod:`stablefuzzy.stability`) compare and what the synthesis
-(:mod:`stablefuzzy.synthesis`) builds; the controllers wrap them with the plant interface.
+(:mod:`stablefuzzy.synthesis`) builds; :class:`~stablefuzzy.controllers.steer.SteerController` wires one of
+them to the plant. Every law is frozen, keyword-only, and knows its number of inputs (``n_inputs``): one for
+the laws of s̄ [rad/s], two (eq. (13)) or three (the 3-input fuzzy PID of "Integral action") for the laws of
+normalised state variables. ``torque`` is the one name of the law's map to the steer torque [N·m].
 """
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, ClassVar, TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stablefuzzy._checks import check_nonnegative, check_positive
+from stablefuzzy.controllers.gains import OperatingEnvelope, smc_gains
 from stablefuzzy.errors import ParameterError
+from stablefuzzy.fuzzy.rules import Rule
 from stablefuzzy.fuzzy.system import FuzzySystem
 
-__all__ = ["FuzzyPDLaw", "FuzzySMCLaw", "SwitchingLaw"]
+if TYPE_CHECKING:
+    from stablefuzzy.plant.effects import Effects
+    from stablefuzzy.plant.uncertainty import ParameterUncertainty
+
+__all__ = ["FuzzyPDLaw", "FuzzySMCLaw", "SteerLaw", "SwitchingLaw", "three_input_law"]
 
 
-def _require(owner: str, name: str, value: float, *, positive: bool = True) -> None:
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise ParameterError(f"{owner}.{name} = {value!r}: must be a finite number")
-    if positive and not value > 0:
-        raise ParameterError(f"{owner}.{name} = {value!r}: must be > 0")
-    if not positive and value < 0:
-        raise ParameterError(f"{owner}.{name} = {value!r}: must be ≥ 0")
-
-
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, kw_only=True)
 class SwitchingLaw:
     """Boundary-layer switching term of the SMC, eq. (8)-(9).
 
@@ -49,15 +50,38 @@ class SwitchingLaw:
     """
 
     k1: float
-    k2: float
+    k2: float = 0.0
     boundary_layer: float
 
-    def __post_init__(self) -> None:
-        _require("SwitchingLaw", "k1", self.k1)
-        _require("SwitchingLaw", "k2", self.k2, positive=False)
-        _require("SwitchingLaw", "boundary_layer", self.boundary_layer)
+    #: One input: s̄ [rad/s].
+    n_inputs: ClassVar[int] = 1
 
-    def switching_torque(self, s_bar: ArrayLike) -> NDArray[np.float64]:
+    def __post_init__(self) -> None:
+        check_positive("SwitchingLaw", k1=self.k1, boundary_layer=self.boundary_layer)
+        check_nonnegative("SwitchingLaw", k2=self.k2)
+
+    @classmethod
+    def from_bounds(
+        cls,
+        uncertainty: ParameterUncertainty,
+        envelope: OperatingEnvelope,
+        *,
+        lambda_: float,
+        boundary_layer: float,
+        computed_torque: bool = False,
+        delta: float = 2.0,
+        effects: Effects | None = None,
+    ) -> SwitchingLaw:
+        """The law whose K₁, K₂ come from the uncertainty bounds (:func:`~stablefuzzy.controllers.gains.smc_gains`).
+
+        ``computed_torque=False`` gives the SMC the fuzzy laws fuzzify (section 4); ``True`` the switching part
+        of the full eq. (3), to be paired with the computed-torque feed-forward.
+        """
+        g = smc_gains(uncertainty, envelope, lambda_=lambda_, computed_torque=computed_torque, delta=delta,
+                      effects=effects)
+        return cls(k1=g.k1, k2=g.k2, boundary_layer=boundary_layer)
+
+    def torque(self, s_bar: ArrayLike) -> NDArray[np.float64]:
         """τ_smc(s̄) = sat(s̄/Φ)(K₁ + K₂|s̄|) [N·m], for s̄ = ė + λe [rad/s] (odd, non-decreasing)."""
         s = np.asarray(s_bar, dtype=np.float64)
         return np.clip(s / self.boundary_layer, -1.0, 1.0) * (self.k1 + self.k2 * np.abs(s))
@@ -76,7 +100,7 @@ class SwitchingLaw:
         return np.where(t <= k1 + k2 * phi, inside, outside)
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, kw_only=True)
 class FuzzySMCLaw:
     """Fuzzy SMC, eq. (10)-(11): IF s̄ is Aᵏ THEN τ is Bᵏ; τ_fsmc(s̄) = output_scale·u(s̄ / input_scale).
 
@@ -94,11 +118,13 @@ class FuzzySMCLaw:
     input_scale: float
     output_scale: float
 
+    #: One input: s̄ [rad/s].
+    n_inputs: ClassVar[int] = 1
+
     def __post_init__(self) -> None:
         if self.system.n_inputs != 1 or self.system.n_outputs != 1:
             raise ParameterError(f"FuzzySMCLaw.system must have one input and one output, got {self.system.name!r}")
-        _require("FuzzySMCLaw", "input_scale", self.input_scale)
-        _require("FuzzySMCLaw", "output_scale", self.output_scale)
+        check_positive("FuzzySMCLaw", input_scale=self.input_scale, output_scale=self.output_scale)
 
     def torque(self, s_bar: ArrayLike) -> NDArray[np.float64]:
         """τ_fsmc(s̄) [N·m] for s̄ [rad/s] of any shape."""
@@ -106,11 +132,12 @@ class FuzzySMCLaw:
         return self.output_scale * self.system.evaluate(s.reshape(-1, 1) / self.input_scale)[:, 0].reshape(s.shape)
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, kw_only=True)
 class FuzzyPDLaw:
     """Fuzzy PD / P(I+D), eq. (13) and Table 1: τ = output_scale·u(x₁, x₂), x₁ + x₂ = ŝ = s̄ / surface_scale.
 
-    For the fuzzy PD x₁ = ê̇ = ė/N_s and x₂ = ê = λe/N_s; for the P(I+D) x₁ = ê and x₂ = ê̇ + kᵢ∫ê dt.
+    For the fuzzy PD x₁ = ê̇ = ė/N_s and x₂ = ê = λe/N_s; for the P(I+D) x₁ = ê and x₂ = ê̇ + kᵢ∫ê dt. A
+    three-input system (ê, ê̇, kᵢ∫ê) is the 3-input fuzzy PID of "Integral action" (:func:`three_input_law`).
 
     Attributes
     ----------
@@ -127,11 +154,51 @@ class FuzzyPDLaw:
     output_scale: float
 
     def __post_init__(self) -> None:
-        if self.system.n_inputs != 2 or self.system.n_outputs != 1:
-            raise ParameterError(f"FuzzyPDLaw.system must have two inputs and one output, got {self.system.name!r}")
-        _require("FuzzyPDLaw", "surface_scale", self.surface_scale)
-        _require("FuzzyPDLaw", "output_scale", self.output_scale)
+        if self.system.n_inputs not in (2, 3) or self.system.n_outputs != 1:
+            raise ParameterError(
+                f"FuzzyPDLaw.system must have two (or three) inputs and one output, got {self.system.name!r}"
+            )
+        check_positive("FuzzyPDLaw", surface_scale=self.surface_scale, output_scale=self.output_scale)
+
+    @property
+    def n_inputs(self) -> int:
+        """Number of normalised inputs (2: eq. (13); 3: the 3-input fuzzy PID)."""
+        return self.system.n_inputs
 
     def torque(self, x: ArrayLike) -> NDArray[np.float64]:
-        """τ [N·m] at normalised inputs x (batch, 2) → (batch,)."""
+        """τ [N·m] at normalised inputs x (batch, n_inputs) → (batch,)."""
         return self.output_scale * self.system.evaluate(np.atleast_2d(x))[:, 0]
+
+    def with_input_names(self, *names: str) -> FuzzyPDLaw:
+        """The same law with its inputs renamed (the P(I+D) feeds (ê, ê̇ + kᵢ∫ê) to the fuzzy PD's function)."""
+        if len(names) != self.n_inputs:
+            raise ParameterError(f"FuzzyPDLaw.with_input_names: need {self.n_inputs} names, got {names!r}")
+        inputs = tuple(replace(v, name=n) for v, n in zip(self.system.inputs, names, strict=True))
+        return replace(self, system=replace(self.system, inputs=inputs))
+
+
+#: Any steer law a :class:`~stablefuzzy.controllers.steer.SteerController` can wire.
+SteerLaw: TypeAlias = SwitchingLaw | FuzzySMCLaw | FuzzyPDLaw
+
+
+def three_input_law(law: FuzzyPDLaw) -> FuzzyPDLaw:
+    """The 3-input fuzzy PID built from a 2-input Table-1 law ("Integral action"): inputs (ê, ê̇, kᵢ∫ê).
+
+    The same input partition three times, the same output, n³ rules: the term of the sum of the three term
+    indices (clamped), as Table 1 does for two.
+    """
+    base = law.system
+    inp = base.inputs[0]
+    n = inp.n_terms
+    if n % 2 == 0 or base.n_inputs != 2:
+        raise ParameterError(f"three_input_law: needs a two-input law with an odd number of terms, got {n}")
+    c = (n - 1) // 2
+    rules = tuple(
+        Rule(antecedent=(i, j, k), consequent=(min(max(i + j + k - 2 * c, 0), n - 1),))
+        for i in range(n)
+        for j in range(n)
+        for k in range(n)
+    )
+    inputs = tuple(replace(inp, name=name) for name in ("e", "edot", "integral"))
+    system = FuzzySystem(inputs, base.outputs, rules, name="fuzzy_pid3")
+    return FuzzyPDLaw(system=system, surface_scale=law.surface_scale, output_scale=law.output_scale)

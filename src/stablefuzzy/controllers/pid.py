@@ -25,9 +25,11 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from stablefuzzy.controllers.actuation import STEER, SpeedLoop, SpeedState, check_finite, check_positive
+from stablefuzzy._checks import check_finite, check_positive
+from stablefuzzy.controllers.actuation import SpeedLoop, SpeedState
 from stablefuzzy.controllers.base import Measurement
 from stablefuzzy.errors import ParameterError
+from stablefuzzy.plant.agv import STEER
 from stablefuzzy.plant.params import PlantParams
 from stablefuzzy.references import Reference
 

@@ -123,6 +123,7 @@ __all__ = [
     "kinetic_energy",
     "parameter_vector",
     "regressor",
+    "standstill_weight",
     "state_derivative",
 ]
 
@@ -163,12 +164,20 @@ def _sgn(x):  # pragma: no cover - compiled
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
-def _standstill_weight(v, p):  # pragma: no cover - compiled
+def standstill_weight(v: ArrayLike, blend_speed: float) -> NDArray[np.float64]:
     """b(v) = (1 − (v / v_b)²)² for |v| < v_b, else 0: weight of the standstill steer friction (C¹, b(0) = 1).
 
     Compact support: once rolling faster than v_b the parking-torque excess has gone (and no work is spent).
+    The compiled kernels use :func:`_standstill_weight`, the same formula on the packed parameters (a test
+    compares the two).
     """
+    z2 = (np.asarray(v, dtype=np.float64) / blend_speed) ** 2
+    return np.where(z2 < 1.0, (1.0 - np.minimum(z2, 1.0)) ** 2, 0.0)
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _standstill_weight(v, p):  # pragma: no cover - compiled
+    """Compiled :func:`standstill_weight` with v_b = p[P_BLEND]."""
     z = v / p[P_BLEND]
     z2 = z * z
     if z2 >= 1.0:

@@ -14,7 +14,8 @@ from stablefuzzy.suite import actuator_region
 def test_whole_plane_when_k1_is_within_the_capacity():
     cfg = Config()
     motor = cfg.nominal_plant().steer_motor
-    region = actuator_region(SwitchingLaw(91.78, 0.0, 0.4), SteerMotorInverse(motor), cfg.design_spec())
+    law = SwitchingLaw(k1=91.78, k2=0.0, boundary_layer=0.4)
+    region = actuator_region(law, SteerMotorInverse(motor), cfg.design_spec())
     # Current limit 25 A: τ_cap = η n Kt I_max = 0.8 · 100 · 0.052 · 25 = 104 N·m (the voltage allows more at 1 rad/s).
     assert region["torque_capacity_nm"] == pytest.approx(104.0, rel=1e-12)
     assert region["s_bar_limit_rad_per_s"] == np.inf
@@ -23,9 +24,9 @@ def test_whole_plane_when_k1_is_within_the_capacity():
 def test_finite_band_with_a_weak_actuator():
     cfg = Config()
     motor = dataclasses.replace(cfg.nominal_plant().steer_motor, current_limit=15.0)  # τ_cap = 62.4 N·m
-    law = SwitchingLaw(91.78, 0.0, 0.4)
+    law = SwitchingLaw(k1=91.78, k2=0.0, boundary_layer=0.4)
     region = actuator_region(law, SteerMotorInverse(motor), cfg.design_spec())
     s_lim = region["s_bar_limit_rad_per_s"]
     # Inside the layer τ_smc = K1 s/Φ: s_lim = Φ τ_cap / K1 (closed form for K2 = 0).
     assert s_lim == pytest.approx(0.4 * 62.4 / 91.78, rel=1e-12)
-    assert float(law.switching_torque(s_lim)) == pytest.approx(region["torque_capacity_nm"], rel=1e-12)
+    assert float(law.torque(s_lim)) == pytest.approx(region["torque_capacity_nm"], rel=1e-12)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,7 @@ from matplotlib.figure import Figure
 
 from _stability_designs import FSMC_DOMAIN, SMC, synthesised_fsmc
 from stablefuzzy.app.report.stability_figures import plot_fpd_margin, plot_fsmc_margin
-from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw
+from stablefuzzy.controllers.laws import FuzzyPDLaw
 from stablefuzzy.fuzzy import FuzzySystem, diagonal_rule_table, rules_from_table, uniform_partition
 from stablefuzzy.stability import certify_fpd, certify_fsmc, margin_2d
 
@@ -33,7 +34,7 @@ def test_fsmc_margin_figure_of_a_certified_design(tmp_path: Path) -> None:
     s = smc_line.get_xdata()
     assert s.min() == -FSMC_DOMAIN and s.max() == FSMC_DOMAIN
     assert SMC.boundary_layer in s and -SMC.boundary_layer in s  # the kink itself is drawn
-    np.testing.assert_array_equal(smc_line.get_ydata(), np.abs(SMC.switching_torque(s)))
+    np.testing.assert_array_equal(smc_line.get_ydata(), np.abs(SMC.torque(s)))
     np.testing.assert_array_equal(fz_line.get_ydata(), np.sign(s) * law.torque(s))
     (shade,) = [c for c in ax.collections if isinstance(c, PolyCollection)]  # holds: only the margin is shaded
     assert shade.get_label() == "margin (eq. 12)"
@@ -50,7 +51,7 @@ def test_fsmc_margin_figure_of_a_certified_design(tmp_path: Path) -> None:
 
 def test_fsmc_margin_figure_shows_a_violation() -> None:
     result = synthesised_fsmc(1.0)
-    weak = FuzzySMCLaw(result.law.system, result.law.input_scale, 0.9 * result.law.output_scale)
+    weak = dataclasses.replace(result.law, output_scale=0.9 * result.law.output_scale)
     cert = certify_fsmc(SMC, weak, domain=FSMC_DOMAIN)
     assert cert.verdict == "violated"
     fig = Figure()
@@ -70,7 +71,7 @@ def _small_fpd(scale: float) -> FuzzyPDLaw:
         rules_from_table(diagonal_rule_table(5)),
         name="fpd5",
     )
-    return FuzzyPDLaw(system, SMC.boundary_layer / 0.5, scale)
+    return FuzzyPDLaw(system=system, surface_scale=SMC.boundary_layer / 0.5, output_scale=scale)
 
 
 def test_fpd_margin_figure(tmp_path: Path) -> None:
@@ -88,7 +89,7 @@ def test_fpd_margin_figure(tmp_path: Path) -> None:
     r = mesh.get_array().reshape(51, 51)
     inside = (np.abs(pts.sum(axis=1)) < band).reshape(51, 51)
     assert inside.any() and np.all(np.ma.getmaskarray(r) == inside)  # the band is left blank, nothing else
-    expected = margin_2d(law.torque, lambda s: SMC.switching_torque(law.surface_scale * s), pts[~inside.ravel()])
+    expected = margin_2d(law.torque, lambda s: SMC.torque(law.surface_scale * s), pts[~inside.ravel()])
     np.testing.assert_array_equal(np.ma.compressed(r), expected)  # the plotted values are the margins
     assert mesh.norm.vmin < 0.0 < mesh.norm.vmax  # violations and margins on either side of white
     labels = {ln.get_label(): ln for ln in main.get_lines()}

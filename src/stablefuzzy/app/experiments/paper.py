@@ -13,8 +13,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,19 +22,21 @@ import numpy as np
 
 from stablefuzzy import metrics
 from stablefuzzy.app.config import Config
-from stablefuzzy.controllers.fuzzy_smc import FuzzySMC
-from stablefuzzy.controllers.laws import SwitchingLaw
-from stablefuzzy.controllers.smc import SteerSMC
+from stablefuzzy.controllers.laws import FuzzySMCLaw, SwitchingLaw
+from stablefuzzy.controllers.steer import SteerController
+from stablefuzzy.errors import ParameterError
+from stablefuzzy.io._atomic import atomic_write
+from stablefuzzy.plant.agv import STEER
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.simulate import SimulationResult, simulate
 from stablefuzzy.stability import certify_fsmc, lyapunov_rate_positive_fraction
-from stablefuzzy.suite import ControllerSuite, design_controllers
+from stablefuzzy.suite import CONTROLLER_NAMES, ControllerSuite, design_controllers
 from stablefuzzy.synthesis import fsmc_law, output_centres
 
 __all__ = ["RUN_CONTROLLERS", "PaperResult", "evaluate_run", "run_paper", "write_json_atomic"]
 
-#: Controllers of the comparison, in report order.
-RUN_CONTROLLERS = ("pi", "pd", "pid", "smc", "smc_ct", "fsmc", "fpd", "fpid")
+#: Controllers of the comparison, in report order (the whole suite).
+RUN_CONTROLLERS = CONTROLLER_NAMES
 PLANTS = ("nominal", "perturbed")
 
 
@@ -115,34 +115,33 @@ def _jsonable(x: Any) -> Any:
 def write_json_atomic(path: Path, document: Any) -> None:
     """Write JSON through a temporary file in the same directory and rename it (never a partial file)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump(_jsonable(document), fh, indent=2, allow_nan=False)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_write(path) as fh:
+        json.dump(_jsonable(document), fh, indent=2, allow_nan=False)
 
 
 def evaluate_run(config: Config, result: SimulationResult, *, boundary_layer: float) -> list[dict[str, float]]:
-    """The metrics of every batch member of a run (steering metrics + the V̇ > 0 fraction)."""
+    """The metrics of every batch member of a run (steering metrics + the V̇ > 0 fraction).
+
+    Accepts a result recorded with ``record="full"`` or ``"metrics"`` (the angle is γ_d − e); a summary-only
+    result has no trajectory to measure and raises ParameterError.
+    """
     sc = config.scenario
-    angle = result.states[:, :, 1]
-    ref = np.broadcast_to(result.reference.position[..., 1], angle.shape)
+    if result.error is None or result.reference is None or result.voltage is None or result.sliding is None:
+        raise ParameterError("evaluate_run needs recorded trajectories (record='full' or 'metrics')")
+    ref = np.broadcast_to(result.reference.position[..., STEER], result.error.shape[:2])
+    angle = ref - result.error[:, :, STEER]
     m = metrics.steering_metrics(
         result.t,
         ref,
         angle,
-        result.voltage[:, :, 1],
+        result.voltage[:, :, STEER],
         holds=sc.holds,
         ramps_end=sc.ramps_end,
         amplitude=abs(sc.profile.amplitude),
         voltage_limit=config.nominal_plant().steer_motor.command_limit,
     )
     vdot = lyapunov_rate_positive_fraction(
-        result.t, result.sliding[:, :, 1], result.lyapunov, boundary_layer=boundary_layer
+        result.t, result.sliding[:, :, STEER], result.lyapunov, boundary_layer=boundary_layer
     )
     rows = []
     for b in range(angle.shape[0]):
@@ -229,10 +228,11 @@ def _claims(runs: dict[str, dict[str, dict[str, float]]], sweeps: dict[str, list
 
 def _sweeps(config: Config, suite: ControllerSuite, nominal: PlantBatch) -> dict[str, list[dict[str, float]]]:
     spec = suite.spec
-    smc: SteerSMC = suite.controllers["smc"]
+    smc = suite.controllers["smc"]
+    assert isinstance(smc, SteerController) and isinstance(smc.law, SwitchingLaw)
     rows_bl = []
     for phi in (0.8 * spec.boundary_layer, spec.boundary_layer, 2.0 * spec.boundary_layer):
-        ctrl = dataclasses.replace(smc, law=SwitchingLaw(smc.law.k1, smc.law.k2, phi))
+        ctrl = dataclasses.replace(smc, law=dataclasses.replace(smc.law, boundary_layer=phi))
         m = evaluate_run(config, _simulate(config, nominal, ctrl), boundary_layer=phi)[0]
         rows_bl.append(
             {
@@ -245,7 +245,8 @@ def _sweeps(config: Config, suite: ControllerSuite, nominal: PlantBatch) -> dict
     # synthesised output terms are kept and only the input partition is packed denser near zero; each variant
     # is certified again (denser inputs move firing outwards, which only raises |τ_fsmc|).
     rows_mf = []
-    fsmc: FuzzySMC = suite.controllers["fsmc"]
+    fsmc = suite.controllers["fsmc"]
+    assert isinstance(fsmc, SteerController) and isinstance(fsmc.law, FuzzySMCLaw)
     base = fsmc.law
     for spacing in (spec.spacing, 1.5 * spec.spacing, 2.0 * spec.spacing):
         law = fsmc_law(output_centres(base), spacing=spacing, input_scale=base.input_scale,

@@ -42,13 +42,13 @@ from stablefuzzy import __version__
 from stablefuzzy.app.config import Config
 from stablefuzzy.app.experiments.paper import evaluate_run, write_json_atomic
 from stablefuzzy.app.report.figures import plot_study
-from stablefuzzy.controllers.fuzzy_pid3 import FuzzyPID3, three_input_system
+from stablefuzzy.controllers.laws import three_input_law
 from stablefuzzy.errors import ParameterError, StableFuzzyError
 from stablefuzzy.io._atomic import atomic_write
 from stablefuzzy.metrics import STEERING_KEYS
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.simulate import SimulationResult, simulate
-from stablefuzzy.suite import design_controllers
+from stablefuzzy.suite import CONTROLLER_NAMES, design_controllers
 
 __all__ = ["BOUNDARY_LAYER_WIDTHS", "METRIC_KEYS", "MF_SPACINGS", "ROBUSTNESS_CONTROLLERS", "StudyResumeError",
            "boundary_layer_study", "complexity_study", "config_hash", "mf_density_study", "plot_robustness",
@@ -62,7 +62,7 @@ MF_SPACINGS = (1.0, 1.5, 2.0)
 ROBUSTNESS_CONTROLLERS = ("pid", "smc", "fsmc", "fpd", "fpid")
 #: Metrics of every run, in report order (:func:`~stablefuzzy.app.experiments.paper.evaluate_run`).
 METRIC_KEYS = (*STEERING_KEYS, "vdot_positive_fraction")
-_KNOWN_CONTROLLERS = ("pi", "pd", "pid", "smc", "smc_ct", "fsmc", "fpd", "fpid")
+_KNOWN_CONTROLLERS = CONTROLLER_NAMES
 _FORMAT = 1  # layout version of the files a study keeps on disk
 
 Progress = Callable[[int, int, str], None]
@@ -497,7 +497,7 @@ def complexity_study(
     """The n × n fuzzy P(I+D) against the n × n × n three-input fuzzy PID built from the same law.
 
     The P(I+D) is designed and certified (eq. (14)) with ``n_terms`` terms per input; the three-input system
-    (:func:`~stablefuzzy.controllers.fuzzy_pid3.three_input_system`) uses its partition on (ê, ê̇, kᵢ∫ê) and
+    (:func:`~stablefuzzy.controllers.laws.three_input_law`) uses its partition on (ê, ê̇, kᵢ∫ê) and
     its output terms, with the same scales. Evaluation times are medians of ``repeats`` calls, measured with
     :func:`time.perf_counter` on this machine (a measurement, not a guarantee): of the exact path (closed-form
     centroid, only the active rule combinations visited) on one input and on ``batch`` inputs, and of the
@@ -529,10 +529,11 @@ def complexity_study(
     _report(progress, 0, 3, f"designing the {n_terms} × {n_terms} fuzzy P(I+D)")
     spec = dataclasses.replace(config.design_spec(), n_terms=n_terms)
     suite = design_controllers(config.uncertainty(), spec, effects=config.effects.build(), only=("fpid",))
-    law, fpid = suite.syntheses["fpd"].law, suite.controllers["fpid"]
-    system3 = three_input_system(law)
-    pid3 = FuzzyPID3(system3, law.surface_scale, law.output_scale, spec.lambda_, spec.integral_gain,
-                     fpid.actuator, fpid.drive, spec.control_period)
+    fpid = suite.controllers["fpid"]
+    law = fpid.law  # type: ignore[attr-defined]
+    law3 = three_input_law(law)
+    system3 = law3.system
+    pid3 = dataclasses.replace(fpid, law=law3)
     rows = []
     nominal = PlantBatch.from_params([config.nominal_plant()])
     for done, (name, system, controller) in enumerate((("fpid", law.system, fpid), ("fuzzy_pid3", system3, pid3)),

@@ -15,7 +15,6 @@ Files in the output directory (each written atomically: temporary file, then ren
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 from matplotlib.figure import Figure
@@ -25,6 +24,8 @@ from stablefuzzy.app.report.figures import plot_overlay, plot_response, plot_stu
 from stablefuzzy.app.report.fuzzy_figures import plot_surface
 from stablefuzzy.app.report.html import ClaimsTable, Image, Paragraph, Preformatted, Section, Table, write_report
 from stablefuzzy.app.report.stability_figures import plot_fpd_margin, plot_fsmc_margin
+from stablefuzzy.io._atomic import atomic_write
+from stablefuzzy.suite import RECIPES
 
 __all__ = ["METRIC_COLUMNS", "figures", "write_outputs"]
 
@@ -42,28 +43,12 @@ METRIC_COLUMNS = (
     "vdot_positive_fraction",
 )
 
-_TITLES = {
-    "pi": "PI",
-    "pd": "PD",
-    "pid": "PID",
-    "smc": "SMC with boundary layer (no computed torque)",
-    "smc_ct": "SMC with computed torque, eq. (3)",
-    "fsmc": "fuzzy SMC",
-    "fpd": "fuzzy PD (Table 1)",
-    "fpid": "fuzzy P(I+D)",
-}
+_TITLES = {name: recipe.title for name, recipe in RECIPES.items()}
 
 
 def _save_png(fig: Figure, path: Path) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, format="png", dpi=110)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_write(path, binary=True) as fh:
+        fig.savefig(fh, format="png", dpi=110)
 
 
 def figures(result: PaperResult) -> dict[str, Figure]:

@@ -44,7 +44,7 @@ def plot_fsmc_margin(smc: Any, fsmc: Any, certificate: Certificate, *, ax: Axes 
     Parameters
     ----------
     smc : SwitchingLaw
-        ``switching_torque(s_bar)`` [N·m] and ``boundary_layer`` Φ [rad/s].
+        ``torque(s_bar)`` [N·m] and ``boundary_layer`` Φ [rad/s].
     fsmc : FuzzySMCLaw
         ``torque(s_bar)`` [N·m], ``system`` and ``input_scale`` N [rad/s].
     certificate : Certificate
@@ -71,7 +71,7 @@ def plot_fsmc_margin(smc: Any, fsmc: Any, certificate: Certificate, *, ax: Axes 
     verts = np.asarray(fsmc.system.compiled.in_p[0, : fsmc.system.inputs[0].n_terms], dtype=np.float64)
     kinks = np.concatenate(([-phi, phi], verts.ravel() * float(fsmc.input_scale)))
     s = np.union1d(np.linspace(-domain, domain, _SAMPLES), kinks[np.abs(kinks) <= domain])
-    tau_smc = np.abs(smc.switching_torque(s))
+    tau_smc = np.abs(smc.torque(s))
     tau_fz = np.sign(s) * fsmc.torque(s)
     fig, ax = _axes(ax)
     ax.plot(s, tau_smc, color="k", label="|τ_smc|")
@@ -125,7 +125,7 @@ def plot_fpd_margin(
     Parameters
     ----------
     smc : SwitchingLaw
-        ``switching_torque(s_bar)`` [N·m] and ``boundary_layer`` Φ [rad/s].
+        ``torque(s_bar)`` [N·m] and ``boundary_layer`` Φ [rad/s].
     fpd : FuzzyPDLaw
         ``torque(x)`` [N·m] at normalised states x (batch, 2), ``surface_scale`` N_s [rad/s], ``system``.
     certificate : Certificate
@@ -160,7 +160,7 @@ def plot_fpd_margin(
     pts = np.column_stack((g1.ravel(), g2.ravel()))
     band = np.abs(pts.sum(axis=1)) < tol
     r = np.full(pts.shape[0], np.nan)
-    r[~band] = margin_2d(fpd.torque, lambda s_hat: smc.switching_torque(ns * s_hat), pts[~band])
+    r[~band] = margin_2d(fpd.torque, lambda s_hat: smc.torque(ns * s_hat), pts[~band])
     r = np.ma.masked_invalid(r.reshape(g1.shape))
     r_min, r_max = float(r.min()), float(r.max())
     tiny = 1e-6 * max(abs(r_min), abs(r_max), 1.0)

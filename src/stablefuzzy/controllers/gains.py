@@ -1,10 +1,10 @@
-"""Sliding-mode steer control, eq. (3)-(9), with gains computed from the uncertainty bounds.
+"""The SMC's gains, eq. (8)-(9), computed from the uncertainty bounds over a declared operating envelope.
 
-Control torque (steer row of eq. (3)): τ = [M̂ u + Q̂]_steer + τ_smc(s̄), u = θ̈_d + Λ(θ̇_d − θ̇), with the
-switching term of eq. (9) and a boundary layer, τ_smc = sat(s̄/Φ)(K₁ + K₂|s̄|), s̄ = −s = ė + λe (eq. (5),
-(10)); the torque becomes a voltage through the nominal inverse motor (:mod:`.actuation`). With
-``computed_torque=False`` the bracket is dropped and K₁, K₂ are made "large enough to eliminate the need for
-the computed torque component" (section 4): this is the SMC the fuzzy SMC fuzzifies.
+The SMC controller itself is a :class:`~stablefuzzy.controllers.steer.SteerController` whose law is a
+:class:`~stablefuzzy.controllers.laws.SwitchingLaw` (built by ``SwitchingLaw.from_bounds``), with the
+computed-torque part of eq. (3) as an optional feed-forward. With ``computed_torque=False`` the bracket
+M̂u + Q̂ is dropped and K₁, K₂ are made "large enough to eliminate the need for the computed torque
+component" (section 4): this is the SMC the fuzzy SMC fuzzifies.
 
 Gains (:func:`smc_gains`), eq. (8): with M(θ̈ − u) = τ_smc − (W(θ, θ̇, u) ψ + d) (eq. (4)), ψ = Ω − Ω̂,
 
@@ -27,28 +27,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import NDArray
 
-from stablefuzzy.controllers.actuation import (
-    DRIVE,
-    STEER,
-    SpeedLoop,
-    StaticSteerController,
-    SteerMotorInverse,
-    check_finite,
-    check_positive,
-    steer_errors,
-)
-from stablefuzzy.controllers.base import Measurement
-from stablefuzzy.controllers.laws import SwitchingLaw
+from stablefuzzy._checks import check_finite, check_positive
 from stablefuzzy.errors import ParameterError
-from stablefuzzy.plant.agv import OMEGA_DEPENDENCIES, OMEGA_NAMES, parameter_vector
+from stablefuzzy.plant.agv import OMEGA_DEPENDENCIES, OMEGA_NAMES, STEER, parameter_vector, standstill_weight
 from stablefuzzy.plant.effects import Effects
-from stablefuzzy.plant.params import VehicleParams
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
-from stablefuzzy.references import Reference
 
-__all__ = ["OperatingEnvelope", "SMCGains", "SteerSMC", "smc_gains"]
+__all__ = ["OperatingEnvelope", "SMCGains", "smc_gains", "standstill_weight"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -117,11 +103,6 @@ class SMCGains:
     terms: dict[str, float] = field(default_factory=dict)
 
 
-def _standstill_weight(v: float, blend: float) -> float:
-    z2 = (v / blend) ** 2
-    return (1 - z2) ** 2 if z2 < 1 else 0.0
-
-
 def smc_gains(
     uncertainty: ParameterUncertainty,
     envelope: OperatingEnvelope,
@@ -162,8 +143,8 @@ def smc_gains(
     col = {name: j for j, name in enumerate(OMEGA_NAMES)}
     u_s = env.steer_accel_ref_max + lambda_ * env.steer_rate_error_max
     blend = nominal.vehicle.friction_blend_speed
-    b_hi = _standstill_weight(env.speed_min, blend)
-    b_lo = _standstill_weight(env.speed_max, blend)
+    b_hi = float(standstill_weight(env.speed_min, blend))
+    b_lo = float(standstill_weight(env.speed_max, blend))
     friction = max(psi[col["tsf_roll"]] * (1 - b) + psi[col["tsf_stand"]] * b for b in (b_lo, b_hi))
     terms = {
         "coupling N·v̇": env.drive_accel_max * psi[col["N"]],
@@ -197,64 +178,3 @@ def smc_gains(
     total = sum(terms.values())
     terms["rho_min"] = rho_min
     return SMCGains(k1=total / rho_min, k2=0.0, terms=terms)
-
-
-def computed_torque(model: VehicleParams, y: Measurement, r: Reference, lambdas: NDArray[np.float64]) -> NDArray:
-    """Steer row of M̂u + Q̂ (eq. (3)) [N·m]: N̂ u_d + M̂ω u_s + Ĉs1 ω² + Ĉs2 v ω + τ̂sf(v) sat(ω/0.05).
-
-    The friction estimate uses a saturation of width 0.05 rad/s (the plant's stick band) instead of sgn(ω)
-    so that the estimate does not chatter at rest.
-    """
-    v = y.velocity[:, DRIVE]
-    w = y.velocity[:, STEER]
-    u = r.acceleration + lambdas * (r.velocity - y.velocity)
-    z2 = (v / model.friction_blend_speed) ** 2
-    b = np.where(z2 < 1, (1 - z2) ** 2, 0.0)
-    tsf = model.steer_friction_rolling * (1 - b) + model.steer_friction_standstill * b
-    return (
-        model.coupling_inertia * u[..., DRIVE]
-        + model.steer_inertia * u[..., STEER]
-        + model.cs1 * w * w
-        + model.cs2 * v * w
-        + tsf * np.clip(w / 0.05, -1.0, 1.0)
-    )
-
-
-@dataclass(frozen=True, slots=True)
-class SteerSMC(StaticSteerController):
-    """Sliding-mode steer controller with boundary layer (eq. (3)-(9)) and a drive speed loop.
-
-    Attributes
-    ----------
-    law : SwitchingLaw
-        K₁, K₂, Φ.
-    lambda_ : float
-        λ of s̄ = ė + λe [1/s].
-    actuator : SteerMotorInverse
-        Torque → voltage.
-    drive : SpeedLoop
-        Drive speed loop.
-    model : VehicleParams or None
-        Nominal vehicle for the computed-torque part; None drops it (the SMC the fuzzy SMC fuzzifies).
-    control_period : float
-        [s].
-    """
-
-    law: SwitchingLaw
-    lambda_: float
-    actuator: SteerMotorInverse
-    drive: SpeedLoop
-    model: VehicleParams | None = None
-    control_period: float = 0.01
-
-    def __post_init__(self) -> None:
-        check_positive("SteerSMC", lambda_=self.lambda_, control_period=self.control_period)
-
-    def steer_torque(self, y: Measurement, r: Reference) -> NDArray[np.float64]:
-        """Commanded steer torque (batch,) [N·m]."""
-        e, de = steer_errors(y, r)
-        s_bar = de + self.lambda_ * e  # eq. (10)
-        tau = self.law.switching_torque(s_bar)
-        if self.model is not None:
-            tau = tau + computed_torque(self.model, y, r, np.array([5.0, self.lambda_]))
-        return tau

@@ -29,82 +29,18 @@ in relative margin, far above the ≈1e-15 rounding of the closed-form integrals
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SwitchingLaw
 from stablefuzzy.fuzzy._pl_bounds import mamdani_enclose
 from stablefuzzy.fuzzy.system import FuzzySystem
+from stablefuzzy.stability.certificate import Certificate, Condition, Verdict
 
-__all__ = ["Certificate", "certify_fpd", "certify_fsmc", "enclose", "margin_1d", "margin_2d"]
+__all__ = ["certify_fpd", "certify_fsmc", "enclose", "margin_1d", "margin_2d"]
 
 _ROUND = 1e-12
-
-
-@dataclass(frozen=True, slots=True)
-class Certificate:
-    """The verdict of a stability check.
-
-    Attributes
-    ----------
-    condition : str
-        ``"eq12"`` (fuzzy SMC) or ``"eq14"`` (fuzzy PD / P(I+D)).
-    verdict : str
-        ``"holds"``, ``"violated"`` or ``"undecided"``.
-    min_margin : float
-        Smallest relative margin |τ_fuzzy|/|τ_smc| − 1 (signed) found at exactly evaluated points [-].
-    worst_point : tuple of float
-        Where ``min_margin`` occurs, in the certificate's input coordinates (s̄ [N·m-equivalent sliding
-        variable, 1/s·rad] for eq. 12; (ê̇, ê) normalised for eq. 14).
-    certified_lower_bound : float
-        A proven lower bound of the margin over every certified box [-] (≥ 0 when the verdict is holds).
-    witness : tuple of float or None
-        A point where the condition fails (verdict violated).
-    undecided_box : tuple or None
-        The box left undecided when ``box_tol`` stopped the search.
-    domain : dict
-        The domain checked, with the excluded neighbourhood of the origin.
-    method : str
-        How the verdict was reached.
-    n_boxes : int
-        Number of boxes examined.
-    """
-
-    condition: str
-    verdict: str
-    min_margin: float
-    worst_point: tuple[float, ...]
-    certified_lower_bound: float
-    witness: tuple[float, ...] | None
-    undecided_box: tuple[tuple[float, float], ...] | None
-    domain: dict[str, Any]
-    method: str
-    n_boxes: int
-    extra: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def holds(self) -> bool:
-        """True when the condition is proven on the whole domain."""
-        return self.verdict == "holds"
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready form (``certificates.json``)."""
-        return {
-            "condition": self.condition,
-            "holds": self.holds,
-            "verdict": self.verdict,
-            "min_margin": self.min_margin,
-            "worst_point": list(self.worst_point),
-            "certified_lower_bound": self.certified_lower_bound,
-            "witness": None if self.witness is None else list(self.witness),
-            "undecided_box": None if self.undecided_box is None else [list(b) for b in self.undecided_box],
-            "domain": self.domain,
-            "method": self.method,
-            "n_boxes": self.n_boxes,
-            **self.extra,
-        }
 
 
 # ---------------------------------------------------------------------------------------------- enclosure
@@ -172,7 +108,7 @@ def _box_margin_lower(
         return np.where(g_lo >= 0, g_lo / large, g_lo / small) - 1.0
 
 
-def _finish(condition, verdict, best_r, best_x, lower, witness, undecided, domain, method, n_boxes, extra):
+def _finish(*, condition, verdict, best_r, best_x, lower, witness, undecided, domain, method, n_boxes):
     return Certificate(
         condition=condition,
         verdict=verdict,
@@ -184,13 +120,12 @@ def _finish(condition, verdict, best_r, best_x, lower, witness, undecided, domai
         domain=domain,
         method=method,
         n_boxes=int(n_boxes),
-        extra=extra,
     )
 
 
 def certify_fsmc(
-    smc: Any,
-    fsmc: Any,
+    smc: SwitchingLaw,
+    fsmc: FuzzySMCLaw,
     *,
     domain: float,
     origin_tol: float | None = None,
@@ -202,7 +137,7 @@ def certify_fsmc(
     Parameters
     ----------
     smc : object
-        The SMC law it fuzzifies: ``smc.switching_torque(s_bar)`` = sat(s̄/Φ)(K₁ + K₂|s̄|) [N·m], odd and
+        The SMC law it fuzzifies: ``smc.torque(s_bar)`` = sat(s̄/Φ)(K₁ + K₂|s̄|) [N·m], odd and
         non-decreasing, and ``smc.boundary_layer`` Φ [rad/s].
     fsmc : object
         The fuzzy SMC: ``fsmc.system`` (one-input exact Mamdani system on the normalised s̄/``fsmc.input_scale``)
@@ -216,6 +151,7 @@ def certify_fsmc(
     max_boxes : int
         Budget of boxes; when exhausted the remaining boxes make the verdict undecided.
     """
+    fsmc = getattr(fsmc, "law", fsmc)  # a SteerController: its law
     phi = float(smc.boundary_layer)
     origin_tol = 1e-6 * phi if origin_tol is None else float(origin_tol)
     box_tol = 1e-9 * domain if box_tol is None else float(box_tol)
@@ -239,13 +175,13 @@ def certify_fsmc(
     return _branch_and_bound_1d(
         boxes,
         fuzzy,
-        smc.switching_torque,
+        smc.torque,
         system,
-        n_scale,
-        g,
-        box_tol,
-        max_boxes,
-        {
+        n_scale=n_scale,
+        g=g,
+        box_tol=box_tol,
+        max_boxes=max_boxes,
+        domain={
             "s_bar_min": origin_tol,
             "s_bar_max": domain,
             "unit": "rad/s",
@@ -254,7 +190,7 @@ def certify_fsmc(
     )
 
 
-def _branch_and_bound_1d(boxes, fuzzy, law, system, n_scale, g, box_tol, max_boxes, domain):
+def _branch_and_bound_1d(boxes, fuzzy, law, system, *, n_scale, g, box_tol, max_boxes, domain):
     best_r, best_x = np.inf, 0.0
     lower = np.inf
     n_boxes = 0
@@ -268,17 +204,16 @@ def _branch_and_bound_1d(boxes, fuzzy, law, system, n_scale, g, box_tol, max_box
             best_r, best_x = r_mid[k], mid[k]
         if r_mid[k] < -_ROUND:
             return _finish(
-                "eq12",
-                "violated",
-                best_r,
-                best_x,
-                lower,
-                mid[k],
-                None,
-                domain,
-                "branch and bound: exact point evaluation found a violation",
-                n_boxes,
-                {},
+                condition=Condition.EQ12,
+                verdict=Verdict.VIOLATED,
+                best_r=best_r,
+                best_x=best_x,
+                lower=lower,
+                witness=mid[k],
+                undecided=None,
+                domain=domain,
+                method="branch and bound: exact point evaluation found a violation",
+                n_boxes=n_boxes,
             )
         f_lo, f_hi = enclose(system, (a / n_scale)[:, None], (b / n_scale)[:, None])
         positive = a > 0
@@ -293,51 +228,49 @@ def _branch_and_bound_1d(boxes, fuzzy, law, system, n_scale, g, box_tol, max_box
         if (width < box_tol).any() or n_boxes > max_boxes:
             j = int(np.argmin(width))
             return _finish(
-                "eq12",
-                "undecided",
-                best_r,
-                best_x,
-                lower,
-                None,
-                ((float(rest[j, 0]), float(rest[j, 1])),),
-                domain,
-                "branch and bound stopped by box_tol / max_boxes",
-                n_boxes,
-                {},
+                condition=Condition.EQ12,
+                verdict=Verdict.UNDECIDED,
+                best_r=best_r,
+                best_x=best_x,
+                lower=lower,
+                witness=None,
+                undecided=((float(rest[j, 0]), float(rest[j, 1])),),
+                domain=domain,
+                method="branch and bound stopped by box_tol / max_boxes",
+                n_boxes=n_boxes,
             )
         m = 0.5 * (rest[:, 0] + rest[:, 1])
         boxes = np.vstack((np.stack((rest[:, 0], m), 1), np.stack((m, rest[:, 1]), 1)))
     return _finish(
-        "eq12",
-        "holds",
-        best_r,
-        best_x,
-        lower,
-        None,
-        None,
-        domain,
-        "branch and bound with interval enclosures of the exact centroid (sound)",
-        n_boxes,
-        {},
+        condition=Condition.EQ12,
+        verdict=Verdict.HOLDS,
+        best_r=best_r,
+        best_x=best_x,
+        lower=lower,
+        witness=None,
+        undecided=None,
+        domain=domain,
+        method="branch and bound with interval enclosures of the exact centroid (sound)",
+        n_boxes=n_boxes,
     )
 
 
 def certify_fpd(
-    smc: Any,
-    fpd: Any,
+    smc: SwitchingLaw,
+    fpd: FuzzyPDLaw,
     *,
     domain: tuple[tuple[float, float], tuple[float, float]] = ((-1.0, 1.0), (-1.0, 1.0)),
     origin_tol: float | None = None,
     box_tol: float | None = None,
     max_boxes: int = 2_000_000,
-    condition: str = "eq14",
+    condition: Condition = Condition.EQ14,
 ) -> Certificate:
     """Certify eq. (14) for a two-input fuzzy PD (or P(I+D)) over a box of its normalised inputs.
 
     Parameters
     ----------
     smc : object
-        ``smc.switching_torque(s_bar)`` [N·m] and ``smc.boundary_layer`` Φ [rad/s].
+        ``smc.torque(s_bar)`` [N·m] and ``smc.boundary_layer`` Φ [rad/s].
     fpd : object
         ``fpd.system`` (two-input exact Mamdani system on normalised inputs x₁, x₂), ``fpd.surface_scale``
         N_s [rad/s] with s̄ = N_s·(x₁ + x₂) (eq. (13)), and ``fpd.output_scale`` [N·m per unit output].
@@ -350,6 +283,7 @@ def certify_fpd(
     box_tol : float, optional
         Smallest box side before a box is reported undecided [-]; default 1e-3·origin_tol.
     """
+    fpd = getattr(fpd, "law", fpd)  # a SteerController: its law
     system: FuzzySystem = fpd.system
     ns = float(fpd.surface_scale)
     g = float(fpd.output_scale)
@@ -360,7 +294,7 @@ def certify_fpd(
         return g * system.evaluate(x)[:, 0]
 
     def law(s_hat: NDArray[np.float64]) -> NDArray[np.float64]:
-        return smc.switching_torque(ns * s_hat)
+        return smc.torque(ns * s_hat)
 
     (l1, h1), (l2, h2) = domain
     # Initial boxes: the cells between the input terms' vertices.
@@ -397,17 +331,16 @@ def certify_fpd(
                 best_r, best_x = r_mid[k], tuple(mid[valid][k])
             if r_mid[k] < -_ROUND:
                 return _finish(
-                    condition,
-                    "violated",
-                    best_r,
-                    best_x,
-                    lower,
-                    mid[valid][k],
-                    None,
-                    dom,
-                    "2-D branch and bound: exact point evaluation found a violation",
-                    n_boxes,
-                    {},
+                    condition=condition,
+                    verdict=Verdict.VIOLATED,
+                    best_r=best_r,
+                    best_x=best_x,
+                    lower=lower,
+                    witness=mid[valid][k],
+                    undecided=None,
+                    domain=dom,
+                    method="2-D branch and bound: exact point evaluation found a violation",
+                    n_boxes=n_boxes,
                 )
         # A box whose part outside the band lies on one side of it is decided against the law on that part.
         pos_side = (s_lo > -origin_tol) & (s_hi >= origin_tol)
@@ -433,17 +366,16 @@ def certify_fpd(
             j = int(np.argmin(np.maximum(w1, w2)))
             und = ((float(rest[j, 0]), float(rest[j, 1])), (float(rest[j, 2]), float(rest[j, 3])))
             return _finish(
-                condition,
-                "undecided",
-                best_r,
-                best_x,
-                lower,
-                None,
-                und,
-                dom,
-                "2-D branch and bound stopped by box_tol / max_boxes",
-                n_boxes,
-                {},
+                condition=condition,
+                verdict=Verdict.UNDECIDED,
+                best_r=best_r,
+                best_x=best_x,
+                lower=lower,
+                witness=None,
+                undecided=und,
+                domain=dom,
+                method="2-D branch and bound stopped by box_tol / max_boxes",
+                n_boxes=n_boxes,
             )
         split1 = w1 >= w2
         m1 = 0.5 * (rest[:, 0] + rest[:, 1])
@@ -456,77 +388,14 @@ def certify_fpd(
         right[~split1, 2] = m2[~split1]
         boxes = np.vstack((left, right))
     return _finish(
-        condition,
-        "holds",
-        best_r,
-        best_x,
-        lower,
-        None,
-        None,
-        dom,
-        "2-D branch and bound with interval enclosures of the exact centroid (sound)",
-        n_boxes,
-        {},
+        condition=condition,
+        verdict=Verdict.HOLDS,
+        best_r=best_r,
+        best_x=best_x,
+        lower=lower,
+        witness=None,
+        undecided=None,
+        domain=dom,
+        method="2-D branch and bound with interval enclosures of the exact centroid (sound)",
+        n_boxes=n_boxes,
     )
-
-
-# ---------------------------------------------------------------------------------------------- trajectories
-def lyapunov_rate_positive_fraction(
-    t: NDArray[np.float64],
-    s: NDArray[np.float64],
-    V: NDArray[np.float64],
-    *,
-    boundary_layer: float | NDArray[np.float64],
-) -> NDArray[np.float64]:
-    """Fraction of the samples outside the boundary layer where V̇ > 0, per batch member (eq. (6)-(8)).
-
-    Eq. (12) / (14) make V = ½ sᵀ M s non-increasing outside the boundary layer; along simulated trajectories
-    this measures how often that fails. V̇ at sample k is the *forward* difference
-    (V[k+1] − V[k]) / (t[k+1] − t[k]), so the last sample (which has none) is not counted. Sample k counts
-    when s[k] lies outside the layer, |s[k]| > Φ (for a vector s: in at least one component, i.e. s outside
-    the box |sᵢ| ≤ Φᵢ); samples inside the layer, and samples where s, V[k] or V[k+1] is not finite (the tail
-    of a diverged member), are excluded. V̇ > 0 is strict: a constant V does not count.
-
-    Parameters
-    ----------
-    t : ndarray, shape (n_time,)
-        Sample times, strictly increasing, n_time ≥ 2 [s].
-    s : ndarray, shape (batch, n_time) or (batch, n_time, n_s)
-        Sliding variable of eq. (5) [rad/s, or the unit of each component].
-    V : ndarray, shape (batch, n_time)
-        V = ½ sᵀ M s along the same samples (eq. (6)) [J, or the mixed unit of M].
-    boundary_layer : float or ndarray of shape (n_s,)
-        Φ > 0 (per component for a vector s) [unit of s].
-
-    Returns
-    -------
-    ndarray, shape (batch,)
-        The fraction in [0, 1]; 0.0 for a member with no counted sample outside the layer.
-
-    Raises
-    ------
-    ValueError
-        Shapes that do not match, t not strictly increasing, or Φ not finite and positive.
-    """
-    t = np.asarray(t, dtype=np.float64)
-    s = np.asarray(s, dtype=np.float64)
-    v = np.asarray(V, dtype=np.float64)
-    if t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)) or not np.all(np.diff(t) > 0):
-        raise ValueError(f"lyapunov_rate_positive_fraction: t must be finite, strictly increasing, ≥ 2 samples, "
-                         f"got shape {t.shape}")
-    if v.ndim != 2 or v.shape[1] != t.size:
-        raise ValueError(f"lyapunov_rate_positive_fraction: V must be (batch, {t.size}), got {v.shape}")
-    if s.shape[:2] != v.shape or s.ndim not in (2, 3):
-        raise ValueError(f"lyapunov_rate_positive_fraction: s must be {v.shape} or {v.shape} + (n_s,), got {s.shape}")
-    phi = np.asarray(boundary_layer, dtype=np.float64)
-    n_s = 1 if s.ndim == 2 else s.shape[2]
-    if phi.ndim > 1 or (phi.ndim == 1 and phi.size != n_s) or not np.all(np.isfinite(phi)) or not np.all(phi > 0):
-        raise ValueError(f"lyapunov_rate_positive_fraction: boundary_layer must be > 0, scalar or ({n_s},), "
-                         f"got {boundary_layer!r}")
-    s3 = s.reshape(*v.shape, n_s)[:, :-1]
-    outside = (np.abs(s3) > phi).any(axis=2)
-    dv = np.diff(v, axis=1) / np.diff(t)
-    counted = outside & np.isfinite(s3).all(axis=2) & np.isfinite(dv)
-    n_out = counted.sum(axis=1)
-    n_pos = (counted & (dv > 0)).sum(axis=1)
-    return np.where(n_out > 0, n_pos / np.maximum(n_out, 1), 0.0)

@@ -1,0 +1,58 @@
+"""Metrics for comparing steering controllers: the ONE definition of every metric.
+
+:mod:`.signals` reduces recorded signals (batch-first); :mod:`.running` accumulates the same definitions over
+a simulation's control samples (``record="summary"``). See :mod:`.signals` for the conventions.
+"""
+
+from stablefuzzy.metrics.running import RunningSummary, SimulationSummary
+from stablefuzzy.metrics.signals import (
+    SATURATION_TOL,
+    energy,
+    hf_fraction,
+    hold_error,
+    hold_error_per_hold,
+    iae,
+    ise,
+    itae,
+    max_abs,
+    overshoot,
+    rms,
+    saturated_fraction,
+    settling_time,
+    sign_changes,
+    total_variation,
+    total_variation_per_second,
+)
+from stablefuzzy.metrics.steering import (
+    STEERING_KEYS,
+    TRACKING_KEYS,
+    phase_masks,
+    steering_metrics,
+    tracking_metrics,
+)
+
+__all__ = [
+    "SATURATION_TOL",
+    "STEERING_KEYS",
+    "TRACKING_KEYS",
+    "RunningSummary",
+    "SimulationSummary",
+    "energy",
+    "hf_fraction",
+    "hold_error",
+    "hold_error_per_hold",
+    "iae",
+    "ise",
+    "itae",
+    "max_abs",
+    "overshoot",
+    "phase_masks",
+    "rms",
+    "saturated_fraction",
+    "settling_time",
+    "sign_changes",
+    "steering_metrics",
+    "total_variation",
+    "total_variation_per_second",
+    "tracking_metrics",
+]

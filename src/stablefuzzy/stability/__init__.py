@@ -1,0 +1,77 @@
+"""Stability certificates of the fuzzy laws: eq. (12) for the fuzzy SMC, eq. (14) for the fuzzy PD / P(I+D).
+
+:func:`certify` is the entry point: it accepts what is simulated (a
+:class:`~stablefuzzy.controllers.steer.SteerController`) or its law, and picks the condition from the law.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SteerLaw, SwitchingLaw
+from stablefuzzy.controllers.steer import SteerController
+from stablefuzzy.stability.certificate import Certificate, Condition, FrozenDict, Verdict
+from stablefuzzy.stability.continuous import certify_fpd, certify_fsmc, enclose, margin_1d, margin_2d
+from stablefuzzy.stability.trajectory import lyapunov_rate_positive_fraction
+
+__all__ = [
+    "Certificate",
+    "Condition",
+    "FrozenDict",
+    "Verdict",
+    "certify",
+    "certify_fpd",
+    "certify_fsmc",
+    "condition_of",
+    "enclose",
+    "lyapunov_rate_positive_fraction",
+    "margin_1d",
+    "margin_2d",
+]
+
+
+def _law(obj: SteerController | SteerLaw) -> SteerLaw:
+    return obj.law if isinstance(obj, SteerController) else obj
+
+
+def condition_of(obj: SteerController | SteerLaw) -> Condition | None:
+    """The paper's condition for a controller or law: eq. (12) for a fuzzy SMC, eq. (14) for a 2-input fuzzy
+    law, None for the others (the SMC itself, the 3-input fuzzy PID)."""
+    law = _law(obj)
+    if isinstance(law, FuzzySMCLaw):
+        return Condition.EQ12
+    if isinstance(law, FuzzyPDLaw) and law.n_inputs == 2:
+        return Condition.EQ14
+    return None
+
+
+def certify(obj: SteerController | SteerLaw, *, against: SwitchingLaw, **options: Any) -> Certificate:
+    """Certify the paper's stability condition of a controller (or law) against the SMC law it must dominate.
+
+    Parameters
+    ----------
+    obj : SteerController or FuzzySMCLaw or FuzzyPDLaw
+        The object that is simulated, or its law.
+    against : SwitchingLaw
+        The SMC law (eq. (9)).
+    **options
+        Passed to :func:`certify_fsmc` (``domain`` defaults to the law's input scale N [rad/s]) or
+        :func:`certify_fpd` (``domain``, ``origin_tol``, ``box_tol``, ``max_boxes``).
+
+    Raises
+    ------
+    TypeError
+        A law the paper states no fuzzy stability condition for, or ``against`` not a SwitchingLaw.
+    """
+    if not isinstance(against, SwitchingLaw):
+        raise TypeError(f"certify: against= must be a SwitchingLaw, got {type(against).__name__}")
+    law = _law(obj)
+    condition = condition_of(law)
+    if condition is Condition.EQ12:
+        assert isinstance(law, FuzzySMCLaw)
+        options.setdefault("domain", law.input_scale)
+        return certify_fsmc(against, law, **options)
+    if condition is Condition.EQ14:
+        return certify_fpd(against, law, **options)
+    raise TypeError(f"certify: no fuzzy stability condition (eq. 12 / 14) for a {type(law).__name__} "
+                    f"with {law.n_inputs} input(s)")

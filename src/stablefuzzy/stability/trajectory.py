@@ -1,0 +1,69 @@
+"""Lyapunov function along simulated trajectories: how often V̇ > 0 outside the boundary layer (eq. (6)-(8))."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["lyapunov_rate_positive_fraction"]
+
+
+def lyapunov_rate_positive_fraction(
+    t: NDArray[np.float64],
+    s: NDArray[np.float64],
+    V: NDArray[np.float64],
+    *,
+    boundary_layer: float | NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Fraction of the samples outside the boundary layer where V̇ > 0, per batch member (eq. (6)-(8)).
+
+    Eq. (12) / (14) make V = ½ sᵀ M s non-increasing outside the boundary layer; along simulated trajectories
+    this measures how often that fails. V̇ at sample k is the *forward* difference
+    (V[k+1] − V[k]) / (t[k+1] − t[k]), so the last sample (which has none) is not counted. Sample k counts
+    when s[k] lies outside the layer, |s[k]| > Φ (for a vector s: in at least one component, i.e. s outside
+    the box |sᵢ| ≤ Φᵢ); samples inside the layer, and samples where s, V[k] or V[k+1] is not finite (the tail
+    of a diverged member), are excluded. V̇ > 0 is strict: a constant V does not count.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n_time,)
+        Sample times, strictly increasing, n_time ≥ 2 [s].
+    s : ndarray, shape (batch, n_time) or (batch, n_time, n_s)
+        Sliding variable of eq. (5) [rad/s, or the unit of each component].
+    V : ndarray, shape (batch, n_time)
+        V = ½ sᵀ M s along the same samples (eq. (6)) [J, or the mixed unit of M].
+    boundary_layer : float or ndarray of shape (n_s,)
+        Φ > 0 (per component for a vector s) [unit of s].
+
+    Returns
+    -------
+    ndarray, shape (batch,)
+        The fraction in [0, 1]; 0.0 for a member with no counted sample outside the layer.
+
+    Raises
+    ------
+    ValueError
+        Shapes that do not match, t not strictly increasing, or Φ not finite and positive.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    s = np.asarray(s, dtype=np.float64)
+    v = np.asarray(V, dtype=np.float64)
+    if t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)) or not np.all(np.diff(t) > 0):
+        raise ValueError(f"lyapunov_rate_positive_fraction: t must be finite, strictly increasing, ≥ 2 samples, "
+                         f"got shape {t.shape}")
+    if v.ndim != 2 or v.shape[1] != t.size:
+        raise ValueError(f"lyapunov_rate_positive_fraction: V must be (batch, {t.size}), got {v.shape}")
+    if s.shape[:2] != v.shape or s.ndim not in (2, 3):
+        raise ValueError(f"lyapunov_rate_positive_fraction: s must be {v.shape} or {v.shape} + (n_s,), got {s.shape}")
+    phi = np.asarray(boundary_layer, dtype=np.float64)
+    n_s = 1 if s.ndim == 2 else s.shape[2]
+    if phi.ndim > 1 or (phi.ndim == 1 and phi.size != n_s) or not np.all(np.isfinite(phi)) or not np.all(phi > 0):
+        raise ValueError(f"lyapunov_rate_positive_fraction: boundary_layer must be > 0, scalar or ({n_s},), "
+                         f"got {boundary_layer!r}")
+    s3 = s.reshape(*v.shape, n_s)[:, :-1]
+    outside = (np.abs(s3) > phi).any(axis=2)
+    dv = np.diff(v, axis=1) / np.diff(t)
+    counted = outside & np.isfinite(s3).all(axis=2) & np.isfinite(dv)
+    n_out = counted.sum(axis=1)
+    n_pos = (counted & (dv > 0)).sum(axis=1)
+    return np.where(n_out > 0, n_pos / np.maximum(n_out, 1), 0.0)
