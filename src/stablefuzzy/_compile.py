@@ -15,6 +15,7 @@ import numpy as np
 def compile_kernels() -> float:
     """Call every compiled kernel on tiny inputs; returns the seconds it took."""
     t0 = time.perf_counter()
+    from stablefuzzy._jit import mark_compiled
     from stablefuzzy.controllers.base import SteerPD
     from stablefuzzy.fuzzy import (
         FuzzySystem,
@@ -42,6 +43,7 @@ def compile_kernels() -> float:
     curved = LinguisticVariable("x", (0.0, 1.0), (Term("g", GaussMF((0.3, 0.5))),))
     FuzzySystem((curved,), (uniform_partition("y", 3),), (Rule((0,), (1,)),)).evaluate([0.5])  # from firing
     simulate(load_params(), SteerPD(0.01, kp=10.0, kd=1.0), default_reference(), t_final=0.02)
+    mark_compiled()
     return time.perf_counter() - t0
 
 

@@ -30,6 +30,7 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stablefuzzy._jit import notice_first_compilation
 from stablefuzzy.controllers.base import DEFAULT_SLIDING_LAMBDA, Controller, Measurement
 from stablefuzzy.errors import ParameterError, SimulationDiverged
 from stablefuzzy.io._atomic import atomic_write
@@ -383,6 +384,7 @@ def simulate(
         raise ParameterError(f"chunk_size = {chunk_size!r}: must be >= 1")
     setup = _Setup(controller, ref, effects, seed, n, n_sub, control_period, plant_dt, lam, bounds.array(),
                    record_every, on_divergence)
+    notice_first_compilation()
     for start in range(0, batch, size):
         part = slice(start, min(start + size, batch))
         _run(setup, values[part], x0[part], part, rec, summary, success, messages)

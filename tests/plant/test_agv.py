@@ -171,3 +171,32 @@ def test_cruise_state_is_an_equilibrium() -> None:
     # d/dt x = v = 1 m/s; everything else in balance (rounding of the current balance: 1e-9 A/s).
     assert ds[0, 0] == 1.0
     np.testing.assert_allclose(ds[0, 1:], 0.0, atol=1e-9)
+
+
+def test_simulation_kernel_takes_the_fast_path() -> None:
+    """numba 0.60–0.69 has the runtime switch: the kernel must be compiled without the runtime (≈ 3× faster)."""
+    import numba
+
+    from stablefuzzy.plant import agv
+
+    major, minor = (int(x) for x in numba.__version__.split(".")[:2])
+    assert agv.RK4_WITHOUT_RUNTIME == ((major, minor) >= (0, 60))
+    assert agv.rk4_interval.targetoptions.get("_nrt", True) is (not agv.RK4_WITHOUT_RUNTIME)
+
+
+def test_standstill_weight_numpy_and_compiled_twins_agree() -> None:
+    """b(v) of the controllers/gains (numpy) equals the compiled kernel's, which the regressor uses."""
+    from stablefuzzy.plant import agv, load_params
+
+    plant = load_params()
+    blend = plant.vehicle.friction_blend_speed
+    v = np.linspace(-2.0 * blend, 2.0 * blend, 201)
+    b = agv.standstill_weight(v, blend)
+    z2 = (v / blend) ** 2
+    np.testing.assert_array_equal(b, np.where(z2 < 1, (1 - z2) ** 2, 0.0))  # the formula, by hand
+    assert b[100] == 1.0 and b[0] == 0.0
+    # The compiled twin: the regressor's tsf_stand column is sgn(ω)·b(v); at ω > 0 it is b(v).
+    state = np.zeros((v.size, agv.N_STATE))
+    state[:, agv.V], state[:, agv.OMEGA] = v, 0.3
+    w = agv.regressor(state, np.zeros((v.size, 2)), plant)
+    np.testing.assert_allclose(w[:, agv.STEER, agv.OMEGA_NAMES.index("tsf_stand")], b, rtol=0, atol=1e-15)

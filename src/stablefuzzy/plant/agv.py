@@ -29,6 +29,7 @@ The ``@njit`` row functions are the single source of the dynamics: the compiled 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba as nb
 import numpy as np
@@ -349,11 +350,21 @@ def _status(s, bounds):  # pragma: no cover - compiled
     return OK
 
 
-# ``_nrt=False`` (numba's switch for its reference-counted runtime): the kernel allocates nothing (the RK4
-# stages come in ``work``), and without the runtime the array views handed to every right-hand-side call are not
-# reference counted — that bookkeeping otherwise costs about three times the arithmetic (measured 4.8 → 1.4 ms
-# per 10-step interval of 1,000 members). ``error_model="numpy"``: IEEE division, no Python zero checks.
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
+def _rk4_options() -> dict[str, Any]:
+    """Options of :func:`rk4_interval`: without numba's reference-counted runtime where numba has the switch."""
+    from numba.core.cpu import CPUTargetOptions  # feature detection: the switch has no public name
+
+    return {"cache": True, "error_model": "numpy", **({"_nrt": False} if hasattr(CPUTargetOptions, "_nrt") else {})}
+
+
+#: Whether the simulation kernel runs without numba's reference-counted runtime (the fast path; a test checks).
+RK4_WITHOUT_RUNTIME = _rk4_options().get("_nrt") is False
+
+
+# Without the runtime the kernel allocates nothing (the RK4 stages come in ``work``) and the array views handed to
+# every right-hand-side call are not reference counted: that bookkeeping costs about three times the arithmetic
+# (4.8 → 1.4 ms per 10-step interval of 1,000 members). ``error_model="numpy"``: IEEE division, no zero checks.
+@nb.njit(**_rk4_options())
 def rk4_interval(states, voltage, params, fx, dist, grade, t0, dt, n_steps, bounds, status, fail_time, work):
     """Advance every active member by ``n_steps`` classical RK4 steps of ``dt`` [s] under held voltages.
 

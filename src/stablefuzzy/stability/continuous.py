@@ -33,6 +33,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
+from stablefuzzy._jit import notice_first_compilation
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SwitchingLaw
 from stablefuzzy.fuzzy._pl_bounds import mamdani_enclose
 from stablefuzzy.fuzzy.system import FuzzySystem
@@ -63,6 +64,7 @@ def enclose(
     """
     if not (system.is_exact and system.compiled.inputs_pl):
         raise ValueError(f"system {system.name!r}: certificates need piecewise-linear input and output terms")
+    notice_first_compilation()
     c = system.compiled
     box = mamdani_enclose(
         np.ascontiguousarray(lo, dtype=np.float64), np.ascontiguousarray(hi, dtype=np.float64), c.packed_f, c.packed_i
