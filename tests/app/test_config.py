@@ -53,3 +53,22 @@ def test_bad_config_names_key_and_value(tmp_path, text, match):
 def test_missing_file():
     with pytest.raises(ConfigError, match="no such configuration file"):
         load_config("/nonexistent/cfg.toml")
+
+
+def test_defaults_are_the_core_dataclasses_defaults() -> None:
+    """One source for each default: the configuration's defaults build exactly the core's default objects."""
+    import dataclasses
+
+    from stablefuzzy.controllers.gains import OperatingEnvelope
+    from stablefuzzy.references import Trapezoid
+    from stablefuzzy.suite import DesignSpec
+
+    cfg = Config()
+    assert cfg.design_spec() == DesignSpec()
+    assert cfg.design_spec().envelope == OperatingEnvelope()
+    assert cfg.scenario.reference().steer == Trapezoid()
+    # and every field of the schema that names a field of the dataclass has its default (no literal re-typed)
+    spec = {f.name: f.default for f in dataclasses.fields(DesignSpec)}
+    for name, field in type(cfg.design).model_fields.items():
+        if name in spec and name != "envelope":
+            assert field.default == spec[name], name

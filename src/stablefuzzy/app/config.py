@@ -7,6 +7,7 @@ Validated with pydantic (``extra="forbid"`` everywhere: an unknown key is an err
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 import tomllib
@@ -37,6 +38,11 @@ __all__ = ["DEFAULT_CONFIG_TOML", "Config", "load_config"]
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
 Finite = Annotated[float, Field(allow_inf_nan=False)]
+
+
+def _default(cls: type, name: str) -> Any:
+    """The default of field ``name`` of the core dataclass ``cls``: the one source of every default."""
+    return {f.name: f for f in dataclasses.fields(cls)}[name].default
 
 
 class _Model(BaseModel):
@@ -107,22 +113,26 @@ class EffectsSection(_Model):
 
 
 class ProfileSection(_Model):
-    """``[scenario.profile]``: the trapezoidal steer-angle profile."""
+    """``[scenario.profile]``: the trapezoidal steer-angle profile.
 
-    start: NonNegative = 1.0
-    ramp_time: Positive = 2.0
-    amplitude: Finite = 0.35
-    hold: Positive = 4.0
-    return_time: Positive = 2.0
-    final_hold: Positive = 3.0
+    Defaults are :class:`~stablefuzzy.references.Trapezoid`'s. The experiment measures the hold error on both
+    plateaus, so it needs ``hold`` and ``final_hold`` > 0 (a Trapezoid by itself accepts 0).
+    """
+
+    start: NonNegative = _default(Trapezoid, "start")
+    ramp_time: Positive = _default(Trapezoid, "ramp_time")
+    amplitude: Finite = _default(Trapezoid, "amplitude")
+    hold: Positive = _default(Trapezoid, "hold")
+    return_time: Positive = _default(Trapezoid, "return_time")
+    final_hold: Positive = _default(Trapezoid, "final_hold")
 
 
 class ScenarioSection(_Model):
     """``[scenario]``: speed, duration, sampling."""
 
-    speed: Positive = 1.0
+    speed: Positive = _default(DesignSpec, "speed")
     t_final: Positive = 12.0
-    control_period: Positive = 0.01
+    control_period: Positive = _default(DesignSpec, "control_period")
     plant_dt: Positive = 0.001
     profile: ProfileSection = Field(default_factory=ProfileSection)
 
@@ -148,26 +158,26 @@ class ScenarioSection(_Model):
 class EnvelopeSection(_Model):
     """``[design.envelope]``: the operating envelope of the SMC gain computation (eq. (8))."""
 
-    speed_min: NonNegative = 0.5
-    speed_max: Positive = 1.5
-    drive_accel_max: Positive = 1.0
-    steer_rate_max: Positive = 1.0
-    steer_rate_error_max: Positive = 0.5
-    steer_accel_ref_max: NonNegative = 0.5
-    steer_angle_error_max: Positive = 0.1
+    speed_min: NonNegative = _default(OperatingEnvelope, "speed_min")
+    speed_max: Positive = _default(OperatingEnvelope, "speed_max")
+    drive_accel_max: Positive = _default(OperatingEnvelope, "drive_accel_max")
+    steer_rate_max: Positive = _default(OperatingEnvelope, "steer_rate_max")
+    steer_rate_error_max: Positive = _default(OperatingEnvelope, "steer_rate_error_max")
+    steer_accel_ref_max: NonNegative = _default(OperatingEnvelope, "steer_accel_ref_max")
+    steer_angle_error_max: Positive = _default(OperatingEnvelope, "steer_angle_error_max")
 
 
 class DesignSection(_Model):
     """``[design]``: the controller design (see :class:`~stablefuzzy.suite.DesignSpec`)."""
 
-    lambda_: Positive = Field(5.0, alias="lambda")
-    boundary_layer: Positive = 0.4
-    delta: Positive = 2.0
-    n_terms: Annotated[int, Field(ge=3, le=15)] = 9
-    spacing: Positive = 1.0
-    margin: NonNegative = 0.05
-    integral_gain: Positive = 1.0
-    pid_bandwidth: Positive = 8.0
+    lambda_: Positive = Field(_default(DesignSpec, "lambda_"), alias="lambda")
+    boundary_layer: Positive = _default(DesignSpec, "boundary_layer")
+    delta: Positive = _default(DesignSpec, "delta")
+    n_terms: Annotated[int, Field(ge=3, le=15)] = _default(DesignSpec, "n_terms")
+    spacing: Positive = _default(DesignSpec, "spacing")
+    margin: NonNegative = _default(DesignSpec, "margin")
+    integral_gain: Positive = _default(DesignSpec, "integral_gain")
+    pid_bandwidth: Positive = _default(DesignSpec, "pid_bandwidth")
     envelope: EnvelopeSection = Field(default_factory=EnvelopeSection)
     model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
 

@@ -57,7 +57,8 @@ class PaperResult:
     claims : list of dict
         ``{"claim", "holds", "evidence"}``.
     sweeps : dict
-        ``boundary_layer`` / ``mf_spacing`` → rows of the small sweeps behind the chatter claims.
+        ``boundary_layer`` / ``input_spacing`` (the input partition packed denser, the synthesised output terms
+        kept — not the ``mf-density`` study, which re-synthesises the whole law at each spacing) → rows of the small sweeps behind the chatter claims.
     """
 
     config: Config
@@ -192,7 +193,7 @@ def _claims(runs: dict[str, dict[str, dict[str, float]]], sweeps: dict[str, list
     out.append({"claim": "FPD ≈ FSMC ≈ SMC", "holds": c1["holds"] and c2["holds"], "evidence": ev})
     for key, label in (
         ("boundary_layer", "a narrower boundary layer (SMC)"),
-        ("mf_spacing", "denser membership functions near zero (FSMC)"),
+        ("input_spacing", "denser input membership functions near zero, synthesised outputs kept (FSMC)"),
     ):
         rows = sorted(sweeps[key], key=lambda r: r["value"])
         if key == "boundary_layer":
@@ -256,7 +257,7 @@ def _sweeps(config: Config, suite: ControllerSuite, nominal: PlantBatch) -> dict
         m = evaluate_run(config, _simulate(config, nominal, ctrl), boundary_layer=spec.boundary_layer)[0]
         rows_mf.append({"value": spacing, "controller": "fsmc", "certified": cert.holds, **{k: m[k] for k in
                         ("rms_error_deg", "hold_error_deg", "voltage_tv_per_s")}})
-    return {"boundary_layer": rows_bl, "mf_spacing": rows_mf}
+    return {"boundary_layer": rows_bl, "input_spacing": rows_mf}
 
 
 def run_paper(config: Config, *, progress: Callable[[str], None] | None = None) -> PaperResult:

@@ -7,7 +7,7 @@ Files in the output directory (each written atomically: temporary file, then ren
 ``fig5_fpd_vs_fpid.png``         fuzzy PD (dotted) and fuzzy P(I+D) (solid), as Fig. 5
 ``overlay.png``                  all controllers' error and voltage; ``fpd_surface.png`` the FPD control surface
 ``cert_fsmc.png``, ``cert_fpd.png``  the eq. (12) and eq. (14) margins
-``sweep_boundary_layer.png``, ``sweep_mf_spacing.png``  the small sweeps behind the chatter claims
+``sweep_boundary_layer.png``, ``sweep_input_spacing.png``  the small sweeps behind the chatter claims
 ``trajectories/NAME.csv``        every controller's run (members 0 = nominal, 1 = perturbed)
 ``report.html``                  self-contained (images as data URIs)
 """
@@ -77,9 +77,9 @@ def figures(result: PaperResult) -> dict[str, Figure]:
             xlabel="boundary layer Φ [rad/s]",
             title="SMC: boundary-layer width",
         ),
-        "sweep_mf_spacing.png": plot_study(
-            result.sweeps["mf_spacing"],
-            parameter="mf_spacing",
+        "sweep_input_spacing.png": plot_study(
+            result.sweeps["input_spacing"],
+            parameter="input_spacing",
             xlabel="membership density exponent",
             title="Fuzzy SMC: membership density near zero",
         ),
@@ -194,7 +194,7 @@ def write_outputs(result: PaperResult, out_dir: str | os.PathLike[str]) -> Path:
             [
                 ClaimsTable(result.claims, caption="Each claim evaluated from this run's numbers"),
                 Image(figs["sweep_boundary_layer.png"], caption="boundary-layer sweep"),
-                Image(figs["sweep_mf_spacing.png"], caption="membership-density sweep"),
+                Image(figs["sweep_input_spacing.png"], caption="input-density sweep (synthesised output terms kept)"),
             ],
         ),
     ]
