@@ -10,8 +10,7 @@ CODE = ("import stablefuzzy as sf; sf.simulate(sf.load_params(), sf.SteerPID(kin
         "drive=sf.controllers.SpeedLoop(feedforward=0.0, reference_speed=1.0)), sf.default_reference(), t_final=0.02)")
 
 def _run(cache: str) -> str:
-    env = {**os.environ, "XDG_CACHE_HOME": cache}
-    env.pop("NUMBA_CACHE_DIR", None)
+    env = {**os.environ, "XDG_CACHE_HOME": cache}  # numba's own cache (NUMBA_CACHE_DIR or in-tree) is kept
     return subprocess.run([sys.executable, "-c", CODE], env=env, capture_output=True, text=True, check=True).stderr
 
 def test_notice_once_per_installation(tmp_path) -> None:

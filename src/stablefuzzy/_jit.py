@@ -39,7 +39,7 @@ def _installation_key() -> str:
 
 def compiled_marker() -> Path:
     """The file whose existence says this installation's kernels were compiled and cached."""
-    base = os.environ.get("NUMBA_CACHE_DIR") or os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"  # the key tells installations apart
     return Path(base) / "stablefuzzy" / f"compiled-{_installation_key()}"
 
 

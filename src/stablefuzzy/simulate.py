@@ -222,7 +222,7 @@ class SimulationResult:
     def save_npz(self, path: str | Path) -> None:
         """Write every recorded array to ``path`` (.npz), atomically (temporary file, then rename)."""
         with atomic_write(path, binary=True) as fh:
-            np.savez(fh, **self._arrays())
+            np.savez(fh, **self._arrays())  # type: ignore[arg-type]  # numpy's stub: savez(file, *arrays, allow_pickle)
 
     def save_csv(self, path: str | Path) -> None:
         """Write a long table (one row per member and recorded sample), atomically.
@@ -390,7 +390,7 @@ def simulate(
         _run(setup, values[part], x0[part], part, rec, summary, success, messages)
     ref_rec = Reference(*(a[rec_idx][None] for a in ref)) if record != "summary" else None
     return SimulationResult(
-        t=t_samples[rec_idx], states=rec.get("states"),
+        t=np.asarray(t_samples[rec_idx], dtype=np.float64), states=rec.get("states"),
         measurements=Measurement(rec.arrays["y_pos"], rec.arrays["y_vel"]) if record == "full" else None,
         reference=ref_rec, error=rec.get("error"), voltage=rec.get("voltage"), current=rec.get("current"),
         torque=rec.get("torque"), sliding=rec.get("sliding"), lyapunov=rec.get("lyapunov"),

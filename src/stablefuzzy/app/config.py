@@ -221,7 +221,7 @@ class Config(_Model):
     perturbed: PerturbedSection = Field(default_factory=PerturbedSection)
     effects: EffectsSection = Field(default_factory=EffectsSection)
     scenario: ScenarioSection = Field(default_factory=ScenarioSection)
-    design: DesignSection = Field(default_factory=DesignSection)
+    design: DesignSection = Field(default_factory=lambda: DesignSection.model_validate({}))
     controllers: ControllersSection = Field(default_factory=ControllersSection)
 
     def fixed_laws(self) -> dict[str, Any]:

@@ -98,7 +98,7 @@ def _edge_eps(t: NDArray[np.float64]) -> float:
 def _trapezoid(y: NDArray[np.float64], t: NDArray[np.float64]) -> NDArray[np.float64]:
     if t.size == 1:
         return np.zeros(y.shape[0])
-    return np.trapezoid(y, t, axis=-1)
+    return np.asarray(np.trapezoid(y, t, axis=-1), dtype=np.float64)
 
 
 # -------------------------------------------------------------------------------------------------------- tracking

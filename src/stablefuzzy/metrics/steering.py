@@ -177,14 +177,15 @@ def steering_metrics(
         if change == 0:
             raise ValueError(f"ramps_end[{i}] = {tau}: the reference does not change before it")
         direction = 1 if change > 0 else -1
-        kw = {"target": ref, "start": tau, "end": ends[0]}
-        over = np.maximum(over, np.atleast_1d(overshoot(y2, t, direction=direction, **kw)))
-        settle = np.maximum(settle, np.atleast_1d(settling_time(y2, t, band=band, **kw)))
+        over = np.maximum(over, np.atleast_1d(overshoot(y2, t, direction=direction, target=ref, start=tau,
+                                                        end=ends[0])))
+        settle = np.maximum(settle, np.atleast_1d(settling_time(y2, t, band=band, target=ref, start=tau,
+                                                                end=ends[0])))
         previous = tau
-    values = {
+    values: dict[str, Scalars] = {
         **tracking_metrics(t, e, v2, voltage_limit=voltage_limit, cutoff=cutoff),
         "hold_error_deg": _DEG * hold_error(e, t, holds=holds, window=window),
         "overshoot_deg": _DEG * over,
         "settling_time_s": settle,
     }
-    return {key: _out(values[key], one_d) for key in STEERING_KEYS}
+    return {key: _out(np.asarray(values[key], dtype=np.float64), one_d) for key in STEERING_KEYS}

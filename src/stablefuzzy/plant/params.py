@@ -323,10 +323,9 @@ _SPLIT: tuple[tuple[str, str], ...] = tuple(
 PARAMETER_NAMES: tuple[str, ...] = tuple(f"{g}.{f}" for g, f in _SPLIT)
 N_PARAMS = len(PARAMETER_NAMES)
 _INDEX = {name: i for i, name in enumerate(PARAMETER_NAMES)}
-_KINDS = tuple(_GROUPS[g].__dataclass_fields__[f].metadata["kind"] for g, f in _SPLIT)
-UNITS: dict[str, str] = {
-    f"{g}.{f}": _GROUPS[g].__dataclass_fields__[f].metadata["unit"] for g, f in _SPLIT
-}
+_FIELDS = {g: {f.name: f for f in dataclasses.fields(cls)} for g, cls in _GROUPS.items()}
+_KINDS = tuple(_FIELDS[g][f].metadata["kind"] for g, f in _SPLIT)
+UNITS: dict[str, str] = {f"{g}.{f}": _FIELDS[g][f].metadata["unit"] for g, f in _SPLIT}
 
 # Column indices for the compiled dynamics (numba reads integer globals as constants).
 P_MASS = _INDEX["vehicle.mass"]

@@ -114,7 +114,7 @@ class ParameterUncertainty:
         for name, frac in fractions.items():
             if name not in _INDEX:
                 raise ParameterError(f"unknown parameter {name!r} in uncertainty fractions")
-            lo, hi = (-float(frac), float(frac)) if np.isscalar(frac) else (float(frac[0]), float(frac[1]))
+            lo, hi = (float(frac[0]), float(frac[1])) if isinstance(frac, tuple | list) else (-float(frac), float(frac))
             x = base[_INDEX[name]]
             a, b = sorted((x * (1.0 + lo), x * (1.0 + hi)))
             bounds[name] = ParameterBound(a, b, f"{lo:+g} .. {hi:+g} relative")

@@ -72,6 +72,7 @@ def certify(obj: SteerController | SteerLaw, *, against: SwitchingLaw, **options
         options.setdefault("domain", law.input_scale)
         return certify_fsmc(against, law, **options)
     if condition is Condition.EQ14:
+        assert isinstance(law, FuzzyPDLaw)
         return certify_fpd(against, law, **options)
     raise TypeError(f"certify: no fuzzy stability condition (eq. 12 / 14) for a {type(law).__name__} "
                     f"with {law.n_inputs} input(s)")

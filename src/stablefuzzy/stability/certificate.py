@@ -25,13 +25,13 @@ class Condition(StrEnum):
     EQ14 = "eq14"  #: |τ_smc(ŝ)| ≤ |τ_fpd(ê̇, ê)| on the state box (fuzzy PD / P(I+D))
 
 
-class FrozenDict(dict):  # type: ignore[type-arg]
+class FrozenDict(dict[str, Any]):
     """A read-only dict (JSON-serialisable and picklable, unlike ``types.MappingProxyType``)."""
 
     def _read_only(self, *args: Any, **kwargs: Any) -> NoReturn:
         raise TypeError("this mapping is read-only")
 
-    __setitem__ = __delitem__ = clear = pop = popitem = setdefault = update = __ior__ = _read_only  # type: ignore[assignment]
+    __setitem__ = __delitem__ = clear = pop = popitem = setdefault = update = __ior__ = _read_only
 
     def __reduce__(self) -> tuple[type, tuple[dict[str, Any]]]:
         return (FrozenDict, (dict(self),))

@@ -57,8 +57,9 @@ class PaperResult:
     claims : list of dict
         ``{"claim", "holds", "evidence"}``.
     sweeps : dict
-        ``boundary_layer`` / ``input_spacing`` (the input partition packed denser, the synthesised output terms
-        kept — not the ``mf-density`` study, which re-synthesises the whole law at each spacing) → rows of the small sweeps behind the chatter claims.
+        ``boundary_layer`` / ``input_spacing`` → rows of the small sweeps behind the chatter claims
+        (``input_spacing`` packs the input partition denser and keeps the synthesised output terms — not the
+        ``mf-density`` study, which re-synthesises the whole law at each spacing).
     """
 
     config: Config
@@ -66,7 +67,7 @@ class PaperResult:
     results: dict[str, SimulationResult]
     runs: dict[str, dict[str, dict[str, float]]]
     claims: list[dict[str, Any]]
-    sweeps: dict[str, list[dict[str, float]]]
+    sweeps: dict[str, list[dict[str, Any]]]
 
     def metrics_document(self) -> dict[str, Any]:
         """The ``metrics.json`` document."""
@@ -127,7 +128,8 @@ def evaluate_run(config: Config, result: SimulationResult, *, boundary_layer: fl
     result has no trajectory to measure and raises ParameterError.
     """
     sc = config.scenario
-    if result.error is None or result.reference is None or result.voltage is None or result.sliding is None:
+    if (result.error is None or result.reference is None or result.voltage is None or result.sliding is None
+            or result.lyapunov is None):
         raise ParameterError("evaluate_run needs recorded trajectories (record='full' or 'metrics')")
     ref = np.broadcast_to(result.reference.position[..., STEER], result.error.shape[:2])
     angle = ref - result.error[:, :, STEER]
@@ -167,7 +169,7 @@ def _simulate(config: Config, plants: PlantBatch, controller: Any) -> Simulation
     )
 
 
-def _claims(runs: dict[str, dict[str, dict[str, float]]], sweeps: dict[str, list[dict[str, float]]]) -> list[dict]:
+def _claims(runs: dict[str, dict[str, dict[str, float]]], sweeps: dict[str, list[dict[str, Any]]]) -> list[dict]:
     nom, per = runs["nominal"], runs["perturbed"]
     out = []
 
@@ -216,7 +218,7 @@ def _claims(runs: dict[str, dict[str, dict[str, float]]], sweeps: dict[str, list
     )
     names = ("pid", "smc", "fsmc", "fpd", "fpid")
     growth = {n: per[n]["rms_error_deg"] / nom[n]["rms_error_deg"] for n in names}
-    worst = max(growth, key=growth.get)
+    worst = max(growth, key=lambda n: growth[n])
     ev = ", ".join(f"{n} ×{g:.2f}" for n, g in growth.items()) + " (perturbed / nominal RMS)"
     if worst != "pid":
         ev += (
@@ -227,7 +229,7 @@ def _claims(runs: dict[str, dict[str, dict[str, float]]], sweeps: dict[str, list
     return out
 
 
-def _sweeps(config: Config, suite: ControllerSuite, nominal: PlantBatch) -> dict[str, list[dict[str, float]]]:
+def _sweeps(config: Config, suite: ControllerSuite, nominal: PlantBatch) -> dict[str, list[dict[str, Any]]]:
     spec = suite.spec
     smc = suite.controllers["smc"]
     assert isinstance(smc, SteerController) and isinstance(smc.law, SwitchingLaw)
@@ -245,7 +247,7 @@ def _sweeps(config: Config, suite: ControllerSuite, nominal: PlantBatch) -> dict
     # Membership density: the paper's variable is the spacing of the (input) terms around the origin, so the
     # synthesised output terms are kept and only the input partition is packed denser near zero; each variant
     # is certified again (denser inputs move firing outwards, which only raises |τ_fsmc|).
-    rows_mf = []
+    rows_mf: list[dict[str, Any]] = []
     fsmc = suite.controllers["fsmc"]
     assert isinstance(fsmc, SteerController) and isinstance(fsmc.law, FuzzySMCLaw)
     base = fsmc.law

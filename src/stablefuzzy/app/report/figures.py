@@ -21,10 +21,13 @@ _DEG = 180.0 / np.pi
 
 
 def _series(result: SimulationResult, member: int):
+    """t, angle, reference, error [deg] and steer voltage [V] of one member (any recording with trajectories)."""
+    if result.error is None or result.reference is None or result.voltage is None:
+        raise ValueError("the figures need recorded trajectories (record='full' or 'metrics')")
     t = result.t
-    angle = result.states[member, :, _GAMMA] * _DEG
-    ref = np.broadcast_to(result.reference.position[..., _STEER], result.states.shape[:2])[member] * _DEG
-    return t, angle, ref, ref - angle, result.voltage[member, :, _STEER]
+    err = result.error[member, :, _STEER] * _DEG
+    ref = np.broadcast_to(result.reference.position[..., _STEER], result.error.shape[:2])[member] * _DEG
+    return t, ref - err, ref, err, result.voltage[member, :, _STEER]
 
 
 def plot_response(result: SimulationResult, *, title: str, member: int = 0) -> Figure:

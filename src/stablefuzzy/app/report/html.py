@@ -211,7 +211,7 @@ def _png(source: FigureSource, dpi: int) -> bytes:
         source = source()
     if hasattr(source, "savefig"):
         buffer = io.BytesIO()
-        source.savefig(buffer, format="png", dpi=dpi)  # type: ignore[union-attr]
+        source.savefig(buffer, format="png", dpi=dpi)
         source = buffer.getvalue()
     if not isinstance(source, bytes | bytearray) or not bytes(source[:8]) == PNG_SIGNATURE:
         raise ValueError(
@@ -256,12 +256,14 @@ def _table_rows(table: Table) -> tuple[list[str], list[list[object]]]:
         if not all(isinstance(r, Mapping) for r in rows):
             raise ValueError("Table: rows must be mappings unless a header is given")
         header: list[str] = []
-        for row in rows:
-            header.extend(str(k) for k in row if str(k) not in header)  # type: ignore[union-attr]
-        return header, [[row.get(h) for h in header] for row in rows]  # type: ignore[union-attr]
+        maps = [r for r in rows if isinstance(r, Mapping)]
+        for row in maps:
+            header.extend(str(k) for k in row if str(k) not in header)
+        return header, [[row.get(h) for h in header] for row in maps]
     header = [str(h) for h in table.header]
     cells: list[list[object]] = []
-    for i, row in enumerate(rows):
+    for i, item in enumerate(rows):
+        row: object = item
         if isinstance(row, Mapping):
             cells.append([row.get(h) for h in header])
         elif isinstance(row, str) or len(row) != len(header):

@@ -55,7 +55,7 @@ def figures(result: PaperResult) -> dict[str, Figure]:
     """file name → Figure, for the files of the module docstring."""
     res = result.results
     suite = result.suite
-    smc_law = suite.controllers["smc"].law
+    smc_law = suite.smc_law
     figs = {
         "fig2_smc.png": plot_response(res["smc"], title="Fig. 2 — sliding mode controller with boundary layer"),
         "fig3_fsmc.png": plot_response(res["fsmc"], title="Fig. 3 — fuzzy sliding mode controller"),

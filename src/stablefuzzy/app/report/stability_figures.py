@@ -25,10 +25,10 @@ def _axes(ax: Axes | None) -> tuple[Figure, Axes]:
     if ax is None:
         fig = Figure(figsize=(6.4, 4.2), layout="constrained")
         return fig, fig.add_subplot()
-    fig = ax.get_figure()
-    if not isinstance(fig, Figure):  # a SubFigure: draw on it, return the figure that owns it
-        fig = fig.figure  # type: ignore[union-attr]
-    return fig, ax
+    owner = ax.get_figure(root=True)
+    if not isinstance(owner, Figure):
+        raise TypeError("the axes belong to no Figure")
+    return owner, ax
 
 
 def plot_fsmc_margin(smc: Any, fsmc: Any, certificate: Certificate, *, ax: Axes | None = None) -> Figure:
