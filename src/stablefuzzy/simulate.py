@@ -281,6 +281,42 @@ def _intervals(t_final: float, control_period: float, plant_dt: float) -> tuple[
     return n, n_sub
 
 
+def _control_period(controller: Controller, control_period: float | None) -> float:
+    """Ts [s]: the one given, which must agree with the controller's, or the controller's."""
+    period = getattr(controller, "control_period", None)
+    if control_period is None:
+        if period is None:
+            raise ParameterError("control_period is required: the controller has no control_period")
+        return float(period)
+    if period is not None and abs(float(period) - control_period) > 1e-12 * control_period:
+        raise ParameterError(f"control_period = {control_period!r} differs from the controller's {period!r}")
+    return float(control_period)
+
+
+def _check_options(
+    *, record: str, on_divergence: str, record_every: int, effects: Effects, seed: int | None, chunk_size: int | None
+) -> None:
+    """Raise ParameterError naming the first option of :func:`simulate` that is not allowed."""
+    if record not in ("full", "metrics", "summary"):
+        raise ParameterError(f"record = {record!r}; allowed: full, metrics, summary")
+    if on_divergence not in ("raise", "stop"):
+        raise ParameterError(f"on_divergence = {on_divergence!r}; allowed: raise, stop")
+    if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
+        raise ParameterError(f"record_every = {record_every!r}: must be an integer >= 1")
+    if effects.random and seed is None:
+        raise ParameterError("the effects draw random numbers (noise or road grade): pass an explicit seed")
+    if chunk_size is not None and int(chunk_size) < 1:
+        raise ParameterError(f"chunk_size = {chunk_size!r}: must be >= 1")
+
+
+def _check_step(plant: PlantBatch, plant_dt: float) -> None:
+    """The RK4 step must resolve the plant's fastest (stiff) rates."""
+    for name, rate in plant.stiff_rates.items():
+        if float(np.max(rate)) * plant_dt > _RK4_LIMIT:
+            raise ParameterError(f"plant_dt = {plant_dt!r} s is too long for the {name} = {float(np.max(rate)):.4g} "
+                                 f"1/s (RK4 needs rate·dt ≤ {_RK4_LIMIT}); use ≤ {_RK4_LIMIT / np.max(rate):.3g} s")
+
+
 def simulate(
     plant: PlantParams | PlantBatch,
     controller: Controller,
@@ -341,32 +377,17 @@ def simulate(
     SimulationResult
     """
     batch_plant = as_batch(plant)
-    period = getattr(controller, "control_period", None)
-    if control_period is None:
-        if period is None:
-            raise ParameterError("control_period is required: the controller has no control_period")
-        control_period = float(period)
-    elif period is not None and abs(float(period) - control_period) > 1e-12 * control_period:
-        raise ParameterError(f"control_period = {control_period!r} differs from the controller's {period!r}")
+    control_period = _control_period(controller, control_period)
     n, n_sub = _intervals(t_final, control_period, plant_dt)
-    if record not in ("full", "metrics", "summary"):
-        raise ParameterError(f"record = {record!r}; allowed: full, metrics, summary")
-    if on_divergence not in ("raise", "stop"):
-        raise ParameterError(f"on_divergence = {on_divergence!r}; allowed: raise, stop")
-    if isinstance(record_every, bool) or not isinstance(record_every, int) or record_every < 1:
-        raise ParameterError(f"record_every = {record_every!r}: must be an integer >= 1")
-    if effects.random and seed is None:
-        raise ParameterError("the effects draw random numbers (noise or road grade): pass an explicit seed")
+    _check_options(record=record, on_divergence=on_divergence, record_every=record_every, effects=effects,
+                   seed=seed, chunk_size=chunk_size)
     if initial_state is not None and batch_plant.size == 1:
         rows = np.atleast_2d(np.asarray(initial_state, dtype=float)).shape[0]
         if rows > 1:  # one plant, several initial states: broadcast the plant
             batch_plant = PlantBatch(np.repeat(batch_plant.values, rows, axis=0))
     values = batch_plant.values
     check_plant(effects, values)
-    for name, rate in batch_plant.stiff_rates.items():
-        if float(np.max(rate)) * plant_dt > _RK4_LIMIT:
-            raise ParameterError(f"plant_dt = {plant_dt!r} s is too long for the {name} = {float(np.max(rate)):.4g} "
-                                 f"1/s (RK4 needs rate·dt ≤ {_RK4_LIMIT}); use ≤ {_RK4_LIMIT / np.max(rate):.3g} s")
+    _check_step(batch_plant, plant_dt)
     if sliding_lambda is None:
         sliding_lambda = getattr(controller, "sliding_lambda", DEFAULT_SLIDING_LAMBDA)
     lam = np.array(np.broadcast_to(np.asarray(sliding_lambda, dtype=float), (2,)))
@@ -380,8 +401,6 @@ def simulate(
     success = np.ones(batch, dtype=bool)
     messages: list[str] = []
     size = batch if chunk_size is None else int(chunk_size)
-    if size < 1:
-        raise ParameterError(f"chunk_size = {chunk_size!r}: must be >= 1")
     setup = _Setup(controller, ref, effects, seed, n, n_sub, control_period, plant_dt, lam, bounds.array(),
                    record_every, on_divergence)
     notice_first_compilation()
