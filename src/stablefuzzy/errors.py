@@ -8,6 +8,7 @@ from __future__ import annotations
 
 __all__ = [
     "ConfigError",
+    "ExportError",
     "FisFormatError",
     "NoRuleFiredError",
     "ParameterError",
@@ -41,6 +42,10 @@ class NoRuleFiredError(StableFuzzyError, ValueError):
 
 class ConfigError(StableFuzzyError, ValueError):
     """A configuration file or value is invalid; the message names the key and the value."""
+
+
+class ExportError(StableFuzzyError, ValueError):
+    """An object cannot be exported as code (e.g. a curved Mamdani output); the message names it and why."""
 
 
 class SimulationDiverged(StableFuzzyError, RuntimeError):
