@@ -181,6 +181,39 @@ def fis_plot(file: Path, out: Path) -> None:
     _save_figure(_figure(load_fis(file)), out)
 
 
+# ------------------------------------------------------------------------------------------ export
+@app.group("export", no_args_is_help=False)
+def export_group() -> None:
+    """Export fuzzy systems (and, later, designed controllers) as code."""
+
+
+@export_group.command("c")
+@click.argument("file", type=_FIS_FILE, required=False)
+@click.option("--controller", type=click.Choice(["fsmc", "fpd", "fpid", "smc", "pid"]), default=None,
+              help="A designed controller of the suite (not yet available).")
+@click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
+              help="Directory for NAME.h, NAME.c and NAME_cli.c (NAME: the file's stem).")
+@click.option("--precision", type=click.Choice(["double", "single"]), default="double", show_default=True,
+              help="C type; single measures and prints its error bound (needs a C compiler).")
+@click.option("--no-fire", type=click.Choice(["raise", "midpoint"]), default="raise", show_default=True,
+              help="Where no rule fires: NaN and an error code, or the middle of the output range (as MATLAB).")
+def export_c_command(file: Path | None, controller: str | None, out: Path, precision: str, no_fire: str) -> None:
+    """Write FILE.fis as C99 (Sugeno, or Mamdani with triangular/trapezoidal outputs): see docs/deploy.md."""
+    from stablefuzzy.errors import ExportError
+    from stablefuzzy.io.c_export import export_c
+
+    if controller is not None:
+        raise ExportError(f"export c --controller {controller}: not yet available (it waits for the composed "
+                          "SteerController); export its law's fuzzy system as a .fis file instead")
+    if file is None:
+        raise click.UsageError("give FILE.fis (or --controller NAME)")
+    done = export_c(load_fis(file, no_fire=no_fire), out, name=file.stem, precision=precision, source=str(file))
+    click.echo(f"wrote {done.header}, {done.source}, {done.cli}")
+    if done.error_bound is not None:
+        click.echo(f"single precision: max error {done.measured_error:.3g} of the output range measured on random "
+                   f"rows; stated bound {done.name.upper()}_ERROR_BOUND = {done.error_bound:.2g}")
+
+
 # ------------------------------------------------------------------------------------------ experiments
 _CONFIG = click.option(
     "--config", "config_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
