@@ -209,6 +209,25 @@ def _rule_arrays(system: FuzzySystem) -> tuple[list[int], list[int], list[int], 
     return ant, neg, is_or, wt, con
 
 
+def _rule_grid(system: FuzzySystem) -> tuple[list[int], list[int]]:
+    """(grid, strides) when the rules form a complete AND grid — one rule per combination of input terms, no OR,
+    NOT or don't care (the paper's Table 1) — so that only combinations of non-zero terms are visited; else
+    ([], strides). The rule base itself decides, as the engine's fast path does."""
+    sizes = [v.n_terms for v in system.inputs]
+    strides = [int(np.prod(sizes[i + 1:])) for i in range(len(sizes))]
+    rules = system.rules
+    if not rules or int(np.prod(sizes)) > 1 << 20 or any(
+            r.connective == "or" or any(r.negated) or None in r.antecedent for r in rules):
+        return [], strides
+    flat = [sum(a * s for a, s in zip(r.antecedent, strides, strict=True)) for r in rules]
+    if len(set(flat)) != len(flat):
+        return [], strides
+    grid = [-1] * int(np.prod(sizes))
+    for k, cell in enumerate(flat):
+        grid[cell] = k
+    return grid, strides
+
+
 def _output_parameters(system: FuzzySystem) -> list[float]:
     """Mamdani: the trapezoid (a, b, c, d) of every output term; Sugeno: (p₁ … p_n, r) of every term."""
     out: list[float] = []
@@ -242,6 +261,7 @@ def system_tables(system: FuzzySystem, ident: str, precision: Precision) -> str:
     for var in system.outputs:
         out_first.append(out_first[-1] + var.n_terms)
     ant, neg, is_or, wt, con = _rule_arrays(system)
+    grid, strides = _rule_grid(system)
     raise_, fill = _no_fire(system)
     rows = (_max_sets(system) + 3) // 2 if system.kind == "mamdani" and system.aggregation == "probor" else 1
     gx, gw = _gauss_legendre(rows)
@@ -264,6 +284,8 @@ def system_tables(system: FuzzySystem, ident: str, precision: Precision) -> str:
         _array(real, t + "no_fire_value", map(lit, fill)),
         _array(real, t + "gl_x", map(lit, gx.ravel())),
         _array(real, t + "gl_w", map(lit, gw.ravel())),
+        _array("int", t + "grid", map(str, grid)),
+        _array("int", t + "strides", map(str, strides)),
     ]
     fields = {
         "n_in": system.n_inputs, "n_out": system.n_outputs, "n_rules": len(system.rules),
@@ -274,6 +296,7 @@ def system_tables(system: FuzzySystem, ident: str, precision: Precision) -> str:
         "and_prod": int(system.and_method == "prod"), "or_probor": int(system.or_method == "probor"),
         "imp_prod": int(system.implication == "prod"), "agg": agg, "no_fire_raise": raise_,
         "no_fire_value": t + "no_fire_value", "gl_x": t + "gl_x", "gl_w": t + "gl_w", "n_gl": rows,
+        "n_grid": len(grid), "grid": t + "grid", "strides": t + "strides",
     }
     body = ",\n".join(f"    .{k} = {v}" for k, v in fields.items())
     code.append(f"static const sf_fis {ident} = {{\n{body}\n}};\n")

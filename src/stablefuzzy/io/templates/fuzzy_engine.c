@@ -29,6 +29,9 @@ typedef struct {
     const sf_real *no_fire_value;  /* n_out */
     const sf_real *gl_x, *gl_w;    /* Gauss-Legendre on [0, 1]: row k - 1 holds the k-node rule */
     int n_gl;                      /* rows (and columns) of the table */
+    int n_grid;                    /* > 0: the rules form a complete AND grid (no OR, NOT, don't care) */
+    const int *grid;               /* n_grid: rule of each combination of input terms (row-major), -1 = none */
+    const int *strides;            /* n_in: row-major strides of the grid */
 } sf_fis;
 
 static sf_real sf_trap(sf_real x, const sf_real *p)
@@ -115,6 +118,36 @@ static sf_real sf_firing(const sf_fis *f, int r, const sf_real *mu)
         if (acc == SF_C(0.0)) break; /* stays 0: the rule does not fire */
     }
     return acc;
+}
+
+/* Firing strengths of a complete AND grid of rules: only the combinations of non-zero terms are visited (with
+ * strong triangular partitions at most 2 terms per input are non-zero); every other rule has strength 0. */
+static void sf_grid_firing(const sf_fis *f, const sf_real *mu, sf_real *w)
+{
+    int act[SF_MAX_IN][SF_MAX_IN_TERMS], nact[SF_MAX_IN], i, t, r, k, combo, rem, idx, total = 1;
+    sf_real acc, v;
+    for (r = 0; r < f->n_rules; ++r) w[r] = SF_C(0.0);
+    for (i = 0; i < f->n_in; ++i) {
+        nact[i] = 0;
+        for (t = f->in_first[i]; t < f->in_first[i + 1]; ++t)
+            if (mu[t] > SF_C(0.0)) act[i][nact[i]++] = t - f->in_first[i];
+        total *= nact[i];
+    }
+    for (combo = 0; combo < total; ++combo) { /* mixed-radix counter over the active terms */
+        rem = combo;
+        idx = 0;
+        acc = SF_C(1.0);
+        for (i = f->n_in - 1; i >= 0; --i) {
+            k = act[i][rem % nact[i]];
+            rem /= nact[i];
+            idx += k * f->strides[i];
+            v = mu[f->in_first[i] + k];
+            if (f->and_prod) acc *= v;
+            else if (v < acc) acc = v;
+        }
+        r = f->grid[idx];
+        if (r >= 0) w[r] = acc * f->wt[r];
+    }
 }
 
 /* Integral and first moment over [xl, xr] = [x0, x1] n [lo, hi] of the line through (x0, y0), (x1, y1). */
@@ -348,7 +381,9 @@ static int sf_eval(const sf_fis *f, const sf_real *in, sf_real *out)
         x[i] = v;
         for (t = f->in_first[i]; t < f->in_first[i + 1]; ++t) mu[t] = sf_membership(f->in_kind[t], f->in_par[t], v);
     }
-    for (r = 0; r < f->n_rules; ++r) w[r] = sf_firing(f, r, mu) * f->wt[r];
+    if (f->n_grid > 0) sf_grid_firing(f, mu, w);
+    else
+        for (r = 0; r < f->n_rules; ++r) w[r] = sf_firing(f, r, mu) * f->wt[r];
     if (f->sugeno) sf_sugeno(f, x, w, out);
     else sf_mamdani(f, w, out);
     for (o = 0; o < f->n_out; ++o) {
