@@ -129,9 +129,10 @@ def _doc_lines(variables: tuple, role: str) -> str:
 def _header(system: FuzzySystem, name: str, precision: Precision, source: str, version: str,
             bound: tuple[float, float, int] | None) -> str:
     upper = name.upper()
+    flag = "" if precision.name == "double" else " --precision single"
     if system.kind == "mamdani":
-        algorithm = (f"{system.implication} implication of the output trapezoids, {system.aggregation} aggregation "
-                     "(max: upper envelope with its pairwise crossings), centroid in closed form.")
+        algorithm = (f"{system.implication} implication of the output trapezoids, {system.aggregation} aggregation\n"
+                     " * (max: upper envelope with its pairwise crossings), centroid in closed form.")
     else:
         algorithm = f"{system.defuzzification} of the rule outputs (constant / linear in the clipped inputs)."
     if isinstance(system.no_fire, str) and system.no_fire == "raise":
@@ -151,8 +152,9 @@ def _header(system: FuzzySystem, name: str, precision: Precision, source: str, v
         bound_macro = (f"/* Single-precision error bound, as a fraction of each output's range (measured, x"
                        f"{BOUND_FACTOR:g}). */\n#define {upper}_ERROR_BOUND {stated!r}\n")
     return Template(template("fuzzy.h")).substitute(
-        name=name, upper=upper, guard=f"{upper}_H", system_name=system.name, version=version, source=source,
-        precision_flag="" if precision.name == "double" else " --precision single",
+        name=name, upper=upper, guard=f"{upper}_H", system_name=system.name, version=version,
+        regenerate=f"`stablefuzzy export c {source} --out DIR{flag}`" if source.endswith(".fis")
+        else f"stablefuzzy.io.c_export.export_c (from {source}, precision {precision.name!r})",
         kind_line=f"{system.kind.capitalize()}, {system.n_inputs} inputs, {system.n_outputs} outputs, "
                   f"{len(system.rules)} rules.",
         inputs_doc=_doc_lines(system.inputs, "in"), outputs_doc=_doc_lines(system.outputs, "out"),
