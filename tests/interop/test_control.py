@@ -17,8 +17,8 @@ control = pytest.importorskip("control", reason="python-control is the optional 
 
 from stablefuzzy.controllers.actuation import SpeedLoop, SteerMotorInverse  # noqa: E402
 from stablefuzzy.controllers.base import OpenLoop, SteerPD  # noqa: E402
-from stablefuzzy.controllers.fuzzy_pd import FuzzyPD, FuzzyPID  # noqa: E402
 from stablefuzzy.controllers.laws import FuzzyPDLaw  # noqa: E402
+from stablefuzzy.controllers.steer import SteerController  # noqa: E402
 from stablefuzzy.fuzzy import FuzzySystem, diagonal_rule_table, rules_from_table, uniform_partition  # noqa: E402
 from stablefuzzy.interop.control import closed_loop_response, plant_system  # noqa: E402
 from stablefuzzy.plant import load_params  # noqa: E402
@@ -36,7 +36,7 @@ def _fuzzy_law() -> FuzzyPDLaw:
     (built directly: the suite's synthesis and certificate take ≈ 30 s and are not what is tested here)."""
     table1 = FuzzySystem((uniform_partition("edot", 9), uniform_partition("e", 9)), (uniform_partition("u", 9),),
                          rules_from_table(diagonal_rule_table(9)), name="fpd")
-    return FuzzyPDLaw(table1, surface_scale=2.0, output_scale=92.0)
+    return FuzzyPDLaw(system=table1, surface_scale=2.0, output_scale=92.0)
 
 
 def _controllers() -> dict[str, object]:
@@ -44,8 +44,9 @@ def _controllers() -> dict[str, object]:
     drive = SpeedLoop.from_plant(PLANT, 1.0, control_period=0.01, voltage_limit=PLANT.drive_motor.command_limit)
     return {
         "steer_pd": SteerPD(0.01, kp=20.0, kd=2.0, drive_voltage=float(cruise_command(PLANT, 1.0)[0])),
-        "fpd": FuzzyPD(_fuzzy_law(), 5.0, act, drive, 0.01),  # state: the drive loop's integral
-        "fpid": FuzzyPID(_fuzzy_law(), 5.0, 1.0, act, drive, 0.01),  # + the steer integral with anti-windup
+        "fpd": SteerController(law=_fuzzy_law(), lambda_=5.0, actuator=act, drive=drive),  # state: drive integral
+        "fpid": SteerController(law=_fuzzy_law(), lambda_=5.0, integral_gain=1.0, actuator=act,
+                                drive=drive),  # + the steer integral with anti-windup
     }
 
 

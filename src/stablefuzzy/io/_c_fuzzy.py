@@ -219,7 +219,7 @@ def _rule_grid(system: FuzzySystem) -> tuple[list[int], list[int]]:
     if not rules or int(np.prod(sizes)) > 1 << 20 or any(
             r.connective == "or" or any(r.negated) or None in r.antecedent for r in rules):
         return [], strides
-    flat = [sum(a * s for a, s in zip(r.antecedent, strides, strict=True)) for r in rules]
+    flat = [sum(int(a) * s for a, s in zip(r.antecedent, strides, strict=True) if a is not None) for r in rules]
     if len(set(flat)) != len(flat):
         return [], strides
     grid = [-1] * int(np.prod(sizes))

@@ -257,9 +257,9 @@ def _table_rows(table: Table) -> tuple[list[str], list[list[object]]]:
             raise ValueError("Table: rows must be mappings unless a header is given")
         header: list[str] = []
         maps = [r for r in rows if isinstance(r, Mapping)]
-        for row in maps:
-            header.extend(str(k) for k in row if str(k) not in header)
-        return header, [[row.get(h) for h in header] for row in maps]
+        for m in maps:
+            header.extend(str(k) for k in m if str(k) not in header)
+        return header, [[m.get(h) for h in header] for m in maps]
     header = [str(h) for h in table.header]
     cells: list[list[object]] = []
     for i, item in enumerate(rows):
