@@ -17,7 +17,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "stablefuzzy"
 
 #: Layer of each top-level part of the package (lower may not import higher).
 LAYERS = {
-    "errors": 0, "_checks": 0, "_jit": 0, "io._atomic": 0,
+    "errors": 0, "_checks": 0, "_jit": 0, "_version": 0, "io._atomic": 0,
     "fuzzy": 1, "references": 1, "plant": 1,
     "io": 2, "metrics": 2,
     "controllers": 3,
@@ -117,7 +117,7 @@ def test_import_stablefuzzy_loads_no_application_library() -> None:
 #: Functions still over the limits (issue 9 is not finished for them); each fails strictly once it is fixed.
 KNOWN_OVERSIZE = {
     "app/report/paper_report.py:write_outputs", "fuzzy/_pl_kernel.py:pack", "simulate.py:simulate",
-    "stability/continuous.py:certify_fpd",
+
 }
 
 

@@ -7,8 +7,7 @@ the fuzzy P(I+D). The curated API below is what users import; ``docs/equations.m
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
-
+from stablefuzzy._version import __version__
 from stablefuzzy.controllers import (
     Controller,
     FuzzyPDLaw,
@@ -44,11 +43,6 @@ from stablefuzzy.simulate import SimulationResult, simulate
 from stablefuzzy.stability import Certificate, Condition, Verdict, certify, certify_fpd, certify_fsmc
 from stablefuzzy.suite import CONTROLLER_NAMES, RECIPES, ControllerSuite, DesignSpec, design_controllers
 from stablefuzzy.synthesis import SynthesisResult, synthesize_fpd, synthesize_fsmc
-
-try:
-    __version__ = version("stablefuzzy")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree without installation
-    __version__ = "0.0.0"
 
 __all__ = [
     "CONTROLLER_NAMES",

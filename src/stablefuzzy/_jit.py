@@ -18,8 +18,9 @@ import atexit
 import hashlib
 import os
 import sys
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
+
+from stablefuzzy._version import __version__
 
 __all__ = ["compiled_marker", "mark_compiled", "notice_first_compilation"]
 
@@ -27,13 +28,9 @@ _STATE = {"checked": False}
 
 
 def _installation_key() -> str:
-    try:
-        ours = version("stablefuzzy")
-    except PackageNotFoundError:  # pragma: no cover - a source tree without installation
-        ours = "0.0.0"
     import numba
 
-    text = f"{ours}|{numba.__version__}|{sys.version_info[:2]}|{Path(__file__).resolve().parent}"
+    text = f"{__version__}|{numba.__version__}|{sys.version_info[:2]}|{Path(__file__).resolve().parent}"
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from rich.console import Console
 from rich.table import Table
 
-from stablefuzzy import __version__
+from stablefuzzy._version import __version__
 from stablefuzzy.app.cli_study import study
 from stablefuzzy.app.config import DEFAULT_CONFIG_TOML, load_config
 from stablefuzzy.app.experiments.paper import run_paper, write_json_atomic

@@ -228,7 +228,7 @@ def export_c(system: FuzzySystem, out_dir: str | os.PathLike[str], *, name: str 
     ExportError
         The system does not qualify, or no compiler for ``"single"``.
     """
-    from stablefuzzy import __version__
+    from stablefuzzy._version import __version__
 
     if precision not in PRECISIONS:
         raise ExportError(f"precision must be one of {tuple(PRECISIONS)}, got {precision!r}")

@@ -110,7 +110,9 @@ def _box_margin_lower(
         return np.where(g_lo >= 0, g_lo / large, g_lo / small) - 1.0
 
 
-def _finish(*, condition, verdict, best_r, best_x, lower, witness, undecided, domain, method, n_boxes):
+def _finish(search, condition, verdict, domain, method, *, witness=None, undecided=None):
+    """The certificate from the search's state ``(best_r, best_x, lower, n_boxes)`` and its verdict."""
+    best_r, best_x, lower, n_boxes = search
     return Certificate(
         condition=condition,
         verdict=verdict,
@@ -205,18 +207,8 @@ def _branch_and_bound_1d(boxes, fuzzy, law, system, *, n_scale, g, box_tol, max_
         if r_mid[k] < best_r:
             best_r, best_x = r_mid[k], mid[k]
         if r_mid[k] < -_ROUND:
-            return _finish(
-                condition=Condition.EQ12,
-                verdict=Verdict.VIOLATED,
-                best_r=best_r,
-                best_x=best_x,
-                lower=lower,
-                witness=mid[k],
-                undecided=None,
-                domain=domain,
-                method="branch and bound: exact point evaluation found a violation",
-                n_boxes=n_boxes,
-            )
+            return _finish((best_r, best_x, lower, n_boxes), Condition.EQ12, Verdict.VIOLATED, domain,
+                           "branch and bound: exact point evaluation found a violation", witness=mid[k])
         f_lo, f_hi = enclose(system, (a / n_scale)[:, None], (b / n_scale)[:, None])
         positive = a > 0
         r_lo = _box_margin_lower(g * f_lo[:, 0], g * f_hi[:, 0], law(a), law(b), positive)
@@ -229,32 +221,13 @@ def _branch_and_bound_1d(boxes, fuzzy, law, system, *, n_scale, g, box_tol, max_
         width = rest[:, 1] - rest[:, 0]
         if (width < box_tol).any() or n_boxes > max_boxes:
             j = int(np.argmin(width))
-            return _finish(
-                condition=Condition.EQ12,
-                verdict=Verdict.UNDECIDED,
-                best_r=best_r,
-                best_x=best_x,
-                lower=lower,
-                witness=None,
-                undecided=((float(rest[j, 0]), float(rest[j, 1])),),
-                domain=domain,
-                method="branch and bound stopped by box_tol / max_boxes",
-                n_boxes=n_boxes,
-            )
+            und = ((float(rest[j, 0]), float(rest[j, 1])),)
+            return _finish((best_r, best_x, lower, n_boxes), Condition.EQ12, Verdict.UNDECIDED, domain,
+                           "branch and bound stopped by box_tol / max_boxes", undecided=und)
         m = 0.5 * (rest[:, 0] + rest[:, 1])
         boxes = np.vstack((np.stack((rest[:, 0], m), 1), np.stack((m, rest[:, 1]), 1)))
-    return _finish(
-        condition=Condition.EQ12,
-        verdict=Verdict.HOLDS,
-        best_r=best_r,
-        best_x=best_x,
-        lower=lower,
-        witness=None,
-        undecided=None,
-        domain=domain,
-        method="branch and bound with interval enclosures of the exact centroid (sound)",
-        n_boxes=n_boxes,
-    )
+    return _finish((best_r, best_x, lower, n_boxes), Condition.EQ12, Verdict.HOLDS, domain,
+                   "branch and bound with interval enclosures of the exact centroid (sound)")
 
 
 def certify_fpd(
@@ -314,6 +287,12 @@ def certify_fpd(
         "surface_scale_rad_per_s": ns,
         "origin": f"|x1 + x2| < {origin_tol:.3g} excluded (both sides vanish on the anti-diagonal)",
     }
+    return _branch_and_bound_2d(boxes, fuzzy, law, system, g=g, origin_tol=origin_tol, box_tol=box_tol,
+                                max_boxes=max_boxes, condition=condition, dom=dom)
+
+
+def _branch_and_bound_2d(boxes, fuzzy, law, system, *, g, origin_tol, box_tol, max_boxes, condition, dom):
+    """Eq. (14) over boxes (x1_lo, x1_hi, x2_lo, x2_hi) (:func:`certify_fpd`)."""
     best_r, best_x, lower, n_boxes = np.inf, (0.0, 0.0), np.inf, 0
     while boxes.size:
         n_boxes += boxes.shape[0]
@@ -332,18 +311,8 @@ def certify_fpd(
             if r_mid[k] < best_r:
                 best_r, best_x = r_mid[k], tuple(mid[valid][k])
             if r_mid[k] < -_ROUND:
-                return _finish(
-                    condition=condition,
-                    verdict=Verdict.VIOLATED,
-                    best_r=best_r,
-                    best_x=best_x,
-                    lower=lower,
-                    witness=mid[valid][k],
-                    undecided=None,
-                    domain=dom,
-                    method="2-D branch and bound: exact point evaluation found a violation",
-                    n_boxes=n_boxes,
-                )
+                return _finish((best_r, best_x, lower, n_boxes), condition, Verdict.VIOLATED, dom,
+                               "2-D branch and bound: exact point evaluation found a violation", witness=mid[valid][k])
         # A box whose part outside the band lies on one side of it is decided against the law on that part.
         pos_side = (s_lo > -origin_tol) & (s_hi >= origin_tol)
         neg_side = (s_hi < origin_tol) & (s_lo <= -origin_tol)
@@ -367,18 +336,8 @@ def certify_fpd(
         if (np.maximum(w1, w2) < box_tol).any() or n_boxes > max_boxes:
             j = int(np.argmin(np.maximum(w1, w2)))
             und = ((float(rest[j, 0]), float(rest[j, 1])), (float(rest[j, 2]), float(rest[j, 3])))
-            return _finish(
-                condition=condition,
-                verdict=Verdict.UNDECIDED,
-                best_r=best_r,
-                best_x=best_x,
-                lower=lower,
-                witness=None,
-                undecided=und,
-                domain=dom,
-                method="2-D branch and bound stopped by box_tol / max_boxes",
-                n_boxes=n_boxes,
-            )
+            return _finish((best_r, best_x, lower, n_boxes), condition, Verdict.UNDECIDED, dom,
+                           "2-D branch and bound stopped by box_tol / max_boxes", undecided=und)
         split1 = w1 >= w2
         m1 = 0.5 * (rest[:, 0] + rest[:, 1])
         m2 = 0.5 * (rest[:, 2] + rest[:, 3])
@@ -389,15 +348,5 @@ def certify_fpd(
         left[~split1, 3] = m2[~split1]
         right[~split1, 2] = m2[~split1]
         boxes = np.vstack((left, right))
-    return _finish(
-        condition=condition,
-        verdict=Verdict.HOLDS,
-        best_r=best_r,
-        best_x=best_x,
-        lower=lower,
-        witness=None,
-        undecided=None,
-        domain=dom,
-        method="2-D branch and bound with interval enclosures of the exact centroid (sound)",
-        n_boxes=n_boxes,
-    )
+    return _finish((best_r, best_x, lower, n_boxes), condition, Verdict.HOLDS, dom,
+                   "2-D branch and bound with interval enclosures of the exact centroid (sound)")

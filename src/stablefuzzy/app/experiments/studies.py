@@ -38,7 +38,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
-from stablefuzzy import __version__
+from stablefuzzy._version import __version__
 from stablefuzzy.app.config import Config
 from stablefuzzy.app.experiments.paper import evaluate_run, write_json_atomic
 from stablefuzzy.app.report.figures import plot_study

@@ -262,14 +262,14 @@ def _table_rows(table: Table) -> tuple[list[str], list[list[object]]]:
         return header, [[m.get(h) for h in header] for m in maps]
     header = [str(h) for h in table.header]
     cells: list[list[object]] = []
-    for i, item in enumerate(rows):
-        row: object = item
+    for i, row in enumerate(rows):
         if isinstance(row, Mapping):
             cells.append([row.get(h) for h in header])
-        elif isinstance(row, str) or len(row) != len(header):
-            raise ValueError(f"Table: row {i} has {len(row)} values, the header has {len(header)}")
-        else:
-            cells.append(list(row))
+            continue
+        values = list(row)
+        if isinstance(row, str) or len(values) != len(header):
+            raise ValueError(f"Table: row {i} has {len(values)} values, the header has {len(header)}")
+        cells.append(values)
     return header, cells
 
 
