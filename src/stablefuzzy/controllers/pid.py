@@ -29,7 +29,7 @@ from stablefuzzy._checks import check_finite, check_positive
 from stablefuzzy.controllers.actuation import SpeedLoop, SpeedState
 from stablefuzzy.controllers.base import Measurement
 from stablefuzzy.errors import ParameterError
-from stablefuzzy.plant.agv import STEER
+from stablefuzzy.plant.agv import DRIVE, STEER
 from stablefuzzy.plant.params import PlantParams
 from stablefuzzy.references import Reference
 
@@ -114,7 +114,7 @@ class SteerPID:
             integral = integral + self.control_period * (e + (u - raw) / (self.ki * self.tracking_time))
         out = np.empty((y.position.shape[0], 2))
         out[:, STEER] = u
-        out[:, 0], drive = self.drive.step(state.drive, y.velocity[:, 0], r)
+        out[:, DRIVE], drive = self.drive.step(state.drive, y.velocity[:, DRIVE], r)
         return out, PIDState(np.broadcast_to(integral, e.shape).copy(), rate, drive)
 
 

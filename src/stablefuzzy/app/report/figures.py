@@ -11,12 +11,11 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from matplotlib.figure import Figure
 
+from stablefuzzy.plant.agv import STEER
 from stablefuzzy.simulate import SimulationResult
 
 __all__ = ["plot_overlay", "plot_response", "plot_study", "plot_two_responses"]
 
-_GAMMA = 1  # state index of the steer angle
-_STEER = 1  # column of the steer voltage
 _DEG = 180.0 / np.pi
 
 
@@ -25,9 +24,9 @@ def _series(result: SimulationResult, member: int):
     if result.error is None or result.reference is None or result.voltage is None:
         raise ValueError("the figures need recorded trajectories (record='full' or 'metrics')")
     t = result.t
-    err = result.error[member, :, _STEER] * _DEG
-    ref = np.broadcast_to(result.reference.position[..., _STEER], result.error.shape[:2])[member] * _DEG
-    return t, ref - err, ref, err, result.voltage[member, :, _STEER]
+    err = result.error[member, :, STEER] * _DEG
+    ref = np.broadcast_to(result.reference.position[..., STEER], result.error.shape[:2])[member] * _DEG
+    return t, ref - err, ref, err, result.voltage[member, :, STEER]
 
 
 def plot_response(result: SimulationResult, *, title: str, member: int = 0) -> Figure:
