@@ -25,9 +25,11 @@ def _axes(ax: Axes | None) -> tuple[Figure, Axes]:
     if ax is None:
         fig = Figure(figsize=(6.4, 4.2), layout="constrained")
         return fig, fig.add_subplot()
-    owner = ax.get_figure(root=True)
-    if not isinstance(owner, Figure):
-        raise TypeError("the axes belong to no Figure")
+    owner: object = ax.figure  # a Figure, or a SubFigure whose .figure is the Figure that owns it
+    while not isinstance(owner, Figure):
+        if owner is None:
+            raise TypeError("the axes belong to no Figure")
+        owner = getattr(owner, "figure", None)
     return owner, ax
 
 
