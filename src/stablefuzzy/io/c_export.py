@@ -22,6 +22,8 @@ import os
 import shutil
 import subprocess
 import tempfile
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from string import Template
@@ -34,7 +36,8 @@ from stablefuzzy.fuzzy.system import FuzzySystem
 from stablefuzzy.io._atomic import atomic_write
 from stablefuzzy.io._c_fuzzy import PRECISIONS, Precision, c_identifier, engine_source, system_tables, template
 
-__all__ = ["STRICT_FLAGS", "CExport", "compile_program", "export_c", "find_compiler", "random_rows", "run_rows"]
+__all__ = ["STRICT_FLAGS", "CExport", "cli_source", "compile_program", "export_c", "find_compiler", "format_rows",
+           "parse_rows", "random_rows", "run_program", "run_rows", "scratch_program", "stated_bound", "write_files"]
 
 #: Flags the generated library is written for (and tested with).
 STRICT_FLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
@@ -91,14 +94,28 @@ def compile_program(sources: list[Path], exe: Path, *, cc: str | None = None,
     return exe
 
 
-def run_rows(exe: Path, rows: NDArray[np.float64], n_out: int) -> NDArray[np.float64]:
-    """Run a generated CLI on ``rows`` (batch, n_in) in one process; its outputs (batch, n_out) (NaN for "nan")."""
-    text = "\n".join(" ".join(repr(float(v)) for v in row) for row in np.atleast_2d(rows)) + "\n"
+def run_program(exe: Path, text: str) -> str:
+    """Run a generated CLI with ``text`` on stdin (one process); its stdout. ExportError on a non-zero exit."""
     done = subprocess.run([str(exe)], input=text, capture_output=True, text=True, check=False)
     if done.returncode != 0:
         raise ExportError(f"{exe} exited with {done.returncode}: {done.stderr.strip()}")
-    out = np.array([[float(v) for v in line.split()] for line in done.stdout.splitlines()], dtype=np.float64)
+    return done.stdout
+
+
+def format_rows(rows: NDArray[np.float64]) -> str:
+    """Rows (batch, n) as CLI input: one line per row, each value as its shortest round-trip repr."""
+    return "\n".join(" ".join(repr(float(v)) for v in row) for row in np.atleast_2d(rows)) + "\n"
+
+
+def parse_rows(text: str, n_out: int) -> NDArray[np.float64]:
+    """A CLI's output rows (batch, n_out) ("nan" reads as NaN)."""
+    out = np.array([[float(v) for v in line.split()] for line in text.splitlines()], dtype=np.float64)
     return out.reshape(-1, n_out)
+
+
+def run_rows(exe: Path, rows: NDArray[np.float64], n_out: int) -> NDArray[np.float64]:
+    """Run a generated CLI on ``rows`` (batch, n_in) in one process; its outputs (batch, n_out) (NaN for "nan")."""
+    return parse_rows(run_program(exe, format_rows(rows)), n_out)
 
 
 def random_rows(system: FuzzySystem, n: int, seed: int, *, widen: float = 0.1) -> NDArray[np.float64]:
@@ -174,25 +191,51 @@ def _source(system: FuzzySystem, name: str, precision: Precision, version: str) 
     return head + engine_source(precision, [system]) + "\n" + system_tables(system, ident, precision) + entry
 
 
-def _write(path: Path, text: str) -> Path:
-    with atomic_write(path) as fh:
-        fh.write(text)
-    return path
+def write_files(out_dir: str | os.PathLike[str], texts: Mapping[str, str]) -> dict[str, Path]:
+    """Write every ``file name → text`` into ``out_dir`` (created if missing), each atomically; name → path."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = {}
+    for fname, text in texts.items():
+        with atomic_write(out / fname) as fh:
+            fh.write(text)
+        paths[fname] = out / fname
+    return paths
 
 
-def _measure_single(system: FuzzySystem, name: str, texts: dict[str, str], cc: str | None) -> tuple[float, float]:
-    """Compile the single-precision files in a scratch directory; (measured, stated) error of the outputs."""
+def cli_source(template_name: str, **fields: object) -> str:
+    """A host CLI from ``templates/TEMPLATE_NAME`` with the shared row reader (``templates/cli_rows.c``)."""
+    reader = Template(template("cli_rows.c")).substitute(name=fields["name"])
+    return Template(template(template_name)).substitute(row_reader=reader, **fields)
+
+
+@contextmanager
+def scratch_program(texts: Mapping[str, str], name: str, cc: str | None, *, why: str) -> Iterator[Path]:
+    """``NAME.c`` + ``NAME_cli.c`` of ``texts`` compiled in a temporary directory (removed afterwards).
+
+    ``why`` says what needs the compiler, for the ExportError raised when there is none.
+    """
     if find_compiler(cc) is None:
-        raise ExportError("--precision single measures its error bound by compiling the C: no C compiler found "
-                          "(set CC)")
+        raise ExportError(f"{why} measures its error bound by compiling the C: no C compiler found (set CC)")
     with tempfile.TemporaryDirectory(prefix="stablefuzzy-cexport-") as tmp:
         d = Path(tmp)
         for fname, text in texts.items():
             (d / fname).write_text(text, encoding="utf-8")
-        exe = compile_program([d / f"{name}.c", d / f"{name}_cli.c"], d / name, cc=cc)
+        yield compile_program([d / f"{name}.c", d / f"{name}_cli.c"], d / name, cc=cc)
+
+
+def _measure_single(system: FuzzySystem, name: str, texts: dict[str, str], cc: str | None) -> tuple[float, float]:
+    """Compile the single-precision files in a scratch directory; (measured, stated) error of the outputs."""
+    with scratch_program(texts, name, cc, why="--precision single") as exe:
         x = random_rows(system, BOUND_ROWS, BOUND_SEED)
         measured = relative_error(system, run_rows(exe, x, system.n_outputs), system.evaluate(x))
-    return measured, _round_up(BOUND_FACTOR * max(measured, float(np.finfo(np.float32).eps)))
+    return measured, stated_bound(measured)
+
+
+def stated_bound(measured: float) -> float:
+    """The bound a header states for a measured single-precision error: :data:`BOUND_FACTOR` × measured (at
+    least × float32's epsilon), rounded up to two significant digits."""
+    return _round_up(BOUND_FACTOR * max(measured, float(np.finfo(np.float32).eps)))
 
 
 def _round_up(x: float) -> float:
@@ -235,16 +278,13 @@ def export_c(system: FuzzySystem, out_dir: str | os.PathLike[str], *, name: str 
     prec = PRECISIONS[precision]
     ident = c_identifier(name or system.name)
     origin = source or f"<FuzzySystem {system.name!r}>"
-    cli = Template(template("fuzzy_cli.c")).substitute(name=ident, upper=ident.upper(), version=__version__,
-                                                       real=prec.ctype)
+    cli = cli_source("fuzzy_cli.c", name=ident, upper=ident.upper(), version=__version__, real=prec.ctype)
     texts = {f"{ident}.c": _source(system, ident, prec, __version__), f"{ident}_cli.c": cli,
              f"{ident}.h": _header(system, ident, prec, origin, __version__, None)}
     measured = stated = None
     if prec.name == "single":
         measured, stated = _measure_single(system, ident, texts, cc)
         texts[f"{ident}.h"] = _header(system, ident, prec, origin, __version__, (measured, stated, BOUND_ROWS))
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = {fname: _write(out / fname, text) for fname, text in texts.items()}
+    paths = write_files(out_dir, texts)
     return CExport(ident, paths[f"{ident}.h"], paths[f"{ident}.c"], paths[f"{ident}_cli.c"], prec.name,
                    measured, stated)

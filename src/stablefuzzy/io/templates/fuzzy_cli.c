@@ -12,42 +12,23 @@
 
 #include "${name}.h"
 
-static int is_blank(char c)
-{
-    return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == ',';
-}
-
+${row_reader}
 int main(void)
 {
     char line[65536];
+    double v[${upper}_N_IN];
     ${real} in[${upper}_N_IN], out[${upper}_N_OUT];
     long no = 0;
     int k, o;
     while (fgets(line, (int)sizeof line, stdin) != NULL) {
-        char *p = line, *end;
-        ++no;
-        for (end = line; *end != '\0'; ++end)
-            if (*end == '#') {
-                *end = '\0';
-                break;
-            }
-        for (k = 0;; ++k) {
-            double v;
-            while (is_blank(*p)) ++p;
-            if (*p == '\0') break;
-            v = strtod(p, &end);
-            if (end == p) {
-                fprintf(stderr, "${name}: line %ld: not a number: %.40s\n", no, p);
-                return 2;
-            }
-            if (k < ${upper}_N_IN) in[k] = (${real})v;
-            p = end;
-        }
+        k = sf_read_row(line, ++no, v, ${upper}_N_IN);
+        if (k < 0) return 2;
         if (k == 0) continue;
         if (k != ${upper}_N_IN) {
             fprintf(stderr, "${name}: line %ld: expected %d values, got %d\n", no, ${upper}_N_IN, k);
             return 2;
         }
+        for (o = 0; o < ${upper}_N_IN; ++o) in[o] = (${real})v[o];
         if (${name}_eval(in, out) == ${upper}_INPUT_NOT_FINITE) {
             fprintf(stderr, "${name}: line %ld: an input is not finite\n", no);
             return 2;
