@@ -29,7 +29,7 @@ from stablefuzzy.errors import NoRuleFiredError, StableFuzzyError
 from stablefuzzy.fuzzy import FuzzySystem, LinguisticVariable
 from stablefuzzy.io import load_fis
 from stablefuzzy.io._atomic import atomic_write
-from stablefuzzy.suite import design_controllers
+from stablefuzzy.suite import CONTROLLER_NAMES, design_controllers
 from stablefuzzy.synthesis import output_centres
 
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
@@ -184,27 +184,32 @@ def fis_plot(file: Path, out: Path) -> None:
 # ------------------------------------------------------------------------------------------ export
 @app.group("export", no_args_is_help=False)
 def export_group() -> None:
-    """Export fuzzy systems (and, later, designed controllers) as code."""
+    """Export fuzzy systems and designed controllers as code."""
 
 
 @export_group.command("c")
 @click.argument("file", type=_FIS_FILE, required=False)
-@click.option("--controller", type=click.Choice(["fsmc", "fpd", "fpid", "smc", "pid"]), default=None,
-              help="A designed controller of the suite (not yet available).")
+@click.option("--controller", type=click.Choice(CONTROLLER_NAMES), default=None,
+              help="A designed controller of the suite (laws from --config or synthesised): NAME_step in C.")
+@click.option("--config", "config_path", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Configuration TOML the --controller is designed from (default: the built-in defaults).")
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), required=True,
-              help="Directory for NAME.h, NAME.c and NAME_cli.c (NAME: the file's stem).")
+              help="Directory for NAME.h, NAME.c and NAME_cli.c (NAME: the file's stem or the controller's name).")
 @click.option("--precision", type=click.Choice(["double", "single"]), default="double", show_default=True,
               help="C type; single measures and prints its error bound (needs a C compiler).")
 @click.option("--no-fire", type=click.Choice(["raise", "midpoint"]), default="raise", show_default=True,
-              help="Where no rule fires: NaN and an error code, or the middle of the output range (as MATLAB).")
-def export_c_command(file: Path | None, controller: str | None, out: Path, precision: str, no_fire: str) -> None:
-    """Write FILE.fis as C99 (Sugeno, or Mamdani with triangular/trapezoidal outputs): see docs/deploy.md."""
-    from stablefuzzy.errors import ExportError
+              help="FILE.fis: where no rule fires, NaN and an error code, or the middle of the output range.")
+def export_c_command(file: Path | None, controller: str | None, config_path: Path | None, out: Path,
+                     precision: str, no_fire: str) -> None:
+    """Write FILE.fis (Sugeno, or Mamdani with triangular/trapezoidal outputs) or a designed controller as C99:
+    see docs/deploy.md."""
     from stablefuzzy.io.c_export import export_c
 
     if controller is not None:
-        raise ExportError(f"export c --controller {controller}: not yet available (it waits for the composed "
-                          "SteerController); export its law's fuzzy system as a .fis file instead")
+        if file is not None:
+            raise click.UsageError("give FILE.fis or --controller NAME, not both")
+        _export_controller(controller, config_path, out, precision)
+        return
     if file is None:
         raise click.UsageError("give FILE.fis (or --controller NAME)")
     done = export_c(load_fis(file, no_fire=no_fire), out, name=file.stem, precision=precision, source=str(file))
@@ -212,6 +217,28 @@ def export_c_command(file: Path | None, controller: str | None, out: Path, preci
     if done.error_bound is not None:
         click.echo(f"single precision: max error {done.measured_error:.3g} of the output range measured on random "
                    f"rows; stated bound {done.name.upper()}_ERROR_BOUND = {done.error_bound:.2g}")
+
+
+def _export_controller(name: str, config_path: Path | None, out: Path, precision: str) -> None:
+    """Design the suite's controller ``name`` from the configuration and write its C (``export c --controller``)."""
+    from stablefuzzy.io.c_controller import export_controller_c
+    from stablefuzzy.suite import RECIPES
+
+    config = load_config(config_path)
+    suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build(),
+                               laws=config.fixed_laws(), only=(name,))
+    cert = suite.certificates.get(name)
+    again = (f"`stablefuzzy export c --controller {name}{f' --config {config_path}' if config_path else ''} "
+             f"--out DIR{' --precision single' if precision == 'single' else ''}`")
+    done = export_controller_c(suite.controllers[name], out, name=name, precision=precision, certificate=cert,
+                               spec=suite.spec, title=RECIPES[name].title, source=again)
+    click.echo(f"wrote {done.header}, {done.source}, {done.cli}")
+    if cert is not None:
+        click.echo(f"certificate {cert.condition.value}: {cert.verdict.value}, proven margin "
+                   f"{cert.certified_lower_bound:.3g}")
+    if done.error_bound is not None:
+        click.echo(f"single precision: max error {done.measured_error:.3g} of the command range measured on random "
+                   f"runs; stated bound {done.name.upper()}_ERROR_BOUND = {done.error_bound:.2g}")
 
 
 # ------------------------------------------------------------------------------------------ experiments
