@@ -31,7 +31,15 @@ from stablefuzzy.fuzzy import (
     uniform_partition,
 )
 from stablefuzzy.io import load_fis
-from stablefuzzy.io.c_export import compile_program, export_c, find_compiler, random_rows, relative_error, run_rows
+from stablefuzzy.io.c_export import (
+    CExport,
+    compile_program,
+    export_c,
+    find_compiler,
+    random_rows,
+    relative_error,
+    run_rows,
+)
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 QUALIFYING = ("tipper", "shower", "sugeno1", "tippersg", "membrn2")
@@ -208,16 +216,21 @@ def test_single_precision_bound_holds_on_fresh_rows(system: FuzzySystem, workdir
     assert err >= 1e-9  # it really is float: double would agree to ~1e-16
 
 
-def test_library_uses_only_math_h_and_no_mutable_globals(workdir: Path) -> None:
-    _, exported = build(fpd(), "double", workdir)
-    src = exported.source.read_text()
-    assert re.findall(r"#include\s*(\S+)", src) == ["<math.h>", '"fpd.h"']
-    assert "#include" not in exported.header.read_text().split("#define FPD_H", 1)[1]
+def assert_pure_library(exported: CExport) -> None:
+    """Only <math.h> (and its own header, which includes nothing), no allocation, every file-scope object const."""
+    src, guard = exported.source.read_text(), f"#define {exported.name.upper()}_H"
+    assert re.findall(r"#include\s*(\S+)", src) == ["<math.h>", f'"{exported.name}.h"']
+    assert "#include" not in exported.header.read_text().split(guard, 1)[1]
     assert not re.search(r"\b(malloc|calloc|realloc|free)\s*\(", src)
     # File-scope objects: every one is static const (functions are "static TYPE name(").
     for line in src.splitlines():
         if re.match(r"static\s", line) and "(" not in line.split("=")[0]:
             assert line.startswith("static const "), line
+
+
+def test_library_uses_only_math_h_and_no_mutable_globals(workdir: Path) -> None:
+    _, exported = build(fpd(), "double", workdir)
+    assert_pure_library(exported)
 
 
 def test_cli_rejects_malformed_rows_and_non_finite_inputs(workdir: Path) -> None:
@@ -247,5 +260,3 @@ def test_cli_export_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) 
     assert main(["export", "c", str(DATA / "mam21.fis"), "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "gbellmf" in err
-    assert main(["export", "c", "--controller", "fpd", "--out", str(tmp_path / "y")]) == 2
-    assert "not yet" in capsys.readouterr().err

@@ -64,10 +64,10 @@ BOUND_RUNS = 50
 BOUND_STEPS = 2000
 #: Where the measurement's rows are drawn: (column, low, high); e = γ_d − γ, ė = ω_d − ω and v_d − v are drawn
 #: and γ, ω, v follow. |λe| ≤ 1, |ė| ≤ 0.8 rad/s span the fuzzy laws' normalised box past its edges (clipping
-#: and saturation are exercised) and the drive error keeps the speed loop in and out of its limit.
+#: and saturation are exercised) and |v_d − v| ≤ 0.6 m/s keeps the speed loop in and out of its limit.
 BOUND_DOMAIN: tuple[tuple[str, float, float], ...] = (
-    ("x", 0.0, 20.0), ("x_d", 0.0, 20.0), ("gamma_d", -0.4, 0.4), ("e", -0.2, 0.2), ("omega_d", -0.5, 0.5),
-    ("edot", -0.8, 0.8), ("v_d", 0.5, 1.5), ("v_error", -0.2, 0.2), ("a_d", -1.0, 1.0), ("alpha_d", -1.0, 1.0),
+    ("x", 0.0, 20.0), ("x_d", 0.0, 20.0), ("gamma_d", -0.4, 0.4), ("e", -0.3, 0.3), ("omega_d", -1.0, 1.0),
+    ("edot", -1.0, 1.0), ("v_d", 0.5, 1.5), ("v_error", -0.6, 0.6), ("a_d", -1.0, 1.0), ("alpha_d", -1.0, 1.0),
 )
 
 
