@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stablefuzzy.controllers.actuation import SpeedLoop
-from stablefuzzy.controllers.base import Measurement
+from stablefuzzy.controllers.base import Controller, Measurement
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SwitchingLaw
 from stablefuzzy.controllers.pid import SteerPID
 from stablefuzzy.controllers.steer import FRICTION_ESTIMATE_BAND, SteerController
@@ -44,6 +44,7 @@ from stablefuzzy.io.c_export import (
     CExport,
     cli_source,
     format_rows,
+    generator_version,
     parse_rows,
     run_program,
     scratch_program,
@@ -259,8 +260,7 @@ def _spec_doc(spec: DesignSpec | None) -> str:
 def _texts(c: ExportableController, ident: str, prec: Precision, info: dict[str, Any],
            bound: tuple[float, float, int] | None) -> dict[str, str]:
     """The three files' texts."""
-    from stablefuzzy import __version__
-
+    __version__ = generator_version()
     upper = ident.upper()
     if isinstance(c, SteerPID):
         fields, law_doc = _pid_parts(c)
@@ -326,7 +326,7 @@ def _measure_single(c: ExportableController, ident: str, texts: dict[str, str], 
 
 
 def export_controller_c(
-    controller: ExportableController,
+    controller: Controller,
     out_dir: str | os.PathLike[str],
     *,
     name: str,
@@ -342,7 +342,8 @@ def export_controller_c(
     Parameters
     ----------
     controller : SteerController or SteerPID
-        The designed controller (any law; integral action; computed-torque feed-forward).
+        The designed controller (any law; integral action; computed-torque feed-forward); any other
+        controller is refused.
     out_dir : path
         Directory (created if missing).
     name : str

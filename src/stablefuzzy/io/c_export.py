@@ -37,7 +37,8 @@ from stablefuzzy.io._atomic import atomic_write
 from stablefuzzy.io._c_fuzzy import PRECISIONS, Precision, c_identifier, engine_source, system_tables, template
 
 __all__ = ["STRICT_FLAGS", "CExport", "cli_source", "compile_program", "export_c", "find_compiler", "format_rows",
-           "parse_rows", "random_rows", "run_program", "run_rows", "scratch_program", "stated_bound", "write_files"]
+           "generator_version", "parse_rows", "random_rows", "run_program", "run_rows", "scratch_program",
+           "stated_bound", "write_files"]
 
 #: Flags the generated library is written for (and tested with).
 STRICT_FLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic")
@@ -247,6 +248,13 @@ def _round_up(x: float) -> float:
     return float(f"{y:.2g}") if float(f"{y:.2g}") >= x else y
 
 
+def generator_version() -> str:
+    """The stablefuzzy version written into generated files."""
+    from stablefuzzy import __version__
+
+    return __version__
+
+
 def export_c(system: FuzzySystem, out_dir: str | os.PathLike[str], *, name: str | None = None,
              precision: str = "double", source: str | None = None, cc: str | None = None) -> CExport:
     """Write ``NAME.h``, ``NAME.c`` and ``NAME_cli.c`` for ``system`` into ``out_dir``.
@@ -271,8 +279,7 @@ def export_c(system: FuzzySystem, out_dir: str | os.PathLike[str], *, name: str 
     ExportError
         The system does not qualify, or no compiler for ``"single"``.
     """
-    from stablefuzzy import __version__
-
+    __version__ = generator_version()
     if precision not in PRECISIONS:
         raise ExportError(f"precision must be one of {tuple(PRECISIONS)}, got {precision!r}")
     prec = PRECISIONS[precision]
