@@ -21,7 +21,7 @@ ${row_reader}
 int main(void)
 {
     char line[65536];
-    double v[N_ROW];
+    double v[N_ROW] = {0.0};
     ${real} meas[${upper}_N_MEAS], ref[${upper}_N_REF], volt[${upper}_N_VOLT];
     ${name}_state state;
     long no = 0;

@@ -16,7 +16,7 @@ ${row_reader}
 int main(void)
 {
     char line[65536];
-    double v[${upper}_N_IN];
+    double v[${upper}_N_IN] = {0.0};
     ${real} in[${upper}_N_IN], out[${upper}_N_OUT];
     long no = 0;
     int k, o;
