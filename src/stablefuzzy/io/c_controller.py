@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 
 from stablefuzzy.controllers.actuation import SpeedLoop
 from stablefuzzy.controllers.base import Controller, Measurement
-from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SwitchingLaw
+from stablefuzzy.controllers.laws import FuzzySMCLaw, SwitchingLaw
 from stablefuzzy.controllers.pid import SteerPID
 from stablefuzzy.controllers.steer import FRICTION_ESTIMATE_BAND, SteerController
 from stablefuzzy.errors import ExportError
@@ -64,7 +64,7 @@ ExportableController = SteerController | SteerPID
 BOUND_RUNS = 50
 BOUND_STEPS = 2000
 #: Where the measurement's rows are drawn: (column, low, high); e = γ_d − γ, ė = ω_d − ω and v_d − v are drawn
-#: and γ, ω, v follow. |λe| ≤ 1, |ė| ≤ 0.8 rad/s span the fuzzy laws' normalised box past its edges (clipping
+#: and γ, ω, v follow. |λe| ≤ 1.5, |ė| ≤ 1 rad/s span the fuzzy laws' normalised box past its edges (clipping
 #: and saturation are exercised) and |v_d − v| ≤ 0.6 m/s keeps the speed loop in and out of its limit.
 BOUND_DOMAIN: tuple[tuple[str, float, float], ...] = (
     ("x", 0.0, 20.0), ("x_d", 0.0, 20.0), ("gamma_d", -0.4, 0.4), ("e", -0.3, 0.3), ("omega_d", -1.0, 1.0),
@@ -371,9 +371,6 @@ def export_controller_c(
         raise ExportError(f"export_controller_c: {type(controller).__name__} is not a SteerController or SteerPID")
     if precision not in PRECISIONS:
         raise ExportError(f"precision must be one of {tuple(PRECISIONS)}, got {precision!r}")
-    if isinstance(controller, SteerController) and isinstance(controller.law, FuzzyPDLaw):
-        if (controller.law.n_inputs, controller.integral_gain > 0) not in _PD_WIRING:  # pragma: no cover
-            raise ExportError(f"export_controller_c: no wiring for {controller.law.n_inputs} inputs")
     prec = PRECISIONS[precision]
     ident = c_identifier(name)
     flag = "" if prec.name == "double" else f", precision {prec.name!r}"
@@ -383,11 +380,10 @@ def export_controller_c(
     measured = stated = None
     if prec.name == "single":
         measured = _measure_single(controller, ident, texts, cc)
+        if not math.isfinite(measured):
+            raise ExportError(f"export_controller_c: the single-precision error of {name!r} is not finite")
         stated = stated_bound(measured)
-        rows = BOUND_RUNS * BOUND_STEPS
-        texts = _texts(controller, ident, prec, info, (measured, stated, rows))
-    if not math.isfinite(measured if measured is not None else 0.0):
-        raise ExportError(f"export_controller_c: the single-precision error of {name!r} is not finite")
+        texts = _texts(controller, ident, prec, info, (measured, stated, BOUND_RUNS * BOUND_STEPS))
     paths = write_files(out_dir, texts)
     return CExport(ident, paths[f"{ident}.h"], paths[f"{ident}.c"], paths[f"{ident}_cli.c"], prec.name,
                    measured, stated)
