@@ -496,8 +496,8 @@ def _run(setup: _Setup, values: NDArray, x0: NDArray, part: slice, rec: _Record,
         if bad_u.any():
             all_alive = False
             status[bad_u] = NONFINITE
-            _diverged(np.flatnonzero(bad_u), t, "controller output is not finite", offset, on_divergence,
-                      alive, success, messages)
+            _diverged(np.flatnonzero(bad_u), t, "controller output is not finite", offset=offset,
+                      on_divergence=on_divergence, alive=alive, success=success, messages=messages)
             u = np.where(np.isfinite(u), u, 0.0)
         e = r.position - state[:, POSITION]
         s = (state[:, VELOCITY] - r.velocity) - lam * e
@@ -521,12 +521,12 @@ def _run(setup: _Setup, values: NDArray, x0: NDArray, part: slice, rec: _Record,
             all_alive = False
             idx = np.flatnonzero(new)
             first = idx[np.argmin(fail_time[idx])]  # the earliest failure (lowest index among equal times)
-            _diverged(idx, float(fail_time[first]), _CAUSE[int(status[first])], offset, on_divergence, alive,
-                      success, messages, first=int(first))
+            _diverged(idx, float(fail_time[first]), _CAUSE[int(status[first])], offset=offset,
+                      on_divergence=on_divergence, alive=alive, success=success, messages=messages, first=int(first))
         u_prev = u
 
 
-def _diverged(idx: NDArray, t: float, cause: str, offset: int, on_divergence: str, alive: NDArray,
+def _diverged(idx: NDArray, t: float, cause: str, *, offset: int, on_divergence: str, alive: NDArray,
               success: NDArray, messages: list[str], first: int | None = None) -> None:
     """Report the members ``idx`` (chunk indices) diverged at ``t``: raise, or freeze them and note it."""
     first = (int(idx[0]) if first is None else first) + offset
