@@ -31,6 +31,7 @@ from stablefuzzy.fuzzy import _pl_kernel as kernel
 from stablefuzzy.fuzzy import inference
 from stablefuzzy.fuzzy._pl_bounds import mamdani_split_moments
 from stablefuzzy.fuzzy._pl_integrate import AGG_MAX, AGG_PROBOR, AGG_SUM, AGG_SUM_PER_RULE
+from stablefuzzy.fuzzy._strong import KernelRefused, strong_layout, strong_one, strong_parallel, strong_serial
 from stablefuzzy.fuzzy.defuzzify import (
     DEFAULT_RESOLUTION,
     MAMDANI_METHODS,
@@ -69,6 +70,9 @@ class Compiled(NamedTuple):
     inputs_pl: bool
     packed_f: NDArray[np.float64]
     packed_i: NDArray[np.int64]
+    strong: bool
+    strong_f: NDArray[np.float64]
+    strong_i: NDArray[np.int64]
 
 
 def _trapezoids(variables: tuple[LinguisticVariable, ...], pl: bool) -> NDArray[np.float64]:
@@ -232,7 +236,7 @@ class FuzzySystem:
             dtype=np.int64,
         )
         gl_x, gl_w = kernel.gauss_legendre_table(n_gl)
-        arrays = dict(
+        arrays: dict[str, NDArray[Any]] = dict(
             in_p=_trapezoids(self.inputs, inputs_pl),
             in_n=sizes,
             in_rng=np.array([v.range for v in self.inputs], dtype=np.float64),
@@ -250,7 +254,12 @@ class FuzzySystem:
             gl_w=gl_w,
         )
         packed_f, packed_i = kernel.pack(**arrays)
-        return Compiled(**arrays, exact=exact, inputs_pl=inputs_pl, packed_f=packed_f, packed_i=packed_i)
+        layout = strong_layout(self, grid, strides) if exact else None
+        strong_f, strong_i = layout if layout is not None else (np.zeros(0), np.zeros(0, dtype=np.int64))
+        packed = dict(packed_f=packed_f, packed_i=packed_i, strong_f=strong_f, strong_i=strong_i)
+        for a in (*arrays.values(), *packed.values()):  # immutable system: every array it holds is read-only
+            a.flags.writeable = False
+        return Compiled(**arrays, **packed, exact=exact, inputs_pl=inputs_pl, strong=layout is not None)
 
     # ------------------------------------------------------------------ properties
     @property
@@ -272,6 +281,11 @@ class FuzzySystem:
     def uses_rule_grid(self) -> bool:
         """True when the rules form a complete AND grid and only active combinations are visited."""
         return self.compiled.inputs_pl and self.compiled.grid.size > 0
+
+    @property
+    def uses_strong_partitions(self) -> bool:
+        """True when the closed form for strong triangular partitions applies (:mod:`~stablefuzzy.fuzzy._strong`)."""
+        return self.compiled.strong
 
     # ------------------------------------------------------------------ evaluation
     def _prepare(self, x: ArrayLike) -> tuple[NDArray[np.float64], bool]:
@@ -313,8 +327,19 @@ class FuzzySystem:
         -------
         ndarray, shape (n_out,) or (batch, n_out)
         """
-        arr, single = self._prepare(x)
         c = self.compiled
+        if c.strong and resolution is None:
+            arr = np.asarray(x, dtype=np.float64)
+            try:
+                if arr.ndim == 1:
+                    return strong_one(arr, c.strong_f, c.strong_i)
+                if arr.ndim == 2:
+                    if arr.shape[0] >= kernel.PARALLEL_THRESHOLD:
+                        return strong_parallel(arr, c.strong_f, c.strong_i, 8 * numba.get_num_threads())
+                    return strong_serial(arr, c.strong_f, c.strong_i)
+            except KernelRefused:
+                pass  # the checked path below names the culprit (shape, non-finite input, nothing fired)
+        arr, single = self._prepare(x)
         if c.exact and resolution is None:
             if c.inputs_pl:
                 out = _run_kernel(c, arr, c.wt[None, :], False)
