@@ -18,6 +18,7 @@ from stablefuzzy.errors import ParameterError
 from stablefuzzy.fuzzy.membership import MembershipFunction, TriMF
 
 __all__ = [
+    "MAX_MAGNITUDE",
     "STANDARD_TERM_NAMES",
     "LinguisticVariable",
     "Term",
@@ -33,6 +34,11 @@ STANDARD_TERM_NAMES: dict[int, tuple[str, ...]] = {
     7: ("NL", "NM", "NS", "Z", "PS", "PM", "PL"),
     9: ("NVL", "NL", "NM", "NS", "Z", "PS", "PM", "PL", "PVL"),
 }
+
+
+#: Largest magnitude of a range end or membership parameter: the centroid's first moment ∫yμ is bounded by
+#: max|y|·(hi − lo) ≤ 2·MAX_MAGNITUDE², which must stay finite in double precision (≈ 1.8e308).
+MAX_MAGNITUDE = 1e150
 
 
 @dataclass(frozen=True, slots=True)
@@ -66,8 +72,9 @@ class LinguisticVariable:
     name : str
         The variable's name.
     range : tuple of float
-        Universe of discourse ``(lo, hi)``, lo < hi [unit of the variable]. Inputs are clipped to it;
-        outputs are defuzzified over it.
+        Universe of discourse ``(lo, hi)``, lo ≤ hi, |lo|, |hi| ≤ :data:`MAX_MAGNITUDE` [unit of the variable].
+        Inputs are clipped to it; Mamdani outputs are defuzzified over it. An empty range (lo = hi) is allowed
+        only where it is not used, a Sugeno output (as MATLAB's juggler demo); :class:`FuzzySystem` checks.
     terms : tuple of Term
         The terms, in the order rules refer to them (0-based).
     """
@@ -80,13 +87,21 @@ class LinguisticVariable:
         if not isinstance(self.name, str) or not self.name:
             raise ParameterError(f"variable name must be a non-empty string, got {self.name!r}")
         lo, hi = (float(v) for v in self.range)
-        if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
-            raise ParameterError(f"variable {self.name!r}: range must be finite with lo < hi, got {self.range}")
+        if not (abs(lo) <= MAX_MAGNITUDE and abs(hi) <= MAX_MAGNITUDE and lo <= hi):  # also rejects NaN
+            raise ParameterError(
+                f"variable {self.name!r}: range must be finite with lo ≤ hi and magnitudes ≤ {MAX_MAGNITUDE:g}, "
+                f"got {self.range}"
+            )
         object.__setattr__(self, "range", (lo, hi))
         object.__setattr__(self, "terms", tuple(self.terms))
         names = [t.name for t in self.terms]
         if len(set(names)) != len(names):
             raise ParameterError(f"variable {self.name!r}: duplicate term names {names}")
+
+    @property
+    def is_empty_range(self) -> bool:
+        """True when lo = hi (allowed for Sugeno outputs only)."""
+        return self.range[0] == self.range[1]
 
     @property
     def n_terms(self) -> int:

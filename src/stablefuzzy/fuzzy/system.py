@@ -39,7 +39,7 @@ from stablefuzzy.fuzzy.defuzzify import (
     centroid_quadrature,
     defuzzify_sampled,
 )
-from stablefuzzy.fuzzy.partitions import LinguisticVariable
+from stablefuzzy.fuzzy.partitions import MAX_MAGNITUDE, LinguisticVariable
 from stablefuzzy.fuzzy.rules import Rule
 
 __all__ = ["Compiled", "FuzzySystem"]
@@ -166,6 +166,20 @@ class FuzzySystem:
             raise ParameterError(f"system {self.name!r}: quad_tol must lie in (0, 1e-10], got {self.quad_tol}")
         if not self.inputs or not self.outputs:
             raise ParameterError(f"system {self.name!r}: needs at least one input and one output")
+        used = self.inputs + (self.outputs if self.kind == "mamdani" else ())
+        for var in used:
+            if var.is_empty_range:
+                raise ParameterError(
+                    f"system {self.name!r}: variable {var.name!r} has the empty range {list(var.range)}; only a "
+                    "Sugeno output (whose range is not used) may"
+                )
+        for var in self.inputs + self.outputs:
+            for term in var.terms:
+                if any(abs(p) > MAX_MAGNITUDE for p in term.mf.params):
+                    raise ParameterError(
+                        f"system {self.name!r}: variable {var.name!r} term {term.name!r} has a parameter beyond "
+                        f"±{MAX_MAGNITUDE:g} (the centroid's moments would overflow): {list(term.mf.params)}"
+                    )
         names = [v.name for v in self.inputs + self.outputs]
         if len(set(names)) != len(names):
             raise ParameterError(f"system {self.name!r}: duplicate variable names {names}")

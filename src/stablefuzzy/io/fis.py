@@ -33,10 +33,18 @@ function of that name. ``OrMethod='sum'`` (written by some tools, e.g. fuzzylite
 has no defined meaning for OR and is accepted only when no rule uses OR, where it has no effect (it is then read
 as ``max``); otherwise it raises :class:`~stablefuzzy.errors.FisFormatError`.
 
-Extra keys written by other tools are accepted and ignored: ``Version`` in [System]; in variable sections
-``Enabled`` (must be 1: disabled variables are not supported), ``Default`` (fuzzylite's per-output value when
-nothing fires: the policy is the ``no_fire`` argument of :func:`load_fis` instead), ``LockValid`` and
-``LockRange`` (fuzzylite's output locking; our inputs are always clipped to their range, outputs never are).
+Extra keys written by other tools (fuzzylite's exporter, ``Version=4.0``) are accepted and ignored: ``Version``
+in [System]; in variable sections ``Enabled`` (must be 1: disabled variables are not supported), ``Default``
+(fuzzylite's per-output value when nothing fires, often ``nan``: the policy is the ``no_fire`` argument of
+:func:`load_fis` instead), ``LockValid``, ``LockRange``, ``LockPrevious`` and ``Lock`` (fuzzylite's output
+locking; our inputs are always clipped to their range, outputs never are). fuzzylite writes operators it has
+not set as empty strings: ``ImpMethod=''`` / ``AggMethod=''`` are accepted for Sugeno systems (which do not use
+them), ``AndMethod=''`` / ``OrMethod=''`` when no rule needs that connective.
+
+Ranges: lo ≤ hi; an empty range (lo = hi, e.g. ``Range=[0 0]`` in MATLAB's juggler demo) is accepted for Sugeno
+outputs, whose range is never used. Every number must be finite with magnitude ≤ 1e150
+(:data:`~stablefuzzy.fuzzy.partitions.MAX_MAGNITUDE`): beyond it the centroid's moments would overflow to inf,
+so such a file is refused with its line named.
 Blank lines and lines starting with ``%`` or ``#`` are skipped. Any other key is an error, so that a misspelt
 key is reported rather than silently ignored.
 
@@ -56,7 +64,7 @@ from pathlib import Path
 
 from stablefuzzy.errors import FisFormatError, ParameterError
 from stablefuzzy.fuzzy.membership import MEMBERSHIP_TYPES, MembershipFunction, membership_from_matlab
-from stablefuzzy.fuzzy.partitions import LinguisticVariable, Term
+from stablefuzzy.fuzzy.partitions import MAX_MAGNITUDE, LinguisticVariable, Term
 from stablefuzzy.fuzzy.rules import Rule
 from stablefuzzy.fuzzy.system import FuzzySystem
 from stablefuzzy.io._atomic import atomic_write
@@ -77,7 +85,11 @@ _SYSTEM_KEYS = (
 )
 _SYSTEM_IGNORED = ("Version",)
 _VARIABLE_KEYS = ("Name", "Range", "NumMFs")
-_VARIABLE_IGNORED = ("Enabled", "Default", "LockValid", "LockRange")
+_VARIABLE_IGNORED = ("Enabled", "Default", "LockValid", "LockRange", "LockPrevious", "Lock")
+#: Operator keys a Sugeno system does not use; fuzzylite writes them empty (``ImpMethod=''``).
+_SUGENO_UNUSED = ("ImpMethod", "AggMethod")
+#: OrMethod values accepted only when no rule uses OR (read as max): fuzzylite's AlgebraicSum ('sum') and unset.
+_OR_UNUSED = ("sum", "")
 
 _CHOICES = {
     "Type": ("mamdani", "sugeno"),
@@ -184,6 +196,10 @@ class _Reader:
     def number(self, no: int, token: str, what: str) -> float:
         token = token.strip()
         if _NUMBER_RE.fullmatch(token) and math.isfinite(value := float(token)):
+            if abs(value) > MAX_MAGNITUDE:  # finite, but the centroid's moments (≈ value²) would overflow
+                raise self.error(
+                    no, f"{what}: {token!r} overflows (magnitudes up to {MAX_MAGNITUDE:g} keep every moment finite)"
+                )
             return value
         if _NUMBER_RE.fullmatch(token) or _NON_FINITE_RE.fullmatch(token):  # overflow (1e400), nan, inf
             raise self.error(no, f"{what}: {token!r} is not a finite number")
@@ -202,6 +218,12 @@ class _Reader:
             return []
         return [self.number(no, tok, what) for tok in _SEPARATORS_RE.split(text) if tok]
 
+    def operator_text(self, section: _Section, key: str) -> str:
+        """The value of an operator key, '' when absent or empty (as fuzzylite writes unused operators)."""
+        if key not in section.entries:
+            return ""
+        return self.string(*section.entries[key], key).strip()
+
     def choice(self, section: _Section, key: str, allowed: tuple[str, ...]) -> tuple[int, str]:
         no, value = self.require(section, key)
         name = self.string(no, value, key).strip().lower()
@@ -219,8 +241,12 @@ class _Reader:
         if m is None:
             raise self.error(range_no, f"Range must be [lo hi], got {range_value!r}")
         bounds = self.numbers(range_no, m.group(1), "Range")
-        if len(bounds) != 2 or not bounds[0] < bounds[1]:
-            raise self.error(range_no, f"Range must be two numbers lo < hi, got {range_value!r}")
+        if len(bounds) != 2 or not bounds[0] <= bounds[1]:
+            raise self.error(range_no, f"Range must be two numbers lo ≤ hi, got {range_value!r}")
+        if bounds[0] == bounds[1] and not (role == "output" and kind == "sugeno"):
+            raise self.error(
+                range_no, f"Range={range_value} is empty: only a Sugeno output (whose range is unused) may have lo = hi"
+            )
         count_no, n_mfs = self.count(section, "NumMFs", 1)
         mf_lines: dict[int, tuple[int, str]] = {}
         for key, (no, value) in section.entries.items():
@@ -335,13 +361,18 @@ class _Reader:
         n_in_no, n_in = self.count(sys_, "NumInputs", 1)
         n_out_no, n_out = self.count(sys_, "NumOutputs", 1)
         n_rules_no, n_rules = self.count(sys_, "NumRules", 0)
-        _, and_method = self.choice(sys_, "AndMethod", _CHOICES["AndMethod"])
+        and_method = "min"  # fuzzylite writes AndMethod='' when no conjunction is set: accepted if none is needed
+        if self.operator_text(sys_, "AndMethod") or "AndMethod" not in sys_.entries:
+            _, and_method = self.choice(sys_, "AndMethod", _CHOICES["AndMethod"])
         or_no, or_value = self.require(sys_, "OrMethod")
         or_method = self.string(or_no, or_value, "OrMethod").strip().lower()
-        if or_method != "sum":
+        if or_method not in _OR_UNUSED:
             _, or_method = self.choice(sys_, "OrMethod", _CHOICES["OrMethod"])
-        _, implication = self.choice(sys_, "ImpMethod", _CHOICES["ImpMethod"])
-        _, aggregation = self.choice(sys_, "AggMethod", _CHOICES["AggMethod"])
+        implication, aggregation = "min", "max"  # unused by Sugeno systems, where fuzzylite writes them empty
+        if kind == "mamdani" or self.operator_text(sys_, "ImpMethod"):
+            _, implication = self.choice(sys_, "ImpMethod", _CHOICES["ImpMethod"])
+        if kind == "mamdani" or self.operator_text(sys_, "AggMethod"):
+            _, aggregation = self.choice(sys_, "AggMethod", _CHOICES["AggMethod"])
         _, defuzzification = self.choice(sys_, "DefuzzMethod", _DEFUZZ[kind])
         for role, n, count_no in (("Input", n_in, n_in_no), ("Output", n_out, n_out_no)):
             for sec in sections.values():
@@ -359,13 +390,18 @@ class _Reader:
         if len(rule_lines) != n_rules:
             raise self.error(n_rules_no, f"NumRules={n_rules} but [Rules] has {len(rule_lines)} rule lines")
         rules = tuple(self.rule(no, line, inputs, outputs) for no, line in rule_lines)
-        if or_method == "sum":
+        if or_method in _OR_UNUSED:
             used = [no for (no, _), r in zip(rule_lines, rules, strict=True) if r.connective == "or"]
             if used:
                 raise self.error(
-                    used[0], "OR rule with OrMethod='sum', which has no defined meaning for OR (supported: max, probor)"
+                    used[0], f"OR rule with OrMethod='{or_method}', which defines no OR (supported: max, probor)"
                 )
             or_method = "max"  # no rule uses OR: the setting has no effect
+        if not self.operator_text(sys_, "AndMethod") and "AndMethod" in sys_.entries:
+            used = [no for (no, _), r in zip(rule_lines, rules, strict=True)
+                    if r.connective == "and" and sum(a is not None for a in r.antecedent) > 1]
+            if used:
+                raise self.error(used[0], "AND rule with AndMethod='', which defines no AND (supported: min, prod)")
         try:
             return FuzzySystem(
                 inputs=inputs,
