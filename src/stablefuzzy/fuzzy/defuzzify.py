@@ -4,19 +4,20 @@ Methods (``FuzzySystem.defuzzification``):
 
 ``centroid``
     Centre of gravity ∫yμ(y)dy / ∫μ(y)dy over the output range. **Exact** (closed form, compiled) when every
-    output term is piecewise linear and the implication is ``min`` or ``prod``: see
-    :mod:`stablefuzzy.fuzzy._pl_kernel`. Otherwise (curved terms) adaptive Gauss–Kronrod (7–15) quadrature,
-    vectorised over the batch, with absolute tolerance ``quad_tol`` relative to the range.
-    ``evaluate(x, resolution=N)`` instead samples N equally spaced points, as MATLAB's ``evalfis``
-    (101 there by default) — for comparisons only.
+    output term is piecewise linear: see :mod:`stablefuzzy.fuzzy._pl_kernel` and :mod:`stablefuzzy.fuzzy._strong`.
+    Otherwise (curved terms) the range is split wherever the aggregate is not analytic and each piece is
+    integrated by adaptive Gauss–Kronrod to ``quad_tol`` (:mod:`stablefuzzy.fuzzy._exact`); non-convergence
+    raises :class:`QuadratureError`. ``evaluate(x, resolution=N)`` instead samples N equally spaced points, as
+    MATLAB's ``evalfis`` (101 there by default) — for comparisons only.
 ``area_weighted``
     Eq. (11): Σ_j b_j·area_j / Σ_j area_j over the implied (clipped) set of every rule j, b_j the centre
     (centroid) of that implied set. Since b_j·area_j = ∫yμ_j, this equals the centroid of the *sum* of the
     implied sets ("centre of sums"), and is computed exactly the same way.
 ``bisector``, ``mom``, ``som``, ``lom``
-    On ``resolution`` samples (default :data:`DEFAULT_RESOLUTION`), with MATLAB's definitions: bisector the
-    first sample where the cumulative area reaches half; mom the mean of the maximising samples; som / lom
-    the maximiser smallest / largest *in magnitude*.
+    Exact, on the same analytic pieces (:mod:`stablefuzzy.fuzzy._exact`), with MATLAB's definitions in the
+    continuum: bisector the smallest y where the cumulative area reaches half; mom the mean of the maximisers
+    (measure-weighted over flat tops); som / lom the maximiser smallest / largest *in magnitude*.
+    ``evaluate(x, resolution=N)`` samples them on N points as MATLAB does.
 """
 
 from __future__ import annotations
@@ -24,19 +25,18 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from stablefuzzy.errors import StableFuzzyError
+
 __all__ = [
-    "DEFAULT_RESOLUTION",
     "MAMDANI_METHODS",
     "SUGENO_METHODS",
-    "centroid_quadrature",
+    "QuadratureError",
     "defuzzify_sampled",
+    "gauss_kronrod_15",
 ]
 
 MAMDANI_METHODS = ("centroid", "area_weighted", "bisector", "mom", "som", "lom")
 SUGENO_METHODS = ("wtaver", "wtsum")
-
-#: Samples used by the sampled methods (bisector, mom, som, lom) unless ``resolution`` is given.
-DEFAULT_RESOLUTION = 10_001
 
 
 def defuzzify_sampled(method: str, y: NDArray[np.float64], mu: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -78,52 +78,18 @@ _WG[1::2] = [0.129484966168869693, 0.279705391489276668, 0.381830050505118945, 0
              0.381830050505118945, 0.279705391489276668, 0.129484966168869693]
 
 
-def centroid_quadrature(aggregate_at, lo: float, hi: float, batch: int, *, quad_tol: float) -> NDArray[np.float64]:
-    """Centroid of aggregated sets by adaptive Gauss–Kronrod quadrature (curved terms), vectorised.
+class QuadratureError(StableFuzzyError, ArithmeticError):
+    """The adaptive quadrature of a curved-term output did not converge to its tolerance (never returned silently)."""
 
-    Every round evaluates the aggregated sets of the whole batch at the 15 Kronrod nodes of every open interval
-    in one call; an interval is accepted when |K15 − G7| of both integrals, for every batch member, is below its
-    share of the tolerance (its width over the range), and bisected otherwise.
 
-    Parameters
-    ----------
-    aggregate_at : callable
-        ``aggregate_at(y) -> (batch, y.size)``: the aggregated set of every batch member at the points y.
-    lo, hi : float
-        Output range.
-    batch : int
-        Batch size.
-    quad_tol : float
-        Absolute tolerance of both integrals as a fraction of the range (times the range for ∫μ and times the
-        range squared for ∫yμ) [-].
+def gauss_kronrod_15(f, rows: NDArray[np.int64], a: NDArray[np.float64], b: NDArray[np.float64], mid: float) -> tuple:
+    """Kronrod-15 and Gauss-7 estimates of ∫f and ∫(y − mid)f over every interval [a, b] (vectorised).
+
+    ``f(y, rows)`` evaluates the integrand of each interval's row at the points y (both flat arrays).
+    Returns (K area, G area, K moment, G moment), each of shape a.shape.
     """
-    width = hi - lo
-    mid = 0.5 * (lo + hi)
-    eps_area = quad_tol * width
-    eps_moment = quad_tol * width * width
-    edges = np.linspace(lo, hi, 17)
-    a, b = edges[:-1], edges[1:]
-    area = np.zeros(batch)
-    moment = np.zeros(batch)
-    for _ in range(60):
-        half, centre = 0.5 * (b - a), 0.5 * (a + b)
-        y = centre[:, None] + half[:, None] * _XK[None, :]  # (n_int, 15)
-        mu = aggregate_at(y.ravel()).reshape(batch, *y.shape)  # (batch, n_int, 15)
-        ym = (y - mid)[None]  # the moment about the middle keeps its scale at the range's
-        ka = (mu @ _WK) * half
-        ga = (mu @ _WG) * half
-        km = ((mu * ym) @ _WK) * half
-        gm = ((mu * ym) @ _WG) * half
-        share = (b - a) / width
-        ok = (np.abs(ka - ga).max(axis=0) <= eps_area * share) & (np.abs(km - gm).max(axis=0) <= eps_moment * share)
-        area += ka[:, ok].sum(axis=1)
-        moment += km[:, ok].sum(axis=1)
-        if ok.all():
-            break
-        a, b, c = a[~ok], b[~ok], centre[~ok]
-        a, b = np.concatenate((a, c)), np.concatenate((c, b))
-    else:  # not converged: keep the Kronrod estimate of what is left (documented tolerance not met)
-        area += ka[:, ~ok].sum(axis=1)
-        moment += km[:, ~ok].sum(axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(area > 0.0, mid + moment / area, np.nan)
+    half, centre = 0.5 * (b - a), 0.5 * (a + b)
+    y = centre[:, None] + half[:, None] * _XK[None, :]
+    v = f(y.ravel(), np.repeat(rows, _XK.size)).reshape(y.shape)
+    vm = v * (y - mid)
+    return (v @ _WK) * half, (v @ _WG) * half, (vm @ _WK) * half, (vm @ _WG) * half

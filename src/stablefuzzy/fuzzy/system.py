@@ -29,16 +29,11 @@ from numpy.typing import ArrayLike, NDArray
 from stablefuzzy.errors import NoRuleFiredError, ParameterError
 from stablefuzzy.fuzzy import _pl_kernel as kernel
 from stablefuzzy.fuzzy import inference
+from stablefuzzy.fuzzy._exact import exact_defuzzify
 from stablefuzzy.fuzzy._pl_bounds import mamdani_split_moments
 from stablefuzzy.fuzzy._pl_integrate import AGG_MAX, AGG_PROBOR, AGG_SUM, AGG_SUM_PER_RULE
 from stablefuzzy.fuzzy._strong import KernelRefused, strong_layout, strong_one, strong_parallel, strong_serial
-from stablefuzzy.fuzzy.defuzzify import (
-    DEFAULT_RESOLUTION,
-    MAMDANI_METHODS,
-    SUGENO_METHODS,
-    centroid_quadrature,
-    defuzzify_sampled,
-)
+from stablefuzzy.fuzzy.defuzzify import MAMDANI_METHODS, SUGENO_METHODS, defuzzify_sampled
 from stablefuzzy.fuzzy.partitions import MAX_MAGNITUDE, LinguisticVariable
 from stablefuzzy.fuzzy.rules import Rule
 
@@ -118,8 +113,9 @@ class FuzzySystem:
     no_fire : {"raise", "midpoint"} or float
         Policy when nothing fires (see module docstring).
     quad_tol : float
-        Tolerance of the adaptive-quadrature centroid (curved output terms), as a fraction of the output
-        range [-]; at most 1e-10.
+        Tolerance of the adaptive Gauss–Kronrod quadrature of each analytic piece (curved output terms), relative
+        to the row's area (times the range for the moment): the defuzzified value is good to ≈ 2·quad_tol of the
+        output range [-]; at most 1e-10. Non-convergence raises :class:`~stablefuzzy.fuzzy.defuzzify.QuadratureError`.
     name : str
         A label.
     """
@@ -134,7 +130,7 @@ class FuzzySystem:
     aggregation: str = "max"
     defuzzification: str = "centroid"
     no_fire: str | float = "raise"
-    quad_tol: float = 1e-12
+    quad_tol: float = 1e-13
     name: str = "fuzzy"
     compiled: Compiled = field(init=False, repr=False, compare=False)
 
@@ -333,9 +329,9 @@ class FuzzySystem:
         x : array_like, shape (n_in,) or (batch, n_in)
             Crisp inputs, in the units of the input variables; clipped to their ranges.
         resolution : int, optional
-            Sample the output range on this many points for the centroid, as MATLAB's ``evalfis``
-            (default: exact, or adaptive quadrature for curved terms). Also the number of samples of the
-            bisector / mom / som / lom methods (default :data:`DEFAULT_RESOLUTION`).
+            Sample the output range on this many points and defuzzify the samples, as MATLAB's ``evalfis``
+            (101 there) — for comparisons. Default: exact for every method (closed form for piecewise-linear
+            terms; analytic pieces integrated to ``quad_tol`` for curved ones).
 
         Returns
         -------
@@ -374,15 +370,10 @@ class FuzzySystem:
             raise ValueError(f"system {self.name!r}: resolution must be an integer ≥ 2, got {resolution!r}")
         out = np.empty((arr.shape[0], len(self.outputs)))
         for o, var in enumerate(self.outputs):
-            lo, hi = var.range
-            if resolution is None and self.defuzzification in ("centroid", "area_weighted"):
-
-                def at(y: NDArray[np.float64], o: int = o) -> NDArray[np.float64]:
-                    return self._aggregate_for_defuzz(w, o, y)
-
-                out[:, o] = centroid_quadrature(at, lo, hi, arr.shape[0], quad_tol=self.quad_tol)
+            if resolution is None:
+                out[:, o] = exact_defuzzify(self, w, o, self.defuzzification, self.quad_tol)
             else:
-                y = np.linspace(lo, hi, resolution or DEFAULT_RESOLUTION)
+                y = np.linspace(*var.range, resolution)
                 out[:, o] = defuzzify_sampled(self.defuzzification, y, self._aggregate_for_defuzz(w, o, y))
         return out
 

@@ -421,7 +421,7 @@ class _Reader:
             raise self.error(sys_.line, str(exc)) from None
 
 
-def load_fis(path: str | os.PathLike[str], *, no_fire: str | float = "raise", quad_tol: float = 1e-12) -> FuzzySystem:
+def load_fis(path: str | os.PathLike[str], *, no_fire: str | float = "raise", quad_tol: float = 1e-13) -> FuzzySystem:
     """Read a MATLAB ``.fis`` file (Mamdani or Sugeno) into a :class:`~stablefuzzy.fuzzy.system.FuzzySystem`.
 
     Parameters

@@ -1,0 +1,320 @@
+"""Exact defuzzification for any membership family: split where the aggregate is not smooth, then integrate.
+
+For each batch row and output the output range is split at every point where the aggregated set may fail to be
+analytic:
+
+1. the kinks of every term of the output (:func:`~stablefuzzy.fuzzy._shapes.kinks`);
+2. with ``min`` implication, where each implied term meets its firing level: μ(y) = α, in closed form
+   (:func:`~stablefuzzy.fuzzy._shapes.level_points`), or bracketed on a fine sample and bisected to machine
+   precision where the family has no closed form for its parameters;
+3. with ``max`` aggregation, where two implied sets cross: wherever the maximising set changes between two
+   samples of a piece the crossing is bisected to machine precision, and the pieces are sampled again.
+   (``sum`` and ``probor`` are analytic functions of analytic sets: their crossings are no kinks.)
+
+Each piece is then analytic and is integrated by adaptive Gauss–Kronrod (7–15) until |K15 − G7| of ∫μ and of
+∫(y − m)μ is below ``quad_tol`` times the row's area (times the range for the moment), in proportion to the
+piece's width: the centroid is then good to ≈ 2·quad_tol of the range (the estimate |K15 − G7| is pessimistic
+for analytic integrands; the Kronrod value is far better). A row that has not converged after the last round
+raises :class:`~stablefuzzy.fuzzy.defuzzify.QuadratureError` — never a silent unconverged value.
+
+From the converged pieces: **centroid** ∫yμ/∫μ; **bisector** the smallest y with ∫_lo^y μ = ½∫μ (Newton's
+method with bisection safeguard inside the piece where the half is reached, ∫ on it by Gauss–Kronrod);
+**mom / som / lom** from the maximum of the aggregate: pieces where it is constant at the maximum (clipped flat
+tops, plateaus) count with their extent, isolated maxima are located as sign changes of the analytic derivative,
+bisected to machine precision; mom is the mean of the maximisers (measure-weighted when a plateau exists), som /
+lom the maximiser smallest / largest in magnitude, as MATLAB.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from stablefuzzy.fuzzy import _shapes
+from stablefuzzy.fuzzy.defuzzify import QuadratureError, gauss_kronrod_15
+
+if TYPE_CHECKING:
+    from stablefuzzy.fuzzy.system import FuzzySystem
+
+__all__ = ["exact_defuzzify"]
+
+Array = NDArray[np.float64]
+_SAMPLES = 24  # samples per piece when bracketing roots and crossings
+_BISECTIONS = 80  # halvings: from the range down to its last bit
+_MAX_ROUNDS = 60  # Gauss–Kronrod bisection rounds
+
+
+class _Sets:
+    """The implied sets of one output for every batch row: rule columns, their terms, levels (batch, n)."""
+
+    def __init__(self, system: FuzzySystem, firing: Array, output: int, aggregation: str) -> None:
+        con = system.compiled.con[:, output]
+        on = np.flatnonzero(con >= 0)
+        self.var = system.outputs[output]
+        self.terms = con[on]
+        self.levels = firing[:, on]
+        self.prod = system.implication == "prod"
+        self.aggregation = aggregation
+        if aggregation == "max" and on.size:  # max of sets of one term is that term at the largest level
+            uniq, inv = np.unique(self.terms, return_inverse=True)
+            merged = np.zeros((firing.shape[0], uniq.size))
+            np.maximum.at(merged.T, inv, self.levels.T)
+            self.terms, self.levels = uniq, merged
+
+    def values(self, rows: NDArray[np.int64], y: Array) -> Array:
+        """Implied set values at points y (P,) of rows (P,): shape (P, n_sets)."""
+        mu = self.var.membership(y)[:, self.terms]
+        h = self.levels[rows]
+        return h * mu if self.prod else np.minimum(h, mu)
+
+    def aggregate(self, rows: NDArray[np.int64], y: Array) -> Array:
+        """The aggregated set at points y of rows: shape (P,)."""
+        v = self.values(rows, y)
+        if self.aggregation == "sum":
+            return v.sum(axis=1)
+        if self.aggregation == "probor":
+            return 1.0 - np.prod(1.0 - v, axis=1)
+        return v.max(axis=1, initial=0.0)
+
+    def slope(self, rows: NDArray[np.int64], y: Array) -> Array:
+        """d/dy of the aggregate at y inside smooth pieces (max: the slope of the top set)."""
+        mfs = [t.mf for t in self.var.terms]
+        mu = self.var.membership(y)[:, self.terms]
+        dmu = np.stack([_shapes.derivative(mfs[t], y) for t in self.terms], axis=1)
+        h = self.levels[rows]
+        v, dv = (h * mu, h * dmu) if self.prod else (np.minimum(h, mu), np.where(mu < h, dmu, 0.0))
+        if self.aggregation == "sum":
+            return dv.sum(axis=1)
+        if self.aggregation == "probor":
+            one = 1.0 - v
+            total = np.prod(one, axis=1, keepdims=True)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                others = np.where(one > 0.0, total / one, 0.0)
+            return (dv * others).sum(axis=1)
+        return np.take_along_axis(dv, np.argmax(v, axis=1)[:, None], axis=1)[:, 0]
+
+
+def _bisect(f, lo: Array, hi: Array) -> Array:
+    """Roots of f on brackets [lo, hi] where f(lo) and f(hi) differ in sign, to the last bit (vectorised)."""
+    flo = f(lo)
+    for _ in range(_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        fm = f(mid)
+        left = np.sign(fm) == np.sign(flo)
+        lo, hi, flo = np.where(left, mid, lo), np.where(left, hi, mid), np.where(left, fm, flo)
+    return 0.5 * (lo + hi)
+
+
+def _sample(rows: NDArray[np.int64], a: Array, b: Array) -> tuple[NDArray[np.int64], Array]:
+    """_SAMPLES + 1 points per piece (ends included): rows and abscissae, shape (n, _SAMPLES + 1)."""
+    t = np.linspace(0.0, 1.0, _SAMPLES + 1)
+    y = a[:, None] + (b - a)[:, None] * t[None, :]
+    y[:, -1] = b
+    return np.repeat(rows[:, None], t.size, axis=1), y
+
+
+def _pieces(rows: NDArray[np.int64], x: Array, lo: float, hi: float, batch: int) -> tuple:
+    """Sorted distinct breakpoints per row (range ends added, clipped to the range) → pieces (rows, a, b)."""
+    keep = np.isfinite(x) & (x > lo) & (x < hi)
+    rows = np.concatenate((rows[keep], np.arange(batch), np.arange(batch)))
+    x = np.concatenate((x[keep], np.full(batch, lo), np.full(batch, hi)))
+    order = np.lexsort((x, rows))
+    rows, x = rows[order], x[order]
+    same = (rows[1:] == rows[:-1]) & (x[1:] > x[:-1])
+    return rows[:-1][same], x[:-1][same], x[1:][same]
+
+
+def _level_breakpoints(sets: _Sets, lo: float, hi: float) -> tuple[NDArray[np.int64], Array]:
+    """Kinks of the terms and, for min implication, the points where each term meets its level."""
+    batch = sets.levels.shape[0]
+    rows_out, x_out = [], []
+    mfs = [t.mf for t in sets.var.terms]
+    for t in np.unique(sets.terms):
+        k = np.array(_shapes.kinks(mfs[t]), dtype=np.float64)
+        rows_out.append(np.repeat(np.arange(batch), k.size))
+        x_out.append(np.tile(k, batch))
+    if sets.prod:
+        return np.concatenate(rows_out), np.concatenate(x_out)
+    numeric = []
+    for j, t in enumerate(sets.terms):
+        r = np.flatnonzero((sets.levels[:, j] > 0.0) & (sets.levels[:, j] < 1.0))
+        if r.size == 0:
+            continue
+        pts = _shapes.level_points(mfs[t], sets.levels[r, j])
+        if pts is None:
+            numeric.append((j, t, r))
+            continue
+        rows_out.append(np.repeat(r, pts.shape[1]))
+        x_out.append(pts.ravel())
+    for j, t, r in numeric:  # bracket μ − h on samples between the kinks, bisect
+        prow, pa, pb = _pieces(np.concatenate(rows_out), np.concatenate(x_out), lo, hi, batch)
+        sel = np.isin(prow, r)
+        srow, y = _sample(prow[sel], pa[sel], pb[sel])
+        lev = sets.levels[:, j]
+
+        def g(z: Array, rr: NDArray[np.int64], t: int = t, lev: Array = lev) -> Array:
+            return mfs[t](z) - lev[rr]
+
+        fy = g(y, srow)
+        i, s = np.nonzero(np.sign(fy[:, :-1]) * np.sign(fy[:, 1:]) < 0)
+        rr = srow[i, s]
+        rows_out.append(rr)
+        x_out.append(_bisect(lambda z, rr=rr, g=g: g(z, rr), y[i, s], y[i, s + 1]))
+    return np.concatenate(rows_out), np.concatenate(x_out)
+
+
+def _crossings(sets: _Sets, rows: NDArray[np.int64], a: Array, b: Array) -> tuple[NDArray[np.int64], Array]:
+    """Max aggregation: where the maximising set changes between samples of a piece, the bisected crossing."""
+    srow, y = _sample(rows, a, b)
+    v = sets.values(srow.ravel(), y.ravel()).reshape(*y.shape, -1)
+    top = np.argmax(v, axis=2)
+    vmax = v.max(axis=2)
+    i, s = np.nonzero((top[:, :-1] != top[:, 1:]) & (vmax[:, :-1] > 0.0) & (vmax[:, 1:] > 0.0))
+    if i.size == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0)
+    j, k, rr = top[i, s], top[i, s + 1], srow[i, s]
+
+    def diff(z: Array) -> Array:
+        val = sets.values(rr, z)
+        return val[np.arange(rr.size), j] - val[np.arange(rr.size), k]
+
+    ya, yb = y[i, s], y[i, s + 1]
+    ok = np.sign(diff(ya)) * np.sign(diff(yb)) < 0
+    return rr[ok], _bisect(diff, ya, yb)[ok] if ok.any() else np.zeros(0)
+
+
+def _split(sets: _Sets, lo: float, hi: float) -> tuple[NDArray[np.int64], Array, Array]:
+    """The analytic pieces (rows, a, b) of every row's aggregate over [lo, hi]."""
+    batch = sets.levels.shape[0]
+    rows, x = _level_breakpoints(sets, lo, hi)
+    prow, pa, pb = _pieces(rows, x, lo, hi, batch)
+    if sets.aggregation == "max" and sets.terms.size > 1:
+        for _ in range(3):  # sample the new pieces again: crossings closer than a sample spacing
+            crow, cx = _crossings(sets, prow, pa, pb)
+            if cx.size == 0:
+                break
+            rows, x = np.concatenate((rows, crow)), np.concatenate((x, cx))
+            prow, pa, pb = _pieces(rows, x, lo, hi, batch)
+    return prow, pa, pb
+
+
+def _integrate(sets: _Sets, pieces: tuple, lo: float, hi: float, quad_tol: float) -> tuple:
+    """Adaptive Gauss–Kronrod on the pieces → accepted intervals (rows, a, b, area, moment about the middle)."""
+    rows, a, b = pieces
+    batch = sets.levels.shape[0]
+    width, mid = hi - lo, 0.5 * (lo + hi)
+    done: list[tuple] = []
+    accepted = np.zeros(batch)
+    scale = np.zeros(batch)
+    for _ in range(_MAX_ROUNDS):
+        ka, ga, km, gm = gauss_kronrod_15(lambda y, r: sets.aggregate(r, y), rows, a, b, mid)
+        # Tolerance relative to each row's area (best estimate so far): the centroid's error is ≈ 2·quad_tol·width.
+        scale = np.maximum(scale, accepted + np.bincount(rows, weights=ka, minlength=batch))
+        share = (b - a) / width
+        ok = (np.abs(ka - ga) <= quad_tol * scale[rows] * share) & (
+            np.abs(km - gm) <= quad_tol * scale[rows] * width * share
+        )
+        done.append((rows[ok], a[ok], b[ok], ka[ok], km[ok]))
+        accepted += np.bincount(rows[ok], weights=ka[ok], minlength=batch)
+        if ok.all():
+            break
+        rows, a, b = rows[~ok], a[~ok], b[~ok]
+        c = 0.5 * (a + b)
+        rows, a, b = np.concatenate((rows, rows)), np.concatenate((a, c)), np.concatenate((c, b))
+    else:
+        raise QuadratureError(
+            f"output {sets.var.name!r}: adaptive Gauss–Kronrod did not reach quad_tol={quad_tol:g} within "
+            f"{_MAX_ROUNDS} bisections at batch index {int(rows[0])} (first of {np.unique(rows).size} rows)"
+        )
+    return tuple(np.concatenate(parts) for parts in zip(*done, strict=True))
+
+
+def _bisector(sets: _Sets, acc: tuple, batch: int) -> Array:
+    """The smallest y with ∫_lo^y μ = ½ ∫μ, per row (NaN where the area is 0)."""
+    rows, a, b, area, _ = acc
+    order = np.lexsort((a, rows))
+    rows, a, b, area = rows[order], a[order], b[order], area[order]
+    total = np.bincount(rows, weights=area, minlength=batch)
+    cum = np.cumsum(area)
+    start = np.concatenate(([0], np.flatnonzero(rows[1:] != rows[:-1]) + 1))
+    base = np.zeros(batch)
+    base[rows[start]] = cum[start] - area[start]
+    before = cum - area - base[rows]  # area of the row left of each interval
+    half = 0.5 * total
+    hit = (before < half[rows]) & (before + area >= half[rows]) & (area > 0.0)
+    idx = np.flatnonzero(hit)
+    idx = idx[np.unique(rows[idx], return_index=True)[1]]  # the first interval per row
+    r, lo_, hi_, target = rows[idx], a[idx], b[idx], half[rows[idx]] - before[idx]
+    left, right = lo_.copy(), hi_.copy()
+    y = 0.5 * (left + right)
+    for _ in range(60):
+        f = gauss_kronrod_15(lambda z, rr: sets.aggregate(rr, z), r, lo_, y, 0.0)[0] - target
+        left, right = np.where(f < 0.0, y, left), np.where(f < 0.0, right, y)
+        mu = sets.aggregate(r, y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            newton = y - f / mu
+        inside = (newton > left) & (newton < right)
+        y_new = np.where(inside, newton, 0.5 * (left + right))
+        if np.all(y_new == y):
+            break
+        y = y_new
+    out = np.full(batch, np.nan)
+    out[r] = y
+    return out
+
+
+def _maximisers(sets: _Sets, acc: tuple, batch: int, method: str) -> Array:
+    """mom / som / lom from the pieces: flat tops with their extent, isolated maxima at zero slopes."""
+    rows, a, b, _, _ = acc
+    srow, y = _sample(rows, a, b)
+    g = sets.aggregate(srow.ravel(), y.ravel()).reshape(y.shape)
+    flat = np.all(g == g[:, :1], axis=1)
+    # Isolated maxima inside non-flat intervals: the slope changes from + to − between samples.
+    d = sets.slope(srow.ravel(), y.ravel()).reshape(y.shape)
+    i, s = np.nonzero((d[:, :-1] > 0.0) & (d[:, 1:] < 0.0) & ~flat[:, None])
+    rr = srow[i, s]
+    peaks = _bisect(lambda z: sets.slope(rr, z), y[i, s], y[i, s + 1]) if i.size else np.zeros(0)
+    cand_rows = np.concatenate((srow[~flat].ravel(), rr))
+    cand_y = np.concatenate((y[~flat].ravel(), peaks))
+    cand_g = np.concatenate((g[~flat].ravel(), sets.aggregate(rr, peaks)))
+    top = np.full(batch, -np.inf)
+    np.maximum.at(top, cand_rows, cand_g)
+    np.maximum.at(top, rows[flat], g[flat, 0])
+    out = np.full(batch, np.nan)
+    for row in np.flatnonzero(top > 0.0):
+        fr = flat & (rows == row) & (g[:, 0] == top[row])
+        pr = (cand_rows == row) & (cand_g == top[row])
+        lo_, hi_, pts = a[fr], b[fr], cand_y[pr]
+        if method == "mom":
+            length = (hi_ - lo_).sum()
+            out[row] = (0.5 * (hi_**2 - lo_**2)).sum() / length if length > 0.0 else pts.mean()
+        else:
+            xs = np.concatenate((lo_, hi_, pts))
+            pick = np.argmin(np.abs(xs)) if method == "som" else np.argmax(np.abs(xs))
+            out[row] = xs[pick]
+    return out
+
+
+def exact_defuzzify(system: FuzzySystem, firing: Array, output: int, method: str, quad_tol: float) -> Array:
+    """Exact centroid / area-weighted / bisector / mom / som / lom of one Mamdani output, per batch row.
+
+    ``firing`` (batch, n_rules) are the weighted firing strengths; NaN where nothing fired (area 0).
+    """
+    aggregation = "sum" if method == "area_weighted" else system.aggregation
+    sets = _Sets(system, firing, output, aggregation)
+    batch = firing.shape[0]
+    if sets.terms.size == 0:
+        return np.full(batch, np.nan)
+    lo, hi = system.outputs[output].range
+    pieces = _split(sets, lo, hi)
+    acc = _integrate(sets, pieces, lo, hi, quad_tol)
+    if method in ("centroid", "area_weighted"):
+        area = np.bincount(acc[0], weights=acc[3], minlength=batch)
+        moment = np.bincount(acc[0], weights=acc[4], minlength=batch)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(area > 0.0, 0.5 * (lo + hi) + moment / area, np.nan)
+    if method == "bisector":
+        return _bisector(sets, acc, batch)
+    return _maximisers(sets, acc, batch, method)

@@ -1,0 +1,181 @@
+"""Analytic facts about each membership family: where it is not smooth, where it equals a level, its slope.
+
+The exact curved-term defuzzification (:mod:`stablefuzzy.fuzzy._exact`) splits the output axis wherever the
+aggregate may not be smooth. For each family this module gives
+
+- :func:`kinks` — the abscissae where μ is not analytic (vertices, the joints of two-sided and spline functions,
+  the zero of |sig₁ − sig₂|, the centre of a bell |u|^(2b));
+- :func:`level_points` — the x where μ(x) = h, in closed form: trimf/trapmf (linear), gaussmf
+  c ± σ√(−2 ln h), gauss2mf, gbellmf c ± a((1 − h)/h)^(1/(2b)), sigmf c + ln(h/(1 − h))/a, dsigmf with equal
+  slopes and psigmf with opposite slopes (a quadratic in e^(−a(x − c₁))), smf/zmf (square roots), pimf (b ≤ c).
+  ``None`` where the family has no closed form for these parameters: the caller then brackets the roots
+  numerically;
+- :func:`derivative` — dμ/dx where μ is smooth (used to locate isolated maxima).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from stablefuzzy.fuzzy.membership import (
+    SMF,
+    ZMF,
+    DSigMF,
+    Gauss2MF,
+    GaussMF,
+    GbellMF,
+    MembershipFunction,
+    PiMF,
+    PSigMF,
+    SigMF,
+    TrapMF,
+    TriMF,
+)
+
+__all__ = ["derivative", "kinks", "level_points"]
+
+Array = NDArray[np.float64]
+
+
+def kinks(mf: MembershipFunction) -> tuple[float, ...]:
+    """Abscissae where ``mf`` is not analytic (may include points where it is; never misses one)."""
+    p = mf.params
+    if isinstance(mf, TriMF | TrapMF | Gauss2MF):
+        return tuple(p) if not isinstance(mf, Gauss2MF) else (p[1], p[3])
+    if isinstance(mf, GbellMF):
+        return (p[2],)
+    if isinstance(mf, DSigMF):
+        a1, c1, a2, c2 = p
+        return ((a1 * c1 - a2 * c2) / (a1 - a2),) if a1 != a2 else ()
+    if isinstance(mf, SMF | ZMF):
+        return (p[0], 0.5 * (p[0] + p[1]), p[1])
+    if isinstance(mf, PiMF):
+        a, b, c, d = p
+        return (a, 0.5 * (a + b), b, c, 0.5 * (c + d), d)
+    return ()  # gaussmf, sigmf, psigmf: analytic everywhere
+
+
+def _smf_level(a: float, b: float, h: Array) -> Array:
+    """x with smf(x; a, b) = h (one per h; NaN for h ∉ (0, 1) or a step)."""
+    if a >= b:
+        return np.full(h.shape, np.nan)
+    low = a + (b - a) * np.sqrt(np.clip(h, 0.0, 0.5) / 2.0)
+    high = b - (b - a) * np.sqrt(np.clip(1.0 - h, 0.0, 0.5) / 2.0)
+    return np.where(h <= 0.5, low, high)
+
+
+def _quadratic_u(qa: Array, qb: Array, qc: Array) -> Array:
+    """Positive roots of qa·u² + qb·u + qc = 0 (two columns, NaN where absent)."""
+    disc = qb * qb - 4.0 * qa * qc
+    sq = np.sqrt(np.where(disc >= 0.0, disc, np.nan))
+    # Numerically stable pair: q = −(b + sign(b)√disc)/2, roots q/a and c/q.
+    q = -0.5 * (qb + np.copysign(sq, qb))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.stack((q / qa, qc / q), axis=-1)
+    return np.where(r > 0.0, r, np.nan)
+
+
+def level_points(mf: MembershipFunction, h: Array) -> Array | None:
+    """Points where ``mf`` equals each level h ∈ (0, 1): shape (len(h), k), NaN where absent; None: no closed form."""
+    p = mf.params
+    h = np.asarray(h, dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        if isinstance(mf, TriMF):
+            a, b, c = p
+            return np.stack((a + h * (b - a), c - h * (c - b)), axis=-1)
+        if isinstance(mf, TrapMF):
+            a, b, c, d = p
+            return np.stack((a + h * (b - a), d - h * (d - c)), axis=-1)
+        if isinstance(mf, GaussMF | Gauss2MF):
+            r = np.sqrt(-2.0 * np.log(h))
+            if isinstance(mf, GaussMF):
+                s, c = abs(p[0]), p[1]
+                return np.stack((c - s * r, c + s * r), axis=-1)
+            s1, c1, s2, c2 = abs(p[0]), p[1], abs(p[2]), p[3]
+            return np.stack((c1 - s1 * r, c2 + s2 * r), axis=-1) if c1 <= c2 else None
+        if isinstance(mf, GbellMF):
+            a, b, c = p
+            if b <= 0.0:
+                return None
+            r = abs(a) * ((1.0 - h) / h) ** (1.0 / (2.0 * b))
+            return np.stack((c - r, c + r), axis=-1)
+        if isinstance(mf, SigMF):
+            a, c = p
+            return (c + np.log(h / (1.0 - h)) / a)[:, None] if a != 0.0 else np.full((h.size, 1), np.nan)
+        if isinstance(mf, DSigMF):
+            a1, c1, a2, c2 = p
+            if a1 != a2 or a1 == 0.0:
+                return None
+            k = np.exp(a1 * (c2 - c1))  # e^(−a(x − c₂)) = k·u with u = e^(−a(x − c₁))
+            cols = [_quadratic_u(d * k, d * (1.0 + k) - (k - 1.0), d) for d in (h, -h)]  # s₁ − s₂ = ±h
+            u = np.concatenate(cols, axis=-1)
+            return None if not np.isfinite(k) else c1 - np.log(u) / a1
+        if isinstance(mf, PSigMF):
+            a1, c1, a2, c2 = p
+            if a2 != -a1 or a1 == 0.0:
+                return None
+            k = np.exp(a1 * (c1 - c2))  # u·v = k with u = e^(−a₁(x − c₁)), v = e^(−a₂(x − c₂))
+            u = _quadratic_u(h, h * (1.0 + k) - 1.0, h * k)
+            return None if not np.isfinite(k) else c1 - np.log(u) / a1
+        if isinstance(mf, SMF):
+            return _smf_level(p[0], p[1], h)[:, None]
+        if isinstance(mf, ZMF):
+            return -_smf_level(-p[1], -p[0], h)[:, None]
+        if isinstance(mf, PiMF):
+            a, b, c, d = p
+            if b > c:
+                return None
+            return np.stack((_smf_level(a, b, h), -_smf_level(-d, -c, h)), axis=-1)
+    return None
+
+
+def _smf_slope(a: float, b: float, x: Array) -> Array:
+    if a >= b:
+        return np.zeros_like(x)
+    mid = 0.5 * (a + b)
+    s = 4.0 / (b - a) ** 2
+    return np.where((x > a) & (x <= mid), s * (x - a), np.where((x > mid) & (x < b), s * (b - x), 0.0))
+
+
+def derivative(mf: MembershipFunction, x: Array) -> Array:
+    """dμ/dx at x (one-sided at kinks; the caller only asks inside smooth pieces)."""
+    p = mf.params
+    x = np.asarray(x, dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
+        if isinstance(mf, TriMF | TrapMF):
+            xs, _ = mf.vertices()
+            a, b, c, d = xs
+            up = np.where((x > a) & (x < b), 1.0 / (b - a), 0.0) if b > a else 0.0
+            down = np.where((x > c) & (x < d), -1.0 / (d - c), 0.0) if d > c else 0.0
+            return np.zeros_like(x) + up + down
+        mu = mf(x)
+        if isinstance(mf, GaussMF):
+            return -(x - p[1]) / (p[0] * p[0]) * mu
+        if isinstance(mf, Gauss2MF):
+            s1, c1, s2, c2 = p
+            g = np.where(x < c1, -(x - c1) / (s1 * s1), 0.0) + np.where(x > c2, -(x - c2) / (s2 * s2), 0.0)
+            return g * mu
+        if isinstance(mf, GbellMF):
+            a, b, c = p
+            u = (x - c) / a
+            t = np.abs(u) ** (2.0 * b - 1.0) * np.sign(u)
+            return np.where(u == 0.0, 0.0, -mu * mu * 2.0 * b * t / a)
+        if isinstance(mf, SigMF):
+            return p[0] * mu * (1.0 - mu)
+        if isinstance(mf, DSigMF | PSigMF):
+            a1, c1, a2, c2 = p
+            s1, s2 = SigMF((a1, c1))(x), SigMF((a2, c2))(x)
+            d1, d2 = a1 * s1 * (1.0 - s1), a2 * s2 * (1.0 - s2)
+            if isinstance(mf, PSigMF):
+                return d1 * s2 + s1 * d2
+            return np.sign(s1 - s2) * (d1 - d2)
+        if isinstance(mf, SMF):
+            return _smf_slope(p[0], p[1], x)
+        if isinstance(mf, ZMF):
+            return -_smf_slope(-p[1], -p[0], -x)
+        if isinstance(mf, PiMF):
+            a, b, c, d = p
+            s, z = SMF((a, b))(x), ZMF((c, d))(x)
+            return _smf_slope(a, b, x) * z - s * _smf_slope(-d, -c, -x)
+    raise TypeError(f"{mf.matlab_name}: no derivative")
