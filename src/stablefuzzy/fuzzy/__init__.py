@@ -1,5 +1,6 @@
 """The fuzzy inference engine: membership functions, variables, rules, Mamdani/Sugeno inference, exact centroid."""
 
+from stablefuzzy.fuzzy.defuzzify import QuadratureError
 from stablefuzzy.fuzzy.membership import (
     MEMBERSHIP_TYPES,
     SMF,
@@ -45,6 +46,7 @@ __all__ = [
     "MembershipFunction",
     "PSigMF",
     "PiMF",
+    "QuadratureError",
     "Rule",
     "SigMF",
     "Term",

@@ -44,6 +44,7 @@ Array = NDArray[np.float64]
 _SAMPLES = 24  # samples per piece when bracketing roots and crossings
 _BISECTIONS = 80  # halvings: from the range down to its last bit
 _MAX_ROUNDS = 60  # Gauss–Kronrod bisection rounds
+_MAX_OPEN = 1 << 18  # open intervals at once (a tolerance that cannot be met must not exhaust memory)
 
 
 class _Sets:
@@ -221,12 +222,15 @@ def _integrate(sets: _Sets, pieces: tuple, lo: float, hi: float, quad_tol: float
         if ok.all():
             break
         rows, a, b = rows[~ok], a[~ok], b[~ok]
+        if rows.size > _MAX_OPEN or np.min(b - a) <= 1e-14 * width:
+            break
         c = 0.5 * (a + b)
         rows, a, b = np.concatenate((rows, rows)), np.concatenate((a, c)), np.concatenate((c, b))
-    else:
+    if not ok.all():
         raise QuadratureError(
-            f"output {sets.var.name!r}: adaptive Gauss–Kronrod did not reach quad_tol={quad_tol:g} within "
-            f"{_MAX_ROUNDS} bisections at batch index {int(rows[0])} (first of {np.unique(rows).size} rows)"
+            f"output {sets.var.name!r}: adaptive Gauss–Kronrod did not reach quad_tol={quad_tol:g} (bisected to "
+            f"{np.min(b - a):.3g} wide, {rows.size} intervals open) at batch index {int(rows[0])} "
+            f"(first of {np.unique(rows).size} rows)"
         )
     return tuple(np.concatenate(parts) for parts in zip(*done, strict=True))
 
@@ -291,7 +295,7 @@ def _maximisers(sets: _Sets, acc: tuple, batch: int, method: str) -> Array:
             length = (hi_ - lo_).sum()
             out[row] = (0.5 * (hi_**2 - lo_**2)).sum() / length if length > 0.0 else pts.mean()
         else:
-            xs = np.concatenate((lo_, hi_, pts))
+            xs = np.concatenate((lo_, hi_, np.clip(0.0, lo_, hi_), pts))  # a flat top may hold 0 inside
             pick = np.argmin(np.abs(xs)) if method == "som" else np.argmax(np.abs(xs))
             out[row] = xs[pick]
     return out

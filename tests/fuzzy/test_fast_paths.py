@@ -1,0 +1,89 @@
+"""The closed form for strong triangular partitions, and the immutability of a system's arrays."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from stablefuzzy.errors import NoRuleFiredError
+from stablefuzzy.fuzzy import (
+    FuzzySystem,
+    LinguisticVariable,
+    Rule,
+    Term,
+    TriMF,
+    dense_partition,
+    diagonal_rule_table,
+    inference,
+    rules_from_table,
+    uniform_partition,
+)
+
+
+def _reference(system: FuzzySystem, x: np.ndarray, n: int = 100_001) -> np.ndarray:
+    """Independent centroid: the NumPy aggregate on n points, trapezoid rule (as test_system.py)."""
+    xc = system.clip_inputs(x)
+    y = np.linspace(*system.outputs[0].range, n)
+    agg = "sum" if system.defuzzification == "area_weighted" else None
+    mu = inference.aggregate(system, inference.firing_strengths(system, xc), 0, y, aggregation=agg)
+    return np.trapezoid(mu * y, y, axis=1) / np.trapezoid(mu, y, axis=1)
+
+
+def _shuffled(var: LinguisticVariable, rng: np.random.Generator) -> tuple[LinguisticVariable, np.ndarray]:
+    order = rng.permutation(var.n_terms)
+    return LinguisticVariable(var.name, var.range, tuple(var.terms[k] for k in order)), order
+
+
+@pytest.mark.parametrize(
+    ("kw", "spacing"),
+    [({}, 1.0), ({}, 1.7), ({"implication": "prod"}, 1.3), ({"aggregation": "sum"}, 0.8),
+     ({"defuzzification": "area_weighted"}, 1.0), ({"and_method": "prod", "implication": "prod"}, 1.5)],
+)
+def test_strong_partitions_against_integration(kw, spacing):
+    rng = np.random.default_rng(int(spacing * 10))
+    a, b, u = (dense_partition(n, 7, spacing=spacing) for n in ("a", "b", "u"))
+    a, pa = _shuffled(a, rng)  # terms in any order: the kernel sorts them by peak
+    u = LinguisticVariable("u", (-0.8, 0.9), _shuffled(u, rng)[0].terms)  # a range cutting the outer terms
+    inv = np.argsort(pa)
+    table = diagonal_rule_table(7)
+    names_u = [t.name for t in u.terms]
+    rules = tuple(
+        Rule((int(inv[i]), j), (names_u.index(dense_partition("u", 7).terms[table[i, j]].name),),
+             weight=float(rng.uniform(0.5, 1.0)))
+        for i in range(7) for j in range(7)
+    )
+    system = FuzzySystem((a, b), (u,), rules, **kw)
+    assert system.uses_strong_partitions
+    x = rng.uniform(-1.2, 1.2, (12, 2))
+    # Term spacing ≥ 0.15, slopes ≤ 7: trapezoid error on 100,001 points ≲ h²·Σ|slope jumps|/8 ≈ 1e-10; 1e-9.
+    np.testing.assert_allclose(system.evaluate(x)[:, 0], _reference(system, x), atol=1e-9, rtol=0)
+    np.testing.assert_array_equal(np.vstack([system.evaluate(r) for r in x]), system.evaluate(x))  # one kernel
+
+
+def test_strong_path_policies_and_errors():
+    inp = LinguisticVariable("x", (0.0, 10.0), (Term("a", TriMF((1.0, 2.0, 3.0))), Term("b", TriMF((2.0, 3.0, 4.0)))))
+    out = uniform_partition("y", 3, (0.0, 4.0))
+    rules = (Rule((0,), (0,)), Rule((1,), (2,)))
+    system = FuzzySystem((inp,), (out,), rules)
+    assert system.uses_strong_partitions
+    with pytest.raises(NoRuleFiredError, match="batch index 1"):  # the checked path names the culprit
+        system.evaluate([[2.5], [7.0]])
+    assert FuzzySystem((inp,), (out,), rules, no_fire="midpoint").evaluate([7.0])[0] == 2.0
+    assert FuzzySystem((inp,), (out,), rules, no_fire=-1.5).evaluate([[7.0]])[0, 0] == -1.5
+    with pytest.raises(ValueError, match="input 'x' is not finite"):
+        system.evaluate([np.inf])
+    with pytest.raises(ValueError, match="shape"):
+        system.evaluate([1.0, 2.0])
+    # x = 2.5: a and b at 1/2 (min: clipped at 1/2): N on [0, 2] clipped and P on [2, 4] clipped, mirror images
+    # about 2: centroid 2 (closed form).
+    assert system.evaluate([2.5])[0] == pytest.approx(2.0, abs=1e-15)
+
+
+def test_every_array_is_read_only():
+    system = FuzzySystem((uniform_partition("a", 5), uniform_partition("b", 5)), (uniform_partition("u", 5),),
+                         rules_from_table(diagonal_rule_table(5)))
+    arrays = [v for v in system.compiled if isinstance(v, np.ndarray)]
+    assert len(arrays) == 19
+    for arr in arrays:
+        with pytest.raises(ValueError, match="read-only"):
+            arr.flat[0] = 1.0
