@@ -202,3 +202,36 @@ def test_plot_writes_png_atomically(name: str, tmp_path: Path) -> None:
     assert (code, stdout, err) == (0, "", "")
     assert out.read_bytes().startswith(b"\x89PNG\r\n\x1a\n") and out.stat().st_size > 1000
     assert [p.name for p in tmp_path.iterdir()] == [out.name]  # no temporary file left behind
+
+
+# ------------------------------------------------------------------------ --output, files MATLAB reads
+def test_output_option_on_eval_show_plot(tmp_path: Path) -> None:
+    code, out, _ = cli("fis", "eval", SHOWER, "--output", "hot", stdin="0 0\n12.5 -0.75\n")
+    assert code == 0
+    x = np.array([[0, 0], [12.5, -0.75]])
+    np.testing.assert_allclose(parse_rows(out)[:, 0], load_fis(SHOWER).evaluate(x)[:, 1], rtol=1e-15, atol=0)  # %.17g
+    code, out, _ = cli("fis", "show", SHOWER, "--output", "hot")
+    assert code == 0 and "output 2 hot" in out and "output 1 cold" not in out and "rules acting on hot:" in out
+    png = tmp_path / "hot.png"
+    assert cli("fis", "plot", SHOWER, "--output", "hot", "--out", png) == (0, "", "")
+    assert png.read_bytes().startswith(b"\x89PNG")
+    assert_one_line_error(*cli("fis", "eval", SHOWER, "--output", "warm", stdin="0 0\n"), "'warm'", "cold, hot")
+
+
+def test_sugeno_empty_range_and_one_input_curve(tmp_path: Path) -> None:
+    code, out, _ = cli("fis", "eval", DATA / "juggler_like.fis", stdin="-4 0\n")
+    assert code == 0 and float(out) == load_fis(DATA / "juggler_like.fis").evaluate([-4.0, 0.0])[0]
+    for name in ("juggler_like", "sugeno1", "fuzzylite_export"):  # two inputs, then the 1-input curves
+        png = tmp_path / f"{name}.png"
+        assert cli("fis", "plot", DATA / f"{name}.fis", "--out", png) == (0, "", "")
+        assert png.stat().st_size > 1000
+
+
+def test_overflowing_file_exits_2_naming_the_line(tmp_path: Path) -> None:
+    big = tmp_path / "big.fis"
+    text = (DATA / "fuzzylite_export.fis").read_text().replace("Range=[0.000 1.000]", "Range=[0 1e308]", 1)
+    big.write_text(text)
+    line = text.splitlines().index("Range=[0 1e308]") + 1
+    for cmd in (["eval"], ["show"], ["plot", "--out", str(tmp_path / "x.png")]):
+        assert_one_line_error(*cli("fis", cmd[0], big, *cmd[1:], stdin="0.5\n"), f"{big}:{line}:", "overflows")
+    assert not (tmp_path / "x.png").exists()

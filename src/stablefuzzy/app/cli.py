@@ -23,7 +23,7 @@ from stablefuzzy import __version__
 from stablefuzzy.app.cli_study import study
 from stablefuzzy.app.config import DEFAULT_CONFIG_TOML, load_config
 from stablefuzzy.app.experiments.paper import run_paper, write_json_atomic
-from stablefuzzy.app.report.fuzzy_figures import plot_surface, plot_terms
+from stablefuzzy.app.report.fuzzy_figures import plot_curve, plot_surface, plot_terms
 from stablefuzzy.app.report.paper_report import metric_rows, write_outputs
 from stablefuzzy.errors import NoRuleFiredError, StableFuzzyError
 from stablefuzzy.fuzzy import FuzzySystem, LinguisticVariable
@@ -53,6 +53,21 @@ def fis() -> None:
 
 
 _FIS_FILE = click.Path(dir_okay=False, path_type=Path)
+_OUTPUT = click.option(
+    "--output", "output_name", default=None, metavar="NAME",
+    help="Only this output (default: every output; plot: the first).",
+)
+
+
+def _output_index(system: FuzzySystem, name: str | None) -> int | None:
+    """Index of the output called ``name`` (None: all), or a usage error naming the outputs."""
+    if name is None:
+        return None
+    names = [v.name for v in system.outputs]
+    if name not in names:
+        raise click.BadParameter(f"{name!r} is not an output of {system.name!r} (outputs: {', '.join(names)})",
+                                 param_hint="'--output'")
+    return names.index(name)
 
 
 def _read_rows(stream: TextIO, source: str, n_inputs: int) -> tuple[NDArray[np.float64], list[int]]:
@@ -107,9 +122,13 @@ def _no_fire_line(system: FuzzySystem, x: NDArray[np.float64], lines: list[int])
     show_default=True,
     help="Where no rule fires: fail, or return the middle of the output range (as MATLAB).",
 )
-def fis_eval(file: Path, input_file: Path | None, resolution: int | None, no_fire: str) -> None:
+@_OUTPUT
+def fis_eval(
+    file: Path, input_file: Path | None, resolution: int | None, no_fire: str, output_name: str | None
+) -> None:
     """Evaluate FILE.fis on rows of inputs; print one row of outputs per input row."""
     system = load_fis(file, no_fire=no_fire)
+    only = _output_index(system, output_name)
     if input_file is None:
         x, lines = _read_rows(sys.stdin, "<stdin>", system.n_inputs)
     else:
@@ -122,6 +141,8 @@ def fis_eval(file: Path, input_file: Path | None, resolution: int | None, no_fir
     except NoRuleFiredError as exc:
         line = _no_fire_line(system, x, lines)
         raise NoRuleFiredError(f"input line {line}: {exc}" if line is not None else str(exc)) from None
+    if only is not None:
+        y = y[:, only : only + 1]
     click.echo("\n".join(" ".join(f"{v:.17g}" for v in row) for row in y))
 
 
@@ -129,7 +150,7 @@ def _term_text(var: LinguisticVariable) -> str:
     return ", ".join(f"{t.name} {t.mf.matlab_name}[{' '.join(f'{p:g}' for p in t.mf.params)}]" for t in var.terms)
 
 
-def _summary(system: FuzzySystem) -> list[str]:
+def _summary(system: FuzzySystem, only: int | None = None) -> list[str]:
     lines = [
         f"{system.name}: {system.kind}, {system.n_inputs} inputs, {system.n_outputs} outputs, "
         f"{len(system.rules)} rules",
@@ -138,19 +159,27 @@ def _summary(system: FuzzySystem) -> list[str]:
     ]
     for role, variables in (("input", system.inputs), ("output", system.outputs)):
         for k, var in enumerate(variables, start=1):
+            if role == "output" and only is not None and k - 1 != only:
+                continue
             lines.append(
                 f"  {role} {k} {var.name} [{var.range[0]:g}, {var.range[1]:g}] ({var.n_terms} terms): {_term_text(var)}"
             )
     lines.append(f"  exact fast path: {'yes' if system.is_exact else 'no'}")
     lines.append(f"  rule grid (only active rules visited): {'yes' if system.uses_rule_grid else 'no'}")
+    lines.append(f"  strong-partition closed form: {'yes' if system.uses_strong_partitions else 'no'}")
+    if only is not None:
+        acting = sum(r.consequent[only] is not None for r in system.rules)
+        lines.append(f"  rules acting on {system.outputs[only].name}: {acting}")
     return lines
 
 
 @fis.command("show")
 @click.argument("file", type=_FIS_FILE)
-def fis_show(file: Path) -> None:
+@_OUTPUT
+def fis_show(file: Path, output_name: str | None) -> None:
     """Print a summary of FILE.fis: kind, operators, variables, rules, fast paths."""
-    click.echo("\n".join(_summary(load_fis(file))))
+    system = load_fis(file)
+    click.echo("\n".join(_summary(system, _output_index(system, output_name))))
 
 
 def _save_figure(fig: Figure, out: Path) -> None:
@@ -159,9 +188,11 @@ def _save_figure(fig: Figure, out: Path) -> None:
         fig.savefig(fh, format=fmt, dpi=120)
 
 
-def _figure(system: FuzzySystem) -> Figure:
+def _figure(system: FuzzySystem, output: int) -> Figure:
     if system.n_inputs == 2:
-        return plot_surface(system)
+        return plot_surface(system, output=output)
+    if system.n_inputs == 1:
+        return plot_curve(system, output=output)
     fig = Figure(figsize=(6.4, 3.2 * system.n_inputs), layout="constrained")
     for var, ax in zip(system.inputs, fig.subplots(system.n_inputs, 1, squeeze=False)[:, 0], strict=True):
         plot_terms(var, ax=ax)
@@ -176,9 +207,12 @@ def _figure(system: FuzzySystem) -> Figure:
     required=True,
     help="Image file to write (PNG; format from the suffix).",
 )
-def fis_plot(file: Path, out: Path) -> None:
-    """Plot FILE.fis: the control surface of a two-input system, otherwise the terms of every input."""
-    _save_figure(_figure(load_fis(file)), out)
+@_OUTPUT
+def fis_plot(file: Path, out: Path, output_name: str | None) -> None:
+    """Plot FILE.fis: the control surface of a two-input system, the input→output curve of a one-input system,
+    otherwise the terms of every input."""
+    system = load_fis(file, no_fire="midpoint")  # a plot shows MATLAB's value where no rule fires
+    _save_figure(_figure(system, _output_index(system, output_name) or 0), out)
 
 
 # ------------------------------------------------------------------------------------------ experiments

@@ -9,7 +9,7 @@ import pytest
 from matplotlib.collections import QuadMesh
 from matplotlib.figure import Figure
 
-from stablefuzzy.app.report.fuzzy_figures import plot_surface, plot_terms
+from stablefuzzy.app.report.fuzzy_figures import plot_curve, plot_surface, plot_terms
 from stablefuzzy.fuzzy import FuzzySystem, diagonal_rule_table, rules_from_table, uniform_partition
 from stablefuzzy.io import load_fis
 
@@ -77,3 +77,15 @@ def test_plot_surface_second_output_and_errors() -> None:
         plot_surface(shower, output=2)
     with pytest.raises(ValueError, match="resolution"):
         plot_surface(shower, resolution=1)
+
+
+def test_plot_curve_of_a_one_input_system() -> None:
+    system = load_fis(DATA / "sugeno1.fis")
+    fig = plot_curve(system, resolution=11)
+    (ax,) = fig.axes
+    (line,) = ax.get_lines()
+    x, y = line.get_xdata(), line.get_ydata()
+    np.testing.assert_array_equal(y, system.evaluate(x[:, None])[:, 0])  # the plotted values are the outputs
+    assert x[0] == -5.0 and x[-1] == 5.0 and ax.get_xlabel() == "input" and ax.get_ylabel() == "output"
+    with pytest.raises(ValueError, match="1 input"):
+        plot_curve(table1_fpd())

@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 from stablefuzzy.fuzzy.partitions import LinguisticVariable
 from stablefuzzy.fuzzy.system import FuzzySystem
 
-__all__ = ["plot_surface", "plot_terms"]
+__all__ = ["plot_curve", "plot_surface", "plot_terms"]
 
 _SAMPLES = 1001
 
@@ -72,6 +72,59 @@ def plot_terms(variable: LinguisticVariable, *, ax: Axes | None = None) -> Figur
     return fig
 
 
+def _check_output(system: FuzzySystem, output: int, resolution: int, n_inputs: int, what: str) -> None:
+    if system.n_inputs != n_inputs:
+        raise ValueError(
+            f"system {system.name!r}: {what} needs {n_inputs} input{'s' * (n_inputs > 1)}, it has {system.n_inputs}"
+        )
+    if not 0 <= output < system.n_outputs:
+        raise ValueError(f"system {system.name!r}: output {output} out of range (it has {system.n_outputs})")
+    if isinstance(resolution, bool) or not isinstance(resolution, int | np.integer) or resolution < 2:
+        raise ValueError(f"{what}: resolution must be an integer ≥ 2, got {resolution!r}")
+
+
+def _colour_limits(system: FuzzySystem, output: int, z: np.ndarray) -> tuple[float, float]:
+    """The output's range, or the values' span where the range is empty (a Sugeno output, e.g. Range=[0 0])."""
+    var = system.outputs[output]
+    if not var.is_empty_range:
+        return var.range
+    lo, hi = float(np.min(z)), float(np.max(z))
+    return (lo, hi) if hi > lo else (lo - 0.5, hi + 0.5)
+
+
+def plot_curve(system: FuzzySystem, *, output: int = 0, resolution: int = 401, ax: Axes | None = None) -> Figure:
+    """Input → output curve of a one-input system (the 1-D control surface), evaluated exactly.
+
+    The ``resolution`` points over the input range are joined by the vertices of piecewise-linear input terms,
+    where the curve may turn sharply.
+
+    Raises
+    ------
+    ValueError
+        The system does not have one input, ``output`` is out of range or ``resolution`` < 2.
+    NoRuleFiredError
+        Some point fires no rule and the system's ``no_fire`` policy is ``"raise"``.
+    """
+    _check_output(system, output, resolution, 1, "an input-output curve")
+    (x_var,), out_var = system.inputs, system.outputs[output]
+    lo, hi = x_var.range
+    x = np.linspace(lo, hi, resolution)
+    for term in x_var.terms:
+        if term.mf.piecewise_linear:
+            xs, _ = term.mf.vertices()
+            x = np.union1d(x, xs[(xs >= lo) & (xs <= hi)])
+    y = system.evaluate(x[:, None])[:, output]
+    fig, ax = _axes(ax)
+    ax.plot(x, y, color="C0")
+    ax.set_xlim(lo, hi)
+    ax.set_ylim(*_colour_limits(system, output, y))
+    ax.set_xlabel(x_var.name)
+    ax.set_ylabel(out_var.name)
+    ax.set_title(f"{system.name}: {out_var.name}({x_var.name})")
+    ax.grid(True, alpha=0.3)
+    return fig
+
+
 def plot_surface(system: FuzzySystem, *, output: int = 0, resolution: int = 61, ax: Axes | None = None) -> Figure:
     """Control surface of a two-input system: heat map of one output with contour lines and a colour bar.
 
@@ -101,19 +154,15 @@ def plot_surface(system: FuzzySystem, *, output: int = 0, resolution: int = 61, 
     NoRuleFiredError
         Some grid point fires no rule and the system's ``no_fire`` policy is ``"raise"``.
     """
-    if system.n_inputs != 2:
-        raise ValueError(f"system {system.name!r}: a control surface needs 2 inputs, it has {system.n_inputs}")
-    if not 0 <= output < system.n_outputs:
-        raise ValueError(f"system {system.name!r}: output {output} out of range (it has {system.n_outputs})")
-    if isinstance(resolution, bool) or not isinstance(resolution, int | np.integer) or resolution < 2:
-        raise ValueError(f"plot_surface: resolution must be an integer ≥ 2, got {resolution!r}")
+    _check_output(system, output, resolution, 2, "a control surface")
     (x_var, y_var), out_var = system.inputs, system.outputs[output]
     xs = np.linspace(*x_var.range, resolution)
     ys = np.linspace(*y_var.range, resolution)
     gx, gy = np.meshgrid(xs, ys)  # rows follow the second input (the vertical axis)
     z = system.evaluate(np.column_stack((gx.ravel(), gy.ravel())))[:, output].reshape(gx.shape)
     fig, ax = _axes(ax)
-    mesh = ax.pcolormesh(gx, gy, z, shading="gouraud", cmap="RdBu_r", vmin=out_var.range[0], vmax=out_var.range[1])
+    vmin, vmax = _colour_limits(system, output, z)
+    mesh = ax.pcolormesh(gx, gy, z, shading="gouraud", cmap="RdBu_r", vmin=vmin, vmax=vmax)
     if np.ptp(z) > 0:
         contours = ax.contour(gx, gy, z, levels=9, colors="k", linewidths=0.6)
         ax.clabel(contours, fontsize="x-small")
