@@ -1,23 +1,37 @@
-"""Speed of the fuzzy engine on the paper's Table-1 fuzzy PD, beside the peer libraries when installed.
+"""Speed of the fuzzy engine on the paper's Table-1 fuzzy PD, side by side with the peer libraries, in one run.
 
-Prints a table: one evaluation (median µs over many distinct inputs) and a batch of 100,000 random inputs
-(evaluations per second), plus the largest deviation from our exact centroid. Targets on the project's
-2-core machine: ≤ 10 µs per single evaluation and ≥ 3,000,000 evaluations/s in batch.
+Prints a table: one evaluation (median µs over many distinct inputs), a batch of 100,000 random inputs
+(evaluations per second, all cores) and the serial kernel (one thread), the largest deviation from our exact
+centroid, and our speed-up over each peer. pyfuzzylite 8 (numpy < 2, GPL) runs in its own environment,
+``benchmarks/.venv-peers``, created on demand by ``peers_env.py``; scikit-fuzzy and simpful come from the
+``bench`` extra. Goals on the project's 2-core machine (issue 10): batch ≥ 1,000× pyfuzzylite, single evaluation
+≥ 2,000× pyfuzzylite, serial kernel ≥ 5,000,000 evaluations/s.
 
 Run: ``make bench`` or ``.venv/bin/python benchmarks/fuzzy_engine.py`` (peers need ``pip install -e '.[bench]'``).
 """
 
 from __future__ import annotations
 
+import json
 import statistics
+import subprocess
+import tempfile
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 from rich.console import Console
 from rich.table import Table
 
 from stablefuzzy.fuzzy import FuzzySystem, diagonal_rule_table, rules_from_table, uniform_partition
+from stablefuzzy.fuzzy._strong import strong_serial
+from stablefuzzy.io.fll import save_fll
+
+try:  # run as a script (benchmarks/ on sys.path) or as a module
+    from peers_env import HERE, peer_python
+except ImportError:  # pragma: no cover
+    from benchmarks.peers_env import HERE, peer_python
 
 N_BATCH = 100_000
 
@@ -42,17 +56,43 @@ def median_single_us(fn, xs: np.ndarray, repeat: int = 5) -> float:
     return statistics.median(runs)
 
 
-def bench_ours(rng, xs_single, x_batch):
+def _best_rate(fn, n: int, repeat: int = 7) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return n / min(times)  # best of: the shared machine's other load only ever slows a run down
+
+
+def bench_ours(xs_single, x_batch):
     system = table1_fpd()
     system.evaluate(x_batch[:10])  # compile / load the cached kernels
     system.evaluate(x_batch)
-    single = median_single_us(system.evaluate, xs_single)
-    times = []
-    for _ in range(5):
-        t0 = time.perf_counter()
-        system.evaluate(x_batch)
-        times.append(time.perf_counter() - t0)
-    return single, N_BATCH / statistics.median(times), system
+    system.evaluate(x_batch[0])
+    single = min(median_single_us(system.evaluate, xs_single) for _ in range(3))
+    rate = _best_rate(lambda: system.evaluate(x_batch), N_BATCH)
+    c = system.compiled
+    serial = _best_rate(lambda: strong_serial(x_batch, c.strong_f, c.strong_i), N_BATCH)
+    return single, rate, serial, system
+
+
+def bench_fuzzylite(system, x_batch, exact):
+    python = peer_python()
+    if python is None:
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        fll, xs = Path(tmp) / "fpd.fll", Path(tmp) / "x.npy"
+        save_fll(system, fll)  # resolution 1000: pyfuzzylite's default centroid
+        np.save(xs, x_batch[:20_000])
+        run = subprocess.run([str(python), str(HERE / "_fuzzylite_peer.py"), str(fll), str(xs)],
+                             capture_output=True, text=True, timeout=900)
+    if run.returncode != 0:
+        print(f"pyfuzzylite run failed: {run.stderr.strip()[-300:]}")
+        return None
+    res = json.loads(run.stdout)
+    err = float(np.max(np.abs(np.asarray(res["outputs"]) - exact[:20_000, 0])))
+    return res["single_us"], res["batch_per_s"], err, f"pyfuzzylite {res['version']} (centroid 1000)"
 
 
 def bench_skfuzzy(xs_single, x_batch, exact):
@@ -127,31 +167,35 @@ def main() -> None:
     rng = np.random.default_rng(0)
     xs_single = rng.uniform(-1, 1, (2000, 2))
     x_batch = rng.uniform(-1, 1, (N_BATCH, 2))
-    single, rate, system = bench_ours(rng, xs_single, x_batch)
+    single, rate, serial, system = bench_ours(xs_single, x_batch)
     exact = system.evaluate(x_batch)
     exact_single = system.evaluate(xs_single)
-    table = Table(title="Table-1 fuzzy PD (81 rules, Mamdani min/max, centroid) — this machine")
-    for col in ("implementation", "one evaluation [µs]", "batch [evals/s]", "max |error| vs exact", "vs ours (batch)"):
-        table.add_column(col, justify="right")
-    table.add_row("stablefuzzy (exact, compiled)", f"{single:.2f}", f"{rate:,.0f}", "0 (reference)", "1×")
+    fz = bench_fuzzylite(system, x_batch, exact)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         sk = bench_skfuzzy(xs_single, x_batch, exact)
         sp = bench_simpful(xs_single, exact_single)
-    for res in (sk, sp):
+    table = Table(title="Table-1 fuzzy PD (81 rules, Mamdani min/max, centroid) — this machine, one run")
+    for col in ("implementation", "one evaluation [µs]", "batch [evals/s]", "max |error| vs exact",
+                "ours faster: single", "ours faster: batch"):
+        table.add_column(col, justify="right")
+    table.add_row("stablefuzzy (exact, compiled)", f"{single:.2f}", f"{rate:,.0f}", "0 (reference)", "1×", "1×")
+    table.add_row("stablefuzzy serial kernel", "", f"{serial:,.0f}", "0", "", "")
+    for res, name in ((fz, "pyfuzzylite"), (sk, "scikit-fuzzy"), (sp, "simpful")):
         if res is None:
+            table.add_row(name, "not available", "", "", "", "")
             continue
-        s, r, err, label = res
-        table.add_row(label, f"{s:,.0f}", f"{r:,.0f}", f"{err:.1e}", f"{rate / r:,.0f}× slower")
-    if sk is None:
-        table.add_row("scikit-fuzzy", "not installed", "", "", "")
-    if sp is None:
-        table.add_row("simpful", "not installed", "", "", "")
-    Console(width=140).print(table)
-    Console().print(
-        f"targets: ≤ 10 µs single ({'met' if single <= 10 else 'MISSED'}), "
-        f"≥ 3,000,000 evals/s batch ({'met' if rate >= 3e6 else 'MISSED'})"
-    )
+        s_us, r, err, label = res
+        table.add_row(label, f"{s_us:,.0f}", f"{r:,.0f}", f"{err:.1e}", f"{s_us / single:,.0f}×", f"{rate / r:,.0f}×")
+    Console(width=150).print(table)
+    goals = [f"serial kernel ≥ 5,000,000 evals/s: {serial:,.0f} ({'met' if serial >= 5e6 else 'MISSED'})"]
+    if fz is not None:
+        ratio_single, ratio_batch = fz[0] / single, rate / fz[1]
+        goals += [
+            f"single ≥ 2,000× pyfuzzylite: {ratio_single:,.0f}× ({'met' if ratio_single >= 2000 else 'MISSED'})",
+            f"batch ≥ 1,000× pyfuzzylite: {ratio_batch:,.0f}× ({'met' if ratio_batch >= 1000 else 'MISSED'})",
+        ]
+    Console(width=150).print("goals (issue 10): " + "; ".join(goals))
 
 
 if __name__ == "__main__":
