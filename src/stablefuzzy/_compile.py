@@ -22,6 +22,7 @@ def compile_kernels() -> float:
         LinguisticVariable,
         Rule,
         Term,
+        TrapMF,
         diagonal_rule_table,
         rules_from_table,
         uniform_partition,
@@ -35,10 +36,15 @@ def compile_kernels() -> float:
         (uniform_partition("a", 9), uniform_partition("b", 9)), (uniform_partition("u", 9),),
         rules_from_table(diagonal_rule_table(9)),
     )
-    fpd.evaluate(np.zeros((1, 2)))  # serial kernel
-    fpd.evaluate(np.zeros((5000, 2)))  # parallel kernel
+    fpd.evaluate(np.zeros(2))  # strong-partition kernels: one row, serial, parallel
+    fpd.evaluate(np.zeros((1, 2)))
+    fpd.evaluate(np.zeros((5000, 2)))
     fpd.split_moments(fpd.firing_strengths(np.zeros((1, 2))))
     enclose(fpd, np.zeros((1, 2)), np.full((1, 2), 0.1))
+    trap = [LinguisticVariable(n, (0.0, 1.0), (Term("t", TrapMF((0.0, 0.2, 0.6, 1.0))),)) for n in "ab"]
+    general = FuzzySystem(tuple(trap), (uniform_partition("y", 3),), (Rule((0, 0), (1,)),))  # not strong
+    general.evaluate(np.full((1, 2), 0.5))  # general piecewise-linear kernels, serial and parallel
+    general.evaluate(np.full((5000, 2), 0.5))
     curved = LinguisticVariable("x", (0.0, 1.0), (Term("g", GaussMF((0.3, 0.5))),))
     FuzzySystem((curved,), (uniform_partition("y", 3),), (Rule((0,), (1,)),)).evaluate([0.5])  # from firing
     simulate(load_params(), SteerPD(0.01, kp=10.0, kd=1.0), default_reference(), t_final=0.02)
