@@ -15,6 +15,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from stablefuzzy.fuzzy import (
     SMF,
@@ -214,3 +216,26 @@ def test_exact_defuzzifiers_on_piecewise_linear_terms():
     expected = {"som": 0.0, "lom": -0.5, "mom": -0.1, "bisector": -0.125}
     for method, value in expected.items():
         assert make(method).evaluate([1.0])[0] == pytest.approx(value, abs=1e-14), method
+
+
+@given(
+    st.sampled_from(["gaussmf", "gbellmf", "pimf", "gauss2mf"]),
+    st.floats(0.05, 0.9),
+    st.floats(0.02, 0.99),
+    st.sampled_from(["min", "prod"]),
+    st.sampled_from(["centroid", "bisector", "mom"]),
+)
+def test_symmetric_term_on_symmetric_range_gives_its_centre(family, spread, level, implication, method):
+    # One symmetric term centred at c on a range symmetric about c, fired at any level: by symmetry the
+    # centroid, the bisector and the mean of maxima are c exactly (rounding aside: 1e-13 of the range).
+    c, half = 0.3, 1.0
+    mf = {
+        "gaussmf": GaussMF((spread, c)),
+        "gbellmf": GbellMF((spread, 1.5, c)),
+        "pimf": PiMF((c - spread - 0.05, c - 0.05, c + 0.05, c + spread + 0.05)),
+        "gauss2mf": Gauss2MF((spread, c - 0.1, spread, c + 0.1)),
+    }[family]
+    inp = LinguisticVariable("x", (0.0, 1.0), (Term("on", TriMF((-1.0, 0.0, 1.0))),))
+    out = LinguisticVariable("y", (c - half, c + half), (Term("t", mf),))
+    system = FuzzySystem((inp,), (out,), (Rule((0,), (0,)),), implication=implication, defuzzification=method)
+    assert abs(system.evaluate([1.0 - level])[0] - c) <= 1e-13 * 2 * half

@@ -241,15 +241,20 @@ def _bisector(sets: _Sets, acc: tuple, batch: int) -> Array:
     order = np.lexsort((a, rows))
     rows, a, b, area = rows[order], a[order], b[order], area[order]
     total = np.bincount(rows, weights=area, minlength=batch)
-    cum = np.cumsum(area)
     start = np.concatenate(([0], np.flatnonzero(rows[1:] != rows[:-1]) + 1))
-    base = np.zeros(batch)
-    base[rows[start]] = cum[start] - area[start]
-    before = cum - area - base[rows]  # area of the row left of each interval
+    rank = np.arange(rows.size) - np.repeat(start, np.diff(np.append(start, rows.size)))
+    padded = np.zeros((batch, int(rank.max()) + 1))
+    padded[rows, rank] = area
+    incl = np.cumsum(padded, axis=1)[rows, rank]  # the row's area up to the end of each interval (per row)
+    before = incl - area
     half = 0.5 * total
-    hit = (before < half[rows]) & (before + area >= half[rows]) & (area > 0.0)
-    idx = np.flatnonzero(hit)
-    idx = idx[np.unique(rows[idx], return_index=True)[1]]  # the first interval per row
+    # The first interval of positive area whose end reaches half the row's area (the last one if rounding
+    # leaves the running sum a hair below half).
+    pos = area > 0.0
+    key = np.where(pos & (incl >= half[rows]), 0, np.where(pos, 1, 2))
+    pick = np.lexsort((np.where(key == 1, -np.arange(rows.size), np.arange(rows.size)), key, rows))
+    first = pick[np.concatenate(([True], rows[pick][1:] != rows[pick][:-1]))]
+    idx = first[key[first] < 2]
     r, lo_, hi_, target = rows[idx], a[idx], b[idx], half[rows[idx]] - before[idx]
     left, right = lo_.copy(), hi_.copy()
     y = 0.5 * (left + right)
@@ -274,7 +279,10 @@ def _maximisers(sets: _Sets, acc: tuple, batch: int, method: str) -> Array:
     rows, a, b, _, _ = acc
     srow, y = _sample(rows, a, b)
     g = sets.aggregate(srow.ravel(), y.ravel()).reshape(y.shape)
-    flat = np.all(g == g[:, :1], axis=1)
+    # Flat: every interior sample equal (a clipped top is exactly its level there; at the ends, which are
+    # computed clip points, μ may round just below it). Its value is an interior sample's.
+    flat = np.all(g[:, 1:-1] == g[:, 1:2], axis=1)
+    g[flat] = g[flat, 1:2]
     # Isolated maxima inside non-flat intervals: the slope changes from + to − between samples.
     d = sets.slope(srow.ravel(), y.ravel()).reshape(y.shape)
     i, s = np.nonzero((d[:, :-1] > 0.0) & (d[:, 1:] < 0.0) & ~flat[:, None])
