@@ -239,3 +239,24 @@ def test_symmetric_term_on_symmetric_range_gives_its_centre(family, spread, leve
     out = LinguisticVariable("y", (c - half, c + half), (Term("t", mf),))
     system = FuzzySystem((inp,), (out,), (Rule((0,), (0,)),), implication=implication, defuzzification=method)
     assert abs(system.evaluate([1.0 - level])[0] - c) <= 1e-13 * 2 * half
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+@pytest.mark.parametrize(("implication", "aggregation"), [("min", "max"), ("prod", "sum"), ("min", "probor")])
+def test_maximisers_against_a_dense_grid(family, implication, aggregation):
+    seed = 500 + FAMILIES.index(family)
+    x = np.random.default_rng(seed).uniform(-1, 1, (2, 2))
+    base = _system(family, implication, aggregation, "mom", seed)
+    y = np.linspace(-2.0, 3.0, 200_001)
+    mu = inference.aggregate(base, inference.firing_strengths(base, x), 0, y)
+    for method in ("mom", "som", "lom"):
+        ours = _system(family, implication, aggregation, method, seed).evaluate(x)[:, 0]
+        for k in range(2):
+            top = y[mu[k] >= mu[k].max() * (1 - 1e-12)]  # MATLAB's maximisers, on the grid
+            if method == "mom":
+                ref = top.mean()
+            else:
+                ref = top[np.argmin(np.abs(top))] if method == "som" else top[np.argmax(np.abs(top))]
+            # The grid's maximisers are within one spacing (2.5e-5) of the true ones (measured: the gap shrinks
+            # tenfold, to 2.5e-6, on 2,000,001 points): two spacings.
+            assert abs(ours[k] - ref) <= 2 * 5.0 / 200_000, (method, k, ours[k], ref)
