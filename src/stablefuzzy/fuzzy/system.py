@@ -340,6 +340,8 @@ class FuzzySystem:
         c = self.compiled
         if c.strong and resolution is None:
             arr = np.asarray(x, dtype=np.float64)
+            if not (arr.flags.c_contiguous and arr.flags.writeable):  # the layout the kernels are compiled for
+                arr = np.array(arr, order="C")
             try:
                 if arr.ndim == 1:
                     return strong_one(arr, c.strong_f, c.strong_i)
