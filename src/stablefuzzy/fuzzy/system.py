@@ -29,16 +29,12 @@ from numpy.typing import ArrayLike, NDArray
 from stablefuzzy.errors import NoRuleFiredError, ParameterError
 from stablefuzzy.fuzzy import _pl_kernel as kernel
 from stablefuzzy.fuzzy import inference
+from stablefuzzy.fuzzy._exact import exact_defuzzify
 from stablefuzzy.fuzzy._pl_bounds import mamdani_split_moments
 from stablefuzzy.fuzzy._pl_integrate import AGG_MAX, AGG_PROBOR, AGG_SUM, AGG_SUM_PER_RULE
-from stablefuzzy.fuzzy.defuzzify import (
-    DEFAULT_RESOLUTION,
-    MAMDANI_METHODS,
-    SUGENO_METHODS,
-    centroid_quadrature,
-    defuzzify_sampled,
-)
-from stablefuzzy.fuzzy.partitions import LinguisticVariable
+from stablefuzzy.fuzzy._strong import KernelRefused, strong_layout, strong_one, strong_parallel, strong_serial
+from stablefuzzy.fuzzy.defuzzify import MAMDANI_METHODS, SUGENO_METHODS, defuzzify_sampled
+from stablefuzzy.fuzzy.partitions import MAX_MAGNITUDE, LinguisticVariable
 from stablefuzzy.fuzzy.rules import Rule
 
 __all__ = ["Compiled", "FuzzySystem"]
@@ -69,6 +65,9 @@ class Compiled(NamedTuple):
     inputs_pl: bool
     packed_f: NDArray[np.float64]
     packed_i: NDArray[np.int64]
+    strong: bool
+    strong_f: NDArray[np.float64]
+    strong_i: NDArray[np.int64]
 
 
 def _trapezoids(variables: tuple[LinguisticVariable, ...], pl: bool) -> NDArray[np.float64]:
@@ -114,8 +113,9 @@ class FuzzySystem:
     no_fire : {"raise", "midpoint"} or float
         Policy when nothing fires (see module docstring).
     quad_tol : float
-        Tolerance of the adaptive-quadrature centroid (curved output terms), as a fraction of the output
-        range [-]; at most 1e-10.
+        Tolerance of the adaptive Gauss–Kronrod quadrature of each analytic piece (curved output terms), relative
+        to the row's area (times the range for the moment): the defuzzified value is good to ≈ 2·quad_tol of the
+        output range [-]; at most 1e-10. Non-convergence raises :class:`~stablefuzzy.fuzzy.defuzzify.QuadratureError`.
     name : str
         A label.
     """
@@ -130,7 +130,7 @@ class FuzzySystem:
     aggregation: str = "max"
     defuzzification: str = "centroid"
     no_fire: str | float = "raise"
-    quad_tol: float = 1e-12
+    quad_tol: float = 1e-13
     name: str = "fuzzy"
     compiled: Compiled = field(init=False, repr=False, compare=False)
 
@@ -162,6 +162,20 @@ class FuzzySystem:
             raise ParameterError(f"system {self.name!r}: quad_tol must lie in (0, 1e-10], got {self.quad_tol}")
         if not self.inputs or not self.outputs:
             raise ParameterError(f"system {self.name!r}: needs at least one input and one output")
+        used = self.inputs + (self.outputs if self.kind == "mamdani" else ())
+        for var in used:
+            if var.is_empty_range:
+                raise ParameterError(
+                    f"system {self.name!r}: variable {var.name!r} has the empty range {list(var.range)}; only a "
+                    "Sugeno output (whose range is not used) may"
+                )
+        for var in self.inputs + self.outputs:
+            for term in var.terms:
+                if any(abs(p) > MAX_MAGNITUDE for p in term.mf.params):
+                    raise ParameterError(
+                        f"system {self.name!r}: variable {var.name!r} term {term.name!r} has a parameter beyond "
+                        f"±{MAX_MAGNITUDE:g} (the centroid's moments would overflow): {list(term.mf.params)}"
+                    )
         names = [v.name for v in self.inputs + self.outputs]
         if len(set(names)) != len(names):
             raise ParameterError(f"system {self.name!r}: duplicate variable names {names}")
@@ -232,7 +246,7 @@ class FuzzySystem:
             dtype=np.int64,
         )
         gl_x, gl_w = kernel.gauss_legendre_table(n_gl)
-        arrays = dict(
+        arrays: dict[str, NDArray[Any]] = dict(
             in_p=_trapezoids(self.inputs, inputs_pl),
             in_n=sizes,
             in_rng=np.array([v.range for v in self.inputs], dtype=np.float64),
@@ -250,7 +264,12 @@ class FuzzySystem:
             gl_w=gl_w,
         )
         packed_f, packed_i = kernel.pack(**arrays)
-        return Compiled(**arrays, exact=exact, inputs_pl=inputs_pl, packed_f=packed_f, packed_i=packed_i)
+        layout = strong_layout(self, grid, strides) if exact else None
+        strong_f, strong_i = layout if layout is not None else (np.zeros(0), np.zeros(0, dtype=np.int64))
+        packed = dict(packed_f=packed_f, packed_i=packed_i, strong_f=strong_f, strong_i=strong_i)
+        for a in (*arrays.values(), *packed.values()):  # immutable system: every array it holds is read-only
+            a.flags.writeable = False
+        return Compiled(**arrays, **packed, exact=exact, inputs_pl=inputs_pl, strong=layout is not None)
 
     # ------------------------------------------------------------------ properties
     @property
@@ -272,6 +291,11 @@ class FuzzySystem:
     def uses_rule_grid(self) -> bool:
         """True when the rules form a complete AND grid and only active combinations are visited."""
         return self.compiled.inputs_pl and self.compiled.grid.size > 0
+
+    @property
+    def uses_strong_partitions(self) -> bool:
+        """True when the closed form for strong triangular partitions applies (:mod:`~stablefuzzy.fuzzy._strong`)."""
+        return self.compiled.strong
 
     # ------------------------------------------------------------------ evaluation
     def _prepare(self, x: ArrayLike) -> tuple[NDArray[np.float64], bool]:
@@ -305,16 +329,29 @@ class FuzzySystem:
         x : array_like, shape (n_in,) or (batch, n_in)
             Crisp inputs, in the units of the input variables; clipped to their ranges.
         resolution : int, optional
-            Sample the output range on this many points for the centroid, as MATLAB's ``evalfis``
-            (default: exact, or adaptive quadrature for curved terms). Also the number of samples of the
-            bisector / mom / som / lom methods (default :data:`DEFAULT_RESOLUTION`).
+            Sample the output range on this many points and defuzzify the samples, as MATLAB's ``evalfis``
+            (101 there) — for comparisons. Default: exact for every method (closed form for piecewise-linear
+            terms; analytic pieces integrated to ``quad_tol`` for curved ones).
 
         Returns
         -------
         ndarray, shape (n_out,) or (batch, n_out)
         """
-        arr, single = self._prepare(x)
         c = self.compiled
+        if c.strong and resolution is None:
+            arr = np.asarray(x, dtype=np.float64)
+            if not (arr.flags.c_contiguous and arr.flags.writeable):  # the layout the kernels are compiled for
+                arr = np.array(arr, order="C")
+            try:
+                if arr.ndim == 1:
+                    return strong_one(arr, c.strong_f, c.strong_i)
+                if arr.ndim == 2:
+                    if arr.shape[0] >= kernel.PARALLEL_THRESHOLD:
+                        return strong_parallel(arr, c.strong_f, c.strong_i, 8 * numba.get_num_threads())
+                    return strong_serial(arr, c.strong_f, c.strong_i)
+            except KernelRefused:
+                pass  # the checked path below names the culprit (shape, non-finite input, nothing fired)
+        arr, single = self._prepare(x)
         if c.exact and resolution is None:
             if c.inputs_pl:
                 out = _run_kernel(c, arr, c.wt[None, :], False)
@@ -335,15 +372,10 @@ class FuzzySystem:
             raise ValueError(f"system {self.name!r}: resolution must be an integer ≥ 2, got {resolution!r}")
         out = np.empty((arr.shape[0], len(self.outputs)))
         for o, var in enumerate(self.outputs):
-            lo, hi = var.range
-            if resolution is None and self.defuzzification in ("centroid", "area_weighted"):
-
-                def at(y: NDArray[np.float64], o: int = o) -> NDArray[np.float64]:
-                    return self._aggregate_for_defuzz(w, o, y)
-
-                out[:, o] = centroid_quadrature(at, lo, hi, arr.shape[0], quad_tol=self.quad_tol)
+            if resolution is None:
+                out[:, o] = exact_defuzzify(self, w, o, self.defuzzification, self.quad_tol)
             else:
-                y = np.linspace(lo, hi, resolution or DEFAULT_RESOLUTION)
+                y = np.linspace(*var.range, resolution)
                 out[:, o] = defuzzify_sampled(self.defuzzification, y, self._aggregate_for_defuzz(w, o, y))
         return out
 
