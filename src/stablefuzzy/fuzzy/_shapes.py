@@ -146,8 +146,9 @@ def derivative(mf: MembershipFunction, x: Array) -> Array:
         if isinstance(mf, TriMF | TrapMF):
             xs, _ = mf.vertices()
             a, b, c, d = xs
-            up = np.where((x > a) & (x < b), 1.0 / (b - a), 0.0) if b > a else 0.0
-            down = np.where((x > c) & (x < d), -1.0 / (d - c), 0.0) if d > c else 0.0
+            zero = np.zeros_like(x)
+            up = np.where((x > a) & (x < b), 1.0 / (b - a), 0.0) if b > a else zero
+            down = np.where((x > c) & (x < d), -1.0 / (d - c), 0.0) if d > c else zero
             return np.zeros_like(x) + up + down
         mu = mf(x)
         if isinstance(mf, GaussMF):
@@ -162,14 +163,14 @@ def derivative(mf: MembershipFunction, x: Array) -> Array:
             t = np.abs(u) ** (2.0 * b - 1.0) * np.sign(u)
             return np.where(u == 0.0, 0.0, -mu * mu * 2.0 * b * t / a)
         if isinstance(mf, SigMF):
-            return p[0] * mu * (1.0 - mu)
+            return np.asarray(p[0] * mu * (1.0 - mu), dtype=np.float64)
         if isinstance(mf, DSigMF | PSigMF):
             a1, c1, a2, c2 = p
-            s1, s2 = SigMF((a1, c1))(x), SigMF((a2, c2))(x)
-            d1, d2 = a1 * s1 * (1.0 - s1), a2 * s2 * (1.0 - s2)
+            g1, g2 = np.asarray(SigMF((a1, c1))(x)), np.asarray(SigMF((a2, c2))(x))
+            dg1, dg2 = a1 * g1 * (1.0 - g1), a2 * g2 * (1.0 - g2)
             if isinstance(mf, PSigMF):
-                return d1 * s2 + s1 * d2
-            return np.sign(s1 - s2) * (d1 - d2)
+                return np.asarray(dg1 * g2 + g1 * dg2, dtype=np.float64)
+            return np.asarray(np.sign(g1 - g2) * (dg1 - dg2), dtype=np.float64)
         if isinstance(mf, SMF):
             return _smf_slope(p[0], p[1], x)
         if isinstance(mf, ZMF):

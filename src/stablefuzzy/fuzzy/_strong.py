@@ -76,9 +76,11 @@ def strong_layout(system: FuzzySystem, grid: NDArray[np.int64], strides: NDArray
     agg = 1 if (system.aggregation == "sum" or system.defuzzification == "area_weighted") else 0
     if system.aggregation == "probor" and agg == 0:
         return None
-    ins = [strong_breakpoints(v) for v in system.inputs]
-    outs = [strong_breakpoints(v) for v in system.outputs]
-    if any(b is None for b in ins + outs):
+    found_in = [strong_breakpoints(v) for v in system.inputs]
+    found_out = [strong_breakpoints(v) for v in system.outputs]
+    ins = [b for b in found_in if b is not None]
+    outs = [b for b in found_out if b is not None]
+    if len(ins) < len(found_in) or len(outs) < len(found_out):
         return None
     n_in, n_out, n_rules = len(ins), len(outs), len(system.rules)
     max_in = max(v.n_terms for v in system.inputs)

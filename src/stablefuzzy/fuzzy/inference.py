@@ -105,7 +105,7 @@ def sugeno_outputs(system: FuzzySystem, x: NDArray[np.float64], firing: NDArray[
     out = np.empty((batch, len(system.outputs)))
     con = system.compiled.con
     for o, var in enumerate(system.outputs):
-        z = np.stack([t.mf.sugeno_output(x) for t in var.terms], axis=1)  # (batch, n_terms)
+        z = np.stack([t.mf.sugeno_output(x) for t in var.terms], axis=1)  # type: ignore[attr-defined]  # Sugeno terms
         on = con[:, o] >= 0
         w = np.where(on, firing, 0.0)
         zr = z[:, np.maximum(con[:, o], 0)]

@@ -26,6 +26,7 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stablefuzzy._jit import notice_first_compilation
 from stablefuzzy.errors import NoRuleFiredError, ParameterError
 from stablefuzzy.fuzzy import _pl_kernel as kernel
 from stablefuzzy.fuzzy import inference
@@ -337,6 +338,7 @@ class FuzzySystem:
         -------
         ndarray, shape (n_out,) or (batch, n_out)
         """
+        notice_first_compilation()
         c = self.compiled
         if c.strong and resolution is None:
             arr = np.asarray(x, dtype=np.float64)

@@ -10,22 +10,13 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from stablefuzzy.app.report._axes import figure_and_axes
 from stablefuzzy.fuzzy.partitions import LinguisticVariable
 from stablefuzzy.fuzzy.system import FuzzySystem
 
 __all__ = ["plot_curve", "plot_surface", "plot_terms"]
 
 _SAMPLES = 1001
-
-
-def _axes(ax: Axes | None) -> tuple[Figure, Axes]:
-    if ax is None:
-        fig = Figure(figsize=(6.4, 4.0), layout="constrained")
-        return fig, fig.add_subplot()
-    fig = ax.get_figure()
-    if not isinstance(fig, Figure):  # a SubFigure: draw on it, return the figure that owns it
-        fig = fig.figure  # type: ignore[union-attr]
-    return fig, ax
 
 
 def plot_terms(variable: LinguisticVariable, *, ax: Axes | None = None) -> Figure:
@@ -54,7 +45,7 @@ def plot_terms(variable: LinguisticVariable, *, ax: Axes | None = None) -> Figur
     kinds = {t.mf.matlab_name for t in variable.terms}
     if kinds & {"constant", "linear"}:
         raise ValueError(f"variable {variable.name!r}: Sugeno output functions have no membership to plot")
-    fig, ax = _axes(ax)
+    fig, ax = figure_and_axes(ax, figsize=(6.4, 4.0))
     lo, hi = variable.range
     base = np.linspace(lo, hi, _SAMPLES)
     for term in variable.terms:
@@ -114,7 +105,7 @@ def plot_curve(system: FuzzySystem, *, output: int = 0, resolution: int = 401, a
             xs, _ = term.mf.vertices()
             x = np.union1d(x, xs[(xs >= lo) & (xs <= hi)])
     y = system.evaluate(x[:, None])[:, output]
-    fig, ax = _axes(ax)
+    fig, ax = figure_and_axes(ax, figsize=(6.4, 4.0))
     ax.plot(x, y, color="C0")
     ax.set_xlim(lo, hi)
     ax.set_ylim(*_colour_limits(system, output, y))
@@ -160,7 +151,7 @@ def plot_surface(system: FuzzySystem, *, output: int = 0, resolution: int = 61, 
     ys = np.linspace(*y_var.range, resolution)
     gx, gy = np.meshgrid(xs, ys)  # rows follow the second input (the vertical axis)
     z = system.evaluate(np.column_stack((gx.ravel(), gy.ravel())))[:, output].reshape(gx.shape)
-    fig, ax = _axes(ax)
+    fig, ax = figure_and_axes(ax, figsize=(6.4, 4.0))
     vmin, vmax = _colour_limits(system, output, z)
     mesh = ax.pcolormesh(gx, gy, z, shading="gouraud", cmap="RdBu_r", vmin=vmin, vmax=vmax)
     if np.ptp(z) > 0:

@@ -14,23 +14,12 @@ from matplotlib.axes import Axes
 from matplotlib.colors import TwoSlopeNorm
 from matplotlib.figure import Figure
 
+from stablefuzzy.app.report._axes import figure_and_axes
 from stablefuzzy.stability import Certificate, margin_2d
 
 __all__ = ["plot_fpd_margin", "plot_fsmc_margin"]
 
 _SAMPLES = 2001
-
-
-def _axes(ax: Axes | None) -> tuple[Figure, Axes]:
-    if ax is None:
-        fig = Figure(figsize=(6.4, 4.2), layout="constrained")
-        return fig, fig.add_subplot()
-    owner: object = ax.figure  # a Figure, or a SubFigure whose .figure is the Figure that owns it
-    while not isinstance(owner, Figure):
-        if owner is None:
-            raise TypeError("the axes belong to no Figure")
-        owner = getattr(owner, "figure", None)
-    return owner, ax
 
 
 def plot_fsmc_margin(smc: Any, fsmc: Any, certificate: Certificate, *, ax: Axes | None = None) -> Figure:
@@ -75,7 +64,7 @@ def plot_fsmc_margin(smc: Any, fsmc: Any, certificate: Certificate, *, ax: Axes 
     s = np.union1d(np.linspace(-domain, domain, _SAMPLES), kinks[np.abs(kinks) <= domain])
     tau_smc = np.abs(smc.torque(s))
     tau_fz = np.sign(s) * fsmc.torque(s)
-    fig, ax = _axes(ax)
+    fig, ax = figure_and_axes(ax, figsize=(6.4, 4.2))
     ax.plot(s, tau_smc, color="k", label="|τ_smc|")
     ax.plot(s, tau_fz, color="C0", label="sign(s̄)·τ_fsmc")
     ok = tau_fz >= tau_smc
@@ -167,7 +156,7 @@ def plot_fpd_margin(
     r_min, r_max = float(r.min()), float(r.max())
     tiny = 1e-6 * max(abs(r_min), abs(r_max), 1.0)
     norm = TwoSlopeNorm(vcenter=0.0, vmin=min(r_min, -tiny), vmax=max(r_max, tiny))
-    fig, ax = _axes(None)
+    fig, ax = figure_and_axes(None, figsize=(6.4, 4.2))
     mesh = ax.pcolormesh(g1, g2, r, shading="nearest", cmap="RdBu", norm=norm)
     if r_min < 0.0 < r_max:
         ax.contour(g1, g2, r, levels=[0.0], colors="C3", linewidths=1.0)
