@@ -25,6 +25,7 @@ from stablefuzzy.errors import (
     FisFormatError,
     NoRuleFiredError,
     ParameterError,
+    QuadratureError,
     SimulationDiverged,
     StableFuzzyError,
 )
@@ -63,6 +64,7 @@ __all__ = [
     "OperatingEnvelope",
     "ParameterError",
     "ParameterUncertainty",
+    "QuadratureError",
     "PlantBatch",
     "PlantParams",
     "ReferenceTrajectory",

@@ -12,6 +12,7 @@ __all__ = [
     "FisFormatError",
     "NoRuleFiredError",
     "ParameterError",
+    "QuadratureError",
     "SimulationDiverged",
     "StableFuzzyError",
 ]
@@ -55,3 +56,7 @@ class SimulationDiverged(StableFuzzyError, RuntimeError):
         self.time = float(time)
         self.batch_index = int(batch_index)
         super().__init__(message)
+
+
+class QuadratureError(StableFuzzyError, ArithmeticError):
+    """The adaptive quadrature of a curved-term output did not converge to its tolerance (never returned silently)."""

@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from stablefuzzy.errors import StableFuzzyError
+from stablefuzzy.errors import QuadratureError
 
 __all__ = [
     "MAMDANI_METHODS",
@@ -76,10 +76,6 @@ _WK = np.array([0.022935322010529225, 0.063092092629978553, 0.104790010322250184
 _WG = np.zeros(15)
 _WG[1::2] = [0.129484966168869693, 0.279705391489276668, 0.381830050505118945, 0.417959183673469388,
              0.381830050505118945, 0.279705391489276668, 0.129484966168869693]
-
-
-class QuadratureError(StableFuzzyError, ArithmeticError):
-    """The adaptive quadrature of a curved-term output did not converge to its tolerance (never returned silently)."""
 
 
 def gauss_kronrod_15(f, rows: NDArray[np.int64], a: NDArray[np.float64], b: NDArray[np.float64], mid: float) -> tuple:
