@@ -1,0 +1,206 @@
+"""The sampled steer axis in the boundary layer: ZOH discretisation of the servo + axis, as a Lur'e system.
+
+Between two control samples the command is held (zero-order hold, :mod:`stablefuzzy.simulate`). In the
+linear region of the servo (current below I_max, rate governor inactive, |ω| ≤ ω_max) the steer axis obeys,
+in the error coordinates e = γ_d − γ [rad], ė = ω_d − ω [rad/s] with γ̈_d = 0 (holds and ramps of the
+trapezoid) and the motor current i [A]::
+
+    ė' = −(k/Mω) i − (c/Mω) ė + w/Mω                     Mω ω̇ = k i − c ω − d  (eq. (1), steer row)
+    e' = ė
+    L i' = g τ_h + Kb n (ė − ė_h) − R i                  the nominal inverse motor, held (actuation.py)
+
+k = η n Kt [N·m/A] (actual), c = Cs2·v [N·m·s/rad] the speed-dependent viscous term of Q, g = R̂/(η̂ n K̂t)
+[V/(N·m)] the nominal inverse's volts per newton-metre, Kb n the back-EMF [V·s/rad] (compensated at the
+sample, ω_k: ω_k − ω(t) = ė(t) − ė_k, so ω_d drops out) and w [N·m] everything else — dry friction τsf(v)
+sgn ω, Cs1 ω², the drive coupling N v̇, c ω_d, the disturbance d — as a bounded input, |w| ≤ w̄.
+
+The held pair h = (τ_h, ė_h) is the law's torque and the rate error at t_k (or at t_{k−1} with the
+one-sample computation delay of ``Effects(delay=True)``). Exactly integrating over one period Ts
+(:func:`discretise`, a matrix exponential of the augmented system) gives the discrete loop
+
+    x_{k+1} = A x_k + B τ_k + (disturbance),   y_k = C x_k = s̄_k,
+
+with x = (e, ė, i) [+ (τ_{k−1}, ė_{k−1}) with the delay] [+ z = ∫ê dt, the P(I+D)'s integral, which the
+controller accumulates as z_{k+1} = z_k + ê_k Ts]. The surface is y = ė + λe (+ kᵢ N_s z), in rad/s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.linalg import expm
+
+from stablefuzzy._checks import check_nonnegative, check_positive
+from stablefuzzy.plant.params import DcMotorParams, PlantParams
+
+__all__ = ["AxisParams", "SampledLoop", "axis_params", "discretise"]
+
+#: Indices of the continuous state (e, ė, i).
+E, EDOT, I = 0, 1, 2
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class AxisParams:
+    """The steer axis and servo in the linear region (module docstring).
+
+    Attributes
+    ----------
+    inertia : float
+        Mω [kg·m²].
+    damping : float
+        c = Cs2·v [N·m·s/rad] (≥ 0).
+    torque_per_amp : float
+        k = η n Kt [N·m/A].
+    resistance, inductance : float
+        R [Ω], L [H].
+    back_emf : float
+        Kb n [V·s/rad] (equal in the plant and in the inverse: Kb is exact in the box).
+    inverse_gain : float
+        g = R̂/(η̂ n K̂t) [V/(N·m)] of the nominal inverse motor.
+    """
+
+    inertia: float
+    damping: float
+    torque_per_amp: float
+    resistance: float
+    inductance: float
+    back_emf: float
+    inverse_gain: float
+
+    def __post_init__(self) -> None:
+        check_positive("AxisParams", inertia=self.inertia, torque_per_amp=self.torque_per_amp,
+                       resistance=self.resistance, inductance=self.inductance, inverse_gain=self.inverse_gain)
+        check_nonnegative("AxisParams", damping=self.damping, back_emf=self.back_emf)
+
+    @property
+    def torque_ratio(self) -> float:
+        """ρ = k g / R: delivered over commanded torque at steady current [-]."""
+        return self.torque_per_amp * self.inverse_gain / self.resistance
+
+
+def axis_params(plant: PlantParams, nominal_motor: DcMotorParams, *, speed: float) -> AxisParams:
+    """The axis of ``plant`` driven through the inverse of ``nominal_motor`` at drive speed ``speed`` [m/s]."""
+    m, v = plant.steer_motor, plant.vehicle
+    k_hat = nominal_motor.efficiency * nominal_motor.gear_ratio * nominal_motor.torque_constant
+    return AxisParams(inertia=v.steer_inertia, damping=v.cs2 * speed,
+                      torque_per_amp=m.efficiency * m.gear_ratio * m.torque_constant, resistance=m.resistance,
+                      inductance=m.inductance, back_emf=m.back_emf_constant * m.gear_ratio,
+                      inverse_gain=nominal_motor.resistance / k_hat)
+
+
+@dataclass(frozen=True, slots=True)
+class SampledLoop:
+    """The discrete Lur'e loop x⁺ = (A + κ B C) x + …, y = C x (module docstring).
+
+    Attributes
+    ----------
+    a : ndarray (n, n)
+        Open loop with the held rate error (the back-EMF compensation) closed, τ = 0.
+    b : ndarray (n,)
+        Column of the law's torque τ_k [per N·m].
+    c : ndarray (n,)
+        Row of the surface y = s̄ [rad/s per state unit].
+    continuous : ndarray (3, 3)
+        Continuous matrix of (e, ė, i) (for the disturbance integral).
+    disturbance : ndarray (3,)
+        Continuous column of w [per N·m].
+    embed : ndarray (n, 3)
+        Maps the continuous (e, ė, i) into the discrete state (the disturbance acts there).
+    period : float
+        Ts [s].
+    names : tuple of str
+        State names.
+    """
+
+    a: NDArray[np.float64]
+    b: NDArray[np.float64]
+    c: NDArray[np.float64]
+    continuous: NDArray[np.float64]
+    disturbance: NDArray[np.float64]
+    embed: NDArray[np.float64]
+    period: float
+    names: tuple[str, ...]
+
+    def closed(self, kappa: float) -> NDArray[np.float64]:
+        """A + κ B C: the loop with the law replaced by the gain κ [N·m·s/rad]."""
+        return self.a + kappa * np.outer(self.b, self.c)
+
+    def row(self, name: str) -> NDArray[np.float64]:
+        """Unit row selecting one state."""
+        out = np.zeros(len(self.names))
+        out[self.names.index(name)] = 1.0
+        return out
+
+
+def discretise(
+    axis: AxisParams,
+    *,
+    period: float,
+    lambda_: float,
+    delay: bool = False,
+    integral_gain: float = 0.0,
+    surface_scale: float = 1.0,
+) -> SampledLoop:
+    """Exact ZOH discretisation of the axis over one period with the law's torque held (module docstring).
+
+    Parameters
+    ----------
+    axis : AxisParams
+        The plant point.
+    period : float
+        Ts [s].
+    lambda_ : float
+        λ of s̄ = ė + λe [1/s].
+    delay : bool
+        One-sample computation delay (the held pair is that of the previous sample).
+    integral_gain : float
+        kᵢ [1/s] of the P(I+D) (0: none); its surface is s̄ = ė + λe + kᵢ N_s z, z = ∫ λe/N_s dt.
+    surface_scale : float
+        N_s [rad/s] (only with the integral).
+    """
+    check_positive("discretise", period=period, lambda_=lambda_, surface_scale=surface_scale)
+    check_nonnegative("discretise", integral_gain=integral_gain)
+    ax = axis
+    f = np.zeros((5, 5))  # (e, ė, i | τ_h, ė_h)
+    f[E, EDOT] = 1.0
+    f[EDOT, EDOT] = -ax.damping / ax.inertia
+    f[EDOT, I] = -ax.torque_per_amp / ax.inertia
+    f[I, EDOT] = ax.back_emf / ax.inductance
+    f[I, I] = -ax.resistance / ax.inductance
+    f[I, 3] = ax.inverse_gain / ax.inductance
+    f[I, 4] = -ax.back_emf / ax.inductance
+    phi = expm(f * period)
+    ad, bh = phi[:3, :3], phi[:3, 3:]
+    names = ["e", "edot", "i"]
+    if integral_gain > 0:
+        names.append("z")
+    if delay:
+        names += ["tau_prev", "edot_prev"]
+    n = len(names)
+    a = np.zeros((n, n))
+    b = np.zeros(n)
+    c = np.zeros(n)
+    a[:3, :3] = ad
+    c[E], c[EDOT] = lambda_, 1.0
+    if integral_gain > 0:
+        iz = names.index("z")
+        a[iz, iz] = 1.0
+        a[iz, E] = period * lambda_ / surface_scale
+        c[iz] = integral_gain * surface_scale
+    if delay:
+        it, ie = names.index("tau_prev"), names.index("edot_prev")
+        a[:3, it] = bh[:, 0]
+        a[:3, ie] = bh[:, 1]
+        a[ie, EDOT] = 1.0
+        b[it] = 1.0
+    else:
+        a[:3, EDOT] += bh[:, 1]
+        b[:3] = bh[:, 0]
+    embed = np.zeros((n, 3))
+    embed[:3, :3] = np.eye(3)
+    w = np.zeros(3)
+    w[EDOT] = 1.0 / ax.inertia
+    return SampledLoop(a=a, b=b, c=c, continuous=f[:3, :3].copy(), disturbance=w, embed=embed, period=float(period),
+                       names=tuple(names))

@@ -1,0 +1,211 @@
+"""Invariant ellipsoids of the sampled Lur'e loop with a sector gain and bounded disturbances (a small SDP).
+
+For each plant point p, the loop over one period (:mod:`.axis`) is
+
+    x⁺ = (A_p + κ B_p C) x + B_p ν + Σ_j D_pj w_j + ξ,   |w_j| ≤ w̄, |ν| ≤ ν̄, ‖ξ‖₂ ≤ ε_p,
+
+κ ∈ [α, β] chosen anew every sample (the law's sector, :mod:`.slope`), w_j the mean of the continuous
+disturbance w(t) over the j-th of m sub-intervals (D_pj = ∫_{sub j} e^{F(Ts−t)} E dt at its centre), ξ what the
+variation of e^{F(Ts−t)} E inside the sub-intervals can add (ε_p, a sound bound, :func:`_column_error`).
+
+**Lemma** (S-procedure; Boyd et al. 1994, sec. 6.1; Nazin, Polyak & Topunov 2007). If P ≻ 0, 0 < a < 1,
+μ_i ≥ 0 with Σ μ_i ≤ 1 − a and, for κ = α and κ = β and every p,
+
+    M_p(κ) = [A_κ  D̃]ᵀ P [A_κ  D̃] − diag(a P, μ) ⪯ 0        (D̃ = [B ν̄, D w̄, ε I])
+
+then V(x) = xᵀPx satisfies V⁺ ≤ a V + (1 − a) for every admissible κ, ν, w, ξ: every level set V ≤ c, c ≥ 1,
+is invariant, and every trajectory in it enters V ≤ 1 (V − 1 shrinks by a each sample). M_p is convex in κ
+(a PSD quadratic form of an affine function), so the two ends suffice, also for a κ that changes every sample.
+
+A candidate P (common to all plant points) is searched by an SDP (cvxpy, the open Clarabel solver) that
+minimises the extent of V ≤ 1 along the surface, C P⁻¹ Cᵀ, subject to the LMIs with a margin and to
+P ⪰ cⱼᵀcⱼ/bⱼ² (V ≤ 1 inside the constraints |cⱼ x| ≤ bⱼ); a is tried on a grid. **Every claim is then checked
+with NumPy** on the returned P: P ≻ 0 and the largest eigenvalue of each M_p(κ) < 0 (``eigvalsh``), and
+c_max = minⱼ bⱼ² / (cⱼ P⁻¹ cⱼᵀ) > 1 is computed from P: the region V ≤ c_max satisfies every constraint and
+the band V ≤ 1 gives |s̄| ≤ √(C P⁻¹ Cᵀ).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.linalg import expm
+
+from stablefuzzy.stability.axis import SampledLoop
+
+__all__ = ["Invariance", "check", "invariance"]
+
+#: Contraction factors a of V per sample tried, as rates σ [1/s]: a = exp(−2σ Ts).
+RATES = (0.5, 1.5, 3.0)
+_SUB = 4  # sub-intervals of the disturbance
+_GRID = 200  # grid points per sub-interval for the error bound ε
+
+
+@dataclass(frozen=True, slots=True)
+class Invariance:
+    """What the verified P proves (module docstring).
+
+    Attributes
+    ----------
+    proven : bool
+        P ≻ 0, every M_p(κ) ≺ 0 and c_max > 1, checked with NumPy.
+    contraction : float
+        a [-].
+    band : float
+        Ultimate bound of |s̄| on V ≤ 1 [rad/s].
+    c_max : float
+        Largest level of V inside the constraints [-].
+    extents : dict
+        Largest |state| on V ≤ c_max (the certified region), by state name, and ``s_bar``; ``band_extents`` the same
+        on V ≤ 1.
+    worst_eigenvalue : float
+        Largest eigenvalue of the M_p(κ) [-] (< 0 when proven).
+    p, mu : ndarray
+        The P and the multipliers μ verified.
+    """
+
+    proven: bool
+    contraction: float
+    band: float
+    c_max: float
+    extents: dict[str, float]
+    band_extents: dict[str, float]
+    worst_eigenvalue: float
+    p: NDArray[np.float64]
+    mu: NDArray[np.float64]
+
+
+def _columns(loop: SampledLoop) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """D (n, m): the sub-interval columns of the disturbance, and sound per-component bounds ε (3,) of the rest.
+
+    For t' in a grid cell [t, t + δ] of a sub-interval with centre t_c, g(t') = e^{F(Ts−t')} E equals
+    e^{F(Ts−t−δ)} e^{F(δ − (t'−t))} E, so |gᵢ(t') − gᵢ(t_c)| ≤ |gᵢ(t + δ) − gᵢ(t_c)| + ‖Φᵢ‖ (e^{‖F‖δ} − 1) ‖E‖
+    with Φ = e^{F(Ts−t−δ)} (row i); integrated over the cells this bounds |∫ (gᵢ(t) − gᵢ(t_c)) w(t) dt| / w̄.
+    """
+    f, e, ts = loop.continuous, loop.disturbance, loop.period
+    h = ts / _SUB
+    nf = float(np.linalg.norm(f, 2))
+    d = np.zeros((loop.a.shape[0], _SUB))
+    eps = np.zeros(3)
+    cell = h / _GRID
+    step = expm(f * cell)
+    grow = np.expm1(nf * cell) * np.linalg.norm(e)
+    for j in range(_SUB):
+        centre = expm(f * (ts - (j + 0.5) * h)) @ e
+        d[:, j] = loop.embed @ (h * centre)
+        phi = expm(f * (ts - (j + 1) * h))  # e^{F(Ts − t)} at the sub-interval's end, t = (j + 1) h
+        for _ in range(_GRID):
+            eps += cell * (np.abs(phi @ e - centre) + np.linalg.norm(phi, axis=1) * grow)
+            phi = phi @ step
+    return d, eps
+
+
+def _m_matrix(p, a_k, dt, contraction, mu):
+    g = np.hstack((a_k, dt))
+    n = a_k.shape[0]
+    blk = np.zeros_like(g.T @ g)
+    blk[:n, :n] = contraction * p
+    blk[n:, n:] = np.diag(mu)
+    return g.T @ p @ g - blk
+
+
+def _disturbance(loop: SampledLoop, w_bar: float, nu_bar: float) -> tuple[NDArray[np.float64], int]:
+    d, eps = _columns(loop)
+    return np.hstack((nu_bar * loop.b[:, None], w_bar * d, w_bar * loop.embed * eps[None, :])), 4 + _SUB
+
+
+def _solve(loops, kappas, rows, dts, contraction):
+    import cvxpy as cp  # deferred: only the sampled-data certificate needs the SDP solver
+
+    n = loops[0].a.shape[0]
+    n_free = dts[0].shape[1]
+    p = cp.Variable((n, n), symmetric=True)
+    mu = cp.Variable(n_free, nonneg=True)
+    t = cp.Variable()
+    cons = [cp.sum(mu) <= 1 - contraction, p >> 1e-9 * np.eye(n)]
+    for loop, dt in zip(loops, dts, strict=True):
+        for k in kappas:
+            g = np.hstack((loop.closed(k), dt))
+            m = dt.shape[1]
+            inner = cp.bmat([[contraction * p, np.zeros((n, m))], [np.zeros((m, n)), cp.diag(mu)]])
+            big = cp.bmat([[inner, g.T @ p], [p @ g, p]])
+            cons.append(big >> 1e-9 * np.eye(n + m + n))
+    for c, b in rows:
+        cons.append(p - 1.0001 * np.outer(c, c) / b**2 >> 0)
+    c_s = loops[0].c
+    cons.append(cp.bmat([[cp.reshape(t, (1, 1), order="C"), c_s[None, :]], [c_s[:, None], p]]) >> 0)
+    prob = cp.Problem(cp.Minimize(t), cons)
+    try:
+        prob.solve(solver=cp.CLARABEL)
+    except cp.error.SolverError:
+        return None, None
+    if p.value is None or mu.value is None:
+        return None, None
+    return np.asarray(p.value), np.maximum(np.asarray(mu.value), 0.0)
+
+
+def _verify(loops, kappas, rows, dts, contraction, p, mu) -> Invariance:
+    p = 0.5 * (p + p.T)
+    worst = -np.inf
+    if np.linalg.eigvalsh(p).min() > 0 and mu.sum() <= 1 - contraction:
+        for loop, dt in zip(loops, dts, strict=True):
+            for k in kappas:
+                worst = max(worst, float(np.linalg.eigvalsh(_m_matrix(p, loop.closed(k), dt, contraction, mu)).max()))
+    else:
+        worst = np.inf
+    p_inv = np.linalg.inv(p)
+    c_max = min(b**2 / float(c @ p_inv @ c) for c, b in rows)
+    loop = loops[0]
+    s_ext = np.sqrt(float(loop.c @ p_inv @ loop.c))
+
+    def ext(level: float) -> dict[str, float]:
+        out = {name: float(np.sqrt(level * p_inv[j, j])) for j, name in enumerate(loop.names)}
+        out["s_bar"] = float(np.sqrt(level) * s_ext)
+        return out
+
+    return Invariance(proven=bool(worst < 0 and c_max > 1), contraction=contraction, band=float(s_ext),
+                      c_max=float(c_max), extents=ext(c_max), band_extents=ext(1.0), worst_eigenvalue=worst, p=p,
+                      mu=mu)
+
+
+def check(
+    loops: list[SampledLoop], inv: Invariance, *, kappas: tuple[float, float],
+    rows: list[tuple[NDArray[np.float64], float]], w_bar: float, nu_bar: float,
+) -> Invariance:
+    """Verify with NumPy the P and μ of ``inv`` on (other) plant points ``loops`` (module docstring)."""
+    dts = [_disturbance(loop, w_bar, nu_bar)[0] for loop in loops]
+    return _verify(loops, kappas, rows, dts, inv.contraction, inv.p, inv.mu)
+
+
+def invariance(
+    loops: list[SampledLoop], *, kappas: tuple[float, float], rows: list[tuple[NDArray[np.float64], float]],
+    w_bar: float, nu_bar: float, rates: tuple[float, ...] = RATES,
+) -> Invariance | None:
+    """The verified invariant ellipsoid common to the plant points ``loops`` with the smallest band, or None.
+
+    Parameters
+    ----------
+    loops : list of SampledLoop
+        The discrete loops of the plant points (same state layout).
+    kappas : (float, float)
+        The sector [α, β] of the law's gain [N·m·s/rad].
+    rows : list of (row, bound)
+        Constraints |row·x| ≤ bound where the sector and the linear model hold.
+    w_bar, nu_bar : float
+        Bounds of the continuous disturbance w [N·m] and of the band torque ν [N·m].
+    rates : tuple of float
+        σ [1/s] tried, a = exp(−2σ Ts).
+    """
+    dts = [_disturbance(loop, w_bar, nu_bar)[0] for loop in loops]
+    best: Invariance | None = None
+    for sigma in rates:
+        a = float(np.exp(-2.0 * sigma * loops[0].period))
+        p, mu = _solve(loops, kappas, rows, dts, a)
+        if p is None:
+            continue
+        got = _verify(loops, kappas, rows, dts, a, p, mu)
+        if got.proven and (best is None or got.band < best.band):
+            best = got
+    return best

@@ -1,0 +1,281 @@
+"""Sampled-data certificate: what runs — the law sampled every Ts with ZOH, driving the DC servo — is stable.
+
+Eq. (12)/(14) prove the continuous-time sliding condition. What runs is the law sampled every Ts through the
+quasi-static inverse motor, holding a voltage on an R–L servo. Near s̄ = 0 a steep law times Ts makes that
+discrete loop unstable (a limit cycle: chatter), whatever the continuous condition says. This module proves
+(or refutes) stability of the sampled loop over the declared uncertainty box (docs/stability.md, *Theorem S*):
+
+1. the axis in the linear region, discretised exactly over Ts (:mod:`.axis`), at every vertex of its effective
+   parameter box (Mω, k = η n Kt, R, c = Cs2·v) and at the nominal point;
+2. the law replaced by its sound sector τ = κ s̄ + ν, κ ∈ [α, β] on |s̄| ≤ Y (:mod:`.slope`);
+3. a common quadratic V = xᵀPx found by an SDP and verified with NumPy (:mod:`.lmi`): the level set V ≤ c_max
+   stays in the region where 1-2 are valid and is attracted to V ≤ 1, whose |s̄| extent is the band Δ.
+
+Verdict ``holds`` (with Δ and the region), ``violated`` — the loop linearised at the equilibrium with the
+law's slope at s̄ = 0 has an eigenvalue outside the unit circle at a plant vertex (the witness): the
+equilibrium of the friction-free sampled loop is unstable there — or ``undecided`` (no Y among the
+candidates gave a verified P).
+
+Assumptions stated in the certificate: dry friction is not in w (it is dissipative — opposes ω — and stops
+the steer in the dead band; a worst-case bound of 15–22 N·m would swamp the band); the rate governor and the
+current limiter inactive (|ω| ≤ ω_max and |i| ≤ I_max on the region: checked), the command unsaturated and,
+for the P(I+D), the integral clamp inactive (checked on the region); the reference with γ̈_d = 0 and
+|ω_d| ≤ the envelope's ω_max − |ė|max.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from stablefuzzy.controllers.gains import OperatingEnvelope, smc_gains
+from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SwitchingLaw
+from stablefuzzy.controllers.steer import SteerController
+from stablefuzzy.plant.effects import Effects
+from stablefuzzy.plant.uncertainty import ParameterUncertainty
+from stablefuzzy.stability.axis import AxisParams, SampledLoop, axis_params, discretise
+from stablefuzzy.stability.certificate import FrozenDict, Verdict
+from stablefuzzy.stability.lmi import Invariance, check, invariance
+from stablefuzzy.stability.slope import LawSector, law_sector
+
+__all__ = ["SampledCertificate", "axis_vertices", "certify_sampled", "layer_of"]
+
+#: Sector intervals tried, as multiples of the law's layer (|s̄| ≤ Y = m·layer), smallest first.
+LAYER_MULTIPLES = (1.0, 1.5, 2.0, 3.0)
+
+
+@dataclass(frozen=True, slots=True)
+class SampledCertificate:
+    """The verdict of the sampled-data certificate (module docstring).
+
+    Attributes
+    ----------
+    verdict : Verdict
+        ``holds``, ``violated`` or ``undecided``.
+    band : float
+        Ultimate bound |s̄| ≤ Δ [rad/s] (NaN unless holds).
+    period : float
+        Ts [s].
+    sector : Mapping
+        α, β [N·m·s/rad], Y, s₀ [rad/s], ν̄ [N·m], the slope at 0 [N·m·s/rad].
+    region : Mapping
+        The certified region in physical units (|e| [rad], |ė| [rad/s], |s̄| [rad/s], |i| [A] on V ≤ c_max) and
+        the limits assumed (rate, current, voltage, disturbance w̄).
+    witness : Mapping or None
+        ``violated``: the plant vertex and the eigenvalue of the linearised loop outside the unit circle.
+    spectral_radius : float
+        Largest |eigenvalue| of the loop linearised at s̄ = 0 over the plant points [-].
+    method : str
+        How the verdict was reached.
+    assumptions : tuple of str
+        What the proof rests on.
+    """
+
+    verdict: Verdict
+    band: float
+    period: float
+    sector: Mapping[str, float]
+    region: Mapping[str, Any]
+    witness: Mapping[str, Any] | None
+    spectral_radius: float
+    method: str
+    assumptions: tuple[str, ...]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "verdict", Verdict(self.verdict))
+        object.__setattr__(self, "sector", FrozenDict(self.sector))
+        object.__setattr__(self, "region", FrozenDict(self.region))
+        if self.witness is not None:
+            object.__setattr__(self, "witness", FrozenDict(self.witness))
+
+    @property
+    def holds(self) -> bool:
+        return self.verdict is Verdict.HOLDS
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form (``certificates.json``: the ``sampled`` entry of each law)."""
+        return {"verdict": self.verdict.value, "holds": self.holds, "band": self.band, "period": self.period,
+                "sector": dict(self.sector), "region": dict(self.region),
+                "witness": None if self.witness is None else dict(self.witness),
+                "spectral_radius": self.spectral_radius, "method": self.method,
+                "assumptions": list(self.assumptions)}
+
+
+def layer_of(controller: SteerController) -> float:
+    """The law's boundary layer in s̄ [rad/s]: Φ, or the first positive input peak × the input scale."""
+    law = controller.law
+    if isinstance(law, SwitchingLaw):
+        return law.boundary_layer
+    peaks = sorted(t.mf.peak for t in law.system.inputs[0].terms if t.mf.peak > 0)
+    scale = law.input_scale if isinstance(law, FuzzySMCLaw) else law.surface_scale  # type: ignore[union-attr]
+    return float(peaks[0] * scale)
+
+
+def axis_vertices(uncertainty: ParameterUncertainty, envelope: OperatingEnvelope, nominal: AxisParams,
+                  speed: float) -> list[tuple[dict[str, float], AxisParams]]:
+    """The nominal axis and the vertices of the effective box (Mω, k = η n Kt, R, c = Cs2·v) [labelled]."""
+    def rng(name: str) -> tuple[float, float]:
+        return uncertainty.interval(name)
+
+    mw, (r_lo, r_hi), cs2 = rng("vehicle.steer_inertia"), rng("steer_motor.resistance"), rng("vehicle.cs2")
+    n = uncertainty.nominal.steer_motor.gear_ratio
+    ks = [e * n * kt for e in rng("steer_motor.efficiency") for kt in rng("steer_motor.torque_constant")]
+    cs = (cs2[0] * envelope.speed_min, cs2[1] * envelope.speed_max)
+    out = [({"point": "nominal", "speed": speed}, nominal)]
+    for m, k, r, c in itertools.product(mw, (min(ks), max(ks)), (r_lo, r_hi), cs):
+        label = {"steer_inertia": m, "torque_per_amp": k, "resistance": r, "damping": c}
+        out.append((label, dataclasses.replace(nominal, inertia=m, torque_per_amp=k, resistance=r, damping=c)))
+    return out
+
+
+def _disturbance_bound(uncertainty: ParameterUncertainty, envelope: OperatingEnvelope, lambda_: float,
+                       effects: Effects | None, reference_rate: float) -> float:
+    """w̄ [N·m]: coupling N v̇, Cs1 ω², the disturbance d̄, c ω_d (from the terms of eq. (8), friction left out)."""
+    terms = smc_gains(uncertainty, envelope, lambda_=lambda_, computed_torque=False, effects=effects).terms
+    c_max = uncertainty.interval("vehicle.cs2")[1] * envelope.speed_max
+    return float(terms["coupling N·v̇"] + terms["Cs1·ω²"] + terms["disturbance d̄"] + c_max * reference_rate)
+
+
+def _rows(controller: SteerController, loop: SampledLoop, y: float, edot_limit: float, current: float):
+    rows = [(loop.c, y), (loop.row("i"), current), (loop.row("edot"), edot_limit)]
+    law = controller.law
+    if isinstance(law, FuzzySMCLaw):
+        rows.append((loop.c, law.input_scale))
+    if isinstance(law, FuzzyPDLaw):
+        ns, lam = law.surface_scale, controller.lambda_
+        if controller.integral_gain > 0:
+            z = loop.row("z") * controller.integral_gain
+            rows += [(loop.row("e") * lam / ns, 1.0), (loop.row("edot") / ns + z, 1.0), (z, 1.0)]
+        else:
+            rows += [(loop.row("edot") / ns, 1.0), (loop.row("e") * lam / ns, 1.0)]
+    return rows
+
+
+def _witness(loops, labels, slope: float) -> tuple[float, dict[str, Any] | None]:
+    radius, witness = 0.0, None
+    for loop, label in zip(loops, labels, strict=True):
+        ev = np.linalg.eigvals(loop.closed(slope))
+        j = int(np.argmax(np.abs(ev)))
+        if abs(ev[j]) > radius:
+            radius = float(abs(ev[j]))
+            if radius > 1.0:
+                witness = {"plant": label, "eigenvalue": [float(ev[j].real), float(ev[j].imag)],
+                           "modulus": radius, "gain_n_m_s_per_rad": slope}
+    return radius, witness
+
+
+def certify_sampled(
+    controller: SteerController,
+    *,
+    uncertainty: ParameterUncertainty,
+    envelope: OperatingEnvelope | None = None,
+    effects: Effects | None = None,
+    speed: float = 1.0,
+    multiples: tuple[float, ...] = LAYER_MULTIPLES,
+) -> SampledCertificate:
+    """Certify the sampled loop of ``controller`` at its control period over the uncertainty box (Theorem S).
+
+    Parameters
+    ----------
+    controller : SteerController
+        What is simulated: its law, λ, kᵢ, Ts and the nominal motor of its inverse.
+    uncertainty : ParameterUncertainty
+        The declared box.
+    envelope : OperatingEnvelope, optional
+        Speed range (for c = Cs2 v), the rate bound ω_max and the disturbance terms (default envelope).
+    effects : Effects, optional
+        The delay flag, the rate governor's ω_max and the disturbance bound d̄ (default ``Effects()``).
+    speed : float
+        Drive speed of the nominal point [m/s].
+    multiples : tuple of float
+        Y = m·layer tried for the sector, smallest first; the first verified one is kept.
+    """
+    env = OperatingEnvelope() if envelope is None else envelope
+    fx = Effects() if effects is None else effects
+    motor = controller.actuator.motor
+    rate_max = env.steer_rate_max if fx.rate_limit is None else min(env.steer_rate_max, fx.rate_limit.max_rate)
+    ref_rate = env.steer_rate_max - env.steer_rate_error_max
+    points = axis_vertices(uncertainty, env, axis_params(uncertainty.nominal, motor, speed=speed), speed)
+    labels = [p[0] for p in points]
+    integral = controller.integral_gain
+    ns = getattr(controller.law, "surface_scale", 1.0)
+    loops = [discretise(ax, period=controller.control_period, lambda_=controller.lambda_, delay=fx.delay,
+                        integral_gain=integral, surface_scale=ns) for _, ax in points]
+    layer = layer_of(controller)
+    w_bar = _disturbance_bound(uncertainty, env, controller.lambda_, fx, ref_rate)
+    first = law_sector(controller.law, s_max=multiples[0] * layer)
+    radius, witness = _witness(loops, labels, first.slope_at_origin)
+    base = {"period": controller.control_period, "spectral_radius": radius, "assumptions": _ASSUMPTIONS}
+    if witness is not None:
+        return SampledCertificate(verdict=Verdict.VIOLATED, band=float("nan"), sector=_sector_dict(first),
+                                  region={}, witness=witness,
+                                  method="loop linearised at s̄ = 0 (law's slope there): eigenvalue outside |z| = 1",
+                                  **base)
+    g = motor.resistance / (motor.efficiency * motor.gear_ratio * motor.torque_constant)
+    bemf = motor.back_emf_constant * motor.gear_ratio
+    for m in multiples:
+        sector = first if m == multiples[0] else law_sector(controller.law, s_max=m * layer)
+        y = sector.s_max
+        # |u| ≤ (g (β Y + ν̄) + Kb n (ω_ref + |ė|)) / G ≤ u_max, and |ω| ≤ ω_ref + |ė| ≤ ω_max.
+        edot_volt = (motor.amplifier_gain * motor.command_limit - g * (sector.beta * y + sector.band_torque)) / bemf
+        edot_limit = min(rate_max - ref_rate, edot_volt - ref_rate)
+        if edot_limit <= 0 or sector.alpha <= 0:
+            continue
+        rows = _rows(controller, loops[0], y, edot_limit, motor.current_limit)
+        inv = _invariance(loops, sector, rows, w_bar)
+        if inv is not None:
+            return SampledCertificate(verdict=Verdict.HOLDS, band=inv.band, sector=_sector_dict(sector),
+                                      region=_region(inv, w_bar, rate_max, ref_rate, motor.current_limit,
+                                                     motor.command_limit, lam=controller.lambda_), witness=None,
+                                      method="sector + common quadratic invariant ellipsoid (SDP, verified "
+                                             "with numpy) over the plant vertices", **base)
+    return SampledCertificate(verdict=Verdict.UNDECIDED, band=float("nan"), sector=_sector_dict(first), region={},
+                              witness=None, method="no verified invariant ellipsoid for the sector intervals tried",
+                              **base)
+
+
+def _invariance(loops: list[SampledLoop], sector: LawSector, rows, w_bar: float) -> Invariance | None:
+    """Search P on a few extreme plant points, verify on all; retry with all of them if that fails."""
+    kappas = (sector.alpha, sector.beta)
+    few = [loops[0], loops[1], loops[-1]]
+    inv = invariance(few, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=sector.band_torque)
+    if inv is not None:
+        every = check(loops, inv, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=sector.band_torque)
+        if every.proven:
+            return every
+    return invariance(loops, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=sector.band_torque)
+
+
+def _sector_dict(s: LawSector) -> dict[str, float]:
+    return {"alpha_n_m_s_per_rad": s.alpha, "beta_n_m_s_per_rad": s.beta, "s_max_rad_per_s": s.s_max,
+            "origin_band_rad_per_s": s.band, "band_torque_n_m": s.band_torque,
+            "slope_at_origin_n_m_s_per_rad": s.slope_at_origin}
+
+
+def _region(inv: Invariance, w_bar, rate_max, ref_rate, current, command, *, lam: float) -> dict[str, Any]:
+    ext, band = inv.extents, inv.band_extents
+    return {
+        "e_max_rad": ext["e"], "edot_max_rad_per_s": ext["edot"], "s_bar_max_rad_per_s": ext["s_bar"],
+        "current_max_a": ext["i"], "band_e_rad": band["e"], "band_edot_rad_per_s": band["edot"],
+        "lyapunov_level": inv.c_max, "contraction_per_sample": inv.contraction,
+        "assumed": {"steer_rate_max_rad_per_s": rate_max, "reference_rate_max_rad_per_s": ref_rate,
+                    "current_limit_a": current, "command_limit_v": command, "disturbance_n_m": w_bar},
+        "lambda_per_s": lam,
+        "text": f"ellipsoid with |e| ≤ {ext['e']:.3g} rad, |ė| ≤ {ext['edot']:.3g} rad/s, |s̄| ≤ {ext['s_bar']:.3g} "
+                f"rad/s, |i| ≤ {ext['i']:.3g} A (|ω_d| ≤ {ref_rate:g} rad/s, no dry friction in w)",
+    }
+
+
+_ASSUMPTIONS = (
+    "linear region of the servo: |i| ≤ I_max, |ω| ≤ ω_max (rate governor off), command unsaturated — checked on "
+    "the region",
+    "dry friction left out of w (dissipative; it stops the steer in its dead band)",
+    "reference with γ̈_d = 0 (holds and ramps of the trapezoid), |ω_d| ≤ envelope ω_max − |ė| bound",
+    "plant box checked at the vertices of (Mω, η n Kt, R, Cs2·v) and at the nominal point",
+    "the P(I+D)'s integral clamp and its input clipping inactive on the region — checked",
+)

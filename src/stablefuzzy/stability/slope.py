@@ -1,0 +1,196 @@
+"""Sound sector bounds of a steer law on an interval of its surface: τ(x) = κ·s̄ + ν, κ ∈ [α, β], |ν| ≤ ν̄.
+
+The sampled-data certificate (:mod:`stablefuzzy.stability.sampled`) replaces the law by a gain that may
+change every sample. On the region it certifies — |s̄| ≤ Y (and, for the two-input laws, the normalised box
+|x₁|, |x₂| ≤ 1 where the inputs are not clipped) — every value of the law is written as
+
+    τ = κ s̄ + ν,    α ≤ κ ≤ β  where |s̄| ≥ s₀,      ν = τ − β s̄,  |ν| ≤ ν̄  where |s̄| < s₀,
+
+i.e. a sector [α, β] of the secant gain τ/s̄ outside a thin origin band |s̄| < s₀, and there a bounded torque.
+The bounds are **sound**, as for eq. (12)/(14):
+
+- :class:`~stablefuzzy.controllers.laws.SwitchingLaw`: in closed form. τ/s̄ = (K₁ + K₂|s̄|)/Φ inside the layer
+  (increasing), K₁/|s̄| + K₂ outside (decreasing): β = K₁/Φ + K₂, α = min(K₁/Φ, τ(Y)/Y); no band.
+- fuzzy laws: branch and bound on boxes of the inputs with the interval enclosures of the exact centroid
+  (:func:`~stablefuzzy.stability.continuous.enclose`). On a box with s̄ ∈ [a, b], 0 < a, and τ ∈ [f_lo, f_hi],
+  τ/s̄ ∈ [f_lo/b or f_lo/a, f_hi/a or f_hi/b] (by the signs); the negative side likewise. Boxes whose bounds are
+  looser than ``rtol`` against the exact ratio at the midpoints are split, within a budget; the final α, β are
+  the extremes over all boxes — an outer bound, never a sample. Boxes that reach into the band (or are too
+  small to split) contribute |τ| + β|s̄| to ν̄.
+
+``slope_at_origin`` is the law's small-signal gain dτ/ds̄ at 0 (closed form for the SMC, the secant at
+10⁻⁹·Φ by exact evaluation for the fuzzy laws): the gain of the loop linearised at the equilibrium, used for
+the witness of a violation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from stablefuzzy._checks import check_positive
+from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SteerLaw, SwitchingLaw
+from stablefuzzy.stability.continuous import enclose
+
+__all__ = ["LawSector", "law_sector"]
+
+
+@dataclass(frozen=True, slots=True)
+class LawSector:
+    """Sector of the secant gain τ/s̄ of a law on |s̄| ≤ ``s_max`` (module docstring).
+
+    Attributes
+    ----------
+    alpha, beta : float
+        α ≤ τ/s̄ ≤ β for s₀ ≤ |s̄| ≤ Y [N·m·s/rad].
+    s_max : float
+        Y [rad/s].
+    band : float
+        s₀ [rad/s] (0: none).
+    band_torque : float
+        ν̄ [N·m].
+    slope_at_origin : float
+        dτ/ds̄ at 0 [N·m·s/rad].
+    n_boxes : int
+        Boxes examined.
+    """
+
+    alpha: float
+    beta: float
+    s_max: float
+    band: float
+    band_torque: float
+    slope_at_origin: float
+    n_boxes: int
+
+
+def _ratio_bounds(f_lo: NDArray, f_hi: NDArray, a: NDArray, b: NDArray) -> tuple[NDArray, NDArray]:
+    """Bounds of τ/s for τ ∈ [f_lo, f_hi], |s| ∈ [a, b] on the positive side (0 < a ≤ b)."""
+    lo = np.where(f_lo >= 0, f_lo / b, f_lo / a)
+    hi = np.where(f_hi >= 0, f_hi / a, f_hi / b)
+    return lo, hi
+
+
+def _switching_sector(law: SwitchingLaw, s_max: float) -> LawSector:
+    phi, k1, k2 = law.boundary_layer, law.k1, law.k2
+    y_top = float(law.torque(s_max)) / s_max
+    return LawSector(alpha=min(k1 / phi, y_top), beta=k1 / phi + k2 * min(phi, s_max), s_max=s_max, band=0.0,
+                     band_torque=0.0, slope_at_origin=k1 / phi, n_boxes=0)
+
+
+def _refine(lo, hi, r_mid, rtol):
+    """Which boxes to split: their bound is looser than rtol against the exact extremes at the midpoints."""
+    best_hi, best_lo = float(r_mid.max()), float(r_mid.min())
+    return (hi > best_hi * (1 + rtol)) | (lo < best_lo * (1 - rtol))
+
+
+def _sector_1d(law: FuzzySMCLaw, s_max: float, band: float, rtol: float, max_boxes: int) -> LawSector:
+    n_scale, g = law.input_scale, law.output_scale
+    edges = np.geomspace(band, s_max, 400)
+    boxes = np.concatenate((np.stack((edges[:-1], edges[1:]), 1), -np.stack((edges[1:], edges[:-1]), 1)))
+    alpha, beta, n_boxes = np.inf, -np.inf, 0
+    while boxes.size:
+        n_boxes += boxes.shape[0]
+        f_lo, f_hi = enclose(law.system, (boxes[:, :1] / n_scale), (boxes[:, 1:] / n_scale))
+        f_lo, f_hi = g * f_lo[:, 0], g * f_hi[:, 0]
+        pos = boxes[:, 0] > 0
+        a, b = np.abs(boxes).min(axis=1), np.abs(boxes).max(axis=1)
+        # Negative side: τ/s = (−τ)/|s| with −τ ∈ [−f_hi, −f_lo].
+        lo, hi = _ratio_bounds(np.where(pos, f_lo, -f_hi), np.where(pos, f_hi, -f_lo), a, b)
+        mid = boxes.mean(axis=1)
+        split = _refine(lo, hi, law.torque(mid) / mid, rtol) & (b - a > 1e-9 * b) & (n_boxes < max_boxes)
+        done = ~split
+        alpha, beta = min(alpha, float(lo[done].min(initial=np.inf))), max(beta, float(hi[done].max(initial=-np.inf)))
+        rest = boxes[split]
+        m = rest.mean(axis=1)
+        boxes = np.concatenate((np.stack((rest[:, 0], m), 1), np.stack((m, rest[:, 1]), 1)))
+    f_lo, f_hi = enclose(law.system, np.array([[-band / n_scale]]), np.array([[band / n_scale]]))
+    nu = g * max(abs(float(f_lo[0, 0])), abs(float(f_hi[0, 0]))) + beta * band
+    eps = 1e-9 * s_max
+    return LawSector(alpha=alpha, beta=beta, s_max=s_max, band=band, band_torque=nu,
+                     slope_at_origin=float(law.torque(np.array([eps]))[0] - law.torque(np.array([-eps]))[0]) / (2 * eps),
+                     n_boxes=n_boxes)
+
+
+def _sector_2d(law: FuzzyPDLaw, s_max: float, band: float, rtol: float, max_boxes: int) -> LawSector:
+    """Sector on the box [−1, 1]² ∩ {|ŝ| ≤ Y/N_s}; boxes reaching into |ŝ| < s₀/N_s go to the band torque."""
+    ns, g = law.surface_scale, law.output_scale
+    y_hat, b_hat = s_max / ns, band / ns
+    grid = np.linspace(-1.0, 1.0, 65)
+    g1, g2 = np.meshgrid(np.arange(64), np.arange(64), indexing="ij")
+    boxes = np.stack((grid[g1.ravel()], grid[g1.ravel() + 1], grid[g2.ravel()], grid[g2.ravel() + 1]), axis=1)
+    alpha, beta, nu_abs, nu_s, n_boxes = np.inf, -np.inf, 0.0, 0.0, 0
+    while boxes.size:
+        s_lo, s_hi = boxes[:, 0] + boxes[:, 2], boxes[:, 1] + boxes[:, 3]
+        keep = (s_lo <= y_hat) & (s_hi >= -y_hat)  # beyond |ŝ| > Y: outside the region
+        boxes, s_lo, s_hi = boxes[keep], s_lo[keep], s_hi[keep]
+        if not boxes.size:
+            break
+        n_boxes += boxes.shape[0]
+        f_lo, f_hi = enclose(law.system, boxes[:, [0, 2]], boxes[:, [1, 3]])
+        f_lo, f_hi = g * f_lo[:, 0], g * f_hi[:, 0]
+        pos, neg = s_lo >= b_hat, s_hi <= -b_hat
+        side = pos | neg
+        a = np.where(pos, s_lo, -s_hi)
+        b = np.minimum(np.where(pos, s_hi, -s_lo), y_hat)
+        lo, hi = _ratio_bounds(np.where(pos, f_lo, -f_hi), np.where(pos, f_hi, -f_lo), np.maximum(a, b_hat),
+                               np.maximum(b, b_hat))
+        lo, hi = lo / ns, hi / ns  # τ/ŝ → τ/s̄
+        mid = np.stack((boxes[:, [0, 1]].mean(axis=1), boxes[:, [2, 3]].mean(axis=1)), axis=1)
+        s_mid = mid.sum(axis=1) * ns
+        ok = np.abs(s_mid) > band
+        r_mid = law.torque(mid[ok]) / s_mid[ok] if ok.any() else np.array([1.0])
+        width = np.maximum(boxes[:, 1] - boxes[:, 0], boxes[:, 3] - boxes[:, 2])
+        inside = (s_lo > -b_hat) & (s_hi < b_hat)
+        small = (width < 1e-4) | (n_boxes >= max_boxes) | inside
+        split = ~small & (~side | _refine(np.where(side, lo, np.inf), np.where(side, hi, -np.inf), r_mid, rtol))
+        fin_side = side & ~split
+        alpha = min(alpha, float(lo[fin_side].min(initial=np.inf)))
+        beta = max(beta, float(hi[fin_side].max(initial=-np.inf)))
+        fin_band = ~side & ~split  # straddles the band and cannot be split further: a bounded torque
+        if fin_band.any():
+            nu_abs = max(nu_abs, float(np.maximum(np.abs(f_lo), np.abs(f_hi))[fin_band].max()))
+            nu_s = max(nu_s, float(np.maximum(np.abs(s_lo), np.abs(s_hi))[fin_band].max()) * ns)
+        rest = boxes[split]
+        w1, w2 = rest[:, 1] - rest[:, 0], rest[:, 3] - rest[:, 2]
+        along1 = w1 >= w2
+        m1, m2 = rest[:, [0, 1]].mean(axis=1), rest[:, [2, 3]].mean(axis=1)
+        left, right = rest.copy(), rest.copy()
+        left[along1, 1], right[along1, 0] = m1[along1], m1[along1]
+        left[~along1, 3], right[~along1, 2] = m2[~along1], m2[~along1]
+        boxes = np.concatenate((left, right))
+    eps = 1e-9 * s_max / ns
+    x = np.array([[eps / 2, eps / 2], [-eps / 2, -eps / 2]])
+    t = law.torque(x)
+    return LawSector(alpha=alpha, beta=beta, s_max=s_max, band=max(band, nu_s), band_torque=nu_abs + beta * nu_s,
+                     slope_at_origin=float(t[0] - t[1]) / (2 * eps * ns), n_boxes=n_boxes)
+
+
+def law_sector(
+    law: SteerLaw, *, s_max: float, band: float | None = None, rtol: float = 0.01, max_boxes: int = 400_000
+) -> LawSector:
+    """Sound sector [α, β] of τ/s̄ on |s̄| ≤ ``s_max`` with the origin band and its torque (module docstring).
+
+    Parameters
+    ----------
+    law : SwitchingLaw, FuzzySMCLaw or FuzzyPDLaw (two inputs)
+        The law; a FuzzyPDLaw's sector is over its normalised box [−1, 1]², s̄ = N_s (x₁ + x₂).
+    s_max : float
+        Y [rad/s].
+    band : float, optional
+        s₀ [rad/s]; default 10⁻³·Y for the fuzzy SMC, 2·10⁻³·Y for the fuzzy PD.
+    rtol : float
+        Relative looseness of the bounds against the midpoint extremes below which a box is not split.
+    max_boxes : int
+        Budget; beyond it the bounds are kept as they are (still sound, looser).
+    """
+    check_positive("law_sector", s_max=s_max, rtol=rtol)
+    if isinstance(law, SwitchingLaw):
+        return _switching_sector(law, s_max)
+    if isinstance(law, FuzzySMCLaw):
+        return _sector_1d(law, min(s_max, law.input_scale), 1e-3 * s_max if band is None else band, rtol, max_boxes)
+    if isinstance(law, FuzzyPDLaw) and law.n_inputs == 2:
+        return _sector_2d(law, s_max, 2e-3 * s_max if band is None else band, rtol, max_boxes)
+    raise TypeError(f"law_sector: no sector for a {type(law).__name__} with {law.n_inputs} inputs")
