@@ -112,6 +112,8 @@ class SampledLoop:
         Ts [s].
     names : tuple of str
         State names.
+    columns : tuple or None
+        The disturbance's sub-interval columns and error bounds (:func:`stablefuzzy.stability.lmi.with_columns`).
     """
 
     a: NDArray[np.float64]
@@ -122,6 +124,7 @@ class SampledLoop:
     embed: NDArray[np.float64]
     period: float
     names: tuple[str, ...]
+    columns: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
 
     def closed(self, kappa: float) -> NDArray[np.float64]:
         """A + κ B C: the loop with the law replaced by the gain κ [N·m·s/rad]."""

@@ -27,6 +27,7 @@ the band V ≤ 1 gives |s̄| ≤ √(C P⁻¹ Cᵀ).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -35,12 +36,12 @@ from scipy.linalg import expm
 
 from stablefuzzy.stability.axis import SampledLoop
 
-__all__ = ["Invariance", "check", "invariance"]
+__all__ = ["Invariance", "check", "invariance", "with_columns"]
 
 #: Contraction factors a of V per sample tried, as rates σ [1/s]: a = exp(−2σ Ts).
 RATES = (0.5, 1.5, 3.0)
 _SUB = 4  # sub-intervals of the disturbance
-_GRID = 200  # grid points per sub-interval for the error bound ε
+_GRID = 100  # grid points per sub-interval for the error bound ε
 
 
 @dataclass(frozen=True, slots=True)
@@ -112,7 +113,7 @@ def _m_matrix(p, a_k, dt, contraction, mu):
 
 
 def _disturbance(loop: SampledLoop, w_bar: float, nu_bar: float) -> tuple[NDArray[np.float64], int]:
-    d, eps = _columns(loop)
+    d, eps = loop.columns if loop.columns is not None else _columns(loop)
     return np.hstack((nu_bar * loop.b[:, None], w_bar * d, w_bar * loop.embed * eps[None, :])), 4 + _SUB
 
 
@@ -209,3 +210,8 @@ def invariance(
         if got.proven and (best is None or got.band < best.band):
             best = got
     return best
+
+
+def with_columns(loop: SampledLoop) -> SampledLoop:
+    """The loop with its disturbance columns computed once (they do not depend on P)."""
+    return dataclasses.replace(loop, columns=_columns(loop))

@@ -40,7 +40,7 @@ from stablefuzzy.plant.effects import Effects
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
 from stablefuzzy.stability.axis import AxisParams, SampledLoop, axis_params, discretise
 from stablefuzzy.stability.certificate import FrozenDict, Verdict
-from stablefuzzy.stability.lmi import Invariance, check, invariance
+from stablefuzzy.stability.lmi import Invariance, check, invariance, with_columns
 from stablefuzzy.stability.slope import LawSector, law_sector
 
 __all__ = ["SampledCertificate", "axis_vertices", "certify_sampled", "layer_of"]
@@ -204,8 +204,8 @@ def certify_sampled(
     labels = [p[0] for p in points]
     integral = controller.integral_gain
     ns = getattr(controller.law, "surface_scale", 1.0)
-    loops = [discretise(ax, period=controller.control_period, lambda_=controller.lambda_, delay=fx.delay,
-                        integral_gain=integral, surface_scale=ns) for _, ax in points]
+    loops = [with_columns(discretise(ax, period=controller.control_period, lambda_=controller.lambda_, delay=fx.delay,
+                        integral_gain=integral, surface_scale=ns)) for _, ax in points]
     layer = layer_of(controller)
     w_bar = _disturbance_bound(uncertainty, env, controller.lambda_, fx, ref_rate)
     first = law_sector(controller.law, s_max=multiples[0] * layer)
@@ -242,7 +242,7 @@ def certify_sampled(
 def _invariance(loops: list[SampledLoop], sector: LawSector, rows, w_bar: float) -> Invariance | None:
     """Search P on a few extreme plant points, verify on all; retry with all of them if that fails."""
     kappas = (sector.alpha, sector.beta)
-    few = [loops[0], loops[1], loops[-1]]
+    few = [loops[0], loops[5], loops[6], loops[11], loops[12]]  # nominal, fastest and slowest (c low, high)
     inv = invariance(few, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=sector.band_torque)
     if inv is not None:
         every = check(loops, inv, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=sector.band_torque)
