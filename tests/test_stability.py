@@ -43,6 +43,7 @@ from stablefuzzy.stability import (
     certify_fsmc,
     enclose,
     lyapunov_rate_positive_fraction,
+    samples_outside_layer,
 )
 
 PHI = SMC.boundary_layer
@@ -471,9 +472,12 @@ def test_rate_fraction_excludes_samples_inside_the_layer() -> None:
     v = np.where(k < 60, k, 60 - (k - 60.0))[None, :].astype(float)  # increases for k < 60
     # Outside: k = 50 … 99 (50 forward differences), of which k = 50 … 59 increase: 10/50.
     np.testing.assert_array_equal(lyapunov_rate_positive_fraction(t, s, v, boundary_layer=PHI), [0.2])
-    # Never outside (the last sample, without a forward difference, does not count either) → 0.
+    # Never outside (the last sample, without a forward difference, does not count either): nothing was
+    # measured, so NaN (not a reassuring 0.0), and the count says why.
     s_in = np.where(k < 100, 0.1, 5.0)[None, :]
-    np.testing.assert_array_equal(lyapunov_rate_positive_fraction(t, s_in, v, boundary_layer=PHI), [0.0])
+    np.testing.assert_array_equal(lyapunov_rate_positive_fraction(t, s_in, v, boundary_layer=PHI), [np.nan])
+    np.testing.assert_array_equal(samples_outside_layer(t, s_in, v, boundary_layer=PHI), [0])
+    np.testing.assert_array_equal(samples_outside_layer(t, s, v, boundary_layer=PHI), [50])
 
 
 def test_rate_fraction_of_an_oscillating_sliding_variable() -> None:

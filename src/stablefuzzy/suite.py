@@ -8,9 +8,10 @@
 - ``smc_ct``: the full computed-torque SMC of eq. (3), K₁ from the mismatch bounds ψ̄ = |Ω − Ω̂|;
 - ``fsmc``: the fuzzy SMC synthesised from ``smc`` and certified (eq. (12));
 - ``fpd``: the Table-1 fuzzy PD synthesised from ``smc`` and certified (eq. (14));
-- ``fpid``: the fuzzy P(I+D). Its law is the fuzzy PD's function of (x₁, x₂) on the same normalised box, with
-  the inputs renamed to what it is fed (x₁ = ê, x₂ = ê̇ + kᵢ∫ê), so the eq. (14) certificate of ``fpd`` is the
-  certificate of its law too.
+- ``fpid``: the fuzzy P(I+D), certified against **its own** SMC: the SMC of the integral surface
+  s̄_I = ė + λe + kᵢλ∫e (``gains['fpid']``, K₁ with the extra kᵢλe of ṡ_I, :func:`smc_gains`), synthesised
+  like the fuzzy PD (Table 1) with the inputs named what it is fed (x₁ = ê, x₂ = ê̇ + kᵢ∫ê) and its own
+  eq. (14) certificate.
 
 Every steer controller but the PID family is a :class:`~stablefuzzy.controllers.steer.SteerController`.
 """
@@ -115,9 +116,10 @@ class ControllerSuite:
     controllers : Mapping
         name → controller, in :data:`RECIPES` order (those that were designed).
     gains : Mapping
-        ``smc`` / ``smc_ct`` → :class:`SMCGains`.
+        ``smc`` / ``smc_ct`` / ``fpid`` (the integral surface's SMC) → :class:`SMCGains`.
     syntheses : Mapping
-        ``fsmc`` / ``fpd`` → :class:`SynthesisResult` (the law and its certificate, with the actuator region).
+        ``fsmc`` / ``fpd`` / ``fpid`` → :class:`SynthesisResult` (the law and its certificate, with the actuator
+        region).
     spec : DesignSpec
         What it was designed for.
     """
@@ -131,6 +133,11 @@ class ControllerSuite:
     def smc_law(self) -> SwitchingLaw:
         """The SMC law the fuzzy laws are certified against (eq. (9), no computed torque)."""
         g = self.gains["smc"]
+        return SwitchingLaw(k1=g.k1, k2=g.k2, boundary_layer=self.spec.boundary_layer)
+
+    def smc_for(self, name: str) -> SwitchingLaw:
+        """The SMC law a controller's law is certified against: the integral surface's for ``fpid``."""
+        g = self.gains["fpid" if name == "fpid" else "smc"]
         return SwitchingLaw(k1=g.k1, k2=g.k2, boundary_layer=self.spec.boundary_layer)
 
     @property
@@ -164,9 +171,9 @@ class _Design:
                                control_period=self.spec.control_period, **options)
 
     def synthesis(self, name: str) -> SynthesisResult:
-        """The certified fuzzy law ``fsmc`` or ``fpd``: the given one (certified) or a new synthesis."""
+        """The certified fuzzy law ``fsmc``, ``fpd`` or ``fpid``: the given one (certified) or a new synthesis."""
         if name not in self.syntheses:
-            smc, spec = self.switching("smc"), self.spec
+            smc, spec = self.switching("fpid" if name == "fpid" else "smc"), self.spec
             if name in self.laws:
                 law = self.laws[name]
                 cert = certify(law, against=smc)
@@ -176,8 +183,9 @@ class _Design:
                 self.syntheses[name] = synthesize_fsmc(smc, domain=spec.envelope.s_bar_max(spec.lambda_),
                                                        n_terms=spec.n_terms, spacing=spec.spacing, margin=spec.margin)
             else:
+                names = ("e", "edot_plus_integral") if name == "fpid" else ("edot", "e")
                 self.syntheses[name] = synthesize_fpd(smc, n_terms=spec.n_terms, spacing=spec.spacing,
-                                                      margin=spec.margin)
+                                                      margin=spec.margin, names=names)
         return self.syntheses[name]
 
 
@@ -190,7 +198,7 @@ def _pid(kind: str) -> Callable[[_Design], Controller]:
 
 
 def _fpid(d: _Design) -> Controller:
-    law = d.synthesis("fpd").law
+    law = d.synthesis("fpid").law
     assert isinstance(law, FuzzyPDLaw)
     return d.steer(law.with_input_names("e", "edot_plus_integral"), integral_gain=d.spec.integral_gain)
 
@@ -231,7 +239,7 @@ RECIPES: Mapping[str, Recipe] = MappingProxyType({r.name: r for r in (
     Recipe("fsmc", "fuzzy SMC", Condition.EQ12, "fsmc",
            lambda d: d.steer(d.synthesis("fsmc").law)),
     Recipe("fpd", "fuzzy PD (Table 1)", Condition.EQ14, "fpd", lambda d: d.steer(d.synthesis("fpd").law)),
-    Recipe("fpid", "fuzzy P(I+D)", Condition.EQ14, "fpd", _fpid),
+    Recipe("fpid", "fuzzy P(I+D)", Condition.EQ14, "fpid", _fpid),
 )})
 #: The suite's controller names, in report order.
 CONTROLLER_NAMES: tuple[str, ...] = tuple(RECIPES)
@@ -269,8 +277,8 @@ def design_controllers(
     ts = spec.control_period
     gains = {
         name: smc_gains(uncertainty, spec.envelope, lambda_=spec.lambda_, computed_torque=ct, delta=spec.delta,
-                        effects=effects)
-        for name, ct in (("smc", False), ("smc_ct", True))
+                        effects=effects, integral_gain=ki)
+        for name, ct, ki in (("smc", False, 0.0), ("smc_ct", True, 0.0), ("fpid", False, spec.integral_gain))
     }
     design = _Design(
         uncertainty=uncertainty, spec=spec, gains=gains, syntheses={}, laws=dict(laws or {}),

@@ -30,6 +30,7 @@ from stablefuzzy.fuzzy import FuzzySystem, LinguisticVariable
 from stablefuzzy.io import load_fis
 from stablefuzzy.io._atomic import atomic_write
 from stablefuzzy.suite import design_controllers
+from stablefuzzy.stability import SampledCertificate, certify_sampled
 from stablefuzzy.synthesis import output_centres
 
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
@@ -220,11 +221,23 @@ def run(config_path: Path | None, out: Path) -> None:
         table.add_row(*(f"{row[c]:.4g}" if isinstance(row[c], float) else str(row[c]) for c in cols))
     console.print(table)
     for name, cert in result.suite.certificates.items():
-        console.print(f"certificate {name} ({cert.condition}): {cert.verdict}, min margin {cert.min_margin:.4g}")
+        console.print(f"certificate {name} ({cert.condition}): {cert.verdict}, proven margin "
+                      f"{cert.certified_lower_bound:.3g} (least seen {cert.min_margin:.4g})")
     for claim in result.claims:
         console.print(f"[{'green' if claim['holds'] else 'red'}]{'holds' if claim['holds'] else 'does not hold'}"
                       f"[/] {claim['claim']}: {claim['evidence']}")
     console.print(f"wrote {out}/ (report: {report}) in {time.perf_counter() - t0:.1f} s")
+
+
+SAMPLED_LAWS = ("smc", "fsmc", "fpd", "fpid")
+
+
+def _sampled_certificates(config, suite) -> dict[str, SampledCertificate]:
+    """The sampled-data certificate (Theorem S) of each of :data:`SAMPLED_LAWS` that the suite designed."""
+    env, fx = config.design_spec().envelope, config.effects.build()
+    return {n: certify_sampled(suite.controllers[n], uncertainty=config.uncertainty(), envelope=env, effects=fx,
+                               speed=config.design_spec().speed)
+            for n in SAMPLED_LAWS if n in suite.controllers}
 
 
 @app.command("verify")
@@ -232,24 +245,44 @@ def run(config_path: Path | None, out: Path) -> None:
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Directory for certificates.json (default: print only).")
 def verify(config_path: Path | None, out: Path | None) -> int:
-    """Certify the fuzzy SMC (eq. 12), fuzzy PD and P(I+D) (eq. 14). Exit 0: all hold, 1: one is violated."""
+    """Certify eq. 12 / eq. 14 and the sampled loop (Theorem S). Exit 0: all hold, 1: one is violated or undecided."""
     config = load_config(config_path)
     console = _console()
     with console.status("designing and certifying"):
         suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build(),
-                                   only=("fsmc", "fpd", "fpid"), laws=config.fixed_laws())
-    table = Table(title="Stability certificates")
-    for c in ("controller", "condition", "verdict", "min margin", "certified lower bound", "worst point", "boxes"):
+                                   only=SAMPLED_LAWS, laws=config.fixed_laws())
+        sampled = _sampled_certificates(config, suite)
+    table = Table(title="Stability certificates (margin = proven lower bound of the relative margin)")
+    for c in ("controller", "condition", "verdict", "proven margin", "least margin seen", "region",
+              f"sampled Ts = {suite.spec.control_period:g} s", "band |s̄| ≤ [rad/s]", "sampled region"):
         table.add_column(c, justify="right")
-    for name, cert in suite.certificates.items():
-        table.add_row(name, cert.condition, cert.verdict, f"{cert.min_margin:.4g}",
-                      f"{cert.certified_lower_bound:.3g}", ", ".join(f"{v:.4g}" for v in cert.worst_point),
-                      str(cert.n_boxes))
+    certs = suite.certificates
+    for name in SAMPLED_LAWS:
+        cert, samp = certs.get(name), sampled[name]
+        cols = ("-", "-", "-", "-", "-") if cert is None else (
+            cert.condition, cert.verdict, f"{cert.certified_lower_bound:.3g}", f"{cert.min_margin:.4g}",
+            _region_text(cert.domain))
+        table.add_row(name, *cols, samp.verdict, f"{samp.band:.3g}", samp.region.get("text", _witness_text(samp)))
     console.print(table)
     if out is not None:
-        write_json_atomic(out / "certificates.json", {k: c.to_dict() for k, c in suite.certificates.items()})
+        doc = {k: {**(certs[k].to_dict() if k in certs else {}), "sampled": sampled[k].to_dict()} for k in sampled}
+        write_json_atomic(out / "certificates.json", doc)
         console.print(f"wrote {out / 'certificates.json'}")
-    return 0 if all(c.holds for c in suite.certificates.values()) else 1
+    ok = all(c.holds for c in certs.values()) and all(c.holds for c in sampled.values())
+    return 0 if ok else 1
+
+
+def _region_text(domain) -> str:
+    if "s_bar_max" in domain:
+        return f"{domain['s_bar_min']:.2g} ≤ |s̄| ≤ {domain['s_bar_max']:.3g} rad/s"
+    ns = domain.get("surface_scale_rad_per_s", 1.0)
+    return f"|ė| ≤ {ns:.3g} rad/s, |λe| ≤ {ns:.3g} rad/s (x in [-1, 1]²)"
+
+
+def _witness_text(samp: SampledCertificate) -> str:
+    if samp.witness is None:
+        return samp.method
+    return f"witness |z| = {samp.witness['modulus']:.4g} at {dict(samp.witness['plant'])}"
 
 
 @app.command("synth")

@@ -8,7 +8,7 @@ component" (section 4): this is the SMC the fuzzy SMC fuzzifies.
 
 Gains (:func:`smc_gains`), eq. (8): with M(θ̈ − u) = τ_smc − (W(θ, θ̇, u) ψ + d) (eq. (4)), ψ = Ω − Ω̂,
 
-    K₁ = ( Σⱼ W̄ⱼ ψ̄ⱼ + d̄ + δ + ē_emf ) / ρ_min,     K₂ = Σⱼ (bound of |Ṁ_sj|)/2,
+    K₁ = max over ρ ∈ {ρ_min, ρ_max} of ( Σⱼ W̄ⱼ ψ̄ⱼ + d̄ + δ + ē_emf + |ρ − 1| T̄_ct ) / ρ,     K₂ = Σⱼ (bound of |Ṁ_sj|)/2,
 
 - W̄ⱼ bounds |W_steer,j| over the declared :class:`OperatingEnvelope` (W's steer row is v̇, u_s, ω², vω and the
   two friction columns sgn(ω)(1 − b(v)), sgn(ω) b(v), b the standstill weight; each entry is a product of
@@ -19,7 +19,18 @@ Gains (:func:`smc_gains`), eq. (8): with M(θ̈ − u) = τ_smc − (W(θ, θ̇,
 - ρ_min: the smallest ratio of actual to nominal motor torque per ampere-volt, η Kt / R over the box against
   the nominal (the inverse motor scales the delivered torque by ρ); ē_emf the back-EMF compensation error
   |(η n Kt / R) n (K̂b − Kb)| ω_max;
+- T̄_ct: with computed torque, the bound of the bracket |M̂u + Q̂| (steer row) over the envelope. The inverse
+  motor scales the *whole* command by ρ, so the delivered-minus-needed torque is
+  ρ τ_smc + (ρ − 1)(M̂u + Q̂) − (W ψ + d) + emf: the sliding condition ρ K₁ ≥ Σ + |ρ − 1| T̄_ct must hold at
+  both ends of ρ's range (it is linear in ρ between them); 0 without computed torque;
+- with integral action (the P(I+D)'s surface s̄_I = ė + λe + kᵢλ∫e) ṡ_I has the extra kᵢλe, so the
+  inertia term's u_s = γ̈_d + λ ė + kᵢ λ e is bounded by γ̈_d + λ|ė| + kᵢ λ |e| (the integral clamp and the
+  conditional integration only ever stop the integral, which removes the term);
 - K₂ = 0 for the default model, whose M is constant (Ṁ = 0).
+
+Not in the bound (assumptions): the servo's electrical lag (the inverse is quasi-static; the sampled-data
+certificate, :mod:`stablefuzzy.stability.sampled`, models it exactly) and the rate governor (inactive while
+|ω| ≤ ω_max, the envelope's steer_rate_max).
 """
 
 from __future__ import annotations
@@ -28,10 +39,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from stablefuzzy._checks import check_finite, check_positive
+from stablefuzzy._checks import check_finite, check_nonnegative, check_positive
 from stablefuzzy.errors import ParameterError
 from stablefuzzy.plant.agv import OMEGA_DEPENDENCIES, OMEGA_NAMES, STEER, parameter_vector, standstill_weight
 from stablefuzzy.plant.effects import Effects
+from stablefuzzy.plant.params import VehicleParams
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
 
 __all__ = ["OperatingEnvelope", "SMCGains", "smc_gains", "standstill_weight"]
@@ -111,6 +123,7 @@ def smc_gains(
     computed_torque: bool,
     delta: float = 2.0,
     effects: Effects | None = None,
+    integral_gain: float = 0.0,
 ) -> SMCGains:
     """K₁ and K₂ of the steer channel from the uncertainty bounds (module docstring, eq. (8)).
 
@@ -128,8 +141,11 @@ def smc_gains(
         δ > 0 [N·m].
     effects : Effects, optional
         For the disturbance bound d̄ (none by default).
+    integral_gain : float
+        kᵢ [1/s] of an integral surface s̄_I = ė + λe + kᵢλ∫e (0: the PD surface of eq. (5)).
     """
     check_positive("smc_gains", lambda_=lambda_, delta=delta)
+    check_nonnegative("smc_gains", integral_gain=integral_gain)
     env = envelope
     nominal = uncertainty.nominal
     if computed_torque:
@@ -141,7 +157,8 @@ def smc_gains(
             names = tuple(d for d in deps if d in uncertainty.bounds)
             psi[j] = float(np.max(np.abs(parameter_vector(uncertainty.vertices(names))[:, j]))) if names else est[j]
     col = {name: j for j, name in enumerate(OMEGA_NAMES)}
-    u_s = env.steer_accel_ref_max + lambda_ * env.steer_rate_error_max
+    u_s = (env.steer_accel_ref_max + lambda_ * env.steer_rate_error_max
+           + integral_gain * lambda_ * env.steer_angle_error_max)
     blend = nominal.vehicle.friction_blend_speed
     b_hi = float(standstill_weight(env.speed_min, blend))
     b_lo = float(standstill_weight(env.speed_max, blend))
@@ -171,10 +188,27 @@ def smc_gains(
         kb = verts.column("steer_motor.back_emf_constant")
         rho = (eta * kt / r) / (m.efficiency * m.torque_constant / m.resistance)
         emf = np.abs(eta * m.gear_ratio * kt / r * m.gear_ratio * (m.back_emf_constant - kb)) * env.steer_rate_max
-        rho_min, emf_max = float(rho.min()), float(emf.max())
+        rho_min, rho_max, emf_max = float(rho.min()), float(rho.max()), float(emf.max())
     else:
-        rho_min, emf_max = 1.0, 0.0
+        rho_min, rho_max, emf_max = 1.0, 1.0, 0.0
     terms["back-EMF mismatch"] = emf_max
     total = sum(terms.values())
+    ct = _bracket_bound(nominal.vehicle, env, u_s) if computed_torque else 0.0
+    k1 = max((total + abs(rho - 1.0) * ct) / rho for rho in (rho_min, rho_max))
+    terms["computed-torque bracket T̄_ct"] = ct
     terms["rho_min"] = rho_min
-    return SMCGains(k1=total / rho_min, k2=0.0, terms=terms)
+    terms["rho_max"] = rho_max
+    return SMCGains(k1=k1, k2=0.0, terms=terms)
+
+
+def _bracket_bound(model: VehicleParams, env: OperatingEnvelope, u_s: float) -> float:
+    """T̄_ct ≥ |M̂u + Q̂| (steer row, :func:`~stablefuzzy.controllers.steer.computed_torque`) over the envelope [N·m].
+
+    |N̂ u_d| ≤ |N̂| v̇_max, |M̂ω u_s| ≤ M̂ω u_s, |Ĉs1 ω²| ≤ |Ĉs1| ω_max², |Ĉs2 v ω| ≤ |Ĉs2| v_max ω_max and the
+    friction estimate τ̂sf(v)·sat(ω/0.05) ≤ max over the speed range of τ̂sf(v) (b is monotone in |v|).
+    """
+    blend = model.friction_blend_speed
+    tsf = max(model.steer_friction_rolling * (1 - b) + model.steer_friction_standstill * b
+              for b in (float(standstill_weight(env.speed_min, blend)), float(standstill_weight(env.speed_max, blend))))
+    return (abs(model.coupling_inertia) * env.drive_accel_max + model.steer_inertia * u_s
+            + abs(model.cs1) * env.steer_rate_max**2 + abs(model.cs2) * env.speed_max * env.steer_rate_max + tsf)

@@ -12,21 +12,25 @@ from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SteerLaw, Swit
 from stablefuzzy.controllers.steer import SteerController
 from stablefuzzy.stability.certificate import Certificate, Condition, FrozenDict, Verdict
 from stablefuzzy.stability.continuous import certify_fpd, certify_fsmc, enclose, margin_1d, margin_2d
-from stablefuzzy.stability.trajectory import lyapunov_rate_positive_fraction
+from stablefuzzy.stability.sampled import SampledCertificate, certify_sampled
+from stablefuzzy.stability.trajectory import lyapunov_rate_positive_fraction, samples_outside_layer
 
 __all__ = [
     "Certificate",
     "Condition",
     "FrozenDict",
+    "SampledCertificate",
     "Verdict",
     "certify",
     "certify_fpd",
     "certify_fsmc",
+    "certify_sampled",
     "condition_of",
     "enclose",
     "lyapunov_rate_positive_fraction",
     "margin_1d",
     "margin_2d",
+    "samples_outside_layer",
 ]
 
 

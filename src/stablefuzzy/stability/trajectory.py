@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["lyapunov_rate_positive_fraction"]
+__all__ = ["lyapunov_rate_positive_fraction", "samples_outside_layer"]
 
 
 def lyapunov_rate_positive_fraction(
@@ -38,13 +38,28 @@ def lyapunov_rate_positive_fraction(
     Returns
     -------
     ndarray, shape (batch,)
-        The fraction in [0, 1]; 0.0 for a member with no counted sample outside the layer.
+        The fraction in [0, 1]; NaN for a member with no counted sample outside the layer (nothing was
+        measured: :func:`samples_outside_layer` gives the count).
 
     Raises
     ------
     ValueError
         Shapes that do not match, t not strictly increasing, or Φ not finite and positive.
     """
+    n_out, n_pos = _counts(t, s, V, boundary_layer)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(n_out > 0, n_pos / np.maximum(n_out, 1), np.nan)
+
+
+def samples_outside_layer(
+    t: NDArray[np.float64], s: NDArray[np.float64], V: NDArray[np.float64], *,
+    boundary_layer: float | NDArray[np.float64],
+) -> NDArray[np.int64]:
+    """Number of samples counted by :func:`lyapunov_rate_positive_fraction` (outside the layer, finite), per member."""
+    return _counts(t, s, V, boundary_layer)[0]
+
+
+def _counts(t, s, V, boundary_layer) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     t = np.asarray(t, dtype=np.float64)
     s = np.asarray(s, dtype=np.float64)
     v = np.asarray(V, dtype=np.float64)
@@ -66,4 +81,4 @@ def lyapunov_rate_positive_fraction(
     counted = outside & np.isfinite(s3).all(axis=2) & np.isfinite(dv)
     n_out = counted.sum(axis=1)
     n_pos = (counted & (dv > 0)).sum(axis=1)
-    return np.where(n_out > 0, n_pos / np.maximum(n_out, 1), 0.0)
+    return n_out, n_pos

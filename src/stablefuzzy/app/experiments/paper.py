@@ -29,7 +29,7 @@ from stablefuzzy.io._atomic import atomic_write
 from stablefuzzy.plant.agv import STEER
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.simulate import SimulationResult, simulate
-from stablefuzzy.stability import certify_fsmc, lyapunov_rate_positive_fraction
+from stablefuzzy.stability import certify_fsmc, lyapunov_rate_positive_fraction, samples_outside_layer
 from stablefuzzy.suite import CONTROLLER_NAMES, ControllerSuite, design_controllers
 from stablefuzzy.synthesis import fsmc_law, output_centres
 
@@ -146,10 +146,14 @@ def evaluate_run(config: Config, result: SimulationResult, *, boundary_layer: fl
     vdot = lyapunov_rate_positive_fraction(
         result.t, result.sliding[:, :, STEER], result.lyapunov, boundary_layer=boundary_layer
     )
+    outside = samples_outside_layer(
+        result.t, result.sliding[:, :, STEER], result.lyapunov, boundary_layer=boundary_layer
+    )
     rows = []
     for b in range(angle.shape[0]):
         row = {k: float(np.atleast_1d(v)[b]) for k, v in m.items()}
-        row["vdot_positive_fraction"] = float(vdot[b])
+        row["vdot_positive_fraction"] = float(vdot[b])  # NaN when no sample was outside the layer
+        row["vdot_samples_outside_layer"] = float(outside[b])
         rows.append(row)
     return rows
 
