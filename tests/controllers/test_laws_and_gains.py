@@ -175,8 +175,13 @@ def test_k1_resistance_only_rho_min(uncertainty: ParameterUncertainty) -> None:
     rho_min = r_hat / 0.507  # = 1/1.3; at R_min = 0.351 ρ would be 1.11 (a wrong end gives a smaller K₁)
     ct = smc_gains(box, ENV, lambda_=LAMBDA, computed_torque=True, delta=DELTA)
     assert ct.terms["rho_min"] == pytest.approx(rho_min, rel=REL)
-    assert ct.k1 == pytest.approx(DELTA / rho_min, rel=REL)  # vehicle exact: only δ, = 2.6
-    assert ct.k1 == pytest.approx(2.6, rel=REL)
+    # Vehicle exact, but the inverse motor scales the computed torque too: (ρ − 1)(M̂u + Q̂) with
+    # |M̂u + Q̂| ≤ 2·1 + 5·3 + 0.1·1 + 2·1.5·1 + 15 = 35.1 N·m must be covered at both ends of ρ (issue 11).
+    bracket = 35.1
+    rho_max = r_hat / 0.351
+    hand_ct = max((DELTA + (1 - rho_min) * bracket) / rho_min, (DELTA + (rho_max - 1) * bracket) / rho_max)
+    assert ct.k1 == pytest.approx(hand_ct, rel=REL)
+    assert ct.k1 == pytest.approx(13.13, abs=0.005)
     no_ct = smc_gains(box, ENV, lambda_=LAMBDA, computed_torque=False, delta=DELTA)
     hand = (2.0 + 3.0 * 5.0 + 0.1 + 3.0 + 15.0 + DELTA) / rho_min  # nominal Mω = 5 now
     assert no_ct.k1 == pytest.approx(hand, rel=REL)
@@ -207,12 +212,15 @@ def test_default_gains_computed_torque_is_smaller(uncertainty: ParameterUncertai
     # The model removes the known part of every term, so each bound shrinks, not only the total.
     for name in ("coupling N·v̇", "inertia Mω·u", "Cs2·vω", "steer friction"):
         assert ct.terms[name] < no_ct.terms[name]
-    assert ct.k1 < 0.5 * no_ct.k1  # measured 33.84 vs 91.78 N·m
+    assert ct.k1 < 0.65 * no_ct.k1  # measured 56.68 vs 91.78 N·m (the (ρ − 1)(M̂u + Q̂) term, issue 11)
     # ρ_min of the default box by hand: η 0.7/0.8, Kt −10 %, R +30 % → 0.875·0.9/1.3 (shared by both).
     assert ct.terms["rho_min"] == no_ct.terms["rho_min"] == pytest.approx(0.875 * 0.9 / 1.3, rel=REL)
+    extra = ("rho_min", "rho_max", "computed-torque bracket T̄_ct")
     for g in (ct, no_ct):
-        total = sum(v for k, v in g.terms.items() if k != "rho_min")
-        assert g.k1 == pytest.approx(total / g.terms["rho_min"], rel=REL)  # the breakdown adds up
+        total = sum(v for k, v in g.terms.items() if k not in extra)
+        bracket = g.terms["computed-torque bracket T̄_ct"]
+        rho = g.terms["rho_min"]  # the binding end for this box (ρ_min < 1)
+        assert g.k1 == pytest.approx((total + (1 - rho) * bracket) / rho, rel=REL)  # the breakdown adds up
 
 
 def test_k2_zero_for_constant_inertia(uncertainty: ParameterUncertainty) -> None:
