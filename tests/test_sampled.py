@@ -1,0 +1,92 @@
+"""Sampled-data certificate (issue 11): the discretisation against an independent integration, the sector
+bounds against dense evaluation, and the verdict against short simulations (chatter = HF fraction ≥ 0.3)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import stablefuzzy as sf
+from stablefuzzy.metrics.signals import hf_fraction
+from stablefuzzy.stability import certify_sampled
+from stablefuzzy.stability.axis import axis_params, discretise
+from stablefuzzy.stability.slope import law_sector
+from stablefuzzy.suite import DesignSpec, design_controllers
+
+UNC = sf.ParameterUncertainty.load()
+NOM = UNC.nominal
+
+
+def _fast_vertex() -> sf.PlantParams:
+    """Mω low, motor strongest (R low, Kt and η high), friction and Cs2 lowest."""
+    i = UNC.interval
+    return NOM.with_values({"vehicle.steer_inertia": i("vehicle.steer_inertia")[0],
+                            "steer_motor.resistance": i("steer_motor.resistance")[0],
+                            "steer_motor.torque_constant": i("steer_motor.torque_constant")[1],
+                            "steer_motor.efficiency": i("steer_motor.efficiency")[1],
+                            "vehicle.steer_friction_rolling": i("vehicle.steer_friction_rolling")[0],
+                            "vehicle.cs2": i("vehicle.cs2")[0]})
+
+
+def test_discretisation_matches_an_independent_integration() -> None:
+    """One period of (e, ė, i) with τ_k = κ s̄_k and ė_k held, integrated by solve_ivp (not expm)."""
+    ax = axis_params(_fast_vertex(), NOM.steer_motor, speed=0.5)
+    lam, ts, kappa = 5.0, 0.01, 300.0
+    loop = discretise(ax, period=ts, lambda_=lam)
+
+    def one_period(x0: np.ndarray) -> np.ndarray:
+        tau, edot_h = kappa * (x0[1] + lam * x0[0]), x0[1]
+
+        def f(_t: float, x: np.ndarray) -> list[float]:
+            e, de, i = x
+            return [de, (-ax.torque_per_amp * i - ax.damping * de) / ax.inertia,
+                    (ax.inverse_gain * tau + ax.back_emf * (de - edot_h) - ax.resistance * i) / ax.inductance]
+
+        # rtol 1e-11: the stiff current (R/L ≈ 185 1/s) integrated by the implicit Radau method.
+        return solve_ivp(f, (0.0, ts), x0, method="Radau", rtol=1e-11, atol=1e-13).y[:, -1]
+
+    hand = np.column_stack([one_period(col) for col in np.eye(3)])
+    np.testing.assert_allclose(loop.closed(kappa), hand, rtol=1e-7, atol=1e-9)
+    np.testing.assert_allclose(np.sort(np.abs(np.linalg.eigvals(loop.closed(kappa)))),
+                               np.sort(np.abs(np.linalg.eigvals(hand))), rtol=1e-7)
+
+
+def test_fuzzy_sector_contains_every_evaluated_ratio() -> None:
+    suite = design_controllers(UNC, DesignSpec(), only=("fsmc",))
+    law = suite.controllers["fsmc"].law  # type: ignore[attr-defined]
+    sec = law_sector(law, s_max=0.25)
+    s = np.concatenate((np.geomspace(sec.band, 0.25, 20_001), -np.geomspace(sec.band, 0.25, 20_001)))
+    r = law.torque(s) / s
+    assert sec.alpha <= r.min() and r.max() <= sec.beta
+    assert sec.beta <= 1.02 * r.max() and sec.alpha >= 0.98 * r.min()  # and it is tight (rtol 1 %)
+    assert np.abs(law.torque(np.linspace(-sec.band, sec.band, 1001))).max() <= sec.band_torque
+
+
+def _hf(controller, plant, ts: float) -> float:
+    res = sf.simulate(plant, controller, sf.default_reference(), t_final=12.0, control_period=ts)
+    keep = res.t >= 1.0  # after the transient of the first ramp's start
+    return float(hf_fraction(res.voltage[0, keep, 1], res.t[keep]))
+
+
+@pytest.mark.parametrize("ts", [0.01, 0.002])
+def test_verdict_moves_with_the_sample_rate(ts: float) -> None:
+    """SMC with Φ = 0.1: chatters at 10 ms on the fastest vertex (violated, witness |z| > 1), not at 2 ms (holds)."""
+    ctrl = design_controllers(UNC, DesignSpec(boundary_layer=0.1, control_period=ts), only=("smc",)).controllers["smc"]
+    cert = certify_sampled(ctrl, uncertainty=UNC)
+    hf = _hf(ctrl, _fast_vertex(), ts)
+    if ts == 0.01:
+        assert cert.verdict == "violated" and cert.witness is not None and cert.witness["modulus"] > 1.0
+        assert hf > 0.3
+    else:
+        assert cert.verdict == "holds" and 0 < cert.band < 0.1
+        assert hf < 0.3
+
+
+@pytest.mark.parametrize("name", ["smc", "fsmc"])
+def test_default_design_holds_and_does_not_chatter(name: str) -> None:
+    ctrl = design_controllers(UNC, DesignSpec(), only=(name,)).controllers[name]
+    cert = certify_sampled(ctrl, uncertainty=UNC)
+    assert cert.holds and cert.region["e_max_rad"] > 0 and cert.to_dict()["verdict"] == "holds"
+    for plant in (NOM, _fast_vertex()):
+        assert _hf(ctrl, plant, 0.01) < 0.3
