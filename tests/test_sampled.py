@@ -39,7 +39,7 @@ def test_discretisation_matches_an_independent_integration() -> None:
         tau, edot_h = kappa * (x0[1] + lam * x0[0]), x0[1]
 
         def f(_t: float, x: np.ndarray) -> list[float]:
-            e, de, i = x
+            _e, de, i = x
             return [de, (-ax.torque_per_amp * i - ax.damping * de) / ax.inertia,
                     (ax.inverse_gain * tau + ax.back_emf * (de - edot_h) - ax.resistance * i) / ax.inductance]
 

@@ -29,8 +29,8 @@ from stablefuzzy.errors import NoRuleFiredError, StableFuzzyError
 from stablefuzzy.fuzzy import FuzzySystem, LinguisticVariable
 from stablefuzzy.io import load_fis
 from stablefuzzy.io._atomic import atomic_write
-from stablefuzzy.suite import design_controllers
 from stablefuzzy.stability import SampledCertificate, certify_sampled
+from stablefuzzy.suite import design_controllers
 from stablefuzzy.synthesis import output_centres
 
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")

@@ -8,7 +8,7 @@ component" (section 4): this is the SMC the fuzzy SMC fuzzifies.
 
 Gains (:func:`smc_gains`), eq. (8): with M(θ̈ − u) = τ_smc − (W(θ, θ̇, u) ψ + d) (eq. (4)), ψ = Ω − Ω̂,
 
-    K₁ = max over ρ ∈ {ρ_min, ρ_max} of ( Σⱼ W̄ⱼ ψ̄ⱼ + d̄ + δ + ē_emf + |ρ − 1| T̄_ct ) / ρ,     K₂ = Σⱼ (bound of |Ṁ_sj|)/2,
+    K₁ = max over ρ ∈ {ρ_min, ρ_max} of (Σⱼ W̄ⱼ ψ̄ⱼ + d̄ + δ + ē_emf + |ρ − 1| T̄_ct) / ρ,   K₂ = Σⱼ bound|Ṁ_sj|/2,
 
 - W̄ⱼ bounds |W_steer,j| over the declared :class:`OperatingEnvelope` (W's steer row is v̇, u_s, ω², vω and the
   two friction columns sgn(ω)(1 − b(v)), sgn(ω) b(v), b the standstill weight; each entry is a product of

@@ -38,7 +38,7 @@ from stablefuzzy.plant.params import DcMotorParams, PlantParams
 __all__ = ["AxisParams", "SampledLoop", "axis_params", "discretise"]
 
 #: Indices of the continuous state (e, ė, i).
-E, EDOT, I = 0, 1, 2
+E, EDOT, CUR = 0, 1, 2
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -169,11 +169,11 @@ def discretise(
     f = np.zeros((5, 5))  # (e, ė, i | τ_h, ė_h)
     f[E, EDOT] = 1.0
     f[EDOT, EDOT] = -ax.damping / ax.inertia
-    f[EDOT, I] = -ax.torque_per_amp / ax.inertia
-    f[I, EDOT] = ax.back_emf / ax.inductance
-    f[I, I] = -ax.resistance / ax.inductance
-    f[I, 3] = ax.inverse_gain / ax.inductance
-    f[I, 4] = -ax.back_emf / ax.inductance
+    f[EDOT, CUR] = -ax.torque_per_amp / ax.inertia
+    f[CUR, EDOT] = ax.back_emf / ax.inductance
+    f[CUR, CUR] = -ax.resistance / ax.inductance
+    f[CUR, 3] = ax.inverse_gain / ax.inductance
+    f[CUR, 4] = -ax.back_emf / ax.inductance
     phi = expm(f * period)
     ad, bh = phi[:3, :3], phi[:3, 3:]
     names = ["e", "edot", "i"]

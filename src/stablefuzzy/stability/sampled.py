@@ -112,12 +112,12 @@ def layer_of(controller: SteerController) -> float:
     if isinstance(law, SwitchingLaw):
         return law.boundary_layer
     peaks = sorted(t.mf.peak for t in law.system.inputs[0].terms if t.mf.peak > 0)
-    scale = law.input_scale if isinstance(law, FuzzySMCLaw) else law.surface_scale  # type: ignore[union-attr]
+    scale = law.input_scale if isinstance(law, FuzzySMCLaw) else law.surface_scale
     return float(peaks[0] * scale)
 
 
 def axis_vertices(uncertainty: ParameterUncertainty, envelope: OperatingEnvelope, nominal: AxisParams,
-                  speed: float) -> list[tuple[dict[str, float], AxisParams]]:
+                  speed: float) -> list[tuple[dict[str, Any], AxisParams]]:
     """The nominal axis and the vertices of the effective box (Mω, k = η n Kt, R, c = Cs2·v) [labelled]."""
     def rng(name: str) -> tuple[float, float]:
         return uncertainty.interval(name)
@@ -126,7 +126,7 @@ def axis_vertices(uncertainty: ParameterUncertainty, envelope: OperatingEnvelope
     n = uncertainty.nominal.steer_motor.gear_ratio
     ks = [e * n * kt for e in rng("steer_motor.efficiency") for kt in rng("steer_motor.torque_constant")]
     cs = (cs2[0] * envelope.speed_min, cs2[1] * envelope.speed_max)
-    out = [({"point": "nominal", "speed": speed}, nominal)]
+    out: list[tuple[dict[str, Any], AxisParams]] = [({"point": "nominal", "speed": speed}, nominal)]
     for m, k, r, c in itertools.product(mw, (min(ks), max(ks)), (r_lo, r_hi), cs):
         label = {"steer_inertia": m, "torque_per_amp": k, "resistance": r, "damping": c}
         out.append((label, dataclasses.replace(nominal, inertia=m, torque_per_amp=k, resistance=r, damping=c)))
@@ -210,7 +210,7 @@ def certify_sampled(
     w_bar = _disturbance_bound(uncertainty, env, controller.lambda_, fx, ref_rate)
     first = law_sector(controller.law, s_max=multiples[0] * layer)
     radius, witness = _witness(loops, labels, first.slope_at_origin)
-    base = {"period": controller.control_period, "spectral_radius": radius, "assumptions": _ASSUMPTIONS}
+    base: dict[str, Any] = {"period": controller.control_period, "spectral_radius": radius, "assumptions": _ASSUMPTIONS}
     if witness is not None:
         return SampledCertificate(verdict=Verdict.VIOLATED, band=float("nan"), sector=_sector_dict(first),
                                   region={}, witness=witness,

@@ -109,9 +109,9 @@ def _sector_1d(law: FuzzySMCLaw, s_max: float, band: float, rtol: float, max_box
     f_lo, f_hi = enclose(law.system, np.array([[-band / n_scale]]), np.array([[band / n_scale]]))
     nu = g * max(abs(float(f_lo[0, 0])), abs(float(f_hi[0, 0]))) + beta * band
     eps = 1e-9 * s_max
+    t = law.torque(np.array([eps, -eps]))
     return LawSector(alpha=alpha, beta=beta, s_max=s_max, band=band, band_torque=nu,
-                     slope_at_origin=float(law.torque(np.array([eps]))[0] - law.torque(np.array([-eps]))[0]) / (2 * eps),
-                     n_boxes=n_boxes)
+                     slope_at_origin=float(t[0] - t[1]) / (2 * eps), n_boxes=n_boxes)
 
 
 def _sector_2d(law: FuzzyPDLaw, s_max: float, band: float, rtol: float, max_boxes: int) -> LawSector:

@@ -551,7 +551,8 @@ def complexity_study(
         rows.append({
             "controller": name, "inputs": system.n_inputs, "terms_per_input": system.inputs[0].n_terms,
             "rules": len(system.rules),
-            "certificate_min_margin": float(suite.syntheses["fpid"].certificate.certified_lower_bound) if name == "fpid" else None,
+            "certificate_min_margin": (float(suite.syntheses["fpid"].certificate.certified_lower_bound)
+                                       if name == "fpid" else None),
             "eval_one_s": _median_time(lambda s=system, x=x_one: s.evaluate(x), repeats),
             "eval_batch_s": _median_time(lambda s=system, x=x_batch: s.evaluate(x), repeats),
             "eval_sampled_s": _median_time(lambda s=system, x=x_sampled: s.evaluate(x, resolution=101), repeats),
