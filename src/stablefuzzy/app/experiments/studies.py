@@ -48,6 +48,7 @@ from stablefuzzy.io._atomic import atomic_write
 from stablefuzzy.metrics import STEERING_KEYS
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.simulate import SimulationResult, simulate
+from stablefuzzy.stability import certify_sampled
 from stablefuzzy.suite import CONTROLLER_NAMES, design_controllers
 
 __all__ = ["BOUNDARY_LAYER_WIDTHS", "METRIC_KEYS", "MF_SPACINGS", "ROBUSTNESS_CONTROLLERS", "StudyResumeError",
@@ -208,9 +209,11 @@ def _sweep(
             if row is None:
                 controller, phi, cert = built[c]
                 m = _measure(config, _run(config, nominal, controller), phi)[0]
+                samp = certify_sampled(controller, uncertainty=config.uncertainty(), effects=config.effects.build())
                 row = {"value": value, "controller": c, **dict(zip(METRIC_KEYS, m.tolist(), strict=True)),
                        "certificate_verdict": None if cert is None else cert.verdict,
-                       "certificate_min_margin": None if cert is None else float(cert.min_margin)}
+                       "certificate_min_margin": None if cert is None else float(cert.certified_lower_bound),
+                       "sampled_verdict": samp.verdict.value, "sampled_band": samp.band}
                 row = _write_document(paths[c], row)
             rows.append(row)
             done += 1
