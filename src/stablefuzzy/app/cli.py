@@ -303,11 +303,19 @@ def synth(config_path: Path | None, out: Path) -> int:
         "fpd": {"output_centres": output_centres(fpd).tolist(), "input_scale": fpd.surface_scale,
                 "output_scale": fpd.output_scale},
     }
+    sampled = _sampled_certificates(config, suite)
+    for name, cert in suite.certificates.items():
+        click.echo(f"{name}: {cert.condition} {cert.verdict} (proven margin {cert.certified_lower_bound:.3g}); "
+                   f"sampled at Ts = {suite.spec.control_period:g} s: {sampled[name].verdict}")
+    bad = [n for n, c in sampled.items() if c.verdict == "violated"]
+    if bad:
+        click.echo(f"stablefuzzy: refused: the sampled-data certificate of {', '.join(bad)} is violated "
+                   f"({_witness_text(sampled[bad[0]])}); widen design.boundary_layer or lower the spacing",
+                   err=True)
+        return 1
     with atomic_write(out) as fh:
         fh.write("# stablefuzzy configuration with synthesised, certified fuzzy laws (stablefuzzy synth)\n")
         fh.write(tomli_w.dumps(doc))
-    for name, cert in suite.certificates.items():
-        click.echo(f"{name}: {cert.condition} {cert.verdict} (min margin {cert.min_margin:.4g})")
     click.echo(f"wrote {out}")
     return 0 if all(c.holds for c in suite.certificates.values()) else 1
 
