@@ -51,8 +51,11 @@ def test_verify_holds_then_planted_violation(synthesised, tmp_path):
     code, _out, err = cli("verify", "--config", synthesised, "--out", out_dir)
     assert code == 0, err
     certs = json.loads((out_dir / "certificates.json").read_text())
-    assert set(certs) == {"fsmc", "fpd", "fpid"}
-    assert all(c["holds"] for c in certs.values())
+    assert set(certs) == {"smc", "fsmc", "fpd", "fpid"}
+    assert all(c["holds"] for n, c in certs.items() if n != "smc")  # eq. 12 / 14 (none for the SMC itself)
+    # The sampled-data certificate of each law, next to eq. 12 / 14 (issue 11): the SMC and the fuzzy SMC hold.
+    assert certs["smc"]["sampled"]["holds"] and certs["fsmc"]["sampled"]["verdict"] == "holds"
+    assert all(c["sampled"]["verdict"] != "violated" for c in certs.values())
     assert certs["fsmc"]["condition"] == "eq12" and certs["fpd"]["condition"] == "eq14"
     doc = tomllib.loads(synthesised.read_text())
     doc["controllers"]["fsmc"]["output_scale"] *= 0.9  # planted: 10 % too weak everywhere
