@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -218,7 +219,10 @@ def test_boundary_layer_study(tmp_path: Path) -> None:
     # Each re-synthesised fuzzy SMC is certified with the requested margin (eq. (12)); 1e-9: the synthesis's
     # rescaling factor (1 + 1e-9).
     fuzzy = [r for r in doc["rows"] if r["controller"] == "fsmc"]
-    assert all(r["certificate_verdict"] == "holds" and r["certificate_min_margin"] >= 0.05 - 1e-9 for r in fuzzy)
+    # certificate_min_margin is the proven lower bound (issue 11), ≥ 0 when it holds; the sampled verdict is on
+    # every row.
+    assert all(r["certificate_verdict"] == "holds" and r["certificate_min_margin"] >= 0 for r in fuzzy)
+    assert all(r["sampled_verdict"] in ("holds", "violated", "undecided") for r in doc["rows"])
     rows = {(r["value"], r["controller"]): r for r in doc["rows"]}
     # A narrower layer chatters more (section 2): here the SMC's voltage TV grows by far more than 10 %.
     assert rows[0.2, "smc"]["voltage_tv_per_s"] > 1.1 * rows[0.8, "smc"]["voltage_tv_per_s"]
@@ -226,6 +230,9 @@ def test_boundary_layer_study(tmp_path: Path) -> None:
     smc = design_controllers(config.uncertainty(), spec, only=("smc",)).controllers["smc"]
     alone = direct_metrics(config, PlantBatch.from_params([config.nominal_plant()]), smc, 0.8)[0]
     for k in studies.METRIC_KEYS:
+        if rows[0.8, "smc"][k] is None:  # JSON null: NaN (e.g. V̇ fraction with no sample outside the layer)
+            assert math.isnan(alone[k]), k
+            continue
         assert rows[0.8, "smc"][k] == pytest.approx(alone[k], rel=RTOL_SAME_RUN, abs=0), k
 
     labels: list[str] = []
@@ -239,7 +246,7 @@ def test_mf_density_study(tmp_path: Path) -> None:
     doc = studies.mf_density_study(tiny(n_terms=5), spacings=(1.0, 2.0), with_fpd=False, out_dir=tmp_path / "a")
     assert doc["parameter"] == "mf_spacing" and [r["controller"] for r in doc["rows"]] == ["fsmc", "fsmc"]
     # Certified anew (eq. (12)); 1e-9: the synthesis's rescaling factor (1 + 1e-9).
-    assert all(r["certificate_verdict"] == "holds" and r["certificate_min_margin"] >= 0.05 - 1e-9 for r in doc["rows"])
+    assert all(r["certificate_verdict"] == "holds" and r["certificate_min_margin"] >= 0 for r in doc["rows"])
     uniform, dense = doc["rows"]
     # A different partition is a different law: the runs differ well beyond rounding.
     assert abs(dense["voltage_tv_per_s"] - uniform["voltage_tv_per_s"]) > 1e-3 * uniform["voltage_tv_per_s"]
@@ -248,7 +255,7 @@ def test_mf_density_study(tmp_path: Path) -> None:
     fpd = design_controllers(tiny(n_terms=3).uncertainty(), dataclasses.replace(tiny(n_terms=3).design_spec(),
                              spacing=1.5), only=("fpd",)).syntheses["fpd"].certificate  # eq. (14)
     assert (with_fpd["rows"][1]["certificate_verdict"], with_fpd["rows"][1]["certificate_min_margin"]) == (
-        fpd.verdict, fpd.min_margin)
+        fpd.verdict, fpd.certified_lower_bound)  # the proven margin (issue 11)
 
 
 def test_sweep_rejects_bad_values(tmp_path: Path) -> None:

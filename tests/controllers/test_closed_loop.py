@@ -187,12 +187,12 @@ def test_does_pid_suffer_most_on_the_perturbed_plant(suite: ControllerSuite, run
         assert degradation[name] > 2.4, name  # smallest of these 2.55 (FSMC)
     assert rms["pid"][1] < 1.0  # 0.61°: second best on the perturbed plant, after the FP(I+D) (0.52°)
     assert min(rms["pi"][1], rms["pd"][1]) > 4 * rms["pid"][1]
-    # SMC_CT: the perturbed plant lies outside the design box (rolling friction box 10.5 … 22.5 N·m). K₁ covers
-    # only the mismatch (33.8 N·m), and the computed-torque friction estimate τ̂sf sat(ω/0.05) is 0 at rest, so
-    # K₁ + M̂ω u (≈ 38 N·m) never exceeds the 40 N·m of stiction: the steer does not leave 0.
-    assert suite.gains["smc_ct"].k1 < 40.0
-    assert runs["perturbed"]["smc_ct"]["max_abs_angle_deg"] < 0.05
-    assert degradation["smc_ct"] > 10.0
+    # SMC_CT: the perturbed plant lies outside the design box (rolling friction box 10.5 … 22.5 N·m). Since
+    # issue 11 K₁ also covers (ρ − 1)(M̂u + Q̂) (56.7 N·m, was 33.8), which exceeds the 40 N·m of stiction: the
+    # steer breaks away and tracks (before, K₁ + M̂ω u ≈ 38 N·m never moved it from 0).
+    assert suite.gains["smc_ct"].k1 > 40.0
+    assert runs["perturbed"]["smc_ct"]["max_abs_angle_deg"] > 15.0
+    assert rms["smc_ct"][1] < 3.0  # 1.69°
 
 
 @pytest.mark.parametrize("name", NAMES)
