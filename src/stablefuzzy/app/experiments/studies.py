@@ -120,8 +120,7 @@ def _write_document(path: Path, doc: dict[str, Any]) -> dict[str, Any]:
 
 
 def _report(progress: Progress | None, done: int, total: int, label: str) -> None:
-    if progress is not None:
-        progress(done, total, label)
+    _ = progress is not None and progress(done, total, label)
 
 
 def _check_values(name: str, values: Iterable[float]) -> tuple[float, ...]:
@@ -213,7 +212,7 @@ def _sweep(
                 row = {"value": value, "controller": c, **dict(zip(METRIC_KEYS, m.tolist(), strict=True)),
                        "certificate_verdict": None if cert is None else cert.verdict,
                        "certificate_min_margin": None if cert is None else float(cert.certified_lower_bound),
-                       "sampled_verdict": samp.verdict.value, "sampled_band": samp.band}
+                       "sampled_verdict": samp.verdict.value, "sampled_band": samp.band}  # proven margin; Theorem S
                 row = _write_document(paths[c], row)
             rows.append(row)
             done += 1
@@ -554,8 +553,7 @@ def complexity_study(
         rows.append({
             "controller": name, "inputs": system.n_inputs, "terms_per_input": system.inputs[0].n_terms,
             "rules": len(system.rules),
-            "certificate_min_margin": (float(suite.syntheses["fpid"].certificate.certified_lower_bound)
-                                       if name == "fpid" else None),
+            "certificate_min_margin": suite.certificates["fpid"].certified_lower_bound if name == "fpid" else None,
             "eval_one_s": _median_time(lambda s=system, x=x_one: s.evaluate(x), repeats),
             "eval_batch_s": _median_time(lambda s=system, x=x_batch: s.evaluate(x), repeats),
             "eval_sampled_s": _median_time(lambda s=system, x=x_sampled: s.evaluate(x, resolution=101), repeats),
