@@ -328,6 +328,7 @@ def simulate(
     bounds: StateBounds = StateBounds(),
     on_divergence: Literal["raise", "stop"] = "raise",
     chunk_size: int | None = None,
+    member_offset: int = 0,
 ) -> SimulationResult:
     """Simulate a batch of plants under a sampled-data controller.
 
@@ -365,6 +366,9 @@ def simulate(
         Raise :class:`SimulationDiverged`, or freeze the member and continue.
     chunk_size : int, optional
         Simulate the members in chunks of this size.
+    member_offset : int
+        Number of the first member in the random effects' streams (≥ 0): member i draws the noise and road of
+        member ``member_offset + i``, so a batch cut from a larger one at ``member_offset`` sees the same effects.
 
     Returns
     -------
@@ -387,6 +391,8 @@ def simulate(
         raise ParameterError(f"record_every = {record_every!r}: must be an integer >= 1")
     if effects.random and seed is None:
         raise ParameterError("the effects draw random numbers (noise or road grade): pass an explicit seed")
+    if isinstance(member_offset, bool) or not isinstance(member_offset, int | np.integer) or member_offset < 0:
+        raise ParameterError(f"member_offset = {member_offset!r}: must be an integer >= 0")
     if initial_state is not None and batch_plant.size == 1:
         rows = np.atleast_2d(np.asarray(initial_state, dtype=float)).shape[0]
         if rows > 1:  # one plant, several initial states: broadcast the plant
@@ -413,7 +419,7 @@ def simulate(
     if size < 1:
         raise ParameterError(f"chunk_size = {chunk_size!r}: must be >= 1")
     setup = _Setup(controller, ref, effects, seed, n, n_sub, control_period, plant_dt, lam, bounds.array(),
-                   record_every, on_divergence)
+                   record_every, on_divergence, int(member_offset))
     for start in range(0, batch, size):
         part = slice(start, min(start + size, batch))
         _run(setup, values[part], x0[part], part, rec, summary, success, messages)
@@ -444,6 +450,7 @@ class _Setup:
     bounds: NDArray[np.float64]
     every: int
     on_divergence: str
+    member_offset: int
 
 
 class _Record:
@@ -522,12 +529,12 @@ class _Summary:
 def _run(setup: _Setup, values: NDArray, x0: NDArray, part: slice, rec: _Record, summary: _Summary,
          success: NDArray, messages: list[str]) -> None:
     """One chunk of members ``part`` (global indices); writes into ``rec``, ``summary``, ``success``."""
-    controller, ref, effects, seed, n, n_sub, period, dt, lam, bounds, every, on_divergence = (
+    controller, ref, effects, seed, n, n_sub, period, dt, lam, bounds, every, on_divergence, first = (
         getattr(setup, f.name) for f in fields(setup))
     offset = part.start
     batch = values.shape[0]
-    fx, dist, grade = plant_arrays(effects, values[:, P_MASS], values[:, P_R], seed, offset)
-    measure = MeasurementModel(effects, batch, seed, offset)
+    fx, dist, grade = plant_arrays(effects, values[:, P_MASS], values[:, P_R], seed, first + offset)
+    measure = MeasurementModel(effects, batch, seed, first + offset)
     state = np.array(x0, dtype=float, order="C")
     m = np.empty((batch, 2, 2))
     gain = np.stack([values[:, b + M_ETA] * values[:, b + M_GEAR] * values[:, b + M_KT]

@@ -90,7 +90,8 @@ def uninterrupted(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict]
 
 def test_robustness_document_and_members(uninterrupted: tuple[Path, dict]) -> None:
     out, doc = uninterrupted
-    assert doc["parameter"] == "robustness" and (doc["samples"], doc["seed"], doc["chunk_size"]) == (12, 1, 4)
+    assert doc["parameter"] == "robustness" and (doc["samples"], doc["seed"]) == (12, 1)
+    assert "chunk_size" not in doc  # the result does not depend on it (the manifest records it for resuming)
     assert set(doc["percentiles"]) == {"pid", "smc"} and doc["diverged"] == {"pid": 0, "smc": 0}
     for per in doc["percentiles"].values():
         assert set(per) == set(studies.METRIC_KEYS)

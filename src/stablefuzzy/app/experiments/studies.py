@@ -18,7 +18,11 @@ Interrupted work is not lost: each finished unit (a sweep point, a Monte Carlo c
 the directory holds (configuration hash, seed, sizes). ``resume=True`` keeps every intact unit on disk and
 computes only the others; it refuses a directory made for another study, configuration, seed or size.
 Without ``resume`` a study starts afresh and discards the units it finds. A killed study leaves at most a
-dot-prefixed ``*.tmp`` file, which the next run removes; never a truncated result.
+dot-prefixed ``*.tmp`` file, which the next run removes; never a truncated result (:mod:`.store`).
+
+The units run in this process, or as tasks of a Dask cluster with ``scheduler=`` (an address) or ``workers=``
+(a local cluster) (:mod:`stablefuzzy.interop.distributed`); this process writes each unit as it arrives, and
+the result is the same to the byte wherever, in whatever order and in whatever chunks the units ran.
 
 Progress goes through an optional callable ``progress(done, total, label)``; the library never prints.
 """
@@ -26,6 +30,7 @@ Progress goes through an optional callable ``progress(done, total, label)``; the
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import math
@@ -38,12 +43,14 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
-from stablefuzzy import __version__
 from stablefuzzy.app.config import Config
+from stablefuzzy.app.experiments.monte_carlo import Chunk, compute_chunks
 from stablefuzzy.app.experiments.paper import evaluate_run, write_json_atomic
+from stablefuzzy.app.experiments.store import StudyResumeError, load_chunk, load_point, open_store
 from stablefuzzy.app.report.figures import plot_study
 from stablefuzzy.controllers.fuzzy_pid3 import FuzzyPID3, three_input_system
-from stablefuzzy.errors import ParameterError, StableFuzzyError
+from stablefuzzy.errors import ParameterError
+from stablefuzzy.interop.distributed import ChunkExecutor, open_executor
 from stablefuzzy.io._atomic import atomic_write
 from stablefuzzy.metrics import STEERING_KEYS
 from stablefuzzy.plant.params import PlantBatch
@@ -63,13 +70,9 @@ ROBUSTNESS_CONTROLLERS = ("pid", "smc", "fsmc", "fpd", "fpid")
 #: Metrics of every run, in report order (:func:`~stablefuzzy.app.experiments.paper.evaluate_run`).
 METRIC_KEYS = (*STEERING_KEYS, "vdot_positive_fraction")
 _KNOWN_CONTROLLERS = ("pi", "pd", "pid", "smc", "smc_ct", "fsmc", "fpd", "fpid")
-_FORMAT = 1  # layout version of the files a study keeps on disk
+_FORMAT = 2  # layout version of the files a study keeps on disk (2: random effects drawn per member)
 
 Progress = Callable[[int, int, str], None]
-
-
-class StudyResumeError(StableFuzzyError, ValueError):
-    """A study directory cannot be resumed (another study, configuration, seed or size); names the culprit."""
 
 
 # ------------------------------------------------------------------------------------------ storage
@@ -82,34 +85,6 @@ def config_hash(config: Config) -> str:
         "bounds": {name: [b.low, b.high] for name, b in sorted(unc.bounds.items())},
     }
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
-
-
-def _open_store(out_dir: Path, manifest: dict[str, Any], *, parts: str, resume: bool) -> Path:
-    """Prepare ``out_dir``/``parts`` for the units of a study; check the manifest when resuming (module notes)."""
-    manifest = {**manifest, "version": __version__}  # source edits within a version are not detected
-    out_dir.mkdir(parents=True, exist_ok=True)
-    where = out_dir / parts
-    path = out_dir / "manifest.json"
-    if resume and path.exists():
-        try:
-            old = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError) as exc:
-            raise StudyResumeError(f"{path}: cannot resume: unreadable manifest ({exc})") from None
-        for key, want in manifest.items():
-            have = old.get(key) if isinstance(old, dict) else None
-            if have != want:
-                what = "another configuration" if key == "config_hash" else f"{key} = {have!r}, not {want!r}"
-                raise StudyResumeError(f"{out_dir}: cannot resume: the study on disk was made with {what}; "
-                                       "choose another output directory or run without resume")
-    else:
-        for old_unit in where.iterdir() if where.is_dir() else ():  # only the units a study writes
-            if old_unit.name.startswith(tuple(f"{c}_" for c in _KNOWN_CONTROLLERS)) or old_unit.suffix == ".tmp":
-                old_unit.unlink()
-        write_json_atomic(path, manifest)
-    where.mkdir(exist_ok=True)
-    for stale in where.glob(".*.tmp"):  # left by a process killed while writing (never a finished unit)
-        stale.unlink()
-    return where
 
 
 def _write_document(path: Path, doc: dict[str, Any]) -> dict[str, Any]:
@@ -150,11 +125,11 @@ def _check_controllers(controllers: Sequence[str]) -> tuple[str, ...]:
 
 
 # ------------------------------------------------------------------------------------------ running
-def _run(config: Config, plants: PlantBatch, controller: Any, *, seed: int | None = None) -> SimulationResult:
+def _run(config: Config, plants: PlantBatch, controller: Any, *, member_offset: int = 0) -> SimulationResult:
     sc = config.scenario
     return simulate(plants, controller, sc.reference(), t_final=sc.t_final, control_period=sc.control_period,
-                    plant_dt=sc.plant_dt, effects=config.effects.build(),
-                    seed=config.effects.seed if seed is None else seed, record="full", on_divergence="stop")
+                    plant_dt=sc.plant_dt, effects=config.effects.build(), seed=config.effects.seed, record="full",
+                    on_divergence="stop", member_offset=member_offset)
 
 
 def _measure(config: Config, result: SimulationResult, boundary_layer: float) -> NDArray[np.float64]:
@@ -167,15 +142,20 @@ def _measure(config: Config, result: SimulationResult, boundary_layer: float) ->
 
 
 # ------------------------------------------------------------------------------------------ sweeps
-def _load_point(path: Path, value: float, controller: str) -> dict[str, Any] | None:
-    """A stored sweep row, or None when missing or not intact (then it is recomputed)."""
-    try:
-        row = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    ok = (isinstance(row, dict) and row.get("value") == value and row.get("controller") == controller
-          and all(k in row for k in METRIC_KEYS))
-    return row if ok else None
+Design = Callable[[float, tuple[str, ...]], dict[str, tuple[Any, float, Any]]]
+
+
+def _sweep_point(config: Config, design: Design, job: tuple[float, tuple[str, ...]]) -> dict[str, dict[str, Any]]:
+    """One sweep value (in any process): design the controllers ``job[1]`` for ``job[0]``, run them, measure."""
+    value, names = job
+    nominal = PlantBatch.from_params([config.nominal_plant()])
+    rows = {}
+    for c, (controller, phi, cert) in design(value, names).items():
+        m = _measure(config, _run(config, nominal, controller), phi)[0]
+        rows[c] = {"value": value, "controller": c, **dict(zip(METRIC_KEYS, m.tolist(), strict=True)),
+                   "certificate_verdict": None if cert is None else cert.verdict,
+                   "certificate_min_margin": None if cert is None else float(cert.min_margin)}
+    return rows
 
 
 def _sweep(
@@ -184,39 +164,39 @@ def _sweep(
     parameter: str,
     values: tuple[float, ...],
     controllers: tuple[str, ...],
-    design: Callable[[float, tuple[str, ...]], dict[str, tuple[Any, float, Any]]],
+    design: Design,
     out_dir: str | Path,
     resume: bool,
     progress: Progress | None,
     figure: dict[str, Any],
+    executor: ChunkExecutor,
 ) -> dict[str, Any]:
     """Run ``design(value, names) -> {name: (controller, Φ, certificate or None)}`` for each value (module notes)."""
     out = Path(out_dir)
     digest = config_hash(config)
-    where = _open_store(out, {"study": parameter, "format": _FORMAT, "config_hash": digest}, parts="points",
-                        resume=resume)
-    total, done = len(values) * len(controllers), 0
-    nominal = PlantBatch.from_params([config.nominal_plant()])
-    rows: list[dict[str, Any]] = []
-    for value in values:
-        paths = {c: where / f"{c}_{value!r}.json" for c in controllers}
-        stored = {c: _load_point(p, value, c) for c, p in paths.items()} if resume else dict.fromkeys(controllers)
-        missing = tuple(c for c in controllers if stored[c] is None)
-        built = design(value, missing) if missing else {}
-        for c in controllers:
-            row = stored[c]
-            if row is None:
-                controller, phi, cert = built[c]
-                m = _measure(config, _run(config, nominal, controller), phi)[0]
-                row = {"value": value, "controller": c, **dict(zip(METRIC_KEYS, m.tolist(), strict=True)),
-                       "certificate_verdict": None if cert is None else cert.verdict,
-                       "certificate_min_margin": None if cert is None else float(cert.min_margin)}
-                row = _write_document(paths[c], row)
-            rows.append(row)
+    where = open_store(out, {"study": parameter, "format": _FORMAT, "config_hash": digest}, parts="points",
+                       resume=resume, units=_KNOWN_CONTROLLERS)
+    paths = {(v, c): where / f"{c}_{v!r}.json" for v in values for c in controllers}
+    rows = {key: load_point(path, *key, METRIC_KEYS) if resume else None for key, path in paths.items()}
+    total, done = len(rows), 0
+    for (value, c), row in rows.items():
+        if row is not None:
             done += 1
-            _report(progress, done, total, f"{parameter} = {value:g}: {c}" + ("" if c in missing else " (on disk)"))
-    doc = _write_document(out / "study.json", {"parameter": parameter, "config_hash": digest, "rows": rows})
-    fig = plot_study(rows, parameter=parameter, **figure)
+            _report(progress, done, total, f"{parameter} = {value:g}: {c} (on disk)")
+
+    def arrived(value: float, computed: dict[str, dict[str, Any]]) -> None:
+        nonlocal done
+        for c, row in computed.items():
+            rows[value, c] = _write_document(paths[value, c], row)
+            done += 1
+            _report(progress, done, total, f"{parameter} = {value:g}: {c}")
+
+    missing = {v: tuple(c for c in controllers if rows[v, c] is None) for v in values}
+    executor.run(functools.partial(_sweep_point, config, design),
+                 ((v, (v, names)) for v, names in missing.items() if names), arrived, name=parameter)
+    ordered = [rows[key] for key in paths]
+    doc = _write_document(out / "study.json", {"parameter": parameter, "config_hash": digest, "rows": ordered})
+    fig = plot_study(ordered, parameter=parameter, **figure)
     fig.axes[1].set_yscale("log")  # the chatter (voltage TV) panel: it spans orders of magnitude
     _save_figure(fig, out / "study.png")
     return doc
@@ -229,6 +209,8 @@ def boundary_layer_study(
     out_dir: str | Path,
     resume: bool = False,
     progress: Progress | None = None,
+    scheduler: str | None = None,
+    workers: int | None = None,
 ) -> dict[str, Any]:
     """SMC and fuzzy SMC on the nominal plant for each boundary layer Φ.
 
@@ -249,6 +231,12 @@ def boundary_layer_study(
         Keep the points already on disk (module notes).
     progress : callable, optional
         ``progress(done, total, label)`` after each point.
+    scheduler : str, optional
+        Run each point (design and simulation) as a task on the Dask scheduler at this address
+        (``tcp://HOST:PORT``); or, with ``workers``, on a local cluster of that many processes
+        (:func:`~stablefuzzy.interop.distributed.open_executor`). Neither: in this process.
+    workers : int, optional
+        See ``scheduler``.
 
     Returns
     -------
@@ -263,10 +251,11 @@ def boundary_layer_study(
         return {n: (suite.controllers[n], phi, suite.syntheses[n].certificate if n == "fsmc" else None)
                 for n in names}
 
-    return _sweep(config, parameter="boundary_layer", values=values, controllers=("smc", "fsmc"), design=design,
-                  out_dir=out_dir, resume=resume, progress=progress,
-                  figure={"xlabel": "boundary layer Φ [rad/s]", "title": "Boundary layer: accuracy vs chatter",
-                          "log_x": True})
+    with open_executor(scheduler=scheduler, workers=workers) as executor:
+        return _sweep(config, parameter="boundary_layer", values=values, controllers=("smc", "fsmc"), design=design,
+                      out_dir=out_dir, resume=resume, progress=progress, executor=executor,
+                      figure={"xlabel": "boundary layer Φ [rad/s]", "title": "Boundary layer: accuracy vs chatter",
+                              "log_x": True})
 
 
 def mf_density_study(
@@ -277,6 +266,8 @@ def mf_density_study(
     out_dir: str | Path,
     resume: bool = False,
     progress: Progress | None = None,
+    scheduler: str | None = None,
+    workers: int | None = None,
 ) -> dict[str, Any]:
     """Fuzzy SMC (and fuzzy PD) on the nominal plant for each membership-density exponent.
 
@@ -299,6 +290,12 @@ def mf_density_study(
         Keep the points already on disk.
     progress : callable, optional
         ``progress(done, total, label)`` after each point.
+    scheduler : str, optional
+        Run each point (design and simulation) as a task on the Dask scheduler at this address
+        (``tcp://HOST:PORT``); or, with ``workers``, on a local cluster of that many processes
+        (:func:`~stablefuzzy.interop.distributed.open_executor`). Neither: in this process.
+    workers : int, optional
+        See ``scheduler``.
 
     Returns
     -------
@@ -312,33 +309,15 @@ def mf_density_study(
         suite = design_controllers(unc, dataclasses.replace(spec, spacing=spacing), effects=effects, only=names)
         return {n: (suite.controllers[n], spec.boundary_layer, suite.syntheses[n].certificate) for n in names}
 
-    return _sweep(config, parameter="mf_spacing", values=values,
-                  controllers=("fsmc", "fpd") if with_fpd else ("fsmc",), design=design, out_dir=out_dir,
-                  resume=resume, progress=progress,
-                  figure={"xlabel": "membership density exponent (larger = denser near zero)",
-                          "title": "Membership density: accuracy vs chatter"})
+    with open_executor(scheduler=scheduler, workers=workers) as executor:
+        return _sweep(config, parameter="mf_spacing", values=values,
+                      controllers=("fsmc", "fpd") if with_fpd else ("fsmc",), design=design, out_dir=out_dir,
+                      resume=resume, progress=progress, executor=executor,
+                      figure={"xlabel": "membership density exponent (larger = denser near zero)",
+                              "title": "Membership density: accuracy vs chatter"})
 
 
 # ------------------------------------------------------------------------------------------ robustness
-def _load_chunk(path: Path, span: tuple[int, int]) -> tuple[NDArray[np.float64], NDArray[np.bool_]] | None:
-    """A stored chunk (metrics, success) of members ``span``, or None when missing or not intact (recomputed)."""
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            m, ok, keys, where = z["metrics"], z["success"], tuple(str(k) for k in z["keys"]), tuple(z["span"])
-    except (OSError, ValueError, KeyError, EOFError):
-        return None
-    rows = span[1] - span[0]
-    if (m.shape != (rows, len(METRIC_KEYS)) or m.dtype != np.float64 or ok.shape != (rows,) or keys != METRIC_KEYS
-            or where != span):
-        return None
-    return m, ok.astype(bool)
-
-
-def _chunk_seed(seed: int, chunk: int) -> int:
-    """Seed of the random effects in chunk ``chunk``: distinct streams per chunk, fixed by (seed, chunk)."""
-    return int(np.random.SeedSequence([seed, chunk]).generate_state(1)[0])
-
-
 def _percentiles(x: NDArray[np.float64]) -> dict[str, float | None]:
     """p5, p50, p95 (linear interpolation), mean and count of finite values, over the non-NaN values (+inf kept)."""
     x = x[~np.isnan(x)]
@@ -351,6 +330,13 @@ def _percentiles(x: NDArray[np.float64]) -> dict[str, float | None]:
             "finite": int(np.count_nonzero(np.isfinite(x)))}
 
 
+def _measure_chunk(config: Config, boundary_layer: float, controller: Any, plants: PlantBatch,
+                   first: int) -> Chunk:
+    """Metrics and success of ``plants``, plant number ``first`` onwards (:data:`.monte_carlo.Measure`)."""
+    res = _run(config, plants, controller, member_offset=first)
+    return _measure(config, res, boundary_layer), np.asarray(res.success, dtype=bool)
+
+
 def robustness_study(
     config: Config,
     *,
@@ -361,14 +347,18 @@ def robustness_study(
     out_dir: str | Path,
     resume: bool = False,
     progress: Progress | None = None,
+    scheduler: str | None = None,
+    workers: int | None = None,
 ) -> dict[str, Any]:
     """Monte Carlo over the uncertainty box: every controller on the same ``samples`` plants.
 
     The plants are drawn once, ``config.uncertainty().sample(samples, seed=seed)`` (uniform, independent per
-    parameter); the controllers are designed once for the nominal plant. Each controller is simulated on
-    chunks of ``chunk_size`` plants at a time (one vectorised batch per chunk); each chunk's metrics are
-    saved as ``DIR/chunks/CONTROLLER_00003.npz``. Random effects (noise, road grade), if enabled, draw from
-    streams fixed by (``config.effects.seed``, chunk index), so a result depends on ``chunk_size`` only then.
+    parameter); the controllers are designed once for the nominal plant (kept in ``DIR/design.pickle``, reused
+    on resume). Each controller is simulated on chunks of ``chunk_size`` plants at a time (one vectorised
+    batch per chunk, a task of its own); each chunk's metrics are saved as ``DIR/chunks/CONTROLLER_00003.npz``.
+    Random effects (noise, road grade), if enabled, draw from the streams of (``config.effects.seed``, plant
+    index). A member's metrics thus depend neither on ``chunk_size`` nor on where its chunk ran: the files
+    are the same to the byte.
 
     Parameters
     ----------
@@ -379,21 +369,27 @@ def robustness_study(
     seed : int
         Seed of the plant sample.
     chunk_size : int
-        Plants per vectorised batch and per file ≥ 1.
+        Plants per vectorised batch, per task and per file ≥ 1 (memory per chunk ∝ chunk_size × t_final).
     controllers : sequence of str
         Names as in :func:`design_controllers`.
     out_dir : path
-        Writes ``manifest.json``, ``chunks/``, ``members.npz`` (plant values and every member's metrics),
-        ``study.json`` = ``{"parameter": "robustness", "samples", "seed", "chunk_size", "controllers",
-        "diverged": {c: n}, "percentiles": {c: {metric: {"p5", "p50", "p95", "mean", "finite"}}}}`` and
-        ``robustness.png``. Percentiles are over the members that did not diverge; a settling time that never
-        settles is +inf, so a percentile or mean can be infinite (``null`` in JSON; ``finite`` counts the
-        finite values).
+        Writes ``manifest.json``, ``design.pickle``/``design.json``, ``chunks/``, ``members.npz`` (plant
+        values and every member's metrics), ``study.json`` = ``{"parameter": "robustness", "samples", "seed",
+        "controllers", "diverged": {c: n}, "percentiles": {c: {metric: {"p5", "p50", "p95", "mean",
+        "finite"}}}}`` and ``robustness.png``. Percentiles are over the members that did not diverge; a
+        settling time that never settles is +inf, so a percentile or mean can be infinite (``null`` in JSON;
+        ``finite`` counts the finite values).
     resume : bool
         Keep the intact chunks on disk, compute only the others; refuses a directory made with another
         configuration, seed, sample size or chunk size (:class:`StudyResumeError`).
     progress : callable, optional
-        ``progress(done, total, label)``: once before the design (done = 0), then after each chunk.
+        ``progress(done, total, label)``: once before the design (done = 0), then after each chunk arrives.
+    scheduler : str, optional
+        Run the chunks as tasks on the Dask scheduler at this address (``tcp://HOST:PORT``); or, with
+        ``workers``, on a local cluster of that many processes
+        (:func:`~stablefuzzy.interop.distributed.open_executor`). Neither: in this process.
+    workers : int, optional
+        See ``scheduler``.
 
     Returns
     -------
@@ -406,43 +402,29 @@ def robustness_study(
     out = Path(out_dir)
     manifest = {"study": "robustness", "format": _FORMAT, "config_hash": config_hash(config), "seed": seed,
                 "samples": samples, "chunk_size": chunk_size}
-    where = _open_store(out, manifest, parts="chunks", resume=resume)
-    unc = config.uncertainty()
-    plants = unc.sample(samples, seed=seed)
-    spans = [(a, min(a + chunk_size, samples)) for a in range(0, samples, chunk_size)]
-    total = len(names) * len(spans)
-    stored = {(c, k): _load_chunk(where / f"{c}_{k:05d}.npz", span) if resume else None
-              for c in names for k, span in enumerate(spans)}
-    todo = tuple(c for c in names if any(stored[c, k] is None for k in range(len(spans))))
-    done = total - sum(v is None for v in stored.values())
-    suite = None
-    if todo:
-        _report(progress, done, total, f"designing {', '.join(todo)}")
-        suite = design_controllers(unc, config.design_spec(), effects=config.effects.build(), only=todo)
-    phi = config.design_spec().boundary_layer
+    with open_executor(scheduler=scheduler, workers=workers) as executor:  # a bad address fails before any work
+        where = open_store(out, manifest, parts="chunks", resume=resume, units=_KNOWN_CONTROLLERS)
+        unc = config.uncertainty()
+        plants = unc.sample(samples, seed=seed)
+        spans = [(a, min(a + chunk_size, samples)) for a in range(0, samples, chunk_size)]
+        chunks = {(c, k): load_chunk(where / f"{c}_{k:05d}.npz", span, METRIC_KEYS) if resume else None
+                  for c in names for k, span in enumerate(spans)}
+        compute_chunks(
+            chunks, measure=functools.partial(_measure_chunk, config, config.design_spec().boundary_layer),
+            design=lambda only: design_controllers(unc, config.design_spec(), effects=config.effects.build(),
+                                                   only=only).controllers,
+            plants=plants, spans=spans, where=where, keys=METRIC_KEYS, config_hash=manifest["config_hash"],
+            resume=resume, executor=executor, progress=progress)
     metrics: dict[str, NDArray[np.float64]] = {}
     success: dict[str, NDArray[np.bool_]] = {}
-    for c in names:
-        chunks = []
-        for k, (a, b) in enumerate(spans):
-            chunk = stored[c, k]
-            if chunk is None:
-                assert suite is not None
-                res = _run(config, PlantBatch(plants.values[a:b]), suite.controllers[c],
-                           seed=_chunk_seed(config.effects.seed, k))
-                chunk = (_measure(config, res, phi), np.asarray(res.success, dtype=bool))
-                with atomic_write(where / f"{c}_{k:05d}.npz", binary=True) as fh:
-                    np.savez(fh, metrics=chunk[0], success=chunk[1], keys=np.array(METRIC_KEYS),
-                             span=np.array([a, b]))
-                done += 1
-                _report(progress, done, total, f"{c}: chunk {k + 1}/{len(spans)}")
-            chunks.append(chunk)
-        metrics[c], success[c] = (np.concatenate(part) for part in zip(*chunks, strict=True))
+    for c in names:  # in plant order, whatever the order the chunks arrived in
+        parts = [chunks[c, k] for k in range(len(spans))]
+        metrics[c], success[c] = (np.concatenate(part) for part in zip(*parts, strict=True))
     with atomic_write(out / "members.npz", binary=True) as fh:
         np.savez(fh, plant_values=plants.values, keys=np.array(METRIC_KEYS),
                  **{f"{c}_metrics": metrics[c] for c in names}, **{f"{c}_success": success[c] for c in names})
     doc = {
-        "parameter": "robustness", "samples": samples, "seed": seed, "chunk_size": chunk_size,
+        "parameter": "robustness", "samples": samples, "seed": seed,
         "controllers": list(names), "config_hash": manifest["config_hash"],
         "uncertain_parameters": {n: list(unc.interval(n)) for n in unc.names},
         "diverged": {c: int(np.count_nonzero(~success[c])) for c in names},

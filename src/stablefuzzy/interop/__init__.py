@@ -1,0 +1,1 @@
+"""Bridges to other libraries, each imported lazily: distributed execution of studies (:mod:`.distributed`)."""
