@@ -3,7 +3,8 @@
 A thin layer: parse and validate the options (a bad value is a :class:`click.BadParameter` naming the option,
 which the application's ``main()`` prints as one line with exit code 2), run the study with a rich progress
 bar on stderr, and print a short table of its results on stdout. The application registers the group with
-``app.add_command(study)``.
+``app.add_command(study)``. ``--scheduler`` / ``--workers`` run the units on a Dask cluster (the ``[dask]``
+extra); a cluster that cannot be used is reported as a bad value of that option, before any long work.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from rich.table import Table
 
 from stablefuzzy.app.config import load_config
 from stablefuzzy.app.experiments import studies
+from stablefuzzy.interop.distributed import ClusterError
 
 __all__ = ["study"]
 
@@ -84,6 +86,24 @@ def _common(name: str, *, resume: bool = True) -> Callable[[Callable[..., Any]],
     return decorate
 
 
+def _cluster(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """The options of distributed execution: --scheduler ADDRESS or --workers N (neither: this process)."""
+    fn = click.option("--workers", type=click.IntRange(min=1), default=None,
+                      help="Run on a local Dask cluster of N worker processes (needs the [dask] extra).")(fn)
+    return click.option("--scheduler", metavar="ADDRESS", default=None,
+                        help="Run the parts as tasks on the Dask scheduler at ADDRESS (tcp://HOST:PORT); its workers "
+                             "need this version of stablefuzzy (and the [dask] extra here).")(fn)
+
+
+@contextlib.contextmanager
+def _cluster_errors() -> Iterator[None]:
+    """Report a cluster that cannot be used as a bad value of its option (one line, exit code 2)."""
+    try:
+        yield
+    except ClusterError as exc:
+        raise click.BadParameter(str(exc), param_hint=f"'--{exc.option}'") from None
+
+
 @contextlib.contextmanager
 def _progress(title: str) -> Iterator[Callable[[int, int, str], None]]:
     """A rich progress bar on stderr (a terminal only), fed by the library's ``progress(done, total, label)``."""
@@ -137,11 +157,14 @@ def study() -> None:
 @click.option("--widths", type=_NumberList(), default=",".join(map(str, studies.BOUNDARY_LAYER_WIDTHS)),
               show_default=True, help="Boundary layers Φ [rad/s], comma-separated.")
 @_common("boundary-layer")
-def boundary_layer(widths: tuple[float, ...], config_file: Path | None, out: Path, resume: bool) -> None:
+@_cluster
+def boundary_layer(widths: tuple[float, ...], config_file: Path | None, out: Path, resume: bool,
+                   scheduler: str | None, workers: int | None) -> None:
     """SMC and its fuzzy SMC for each boundary layer Φ: tracking error versus chatter."""
     config = load_config(config_file)
-    with _progress("boundary layer") as progress:
-        doc = studies.boundary_layer_study(config, widths=widths, out_dir=out, resume=resume, progress=progress)
+    with _cluster_errors(), _progress("boundary layer") as progress:
+        doc = studies.boundary_layer_study(config, widths=widths, out_dir=out, resume=resume, progress=progress,
+                                           scheduler=scheduler, workers=workers)
     _print_sweep(doc, out, "Φ [rad/s]")
 
 
@@ -151,12 +174,14 @@ def boundary_layer(widths: tuple[float, ...], config_file: Path | None, out: Pat
 @click.option("--with-fpd/--without-fpd", default=True, show_default=True,
               help="Include the fuzzy PD (its synthesis takes ≈ 11 s per spacing with 9 terms; the fuzzy SMC ≈ 1 s).")
 @_common("mf-density")
-def mf_density(spacings: tuple[float, ...], with_fpd: bool, config_file: Path | None, out: Path, resume: bool) -> None:
+@_cluster
+def mf_density(spacings: tuple[float, ...], with_fpd: bool, config_file: Path | None, out: Path, resume: bool,
+               scheduler: str | None, workers: int | None) -> None:
     """Fuzzy SMC (and fuzzy PD) for each membership density: tracking error versus chatter."""
     config = load_config(config_file)
-    with _progress("membership density") as progress:
+    with _cluster_errors(), _progress("membership density") as progress:
         doc = studies.mf_density_study(config, spacings=spacings, with_fpd=with_fpd, out_dir=out, resume=resume,
-                                       progress=progress)
+                                       progress=progress, scheduler=scheduler, workers=workers)
     _print_sweep(doc, out, "spacing")
 
 
@@ -169,14 +194,16 @@ def mf_density(spacings: tuple[float, ...], with_fpd: bool, config_file: Path | 
 @click.option("--controllers", type=_NameList(), default=",".join(studies.ROBUSTNESS_CONTROLLERS),
               show_default=True, help="Controllers to compare, comma-separated.")
 @_common("robustness")
+@_cluster
 def robustness(samples: int, seed: int, chunk_size: int, controllers: tuple[str, ...], config_file: Path | None,
-               out: Path, resume: bool) -> None:
+               out: Path, resume: bool, scheduler: str | None, workers: int | None) -> None:
     """Monte Carlo over the uncertainty box: percentiles of every metric per controller, box plots."""
     config = load_config(config_file)
     try:
-        with _progress("robustness") as progress:
+        with _cluster_errors(), _progress("robustness") as progress:
             doc = studies.robustness_study(config, samples=samples, seed=seed, chunk_size=chunk_size,
-                                           controllers=controllers, out_dir=out, resume=resume, progress=progress)
+                                           controllers=controllers, out_dir=out, resume=resume, progress=progress,
+                                           scheduler=scheduler, workers=workers)
     except KeyboardInterrupt:
         click.echo(f"stablefuzzy: interrupted; the finished chunks are kept in {out} (rerun with --resume)", err=True)
         raise click.Abort() from None

@@ -8,7 +8,8 @@ before the next one (nothing finished is lost when the caller is killed):
 
 - :class:`SerialExecutor` — one after the other, in order (the default: no extra dependency);
 - :class:`DaskExecutor` — `dask.distributed <https://distributed.dask.org>`_ tasks on a scheduler or on an
-  in-process ``LocalCluster``. ``fn`` is scattered once to every worker (not shipped with each task);
+  in-process ``LocalCluster``. ``fn`` is one task of its own (each worker fetches its result once, not with
+  every job; being a task, not scattered data, it is recomputed if the workers holding it die);
   at most a window of tasks is submitted at a time (a few per worker thread), so the memory of the client,
   the scheduler and every worker stays bounded however many jobs there are; a result is released on the
   cluster as soon as it has been fetched. A worker that dies takes its running and unfetched tasks with it and
@@ -109,7 +110,7 @@ class DaskExecutor:
         if first is None:
             return
         prefix = f"stablefuzzy-{name}-{uuid.uuid4().hex[:12]}"
-        [fn_future] = self.client.scatter([fn], broadcast=True, hash=False)  # a list: one future, not a dict
+        fn_future = self.client.submit(_ship, fn, key=f"{prefix}-fn", pure=False)
         inflight: dict[Any, K] = {}
         done = as_completed()
         count = 0
@@ -144,8 +145,13 @@ class DaskExecutor:
             fn_future.release()
 
 
+def _ship(fn: Callable[[J], R]) -> Callable[[J], R]:
+    """The task that puts ``fn`` on the cluster: recomputable from its own spec (a scattered object is not)."""
+    return fn
+
+
 def _call(fn: Callable[[J], R], item: J) -> R:
-    """The task run on a worker: ``fn`` arrives once (scattered), the item with each task."""
+    """The task of one job: ``fn`` fetched once per worker (the result of :func:`_ship`), the item its own."""
     return fn(item)
 
 
@@ -221,7 +227,7 @@ def open_executor(*, scheduler: str | None = None, workers: int | None = None,
         else:
             cluster = stack.enter_context(distributed.LocalCluster(
                 n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                dashboard_address=None, silence_logs=logging.ERROR))
+                dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR))  # loopback only, any free port
             client = stack.enter_context(distributed.Client(cluster))
             where = f"a local cluster of {workers} processes"
         try:

@@ -1,0 +1,160 @@
+"""Cost of a robustness study per chunk, per Dask task and per worker; the numbers of ``docs/scale.md``.
+
+Prints tables, asserts nothing. Measures, on this machine, with the default configuration (12 s scenario,
+9-term fuzzy laws):
+
+1. one chunk (the function a worker runs: simulate + measure, metrics returned) per controller — wall time
+   and peak resident memory of the process, for several chunk sizes;
+2. the scheduler overhead per task: no-op tasks through the same executor on a local cluster;
+3. a robustness study of ``--plants`` plants × every controller in one process, on 1 and on 2 local workers
+   (each run checked byte for byte against the single-process one);
+4. the peak memory of one worker for growing numbers of plants (fixed chunk size).
+
+Then projects the wall time of a 10⁶-plant, 8-controller study on 1, 8 and 64 workers from (1) and (2).
+Run: ``.venv/bin/python benchmarks/scale.py [--plants N] [--quick]`` (needs the ``[dask]`` extra).
+"""
+
+from __future__ import annotations
+
+import argparse
+import filecmp
+import functools
+import os
+import platform
+import resource
+import tempfile
+import time
+from pathlib import Path
+
+from distributed import Client, LocalCluster
+
+from stablefuzzy.app.config import Config
+from stablefuzzy.app.experiments import studies
+from stablefuzzy.app.experiments.monte_carlo import chunk_task
+from stablefuzzy.interop.distributed import DaskExecutor
+from stablefuzzy.suite import design_controllers
+
+CONTROLLERS = ("pi", "pd", "pid", "smc", "smc_ct", "fsmc", "fpd", "fpid")
+TARGET_PLANTS = 1_000_000
+
+
+def _peak_rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def _cluster(workers: int) -> tuple[LocalCluster, Client]:
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address="127.0.0.1:0", silence_logs=40)
+    return cluster, Client(cluster)
+
+
+def chunk_costs(config: Config, sizes: tuple[int, ...]) -> dict[str, dict[int, tuple[float, float]]]:
+    """(seconds, peak RSS [MB] after it) of one chunk per controller and size (ascending: peaks are the chunks')."""
+    t0 = time.perf_counter()
+    suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build())
+    print(f"design of the 8 controllers (once per study): {time.perf_counter() - t0:.1f} s")
+    measure = functools.partial(studies._measure_chunk, config, config.design_spec().boundary_layer)
+    task = functools.partial(chunk_task, measure, suite.controllers)
+    plants = config.uncertainty().sample(max(sizes), seed=0).values
+    for c in CONTROLLERS:  # warm-up: compiled kernels, caches
+        task((c, plants[:2], 0))
+    out: dict[str, dict[int, tuple[float, float]]] = {c: {} for c in CONTROLLERS}
+    for n in sorted(sizes):
+        for c in CONTROLLERS:
+            t0 = time.perf_counter()
+            task((c, plants[:n], 0))
+            out[c][n] = (time.perf_counter() - t0, _peak_rss_mb())
+    return out
+
+
+def task_overhead(n_tasks: int) -> float:
+    """Seconds per no-op task through :class:`DaskExecutor` on a local cluster of 2 workers (round trip included)."""
+    cluster, client = _cluster(2)
+    with cluster, client:
+        executor = DaskExecutor(client, description="local")
+        executor.run(int, ((k, k) for k in range(50)), lambda k, r: None, name="warmup")
+        t0 = time.perf_counter()
+        executor.run(int, ((k, k) for k in range(n_tasks)), lambda k, r: None, name="noop")
+        return (time.perf_counter() - t0) / n_tasks
+
+
+def study_runs(config: Config, plants: int, chunk: int, root: Path) -> dict[str, float]:
+    """Wall time of the same study in one process and on 1 and 2 local workers (cluster start excluded)."""
+    times = {}
+    args = {"samples": plants, "seed": 0, "chunk_size": chunk, "controllers": CONTROLLERS}
+    t0 = time.perf_counter()
+    studies.robustness_study(config, out_dir=root / "serial", **args)
+    times["serial"] = time.perf_counter() - t0
+    for workers in (1, 2):
+        t0 = time.perf_counter()
+        cluster, client = _cluster(workers)
+        with cluster, client:
+            times[f"start {workers}"] = time.perf_counter() - t0
+            client.run(lambda: __import__("stablefuzzy.app.experiments.studies"))  # imports, as a long study would
+            out = root / f"w{workers}"
+            t0 = time.perf_counter()
+            studies.robustness_study(config, out_dir=out, scheduler=cluster.scheduler_address, **args)
+            times[f"{workers} workers"] = time.perf_counter() - t0
+        for name in ("study.json", "members.npz"):
+            assert filecmp.cmp(root / "serial" / name, out / name, shallow=False), name
+    return times
+
+
+def worker_memory(config: Config, counts: tuple[int, ...], chunk: int, root: Path) -> dict[int, float]:
+    """Peak RSS [MB] of a single worker after a study of n plants (chunks of ``chunk``), a fresh worker each."""
+    peaks = {}
+    cluster, client = _cluster(1)
+    with cluster, client:
+        for n in counts:
+            client.restart()
+            studies.robustness_study(config, samples=n, seed=0, chunk_size=chunk, controllers=("fpd",),
+                                     out_dir=root / f"mem{n}", scheduler=cluster.scheduler_address)
+            peaks[n] = max(client.run(_peak_rss_mb).values())
+    return peaks
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--plants", type=int, default=1000, help="plants of the 1-vs-2-workers study")
+    parser.add_argument("--quick", action="store_true", help="smaller cases (a smoke run)")
+    args = parser.parse_args()
+    config = Config()
+    chunk = 250
+    sizes = (50, 250) if args.quick else (50, 250, 1000)
+    print(f"stablefuzzy scale benchmark — {platform.machine()}, {os.cpu_count()} cores, load average "
+          f"{os.getloadavg()[0]:.2f}; scenario {config.scenario.t_final:g} s, Ts {config.scenario.control_period:g} s")
+
+    costs = chunk_costs(config, sizes)
+    print("\n1. one chunk (simulate + measure), seconds and process peak RSS [MB] after it")
+    print("controller " + "".join(f"{f'{n} plants':>22}" for n in sizes))
+    for c in CONTROLLERS:
+        print(f"{c:<11}" + "".join(f"{s:>11.3f} s {mb:>6.0f} MB" for s, mb in (costs[c][n] for n in sizes)))
+    per_plant = sum(costs[c][chunk][0] for c in CONTROLLERS) / chunk  # one plant × 8 controllers
+    print(f"→ one plant × 8 controllers: {1e3 * per_plant:.1f} ms (chunks of {chunk})")
+
+    overhead = task_overhead(200 if args.quick else 1000)
+    print(f"\n2. scheduler overhead per task (no-op tasks, 2 local workers): {1e3 * overhead:.2f} ms")
+
+    with tempfile.TemporaryDirectory() as tmp:
+        plants = 250 if args.quick else args.plants
+        times = study_runs(config, plants, chunk, Path(tmp))
+        print(f"\n3. robustness study, {plants} plants × 8 controllers, chunks of {chunk} (bytes identical: checked)")
+        for name, seconds in times.items():
+            print(f"   {name:<10} {seconds:8.1f} s")
+        print(f"   speed-up 2 workers / 1 worker: {times['1 workers'] / times['2 workers']:.2f}×")
+        counts = (250, 1000) if args.quick else (250, 1000, 4000)
+        peaks = worker_memory(config, counts, chunk, Path(tmp))
+        print(f"\n4. peak RSS of one worker (fpd, chunks of {chunk}): "
+              + ", ".join(f"{n} plants {mb:.0f} MB" for n, mb in peaks.items()))
+
+    tasks = TARGET_PLANTS // chunk * len(CONTROLLERS)
+    print(f"\nprojection: {TARGET_PLANTS:,} plants × 8 controllers = {tasks:,} tasks of {chunk} plants")
+    for workers in (1, 8, 64):  # the scheduler hands out tasks one at a time; the workers compute in parallel
+        compute = TARGET_PLANTS * per_plant / workers
+        wall = max(compute, tasks * overhead)
+        print(f"   {workers:>3} workers: {wall / 3600:7.2f} h = {wall / 60:7.1f} min  (compute {compute:.0f} s per "
+              f"worker, scheduler {tasks * overhead:.0f} s in all)")
+
+
+if __name__ == "__main__":
+    main()
