@@ -4,13 +4,16 @@ Prints tables, asserts nothing. Measures, on this machine, with the default conf
 9-term fuzzy laws):
 
 1. one chunk (the function a worker runs: simulate + measure, metrics returned) per controller — wall time
-   and peak resident memory of the process, for several chunk sizes;
-2. the scheduler overhead per task: no-op tasks through the same executor on a local cluster;
+   and the growth of the process's peak resident memory above its level before the first chunk, for several
+   chunk sizes; and the client's cost of saving one chunk file;
+2. the overhead per task: no-op tasks through the same executor on a local cluster of 2 workers (submit,
+   schedule, run, fetch the result, hand it over) — the rate at which one client can take results in;
 3. a robustness study of ``--plants`` plants × every controller in one process, on 1 and on 2 local workers
    (each run checked byte for byte against the single-process one);
 4. the peak memory of one worker for growing numbers of plants (fixed chunk size).
 
-Then projects the wall time of a 10⁶-plant, 8-controller study on 1, 8 and 64 workers from (1) and (2).
+Then projects the wall time of a 10⁶-plant, 8-controller study on 1, 8 and 64 workers from (1) and (2):
+``design + max(plants × per-plant cost / workers, tasks × (overhead + save))``.
 Run: ``.venv/bin/python benchmarks/scale.py [--plants N] [--quick]`` (needs the ``[dask]`` extra).
 """
 
@@ -26,11 +29,13 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 from distributed import Client, LocalCluster
 
 from stablefuzzy.app.config import Config
 from stablefuzzy.app.experiments import studies
 from stablefuzzy.app.experiments.monte_carlo import chunk_task
+from stablefuzzy.app.experiments.store import save_chunk
 from stablefuzzy.interop.distributed import DaskExecutor
 from stablefuzzy.suite import design_controllers
 
@@ -48,23 +53,38 @@ def _cluster(workers: int) -> tuple[LocalCluster, Client]:
     return cluster, Client(cluster)
 
 
-def chunk_costs(config: Config, sizes: tuple[int, ...]) -> dict[str, dict[int, tuple[float, float]]]:
-    """(seconds, peak RSS [MB] after it) of one chunk per controller and size (ascending: peaks are the chunks')."""
+def chunk_costs(config: Config,
+                sizes: tuple[int, ...]) -> tuple[dict[str, dict[int, tuple[float, float]]], float, float]:
+    """(seconds, peak RSS growth [MB]) of one chunk per controller and size (ascending: the peaks are the chunks'),
+    the design's seconds and the peak RSS [MB] before the first chunk."""
     t0 = time.perf_counter()
     suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build())
-    print(f"design of the 8 controllers (once per study): {time.perf_counter() - t0:.1f} s")
+    design_s = time.perf_counter() - t0
     measure = functools.partial(studies._measure_chunk, config, config.design_spec().boundary_layer)
     task = functools.partial(chunk_task, measure, suite.controllers)
     plants = config.uncertainty().sample(max(sizes), seed=0).values
     for c in CONTROLLERS:  # warm-up: compiled kernels, caches
         task((c, plants[:2], 0))
+    base = _peak_rss_mb()
     out: dict[str, dict[int, tuple[float, float]]] = {c: {} for c in CONTROLLERS}
     for n in sorted(sizes):
         for c in CONTROLLERS:
             t0 = time.perf_counter()
             task((c, plants[:n], 0))
-            out[c][n] = (time.perf_counter() - t0, _peak_rss_mb())
-    return out
+            out[c][n] = (time.perf_counter() - t0, _peak_rss_mb() - base)
+    return out, design_s, base
+
+
+def save_cost(chunk: int, repeats: int = 20) -> float:
+    """Seconds to save one chunk file of ``chunk`` plants (atomic write), median of ``repeats``."""
+    m, ok = np.random.default_rng(0).random((chunk, len(studies.METRIC_KEYS))), np.ones(chunk, dtype=bool)
+    with tempfile.TemporaryDirectory() as tmp:
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            save_chunk(Path(tmp) / "c.npz", m, ok, keys=studies.METRIC_KEYS, span=(0, chunk))
+            times.append(time.perf_counter() - t0)
+    return float(np.median(times))
 
 
 def task_overhead(n_tasks: int) -> float:
@@ -124,16 +144,21 @@ def main() -> None:
     print(f"stablefuzzy scale benchmark — {platform.machine()}, {os.cpu_count()} cores, load average "
           f"{os.getloadavg()[0]:.2f}; scenario {config.scenario.t_final:g} s, Ts {config.scenario.control_period:g} s")
 
-    costs = chunk_costs(config, sizes)
-    print("\n1. one chunk (simulate + measure), seconds and process peak RSS [MB] after it")
+    costs, design_s, base = chunk_costs(config, sizes)
+    print(f"design of the 8 controllers (once per study, on the client): {design_s:.1f} s")
+    print("\n1. one chunk (simulate + measure): seconds, and growth of the peak RSS [MB] over the process's "
+          f"{base:.0f} MB before (imports, design, compiled kernels)")
     print("controller " + "".join(f"{f'{n} plants':>22}" for n in sizes))
     for c in CONTROLLERS:
         print(f"{c:<11}" + "".join(f"{s:>11.3f} s {mb:>6.0f} MB" for s, mb in (costs[c][n] for n in sizes)))
     per_plant = sum(costs[c][chunk][0] for c in CONTROLLERS) / chunk  # one plant × 8 controllers
-    print(f"→ one plant × 8 controllers: {1e3 * per_plant:.1f} ms (chunks of {chunk})")
+    save = save_cost(chunk)
+    print(f"→ one plant × 8 controllers: {1e3 * per_plant:.1f} ms (chunks of {chunk}); saving a chunk file: "
+          f"{1e3 * save:.2f} ms")
 
     overhead = task_overhead(200 if args.quick else 1000)
-    print(f"\n2. scheduler overhead per task (no-op tasks, 2 local workers): {1e3 * overhead:.2f} ms")
+    print(f"\n2. overhead per task (no-op tasks, 2 local workers): {1e3 * overhead:.2f} ms "
+          f"(load average {os.getloadavg()[0]:.2f})")
 
     with tempfile.TemporaryDirectory() as tmp:
         plants = 250 if args.quick else args.plants
@@ -141,6 +166,7 @@ def main() -> None:
         print(f"\n3. robustness study, {plants} plants × 8 controllers, chunks of {chunk} (bytes identical: checked)")
         for name, seconds in times.items():
             print(f"   {name:<10} {seconds:8.1f} s")
+        print(f"   (load average {os.getloadavg()[0]:.2f})")
         print(f"   speed-up 2 workers / 1 worker: {times['1 workers'] / times['2 workers']:.2f}×")
         counts = (250, 1000) if args.quick else (250, 1000, 4000)
         peaks = worker_memory(config, counts, chunk, Path(tmp))
@@ -149,11 +175,12 @@ def main() -> None:
 
     tasks = TARGET_PLANTS // chunk * len(CONTROLLERS)
     print(f"\nprojection: {TARGET_PLANTS:,} plants × 8 controllers = {tasks:,} tasks of {chunk} plants")
-    for workers in (1, 8, 64):  # the scheduler hands out tasks one at a time; the workers compute in parallel
+    client = tasks * (overhead + save)  # the client takes the results in one at a time
+    for workers in (1, 8, 64):
         compute = TARGET_PLANTS * per_plant / workers
-        wall = max(compute, tasks * overhead)
+        wall = design_s + max(compute, client)
         print(f"   {workers:>3} workers: {wall / 3600:7.2f} h = {wall / 60:7.1f} min  (compute {compute:.0f} s per "
-              f"worker, scheduler {tasks * overhead:.0f} s in all)")
+              f"worker; client {client:.0f} s in all)")
 
 
 if __name__ == "__main__":

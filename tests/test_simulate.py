@@ -27,6 +27,7 @@ from stablefuzzy.plant import (
     load_params,
     state_derivative,
 )
+from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
 from stablefuzzy.references import ConstantVelocity, ReferenceTrajectory, Step, Trapezoid, default_reference
 from stablefuzzy.simulate import StateBounds, simulate
@@ -110,6 +111,14 @@ def test_same_seed_gives_identical_arrays() -> None:
     assert not np.array_equal(a.states, c.states)
     # member 0's noise and road do not depend on the batch it runs in
     np.testing.assert_array_equal(run(plants.member(0), 42).states[0], a.states[0])
+
+    # a batch cut from the larger one at member_offset sees the same noise and roads, member for member
+    tail = simulate(PlantBatch(plants.values[1:]), PD, default_reference(), t_final=3.0, effects=effects, seed=42,
+                    member_offset=1)
+    np.testing.assert_array_equal(tail.states, a.states[1:])
+    np.testing.assert_array_equal(tail.measurements.position, a.measurements.position[1:])
+    with pytest.raises(ParameterError, match="member_offset"):
+        simulate(plants, PD, default_reference(), t_final=0.1, effects=effects, seed=42, member_offset=-1)
 
 
 def test_divergence_names_time_and_member() -> None:

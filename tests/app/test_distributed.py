@@ -154,6 +154,22 @@ def test_chunk_size_does_not_change_a_byte(tmp_path: Path) -> None:
     assert a == b
 
 
+def test_design_is_stored_once_and_redone_only_when_damaged(tmp_path: Path) -> None:
+    config = Config.model_validate({"scenario": {"t_final": 3.2, "profile": PROFILE}, "design": {"n_terms": 3}})
+    study = STUDY | {"samples": 12, "chunk_size": 4}
+    studies.robustness_study(config, out_dir=tmp_path, **study)
+    first = {name: (tmp_path / name).read_bytes() for name in RESULTS}
+    design = tmp_path / "design.pickle"
+    before = stamps([design])
+    (tmp_path / "chunks" / "fsmc_00001.npz").unlink()
+    studies.robustness_study(config, out_dir=tmp_path, resume=True, **study)
+    assert stamps([design]) == before  # reused, not synthesised again
+    (tmp_path / "chunks" / "fsmc_00002.npz").unlink()
+    design.write_bytes(design.read_bytes()[:-1] + b"!")  # damaged: its SHA-256 no longer matches design.json
+    studies.robustness_study(config, out_dir=tmp_path, resume=True, **study)
+    assert stamps([design]) != before and {name: (tmp_path / name).read_bytes() for name in RESULTS} == first
+
+
 def test_scheduler_with_a_worker_killed_gives_the_same_bytes(cluster: Cluster, config_file: Path,
                                                              reference: dict[str, bytes], tmp_path: Path) -> None:
     killed: list[tuple[int, int]] = []

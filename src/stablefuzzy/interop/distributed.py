@@ -91,11 +91,14 @@ class DaskExecutor:
         A connected client; the executor does not close it.
     description : str
         Where the tasks run, for progress labels.
+    option : str
+        The study option that asked for the cluster (named by a :class:`ClusterError`).
     """
 
-    def __init__(self, client: Any, *, description: str) -> None:
+    def __init__(self, client: Any, *, description: str, option: str = "scheduler") -> None:
         self.client = client
         self.description = description
+        self.option = option
 
     def _window(self) -> int:
         return max(2, TASKS_PER_THREAD * sum(self.client.nthreads().values()))
@@ -130,7 +133,11 @@ class DaskExecutor:
                 job = next(pending, None)
             for future in done:
                 key = inflight.pop(future)
-                result = future.result()  # refetched (recomputed) if the worker holding it has died
+                try:
+                    result = future.result()  # refetched (recomputed) if the worker holding it has died
+                except ImportError as exc:  # a worker without (this version of) stablefuzzy
+                    raise ClusterError(f"{self.option}: a Dask worker cannot run the task ({exc}); the workers "
+                                       "need this version of stablefuzzy", option=self.option) from None
                 future.release()
                 on_result(key, result)
                 fetched += 1
@@ -235,4 +242,4 @@ def open_executor(*, scheduler: str | None = None, workers: int | None = None,
         except TimeoutError:
             raise ClusterError(f"{option} = {value!r}: no Dask worker joined within {timeout:g} s",
                                option=option) from None
-        yield DaskExecutor(client, description=where)
+        yield DaskExecutor(client, description=where, option=option)
