@@ -3,17 +3,18 @@
 Prints tables, asserts nothing. Measures, on this machine, with the default configuration (12 s scenario,
 9-term fuzzy laws):
 
-1. one chunk (the function a worker runs: simulate + measure, metrics returned) per controller — wall time
-   and the growth of the process's peak resident memory above its level before the first chunk, for several
-   chunk sizes; and the client's cost of saving one chunk file;
+1. one chunk (the function a worker runs: simulate + measure, metrics returned) per controller — wall and
+   CPU time, for several chunk sizes; the peak of the arrays a chunk allocates (:mod:`tracemalloc`: numpy's
+   allocations, the trajectories of ``record="full"`` among them); the client's cost of saving a chunk file;
 2. the overhead per task: no-op tasks through the same executor on a local cluster of 2 workers (submit,
    schedule, run, fetch the result, hand it over) — the rate at which one client can take results in;
 3. a robustness study of ``--plants`` plants × every controller in one process, on 1 and on 2 local workers
-   (each run checked byte for byte against the single-process one);
+   (each run checked byte for byte against the single-process one), with the CPU time the workers used;
 4. the peak memory of one worker for growing numbers of plants (fixed chunk size).
 
 Then projects the wall time of a 10⁶-plant, 8-controller study on 1, 8 and 64 workers from (1) and (2):
-``design + max(plants × per-plant cost / workers, tasks × (overhead + save))``.
+``design + max(plants × per-plant cost / workers, tasks × (overhead + save))``, with the per-plant CPU time
+(a worker per dedicated core) and with the per-plant wall time measured here (this machine's contention).
 Run: ``.venv/bin/python benchmarks/scale.py [--plants N] [--quick]`` (needs the ``[dask]`` extra).
 """
 
@@ -25,8 +26,10 @@ import functools
 import os
 import platform
 import resource
+import shutil
 import tempfile
 import time
+import tracemalloc
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +43,7 @@ from stablefuzzy.interop.distributed import DaskExecutor
 from stablefuzzy.suite import design_controllers
 
 CONTROLLERS = ("pi", "pd", "pid", "smc", "smc_ct", "fsmc", "fpd", "fpid")
+RESULTS = ("study.json", "members.npz", "robustness.png")
 TARGET_PLANTS = 1_000_000
 
 
@@ -54,9 +58,9 @@ def _cluster(workers: int) -> tuple[LocalCluster, Client]:
 
 
 def chunk_costs(config: Config,
-                sizes: tuple[int, ...]) -> tuple[dict[str, dict[int, tuple[float, float]]], float, float]:
-    """(seconds, peak RSS growth [MB]) of one chunk per controller and size (ascending: the peaks are the chunks'),
-    the design's seconds and the peak RSS [MB] before the first chunk."""
+                sizes: tuple[int, ...]) -> tuple[dict[str, dict[int, tuple[float, float, float]]], float, float]:
+    """(wall s, CPU s, traced peak [MB]) of one chunk per controller and size, the design's seconds and the
+    process's peak RSS [MB] before the first chunk."""
     t0 = time.perf_counter()
     suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build())
     design_s = time.perf_counter() - t0
@@ -66,12 +70,17 @@ def chunk_costs(config: Config,
     for c in CONTROLLERS:  # warm-up: compiled kernels, caches
         task((c, plants[:2], 0))
     base = _peak_rss_mb()
-    out: dict[str, dict[int, tuple[float, float]]] = {c: {} for c in CONTROLLERS}
+    out: dict[str, dict[int, tuple[float, float, float]]] = {c: {} for c in CONTROLLERS}
     for n in sorted(sizes):
         for c in CONTROLLERS:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             task((c, plants[:n], 0))
-            out[c][n] = (time.perf_counter() - t0, _peak_rss_mb() - base)
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            tracemalloc.start()  # a second run, traced (tracing slows the allocations down)
+            task((c, plants[:n], 0))
+            peak = tracemalloc.get_traced_memory()[1] / 2**20
+            tracemalloc.stop()
+            out[c][n] = (wall, cpu, peak)
     return out, design_s, base
 
 
@@ -99,24 +108,32 @@ def task_overhead(n_tasks: int) -> float:
 
 
 def study_runs(config: Config, plants: int, chunk: int, root: Path) -> dict[str, float]:
-    """Wall time of the same study in one process and on 1 and 2 local workers (cluster start excluded)."""
-    times = {}
+    """Wall time of the chunks of one study in this process and on 1 and 2 local workers, and the CPU time the
+    workers used. The design is made once (a first full run) and loaded by the timed runs (``resume`` on a
+    copy of the directory without its chunks): what is timed is the simulation, not the synthesis."""
     args = {"samples": plants, "seed": 0, "chunk_size": chunk, "controllers": CONTROLLERS}
-    t0 = time.perf_counter()
-    studies.robustness_study(config, out_dir=root / "serial", **args)
-    times["serial"] = time.perf_counter() - t0
-    for workers in (1, 2):
-        t0 = time.perf_counter()
-        cluster, client = _cluster(workers)
-        with cluster, client:
-            times[f"start {workers}"] = time.perf_counter() - t0
-            client.run(lambda: __import__("stablefuzzy.app.experiments.studies"))  # imports, as a long study would
-            out = root / f"w{workers}"
+    studies.robustness_study(config, out_dir=root / "first", **args)
+    keep = shutil.ignore_patterns("chunks", *RESULTS)
+    times = {}
+    for workers in (0, 1, 2):
+        out = root / f"w{workers}"
+        shutil.copytree(root / "first", out, ignore=keep)
+        if workers == 0:
             t0 = time.perf_counter()
-            studies.robustness_study(config, out_dir=out, scheduler=cluster.scheduler_address, **args)
-            times[f"{workers} workers"] = time.perf_counter() - t0
-        for name in ("study.json", "members.npz"):
-            assert filecmp.cmp(root / "serial" / name, out / name, shallow=False), name
+            studies.robustness_study(config, out_dir=out, resume=True, **args)
+            times["serial"] = time.perf_counter() - t0
+        else:
+            cluster, client = _cluster(workers)
+            with cluster, client:
+                client.run(lambda: __import__("stablefuzzy.app.experiments.studies"))  # imports, as a long study
+                cpu0 = sum(client.run(time.process_time).values())
+                t0 = time.perf_counter()
+                studies.robustness_study(config, out_dir=out, resume=True, scheduler=cluster.scheduler_address,
+                                         **args)
+                times[f"{workers} workers"] = time.perf_counter() - t0
+                times[f"{workers} w. CPU"] = sum(client.run(time.process_time).values()) - cpu0
+        for name in RESULTS[:2]:
+            assert filecmp.cmp(root / "first" / name, out / name, shallow=False), name
     return times
 
 
@@ -146,15 +163,15 @@ def main() -> None:
 
     costs, design_s, base = chunk_costs(config, sizes)
     print(f"design of the 8 controllers (once per study, on the client): {design_s:.1f} s")
-    print("\n1. one chunk (simulate + measure): seconds, and growth of the peak RSS [MB] over the process's "
-          f"{base:.0f} MB before (imports, design, compiled kernels)")
-    print("controller " + "".join(f"{f'{n} plants':>22}" for n in sizes))
+    print("\n1. one chunk (simulate + measure): wall s / CPU s / traced peak MB (the process held "
+          f"{base:.0f} MB RSS before: imports, design, compiled kernels)")
+    print("controller " + "".join(f"{f'{n} plants':>26}" for n in sizes))
     for c in CONTROLLERS:
-        print(f"{c:<11}" + "".join(f"{s:>11.3f} s {mb:>6.0f} MB" for s, mb in (costs[c][n] for n in sizes)))
-    per_plant = sum(costs[c][chunk][0] for c in CONTROLLERS) / chunk  # one plant × 8 controllers
+        print(f"{c:<11}" + "".join(f"{w:>8.3f} {u:>7.3f} {mb:>7.1f} MB" for w, u, mb in (costs[c][n] for n in sizes)))
+    wall_plant, cpu_plant = (sum(costs[c][chunk][i] for c in CONTROLLERS) / chunk for i in (0, 1))
     save = save_cost(chunk)
-    print(f"→ one plant × 8 controllers: {1e3 * per_plant:.1f} ms (chunks of {chunk}); saving a chunk file: "
-          f"{1e3 * save:.2f} ms")
+    print(f"→ one plant × 8 controllers (chunks of {chunk}): {1e3 * wall_plant:.1f} ms wall, {1e3 * cpu_plant:.1f} ms "
+          f"CPU; saving a chunk file: {1e3 * save:.2f} ms (load average {os.getloadavg()[0]:.2f})")
 
     overhead = task_overhead(200 if args.quick else 1000)
     print(f"\n2. overhead per task (no-op tasks, 2 local workers): {1e3 * overhead:.2f} ms "
@@ -163,11 +180,13 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         plants = 250 if args.quick else args.plants
         times = study_runs(config, plants, chunk, Path(tmp))
-        print(f"\n3. robustness study, {plants} plants × 8 controllers, chunks of {chunk} (bytes identical: checked)")
+        print(f"\n3. robustness study, {plants} plants × 8 controllers, chunks of {chunk}: the chunks' wall time "
+              "(design loaded; bytes identical to the first run: checked)")
         for name, seconds in times.items():
-            print(f"   {name:<10} {seconds:8.1f} s")
-        print(f"   (load average {os.getloadavg()[0]:.2f})")
-        print(f"   speed-up 2 workers / 1 worker: {times['1 workers'] / times['2 workers']:.2f}×")
+            print(f"   {name:<12} {seconds:8.1f} s")
+        print(f"   speed-up 2 workers / 1 worker: {times['1 workers'] / times['2 workers']:.2f}×; cores the workers "
+              f"got: {times['1 w. CPU'] / times['1 workers']:.2f} and {times['2 w. CPU'] / times['2 workers']:.2f} "
+              f"(load average {os.getloadavg()[0]:.2f})")
         counts = (250, 1000) if args.quick else (250, 1000, 4000)
         peaks = worker_memory(config, counts, chunk, Path(tmp))
         print(f"\n4. peak RSS of one worker (fpd, chunks of {chunk}): "
@@ -176,11 +195,13 @@ def main() -> None:
     tasks = TARGET_PLANTS // chunk * len(CONTROLLERS)
     print(f"\nprojection: {TARGET_PLANTS:,} plants × 8 controllers = {tasks:,} tasks of {chunk} plants")
     client = tasks * (overhead + save)  # the client takes the results in one at a time
-    for workers in (1, 8, 64):
-        compute = TARGET_PLANTS * per_plant / workers
-        wall = design_s + max(compute, client)
-        print(f"   {workers:>3} workers: {wall / 3600:7.2f} h = {wall / 60:7.1f} min  (compute {compute:.0f} s per "
-              f"worker; client {client:.0f} s in all)")
+    for label, per_plant in (("CPU time (dedicated cores)", cpu_plant), ("wall time here", wall_plant)):
+        print(f"   from the per-plant {label}:")
+        for workers in (1, 8, 64):
+            compute = TARGET_PLANTS * per_plant / workers
+            wall = design_s + max(compute, client)
+            print(f"   {workers:>5} workers: {wall / 3600:7.2f} h = {wall / 60:7.1f} min  (compute {compute:.0f} s "
+                  f"per worker; client {client:.0f} s in all)")
 
 
 if __name__ == "__main__":
