@@ -88,7 +88,7 @@ def _common(name: str, *, resume: bool = True) -> Callable[[Callable[..., Any]],
 
 def _cluster(fn: Callable[..., Any]) -> Callable[..., Any]:
     """The options of distributed execution: --scheduler ADDRESS or --workers N (neither: this process)."""
-    fn = click.option("--workers", type=click.IntRange(min=1), default=None,
+    fn = click.option("--workers", type=click.IntRange(min=1), default=None, metavar="N",
                       help="Run on a local Dask cluster of N worker processes (needs the [dask] extra).")(fn)
     return click.option("--scheduler", metavar="ADDRESS", default=None,
                         help="Run the parts as tasks on the Dask scheduler at ADDRESS (tcp://HOST:PORT); its workers "
