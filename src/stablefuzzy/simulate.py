@@ -334,6 +334,7 @@ def simulate(
     bounds: StateBounds = StateBounds(),
     on_divergence: Literal["raise", "stop"] = "raise",
     chunk_size: int | None = None,
+    member_offset: int = 0,
 ) -> SimulationResult:
     """Simulate a batch of plants under a sampled-data controller.
 
@@ -371,6 +372,9 @@ def simulate(
         Raise :class:`SimulationDiverged`, or freeze the member and continue.
     chunk_size : int, optional
         Simulate the members in chunks of this size.
+    member_offset : int
+        Number of the first member in the random effects' streams (≥ 0): member i draws the noise and road of
+        member ``member_offset + i``, so a batch cut from a larger one at ``member_offset`` sees the same effects.
 
     Returns
     -------
@@ -381,6 +385,8 @@ def simulate(
     n, n_sub = _intervals(t_final, control_period, plant_dt)
     _check_options(record=record, on_divergence=on_divergence, record_every=record_every, effects=effects,
                    seed=seed, chunk_size=chunk_size)
+    if isinstance(member_offset, bool) or not isinstance(member_offset, int | np.integer) or member_offset < 0:
+        raise ParameterError(f"member_offset = {member_offset!r}: must be an integer >= 0")
     if initial_state is not None and batch_plant.size == 1:
         rows = np.atleast_2d(np.asarray(initial_state, dtype=float)).shape[0]
         if rows > 1:  # one plant, several initial states: broadcast the plant
@@ -402,7 +408,7 @@ def simulate(
     messages: list[str] = []
     size = batch if chunk_size is None else int(chunk_size)
     setup = _Setup(controller, ref, effects, seed, n, n_sub, control_period, plant_dt, lam, bounds.array(),
-                   record_every, on_divergence)
+                   record_every, on_divergence, int(member_offset))
     notice_first_compilation()
     for start in range(0, batch, size):
         part = slice(start, min(start + size, batch))
@@ -435,6 +441,7 @@ class _Setup:
     bounds: NDArray[np.float64]
     every: int
     on_divergence: str
+    member_offset: int
 
 
 class _Record:
@@ -466,12 +473,12 @@ class _Record:
 def _run(setup: _Setup, values: NDArray, x0: NDArray, part: slice, rec: _Record, summary: RunningSummary,
          success: NDArray, messages: list[str]) -> None:
     """One chunk of members ``part`` (global indices); writes into ``rec``, ``summary``, ``success``."""
-    controller, ref, effects, seed, n, n_sub, period, dt, lam, bounds, every, on_divergence = (
+    controller, ref, effects, seed, n, n_sub, period, dt, lam, bounds, every, on_divergence, first = (
         getattr(setup, f.name) for f in fields(setup))
     offset = part.start
     batch = values.shape[0]
-    fx, dist, grade = plant_arrays(effects, values[:, P_MASS], values[:, P_R], seed, offset)
-    measure = MeasurementModel(effects, batch, seed, offset)
+    fx, dist, grade = plant_arrays(effects, values[:, P_MASS], values[:, P_R], seed, first + offset)
+    measure = MeasurementModel(effects, batch, seed, first + offset)
     state = np.array(x0, dtype=float, order="C")
     m = np.empty((batch, 2, 2))
     gain = np.stack([values[:, b + M_ETA] * values[:, b + M_GEAR] * values[:, b + M_KT]
