@@ -48,7 +48,8 @@ from stablefuzzy.app.experiments.monte_carlo import Chunk, compute_chunks
 from stablefuzzy.app.experiments.paper import evaluate_run, write_json_atomic
 from stablefuzzy.app.experiments.store import StudyResumeError, load_chunk, load_point, open_store
 from stablefuzzy.app.report.figures import plot_study
-from stablefuzzy.controllers.laws import three_input_law
+from stablefuzzy.controllers.laws import FuzzyPDLaw, three_input_law
+from stablefuzzy.controllers.steer import SteerController
 from stablefuzzy.errors import ParameterError
 from stablefuzzy.interop.distributed import ChunkExecutor, open_executor
 from stablefuzzy.io._atomic import atomic_write
@@ -196,7 +197,7 @@ def _sweep(
     missing = {v: tuple(c for c in controllers if rows[v, c] is None) for v in values}
     executor.run(functools.partial(_sweep_point, config, design),
                  ((v, (v, names)) for v, names in missing.items() if names), arrived, name=parameter)
-    ordered = [rows[key] for key in paths]
+    ordered = [row for key in paths if (row := rows[key]) is not None]  # every point is on disk by now
     doc = _write_document(out / "study.json", {"parameter": parameter, "config_hash": digest, "rows": ordered})
     fig = plot_study(ordered, parameter=parameter, **figure)
     fig.axes[1].set_yscale("log")  # the chatter (voltage TV) panel: it spans orders of magnitude
@@ -402,7 +403,8 @@ def robustness_study(
     seed = _check_count("seed", seed, minimum=0)
     names = _check_controllers(controllers)
     out = Path(out_dir)
-    manifest = {"study": "robustness", "format": _FORMAT, "config_hash": config_hash(config), "seed": seed,
+    digest = config_hash(config)
+    manifest = {"study": "robustness", "format": _FORMAT, "config_hash": digest, "seed": seed,
                 "samples": samples, "chunk_size": chunk_size}
     with open_executor(scheduler=scheduler, workers=workers) as executor:  # a bad address fails before any work
         where = open_store(out, manifest, parts="chunks", resume=resume, units=_KNOWN_CONTROLLERS)
@@ -413,9 +415,9 @@ def robustness_study(
                   for c in names for k, span in enumerate(spans)}
         compute_chunks(
             chunks, measure=functools.partial(_measure_chunk, config, config.design_spec().boundary_layer),
-            design=lambda only: design_controllers(unc, config.design_spec(), effects=config.effects.build(),
-                                                   only=only).controllers,
-            plants=plants, spans=spans, where=where, keys=METRIC_KEYS, config_hash=manifest["config_hash"],
+            design=lambda only: dict(design_controllers(unc, config.design_spec(), effects=config.effects.build(),
+                                                        only=only).controllers),
+            plants=plants, spans=spans, where=where, keys=METRIC_KEYS, config_hash=digest,
             resume=resume, executor=executor, progress=progress)
     metrics: dict[str, NDArray[np.float64]] = {}
     success: dict[str, NDArray[np.bool_]] = {}
@@ -423,8 +425,9 @@ def robustness_study(
         parts = [chunks[c, k] for k in range(len(spans))]
         metrics[c], success[c] = (np.concatenate(part) for part in zip(*parts, strict=True))
     with atomic_write(out / "members.npz", binary=True) as fh:
-        np.savez(fh, plant_values=plants.values, keys=np.array(METRIC_KEYS),
-                 **{f"{c}_metrics": metrics[c] for c in names}, **{f"{c}_success": success[c] for c in names})
+        arrays: dict[str, Any] = {f"{c}_metrics": metrics[c] for c in names}
+        arrays |= {f"{c}_success": success[c] for c in names}
+        np.savez(fh, plant_values=plants.values, keys=np.array(METRIC_KEYS), **arrays)
     doc = {
         "parameter": "robustness", "samples": samples, "seed": seed,
         "controllers": list(names), "config_hash": manifest["config_hash"],
@@ -514,7 +517,8 @@ def complexity_study(
     spec = dataclasses.replace(config.design_spec(), n_terms=n_terms)
     suite = design_controllers(config.uncertainty(), spec, effects=config.effects.build(), only=("fpid",))
     fpid = suite.controllers["fpid"]
-    law = fpid.law  # type: ignore[attr-defined]
+    assert isinstance(fpid, SteerController) and isinstance(fpid.law, FuzzyPDLaw)
+    law = fpid.law
     law3 = three_input_law(law)
     system3 = law3.system
     pid3 = dataclasses.replace(fpid, law=law3)
@@ -536,9 +540,9 @@ def complexity_study(
             "controller": name, "inputs": system.n_inputs, "terms_per_input": system.inputs[0].n_terms,
             "rules": len(system.rules),
             "certificate_min_margin": suite.certificates["fpid"].certified_lower_bound if name == "fpid" else None,
-            "eval_one_s": _median_time(lambda s=system, x=x_one: s.evaluate(x), repeats),
-            "eval_batch_s": _median_time(lambda s=system, x=x_batch: s.evaluate(x), repeats),
-            "eval_sampled_s": _median_time(lambda s=system, x=x_sampled: s.evaluate(x, resolution=101), repeats),
+            "eval_one_s": _median_time(functools.partial(system.evaluate, x_one), repeats),
+            "eval_batch_s": _median_time(functools.partial(system.evaluate, x_batch), repeats),
+            "eval_sampled_s": _median_time(functools.partial(system.evaluate, x_sampled, resolution=101), repeats),
             "simulation_s": sim_s, **dict(zip(METRIC_KEYS, m.tolist(), strict=True)),
         })
     _report(progress, 3, 3, "done")
