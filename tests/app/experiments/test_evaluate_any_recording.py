@@ -21,7 +21,7 @@ def test_evaluate_run_and_figures_accept_full_and_metrics(record: str) -> None:
     full = simulate(cfg.nominal_plant(), pd, cfg.scenario.reference(), record="full", **kw)
     other = simulate(cfg.nominal_plant(), pd, cfg.scenario.reference(), record=record, **kw)
     a, b = evaluate_run(cfg, full, boundary_layer=0.4), evaluate_run(cfg, other, boundary_layer=0.4)
-    assert a == b  # the same samples, the same definitions: identical floats
+    np.testing.assert_equal(a, b)  # the same samples, the same definitions: identical floats (NaN == NaN here)
     # the angle the metrics see is γ_d − e, which with record="full" is the true state's γ
     np.testing.assert_allclose(full.reference.position[0, :, 1] - full.error[0, :, 1], full.states[0, :, 1],
                                rtol=0, atol=1e-15)
