@@ -32,7 +32,7 @@ LOWEST := .venv-lowest
 $(LOWEST)/.installed: pyproject.toml ci/lowest.txt
 	$(PYTHON) -m venv $(LOWEST)
 	$(LOWEST)/bin/python -m pip install --quiet --upgrade pip
-	$(LOWEST)/bin/python -m pip install --quiet -c ci/lowest.txt -e '.[test]'
+	$(LOWEST)/bin/python -m pip install --quiet -c ci/lowest.txt -e '.[test,control,dask]'
 	touch $@
 
 test-lowest: $(LOWEST)/.installed
