@@ -92,7 +92,7 @@ def test_no_upward_imports() -> None:
     assert bad == []
 
 
-@pytest.mark.xfail(strict=True, reason="app/experiments/studies.py still writes its figures (issue 9 open)")
+
 def test_report_is_imported_only_by_the_cli() -> None:
     users = {m for m, deps in _graph().items() for d in deps
              if d.startswith("stablefuzzy.app.report") and not m.startswith("stablefuzzy.app.report")}

@@ -31,7 +31,8 @@ ENV = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (str(SRC), os.envi
 DASK = Path(sys.executable).with_name("dask")
 STUDY = {"samples": 40, "seed": 1, "chunk_size": 8, "controllers": ("pid", "fsmc")}
 ARGS = ("--samples", "40", "--seed", "1", "--chunk-size", "8", "--controllers", "pid,fsmc")
-RESULTS = ("study.json", "members.npz", "robustness.png")
+RESULTS = ("study.json", "members.npz", "robustness.png")  # what the CLI writes
+STORED = ("study.json", "members.npz")  # what the library writes (the CLI adds the figure)
 STARTUP_S = 60.0  # patience for a process to come up on the loaded 2-core machine (not a timing assertion)
 
 
@@ -150,7 +151,7 @@ def test_chunk_size_does_not_change_a_byte(tmp_path: Path) -> None:
                                     "effects": {"noise": True}})
     for size in (40, 13):
         studies.robustness_study(config, out_dir=tmp_path / f"c{size}", **(STUDY | {"chunk_size": size}))
-    a, b = ({name: (tmp_path / f"c{size}" / name).read_bytes() for name in RESULTS} for size in (40, 13))
+    a, b = ({name: (tmp_path / f"c{size}" / name).read_bytes() for name in STORED} for size in (40, 13))
     assert a == b
 
 
@@ -158,7 +159,7 @@ def test_design_is_stored_once_and_redone_only_when_damaged(tmp_path: Path) -> N
     config = Config.model_validate({"scenario": {"t_final": 3.2, "profile": PROFILE}, "design": {"n_terms": 3}})
     study = STUDY | {"samples": 12, "chunk_size": 4}
     studies.robustness_study(config, out_dir=tmp_path, **study)
-    first = {name: (tmp_path / name).read_bytes() for name in RESULTS}
+    first = {name: (tmp_path / name).read_bytes() for name in STORED}
     design = tmp_path / "design.pickle"
     before = stamps([design])
     (tmp_path / "chunks" / "fsmc_00001.npz").unlink()
@@ -167,7 +168,7 @@ def test_design_is_stored_once_and_redone_only_when_damaged(tmp_path: Path) -> N
     (tmp_path / "chunks" / "fsmc_00002.npz").unlink()
     design.write_bytes(design.read_bytes()[:-1] + b"!")  # damaged: its SHA-256 no longer matches design.json
     studies.robustness_study(config, out_dir=tmp_path, resume=True, **study)
-    assert stamps([design]) != before and {name: (tmp_path / name).read_bytes() for name in RESULTS} == first
+    assert stamps([design]) != before and {name: (tmp_path / name).read_bytes() for name in STORED} == first
 
 
 def test_scheduler_with_a_worker_killed_gives_the_same_bytes(cluster: Cluster, config_file: Path,

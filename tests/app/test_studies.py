@@ -21,6 +21,7 @@ from stablefuzzy.app.cli_study import study
 from stablefuzzy.app.config import Config
 from stablefuzzy.app.experiments import studies
 from stablefuzzy.app.experiments.paper import evaluate_run
+from stablefuzzy.app.report.study_figures import write_study_figure
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.simulate import simulate
 from stablefuzzy.suite import design_controllers
@@ -98,7 +99,8 @@ def test_robustness_document_and_members(uninterrupted: tuple[Path, dict]) -> No
         assert set(per) == set(studies.METRIC_KEYS)
         assert all(set(q) == {"p5", "p50", "p95", "mean", "finite"} for q in per.values())
     assert json.loads((out / "study.json").read_text()) == doc
-    assert (out / "robustness.png").stat().st_size > 10_000  # a rendered 4-panel figure, not an empty file
+    assert not (out / "robustness.png").exists()  # the library stores; the report draws (the CLI calls it)
+    assert write_study_figure(out, doc).stat().st_size > 10_000  # a rendered 4-panel figure, not an empty file
     assert sorted(p.name for p in (out / "chunks").iterdir()) == [f"{c}_{k:05d}.npz" for c in ("pid", "smc")
                                                                   for k in range(3)]
     members = np.load(out / "members.npz")
@@ -216,7 +218,7 @@ def test_boundary_layer_study(tmp_path: Path) -> None:
     assert [(r["value"], r["controller"]) for r in doc["rows"]] == [(0.2, "smc"), (0.2, "fsmc"), (0.8, "smc"),
                                                                     (0.8, "fsmc")]
     assert all({"rms_error_deg", "hold_error_deg", "voltage_tv_per_s"} <= set(r) for r in doc["rows"])
-    assert (tmp_path / "study.png").stat().st_size > 10_000
+    assert write_study_figure(tmp_path, doc).stat().st_size > 10_000
     # Each re-synthesised fuzzy SMC is certified with the requested margin (eq. (12)); 1e-9: the synthesis's
     # rescaling factor (1 + 1e-9).
     fuzzy = [r for r in doc["rows"] if r["controller"] == "fsmc"]
@@ -275,7 +277,7 @@ def test_complexity_study(tmp_path: Path) -> None:
     assert (pid3["controller"], pid3["inputs"], pid3["rules"]) == ("fuzzy_pid3", 3, 27)  # 3 × 3 × 3
     for row in (fpid, pid3):  # measured durations are reported, never compared
         assert all(np.isfinite(row[k]) and row[k] > 0 for k in ("eval_one_s", "eval_batch_s", "eval_sampled_s"))
-    assert (tmp_path / "complexity.png").stat().st_size > 10_000
+    assert write_study_figure(tmp_path, doc).stat().st_size > 10_000
     spec = dataclasses.replace(config.design_spec(), n_terms=3)
     ctrl = design_controllers(config.uncertainty(), spec, only=("fpid",)).controllers["fpid"]
     alone = direct_metrics(config, PlantBatch.from_params([config.nominal_plant()]), ctrl, spec.boundary_layer)[0]

@@ -22,6 +22,7 @@ from rich.table import Table
 
 from stablefuzzy.app.config import load_config
 from stablefuzzy.app.experiments import studies
+from stablefuzzy.app.report.study_figures import write_study_figure
 from stablefuzzy.interop.distributed import ClusterError
 from stablefuzzy.suite import CONTROLLER_NAMES
 
@@ -169,6 +170,7 @@ def boundary_layer(widths: tuple[float, ...], config_file: Path | None, out: Pat
     with _cluster_errors(), _progress("boundary layer") as progress:
         doc = studies.boundary_layer_study(config, widths=widths, out_dir=out, resume=resume, progress=progress,
                                            scheduler=scheduler, workers=workers)
+    write_study_figure(out, doc)
     _print_sweep(doc, out, "Φ [rad/s]")
 
 
@@ -186,6 +188,7 @@ def mf_density(spacings: tuple[float, ...], with_fpd: bool, config_file: Path | 
     with _cluster_errors(), _progress("membership density") as progress:
         doc = studies.mf_density_study(config, spacings=spacings, with_fpd=with_fpd, out_dir=out, resume=resume,
                                        progress=progress, scheduler=scheduler, workers=workers)
+    write_study_figure(out, doc)
     _print_sweep(doc, out, "spacing")
 
 
@@ -199,7 +202,7 @@ def mf_density(spacings: tuple[float, ...], with_fpd: bool, config_file: Path | 
               show_default=True, help="Controllers to compare, comma-separated.")
 @_common("robustness")
 @_cluster
-def robustness(samples: int, seed: int, chunk_size: int, controllers: tuple[str, ...], config_file: Path | None,
+def robustness(*, samples: int, seed: int, chunk_size: int, controllers: tuple[str, ...], config_file: Path | None,
                out: Path, resume: bool, scheduler: str | None, workers: int | None) -> None:
     """Monte Carlo over the uncertainty box: percentiles of every metric per controller, box plots."""
     config = load_config(config_file)
@@ -211,6 +214,7 @@ def robustness(samples: int, seed: int, chunk_size: int, controllers: tuple[str,
     except KeyboardInterrupt:
         click.echo(f"stablefuzzy: interrupted; the finished chunks are kept in {out} (rerun with --resume)", err=True)
         raise click.Abort() from None
+    write_study_figure(out, doc)
     rows = []
     for c in doc["controllers"]:
         p = doc["percentiles"][c]
@@ -241,6 +245,7 @@ def complexity(n_terms: int, repeats: int, batch: int, config_file: Path | None,
     with _progress("complexity") as progress:
         doc = studies.complexity_study(config, out_dir=out, n_terms=n_terms, repeats=repeats, batch=batch,
                                        progress=progress)
+    write_study_figure(out, doc)
     rows = [(r["controller"], r["rules"], 1e6 * r["eval_one_s"], 1e6 * r["eval_batch_s"] / doc["batch"],
              1e6 * r["eval_sampled_s"] / doc["sampled_batch"], r["rms_error_deg"], r["hold_error_deg"])
             for r in doc["rows"]]

@@ -2,7 +2,8 @@
 
 Each study designs what it needs (:func:`~stablefuzzy.suite.design_controllers` with ``only=``),
 simulates on the nominal plant or on a Monte Carlo sample of the uncertainty box, measures every run with
-:func:`~stablefuzzy.app.experiments.paper.evaluate_run` and writes ``DIR/study.json`` plus its figures:
+:func:`~stablefuzzy.app.experiments.paper.evaluate_run` and writes ``DIR/study.json`` (the figures are the
+report's: :func:`stablefuzzy.app.report.study_figures.write_study_figure`, called by the CLI):
 
 - :func:`boundary_layer_study` — SMC and the fuzzy SMC re-synthesised from it, for each boundary layer Φ
   (the accuracy-versus-chatter trade of section 2: a narrower layer tracks closer and chatters more);
@@ -40,14 +41,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from stablefuzzy.app.config import Config
 from stablefuzzy.app.experiments.monte_carlo import Chunk, compute_chunks
 from stablefuzzy.app.experiments.paper import evaluate_run, write_json_atomic
 from stablefuzzy.app.experiments.store import StudyResumeError, load_chunk, load_point, open_store
-from stablefuzzy.app.report.figures import plot_study
 from stablefuzzy.controllers.laws import FuzzyPDLaw, three_input_law
 from stablefuzzy.controllers.steer import SteerController
 from stablefuzzy.errors import ParameterError
@@ -60,7 +59,7 @@ from stablefuzzy.stability import certify_sampled
 from stablefuzzy.suite import CONTROLLER_NAMES, design_controllers
 
 __all__ = ["BOUNDARY_LAYER_WIDTHS", "METRIC_KEYS", "MF_SPACINGS", "ROBUSTNESS_CONTROLLERS", "StudyResumeError",
-           "boundary_layer_study", "complexity_study", "config_hash", "mf_density_study", "plot_robustness",
+           "boundary_layer_study", "complexity_study", "config_hash", "mf_density_study",
            "robustness_study"]
 
 #: Default boundary layers Φ of :func:`boundary_layer_study` [rad/s].
@@ -171,7 +170,6 @@ def _sweep(
     out_dir: str | Path,
     resume: bool,
     progress: Progress | None,
-    figure: dict[str, Any],
     executor: ChunkExecutor,
 ) -> dict[str, Any]:
     """Run ``design(value, names) -> {name: (controller, Φ, certificate or None)}`` for each value (module notes)."""
@@ -198,11 +196,7 @@ def _sweep(
     executor.run(functools.partial(_sweep_point, config, design),
                  ((v, (v, names)) for v, names in missing.items() if names), arrived, name=parameter)
     ordered = [row for key in paths if (row := rows[key]) is not None]  # every point is on disk by now
-    doc = _write_document(out / "study.json", {"parameter": parameter, "config_hash": digest, "rows": ordered})
-    fig = plot_study(ordered, parameter=parameter, **figure)
-    fig.axes[1].set_yscale("log")  # the chatter (voltage TV) panel: it spans orders of magnitude
-    _save_figure(fig, out / "study.png")
-    return doc
+    return _write_document(out / "study.json", {"parameter": parameter, "config_hash": digest, "rows": ordered})
 
 
 def boundary_layer_study(
@@ -229,7 +223,7 @@ def boundary_layer_study(
     out_dir : path
         Writes ``study.json`` = ``{"parameter": "boundary_layer", "rows": [{"value": Φ, "controller":
         "smc" | "fsmc", <METRIC_KEYS>, "certificate_verdict", "certificate_min_margin"}, …]}`` (the
-        certificate of the fuzzy law, eq. (12), ``None`` for the SMC) and ``study.png``.
+        certificate of the fuzzy law, eq. (12), ``None`` for the SMC).
     resume : bool
         Keep the points already on disk (module notes).
     progress : callable, optional
@@ -256,9 +250,7 @@ def boundary_layer_study(
 
     with open_executor(scheduler=scheduler, workers=workers) as executor:
         return _sweep(config, parameter="boundary_layer", values=values, controllers=("smc", "fsmc"), design=design,
-                      out_dir=out_dir, resume=resume, progress=progress, executor=executor,
-                      figure={"xlabel": "boundary layer Φ [rad/s]", "title": "Boundary layer: accuracy vs chatter",
-                              "log_x": True})
+                      out_dir=out_dir, resume=resume, progress=progress, executor=executor)
 
 
 def mf_density_study(
@@ -288,7 +280,7 @@ def mf_density_study(
         Include the fuzzy PD (its synthesis costs ≈ 11 s per spacing with 9 terms; the fuzzy SMC ≈ 1 s).
     out_dir : path
         Writes ``study.json`` (``"parameter": "mf_spacing"``, rows as :func:`boundary_layer_study`) and
-        ``study.png``.
+        nothing else.
     resume : bool
         Keep the points already on disk.
     progress : callable, optional
@@ -315,9 +307,7 @@ def mf_density_study(
     with open_executor(scheduler=scheduler, workers=workers) as executor:
         return _sweep(config, parameter="mf_spacing", values=values,
                       controllers=("fsmc", "fpd") if with_fpd else ("fsmc",), design=design, out_dir=out_dir,
-                      resume=resume, progress=progress, executor=executor,
-                      figure={"xlabel": "membership density exponent (larger = denser near zero)",
-                              "title": "Membership density: accuracy vs chatter"})
+                      resume=resume, progress=progress, executor=executor)
 
 
 # ------------------------------------------------------------------------------------------ robustness
@@ -379,7 +369,7 @@ def robustness_study(
         Writes ``manifest.json``, ``design.pickle``/``design.json``, ``chunks/``, ``members.npz`` (plant
         values and every member's metrics), ``study.json`` = ``{"parameter": "robustness", "samples", "seed",
         "controllers", "diverged": {c: n}, "percentiles": {c: {metric: {"p5", "p50", "p95", "mean",
-        "finite"}}}}`` and ``robustness.png``. Percentiles are over the members that did not diverge; a
+        "finite"}}}}`` and ``members.npz`` (per plant). Percentiles are over the members that did not diverge; a
         settling time that never settles is +inf, so a percentile or mean can be infinite (``null`` in JSON;
         ``finite`` counts the finite values).
     resume : bool
@@ -435,29 +425,7 @@ def robustness_study(
         "diverged": {c: int(np.count_nonzero(~success[c])) for c in names},
         "percentiles": {c: {k: _percentiles(metrics[c][:, j]) for j, k in enumerate(METRIC_KEYS)} for c in names},
     }
-    doc = _write_document(out / "study.json", doc)
-    _save_figure(plot_robustness(metrics, title=f"Robustness: {samples} plants from the uncertainty box (boxes: "
-                                                   "quartiles, whiskers: p5–p95)"), out / "robustness.png")
-    return doc
-
-
-_BOX_METRICS = (("rms_error_deg", "RMS error [deg]"), ("hold_error_deg", "hold error [deg]"),
-                ("max_error_deg", "max error [deg]"), ("voltage_tv_per_s", "voltage TV [V/s]"))
-
-
-def plot_robustness(metrics: dict[str, NDArray[np.float64]], *, title: str) -> Figure:
-    """Box plots (whiskers at p5 and p95) of four metrics per controller; ``metrics[c]`` is (N, METRIC_KEYS)."""
-    fig = Figure(figsize=(10.0, 6.5), layout="constrained")
-    names = list(metrics)
-    for ax, (key, label) in zip(fig.subplots(2, 2).ravel(), _BOX_METRICS, strict=True):
-        j = METRIC_KEYS.index(key)
-        data = [x[np.isfinite(x)] for x in (metrics[c][:, j] for c in names)]
-        ax.boxplot(data, whis=(5, 95), showfliers=True, flierprops={"markersize": 2})
-        ax.set_xticks(range(1, len(names) + 1), names)
-        ax.set_ylabel(label)
-        ax.grid(True, axis="y", alpha=0.3)
-    fig.suptitle(title)
-    return fig
+    return _write_document(out / "study.json", doc)
 
 
 # ------------------------------------------------------------------------------------------ complexity
@@ -498,7 +466,7 @@ def complexity_study(
     out_dir : path
         Writes ``study.json`` = ``{"parameter": "complexity", "n_terms", "batch", "sampled_batch", "repeats",
         "rows": [{"controller": "fpid" | "fuzzy_pid3", "inputs", "rules", "eval_one_s", "eval_batch_s",
-        "eval_sampled_s", "simulation_s", <METRIC_KEYS>}, …]}`` and ``complexity.png``.
+        "eval_sampled_s", "simulation_s", <METRIC_KEYS>}, …]}``.
     n_terms : int
         Odd number of terms per input (the paper's 7).
     repeats, batch, sampled_batch : int
@@ -550,37 +518,4 @@ def complexity_study(
     out.mkdir(parents=True, exist_ok=True)
     doc = {"parameter": "complexity", "n_terms": n_terms, "batch": batch, "sampled_batch": sampled_batch,
            "repeats": repeats, "rows": rows}
-    doc = _write_document(out / "study.json", doc)
-    _save_figure(_plot_complexity(rows, batch=batch, sampled_batch=sampled_batch), out / "complexity.png")
-    return doc
-
-
-def _plot_complexity(rows: list[dict[str, Any]], *, batch: int, sampled_batch: int) -> Figure:
-    fig = Figure(figsize=(11.0, 3.6), layout="constrained")
-    ax_rules, ax_time, ax_err = fig.subplots(1, 3)
-    names = [f"{r['controller']}\n({r['inputs']} inputs)" for r in rows]
-    x = np.arange(len(rows))
-    ax_rules.bar(x, [r["rules"] for r in rows], color=["tab:blue", "tab:orange"])
-    ax_rules.set_ylabel("rules")
-    width = 0.38
-    ax_time.bar(x - width / 2, [1e6 * r["eval_batch_s"] / batch for r in rows], width,
-                label=f"exact, batch {batch}")
-    ax_time.bar(x + width / 2, [1e6 * r["eval_sampled_s"] / sampled_batch for r in rows], width,
-                label=f"sampled (101 pts), batch {sampled_batch}")
-    ax_time.set_yscale("log")
-    ax_time.set_ylabel("evaluation time per input [µs]")
-    ax_time.legend(fontsize=8)
-    ax_err.bar(x - width / 2, [r["rms_error_deg"] for r in rows], width, label="RMS")
-    ax_err.bar(x + width / 2, [r["hold_error_deg"] for r in rows], width, label="hold")
-    ax_err.set_ylabel("tracking error [deg]")
-    ax_err.legend(fontsize=8)
-    for ax in (ax_rules, ax_time, ax_err):
-        ax.set_xticks(x, names)
-        ax.grid(True, axis="y", alpha=0.3)
-    fig.suptitle("Rule-base complexity: P(I+D) versus three-input fuzzy PID")
-    return fig
-
-
-def _save_figure(fig: Figure, path: Path) -> None:
-    with atomic_write(path, binary=True) as fh:
-        fig.savefig(fh, format="png", dpi=120)
+    return _write_document(out / "study.json", doc)
