@@ -4,6 +4,7 @@
 a simulation's control samples (``record="summary"``). See :mod:`.signals` for the conventions.
 """
 
+from stablefuzzy.metrics.hold import HOLD_KEYS, HoldAnalysis, hold_analysis, hold_summary, hunting
 from stablefuzzy.metrics.running import RunningSummary, SimulationSummary
 from stablefuzzy.metrics.signals import (
     SATURATION_TOL,
@@ -32,15 +33,20 @@ from stablefuzzy.metrics.steering import (
 )
 
 __all__ = [
+    "HOLD_KEYS",
     "SATURATION_TOL",
     "STEERING_KEYS",
     "TRACKING_KEYS",
+    "HoldAnalysis",
     "RunningSummary",
     "SimulationSummary",
     "energy",
     "hf_fraction",
+    "hold_analysis",
     "hold_error",
     "hold_error_per_hold",
+    "hold_summary",
+    "hunting",
     "iae",
     "ise",
     "itae",

@@ -9,6 +9,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stablefuzzy.metrics.hold import HOLD_KEYS, hold_analysis, hold_summary
 from stablefuzzy.metrics.signals import (
     Scalars,
     _edge_eps,
@@ -34,7 +35,7 @@ __all__ = ["STEERING_KEYS", "TRACKING_KEYS", "phase_masks", "steering_metrics", 
 _DEG = 180.0 / math.pi
 
 STEERING_KEYS = ("rms_error_deg", "max_error_deg", "iae_deg_s", "hold_error_deg", "overshoot_deg", "settling_time_s",
-                 "voltage_tv_per_s", "voltage_hf_fraction", "energy_v2s", "saturated_fraction")
+                 "voltage_tv_per_s", "voltage_hf_fraction", "energy_v2s", "saturated_fraction", *HOLD_KEYS)
 """Keys of :func:`steering_metrics`, in report order."""
 
 
@@ -149,7 +150,10 @@ def steering_metrics(
         ``rms_error_deg`` [deg], ``max_error_deg`` [deg], ``iae_deg_s`` [deg·s], ``hold_error_deg`` [deg],
         ``overshoot_deg`` (worst over ``ramps_end``, [deg]), ``settling_time_s`` (worst over ``ramps_end``, [s],
         ``inf`` if never settled), ``voltage_tv_per_s`` [V/s], ``voltage_hf_fraction`` [1], ``energy_v2s`` [V²·s],
-        ``saturated_fraction`` [1]; each (batch,) for 2-D ``angle`` or float for 1-D. Errors use e = γ_d − γ.
+        ``saturated_fraction`` [1], and the settled-window keys :data:`~.hold.HOLD_KEYS` of
+        :func:`~.hold.hold_summary` (``hold_settled`` and ``hunting`` as 1.0/0.0; NaN where undefined); each
+        (batch,) for 2-D ``angle`` or float for 1-D. Errors use e = γ_d − γ. ``hold_error_deg`` is read at the end
+        of each hold whether or not the loop is at rest there; ``settled_hold_error_deg`` only where it is.
     """
     t = _time(t, min_len=2)
     y2, one_d = _signal(angle, "angle", t.size)
@@ -187,5 +191,6 @@ def steering_metrics(
         "hold_error_deg": _DEG * hold_error(e, t, holds=holds, window=window),
         "overshoot_deg": _DEG * over,
         "settling_time_s": settle,
+        **hold_summary(hold_analysis(e, v2, t, holds=holds, window=window)),
     }
     return {key: _out(np.asarray(values[key], dtype=np.float64), one_d) for key in STEERING_KEYS}
