@@ -1,0 +1,148 @@
+"""Statistics of the claims: paired bootstrap intervals, rank-correlation trends, three-valued verdicts.
+
+Core-free (numpy and scipy only), so that it can be tested against closed forms. A claim is judged on a
+*statistic* of per-plant measurements (paired: every controller is measured on the same plants), with a
+percentile bootstrap interval over the plants (resampled with replacement, the same indices for every array
+of a pair, from ``np.random.default_rng(seed)``), against the claim's *band* [lo, hi] (``±inf`` allowed):
+
+* **holds** — the whole interval lies inside the band;
+* **does not hold** — the whole interval lies outside it;
+* **inconclusive** — the interval straddles an edge of the band (or is undefined: too few plants).
+
+:func:`claim_record` makes the ``metrics.json`` entry ``{"claim", "verdict", "holds", "statistic", "ci",
+"band", "n_plants", "evidence"}`` (``holds``: True, False, or None when inconclusive).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.stats import rankdata
+
+__all__ = ["DOES_NOT_HOLD", "HOLDS", "INCONCLUSIVE", "MIN_PLANTS", "bootstrap", "claim_record", "mean_ratio",
+           "rank_correlation", "trend", "verdict"]
+
+HOLDS = "holds"
+DOES_NOT_HOLD = "does not hold"
+INCONCLUSIVE = "inconclusive"
+#: Fewest plants on which a bootstrap interval is computed (below it the verdict is inconclusive).
+MIN_PLANTS = 5
+
+Statistic = Callable[..., NDArray[np.float64]]
+
+
+def verdict(ci: Sequence[float], band: Sequence[float]) -> str:
+    """Three-valued verdict of an interval ``ci`` = [lo, hi] against ``band`` = [lo, hi] (module notes)."""
+    lo, hi = float(ci[0]), float(ci[1])
+    b_lo, b_hi = float(band[0]), float(band[1])
+    if math.isnan(lo) or math.isnan(hi) or math.isnan(b_lo) or math.isnan(b_hi):
+        return INCONCLUSIVE
+    if lo > hi or b_lo > b_hi:
+        raise ValueError(f"intervals must be ordered: ci = [{lo}, {hi}], band = [{b_lo}, {b_hi}]")
+    if b_lo <= lo and hi <= b_hi:
+        return HOLDS
+    if hi < b_lo or lo > b_hi:
+        return DOES_NOT_HOLD
+    return INCONCLUSIVE
+
+
+def bootstrap(
+    arrays: Sequence[ArrayLike],
+    statistic: Statistic,
+    *,
+    seed: int,
+    n_boot: int = 2000,
+    level: float = 0.95,
+) -> tuple[float, tuple[float, float]]:
+    """Point estimate and paired percentile bootstrap interval of ``statistic``.
+
+    Parameters
+    ----------
+    arrays : sequence of array_like
+        Per-plant data, each with the plants on axis 0 (same length n); resampled with the same indices.
+    statistic : callable
+        ``statistic(*arrays)`` reducing axis 0 of each array to a scalar; it is called on the data and once on
+        arrays with a leading bootstrap axis (n_boot, n, …), reducing axis 1 — so write it with ``axis=-…``
+        for the plant axis, e.g. ``lambda a, b: (a / b).mean(axis=-1)`` for 1-D data.
+    seed : int
+        Seed of ``np.random.default_rng``.
+    n_boot : int
+        Bootstrap resamples, ≥ 100.
+    level : float
+        Coverage of the interval, in (0, 1).
+
+    Returns
+    -------
+    (float, (float, float))
+        The statistic on the data and the (level) percentile interval; NaNs if n < :data:`MIN_PLANTS`.
+    """
+    data = [np.asarray(a, dtype=np.float64) for a in arrays]
+    n = data[0].shape[0] if data and data[0].ndim else 0
+    if any(d.ndim == 0 or d.shape[0] != n for d in data):
+        raise ValueError("bootstrap: every array needs the same number of plants on axis 0")
+    if not 0 < level < 1 or n_boot < 100:
+        raise ValueError(f"bootstrap: level = {level} must be in (0, 1) and n_boot = {n_boot} ≥ 100")
+    if n < MIN_PLANTS:
+        return (float(statistic(*data)) if n else math.nan), (math.nan, math.nan)
+    point = float(statistic(*data))
+    idx = np.random.default_rng(seed).integers(0, n, size=(n_boot, n))
+    boot = np.asarray(statistic(*(d[idx] for d in data)), dtype=np.float64)
+    alpha = (1.0 - level) / 2.0
+    lo, hi = np.quantile(boot, [alpha, 1.0 - alpha])
+    return point, (float(lo), float(hi))
+
+
+def mean_ratio(numerator: ArrayLike, denominator: ArrayLike, *, seed: int, n_boot: int = 2000,
+               level: float = 0.95) -> tuple[float, tuple[float, float]]:
+    """Mean over the plants of the per-plant ratio numerator/denominator, with its paired bootstrap interval."""
+    return bootstrap([numerator, denominator], lambda a, b: np.mean(a / b, axis=-1), seed=seed, n_boot=n_boot,
+                     level=level)
+
+
+def rank_correlation(x: ArrayLike, y: ArrayLike) -> NDArray[np.float64] | float:
+    """Spearman's ρ of ``x`` (n,) with each row of ``y`` (…, n): Pearson's correlation of the ranks (ties averaged).
+
+    A constant row gives NaN. Equals ``scipy.stats.spearmanr`` for one row.
+    """
+    rx = rankdata(np.asarray(x, dtype=np.float64))
+    ry = rankdata(np.asarray(y, dtype=np.float64), axis=-1)
+    rx = rx - rx.mean()
+    ry = ry - ry.mean(axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rho = (ry @ rx) / np.sqrt((ry * ry).sum(axis=-1) * float(rx @ rx))
+    return float(rho) if np.ndim(rho) == 0 else np.asarray(rho, dtype=np.float64)
+
+
+def trend(values: ArrayLike, metric: ArrayLike, *, seed: int, n_boot: int = 2000,
+          level: float = 0.95) -> tuple[float, tuple[float, float]]:
+    """Rank correlation of a sweep: ρ(values, mean over plants of ``metric``) with its bootstrap interval.
+
+    ``values`` (n_points,) are the swept settings, ``metric`` (n_plants, n_points) the measurement of every
+    plant at every point; the plants are resampled (each keeps its whole sweep).
+    """
+    v = np.asarray(values, dtype=np.float64)
+    m = np.asarray(metric, dtype=np.float64)
+    if m.ndim != 2 or m.shape[1] != v.size:
+        raise ValueError(f"trend: metric must be (n_plants, {v.size}), got {m.shape}")
+    return bootstrap([m], lambda a: rank_correlation(v, np.mean(a, axis=-2)), seed=seed, n_boot=n_boot,
+                     level=level)
+
+
+def claim_record(claim: str, *, statistic: float, ci: Sequence[float], band: Sequence[float], n_plants: int,
+                 evidence: str) -> dict[str, Any]:
+    """The ``metrics.json`` entry of a claim, its verdict computed from ``ci`` and ``band`` (module notes)."""
+    v = verdict(ci, band)
+    return {
+        "claim": claim,
+        "verdict": v,
+        "holds": {HOLDS: True, DOES_NOT_HOLD: False}.get(v),
+        "statistic": float(statistic),
+        "ci": [float(ci[0]), float(ci[1])],
+        "band": [float(band[0]), float(band[1])],
+        "n_plants": int(n_plants),
+        "evidence": evidence,
+    }

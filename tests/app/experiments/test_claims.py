@@ -1,0 +1,98 @@
+"""The statistics of the claims against closed forms: bootstrap coverage and width, verdicts, rank correlation."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.stats import spearmanr
+
+from stablefuzzy.app.experiments.claims import (
+    DOES_NOT_HOLD,
+    HOLDS,
+    INCONCLUSIVE,
+    bootstrap,
+    claim_record,
+    mean_ratio,
+    rank_correlation,
+    trend,
+    verdict,
+)
+
+
+@pytest.mark.parametrize(
+    ("ci", "band", "expected"),
+    [((0.8, 0.9), (0.7, 1.3), HOLDS), ((0.7, 1.3), (0.7, 1.3), HOLDS), ((0.5, 0.69), (0.7, 1.3), DOES_NOT_HOLD),
+     ((1.31, 2.0), (0.7, 1.3), DOES_NOT_HOLD), ((0.69, 0.72), (0.7, 1.3), INCONCLUSIVE),
+     ((1.2, 1.4), (0.7, 1.3), INCONCLUSIVE), ((1.5, 3.0), (1.0, math.inf), HOLDS),
+     ((0.2, 0.9), (1.0, math.inf), DOES_NOT_HOLD), ((math.nan, math.nan), (0.0, 1.0), INCONCLUSIVE)],
+)
+def test_verdict_is_the_position_of_the_interval_in_the_band(ci, band, expected) -> None:
+    assert verdict(ci, band) == expected
+
+
+def test_bootstrap_interval_of_a_normal_mean_covers_at_the_nominal_rate_with_the_closed_form_width() -> None:
+    """n = 50 draws of N(3, 2²), 300 seeded replications: the 95 % interval of the mean covers 3 in ≈ 95 % of them.
+
+    The percentile bootstrap under-covers slightly at n = 50 (it uses σ̂√((n−1)/n) and normal quantiles, ≈ 94 %);
+    with 300 replications the binomial standard error is 1.3 %, so [0.90, 0.98] fails only for a real defect.
+    The width is close to the normal-theory 2·1.96·σ/√n = 1.109 (mean over replications within 10 %).
+    """
+    rng = np.random.default_rng(12)
+    covered, widths = 0, []
+    for k in range(300):
+        x = rng.normal(3.0, 2.0, size=50)
+        point, (lo, hi) = bootstrap([x], lambda a: np.mean(a, axis=-1), seed=k, n_boot=1000)
+        assert point == pytest.approx(x.mean(), rel=1e-12)
+        covered += lo <= 3.0 <= hi
+        widths.append(hi - lo)
+    assert 0.90 <= covered / 300 <= 0.98
+    assert np.mean(widths) == pytest.approx(2 * 1.96 * 2.0 / math.sqrt(50), rel=0.10)
+
+
+def test_bootstrap_is_deterministic_and_paired() -> None:
+    rng = np.random.default_rng(3)
+    a = rng.uniform(1.0, 2.0, 100)
+    b = a * 0.5  # every pair has ratio exactly 0.5: a paired resampling keeps it, an unpaired one would not
+    point, ci = mean_ratio(b, a, seed=7)
+    assert point == pytest.approx(0.5, rel=1e-12) and ci == pytest.approx((0.5, 0.5), rel=1e-12)
+    c = rng.uniform(1.0, 2.0, 100)
+    assert mean_ratio(a, c, seed=7) == mean_ratio(a, c, seed=7)  # the same seed, the same interval
+    assert mean_ratio(a, c, seed=7)[1] != mean_ratio(a, c, seed=8)[1]
+
+
+def test_planted_differences_give_each_verdict() -> None:
+    rng = np.random.default_rng(5)
+    base = rng.uniform(0.5, 1.5, 200)
+    band = (0.7, 1.3)
+    for factor, expected in ((1.0, HOLDS), (0.5, DOES_NOT_HOLD), (0.7, INCONCLUSIVE)):
+        noisy = base * factor * rng.lognormal(0.0, 0.1, 200)  # ratio ≈ factor · 1.005, spread 10 %
+        stat, ci = mean_ratio(noisy, base, seed=1)
+        rec = claim_record("c", statistic=stat, ci=ci, band=band, n_plants=200, evidence="e")
+        assert rec["verdict"] == expected, (factor, ci)
+        assert rec["holds"] == {HOLDS: True, DOES_NOT_HOLD: False, INCONCLUSIVE: None}[expected]
+        assert set(rec) == {"claim", "verdict", "holds", "statistic", "ci", "band", "n_plants", "evidence"}
+
+
+def test_too_few_plants_is_inconclusive() -> None:
+    stat, ci = mean_ratio(np.array([1.0, 2.0]), np.array([1.0, 1.0]), seed=0)
+    assert stat == 1.5 and all(math.isnan(c) for c in ci)
+    assert verdict(ci, (0.0, 10.0)) == INCONCLUSIVE
+
+
+def test_rank_correlation_equals_scipy_and_trend_of_a_monotone_sweep() -> None:
+    rng = np.random.default_rng(9)
+    x, y = rng.normal(size=12), rng.normal(size=12)
+    assert rank_correlation(x, y) == pytest.approx(spearmanr(x, y).statistic, abs=1e-12)
+    rows = rng.normal(size=(4, 12))
+    np.testing.assert_allclose(rank_correlation(x, rows), [spearmanr(x, r).statistic for r in rows], atol=1e-12)
+    values = np.array([0.1, 0.2, 0.3, 0.4, 0.6, 0.8])
+    metric = values[None, :] * rng.uniform(0.5, 2.0, size=(30, 1))  # every plant increasing in the value
+    rho, ci = trend(values, metric, seed=2)
+    assert rho == pytest.approx(1.0, abs=1e-12) and ci == pytest.approx((1.0, 1.0), abs=1e-12)
+    rho, ci = trend(values, -metric, seed=2)
+    assert rho == pytest.approx(-1.0, abs=1e-12)
+    flat = rng.normal(size=(30, 6))  # no trend: the interval straddles 0
+    rho, (lo, hi) = trend(values, flat, seed=2)
+    assert lo < 0 < hi
