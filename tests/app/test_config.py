@@ -72,3 +72,32 @@ def test_defaults_are_the_core_dataclasses_defaults() -> None:
     for name, field in type(cfg.design).model_fields.items():
         if name in spec and name != "envelope":
             assert field.default == spec[name], name
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("[scenario]\nt_final = 12.005\n", r"scenario.t_final = 12.005 s must be a multiple of scenario.control_period"),
+        ("[scenario]\nplant_dt = 0.003\n", r"scenario.plant_dt = 0.003 s must divide scenario.control_period = 0.01"),
+        ("[scenario]\nt_final = 200000.0\n", r"200000000 plant steps exceeds 10000000"),
+        ("[claims]\nspacings = [1.0, 1.5, 2.0]\n", r"claims.spacings needs at least 6 distinct values"),
+    ],
+)
+def test_scenario_arithmetic_and_sweeps_are_checked_at_load(tmp_path, text, match):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=match) as info:
+        load_config(path)
+    message = str(info.value)
+    assert "\n" not in message and "{" not in message  # one line, no dict repr of the table
+
+
+def test_override_outside_the_box_says_how_to_widen_it(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text('[plant]\noverrides = { "vehicle.steer_friction_rolling" = 40.0 }\n')
+    with pytest.raises(ConfigError) as info:
+        load_config(path)
+    message = str(info.value)
+    # the packaged box of the rolling steer friction is [10.5, 22.5] N·m (docs/controllers.md, gains table)
+    assert "= 40 lies outside the uncertainty box [10.5, 22.5]" in message
+    assert "widen [uncertainty.vehicle.steer_friction_rolling]" in message and "np.float64" not in message

@@ -5,6 +5,7 @@ Every error caused by bad input is printed as one line on stderr and exits with 
 
 from __future__ import annotations
 
+import contextlib
 import re
 import sys
 import time
@@ -17,18 +18,19 @@ import tomli_w
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from stablefuzzy._version import __version__
 from stablefuzzy.app.cli_study import study
 from stablefuzzy.app.config import DEFAULT_CONFIG_TOML, load_config
-from stablefuzzy.app.experiments.paper import run_paper, write_json_atomic
+from stablefuzzy.app.experiments.paper import PaperResult, run_paper, write_json_atomic
 from stablefuzzy.app.report.fuzzy_figures import plot_surface, plot_terms
 from stablefuzzy.app.report.paper_report import metric_rows, write_outputs
 from stablefuzzy.errors import NoRuleFiredError, StableFuzzyError
 from stablefuzzy.fuzzy import FuzzySystem, LinguisticVariable
 from stablefuzzy.io import load_fis
-from stablefuzzy.io._atomic import atomic_write
+from stablefuzzy.io._atomic import atomic_directory, atomic_write
 from stablefuzzy.suite import design_controllers
 from stablefuzzy.synthesis import output_centres
 
@@ -231,33 +233,50 @@ def init_config() -> None:
     click.echo(DEFAULT_CONFIG_TOML, nl=False)
 
 
+def _verdict_style(verdict: str) -> str:
+    return {"holds": "green", "does not hold": "red"}.get(verdict, "yellow")
+
+
+def _print_run(console: Console, result: PaperResult, report: Path, out: Path, seconds: float) -> None:
+    table = Table(title=escape("Steer tracking (e = γ_d − γ) [deg, V/s, 1]"))
+    cols = ("plant", "controller", "rms_error_deg", "max_error_deg", "hold_error_deg", "settled_hold_error_deg",
+            "voltage_tv_per_s", "voltage_hf_fraction", "saturated_fraction")
+    for c in cols:
+        table.add_column(escape(c), justify="right")
+    for row in metric_rows(result):
+        table.add_row(*(escape(f"{row[c]:.4g}" if isinstance(row[c], float) else str(row[c])) for c in cols))
+    console.print(table)
+    for name, cert in result.suite.certificates.items():
+        console.print(escape(f"certificate {name} ({cert.condition}): {cert.verdict}, min margin "
+                             f"{cert.min_margin:.4g}"))
+    for c in result.claims:
+        ci = "no interval" if any(x != x for x in c["ci"]) else f"[{c['ci'][0]:.3g}, {c['ci'][1]:.3g}]"
+        console.print(f"[{_verdict_style(c['verdict'])}]{escape(c['verdict'])}[/] " + escape(
+            f"{c['claim']}: {c['statistic']:.3g} {ci} in band [{c['band'][0]:g}, {c['band'][1]:g}] "
+            f"({c['n_plants']} plants) — {c['evidence']}"))
+    console.print(escape(f"wrote {out}/ (report: {report}) in {seconds:.1f} s"))
+
+
 @app.command("run")
 @_CONFIG
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=Path("results"), show_default=True,
-              help="Output directory (metrics.json, figures, trajectories, report.html).")
+              help="Output directory (metrics.json, figures, trajectories, report.html); replaced whole at the end.")
 def run(config_path: Path | None, out: Path) -> None:
-    """The paper's experiment: every controller on the nominal and the perturbed AGV, figures and report."""
+    """The paper's experiment: every controller on the nominal and the perturbed AGV, the claims over Monte Carlo
+    populations of plants, figures and report."""
     t0 = time.perf_counter()
     config = load_config(config_path)
     console = _console()
-    with console.status("starting") as status:
-        result = run_paper(config, progress=lambda msg: status.update(msg))
-        status.update("writing figures and the report")
-        report = write_outputs(result, out)
-    table = Table(title="Steer tracking (e = γ_d − γ)")
-    cols = ("plant", "controller", "rms_error_deg", "max_error_deg", "hold_error_deg", "voltage_tv_per_s",
-            "voltage_hf_fraction", "saturated_fraction")
-    for c in cols:
-        table.add_column(c, justify="right")
-    for row in metric_rows(result):
-        table.add_row(*(f"{row[c]:.4g}" if isinstance(row[c], float) else str(row[c]) for c in cols))
-    console.print(table)
-    for name, cert in result.suite.certificates.items():
-        console.print(f"certificate {name} ({cert.condition}): {cert.verdict}, min margin {cert.min_margin:.4g}")
-    for claim in result.claims:
-        console.print(f"[{'green' if claim['holds'] else 'red'}]{'holds' if claim['holds'] else 'does not hold'}"
-                      f"[/] {claim['claim']}: {claim['evidence']}")
-    console.print(f"wrote {out}/ (report: {report}) in {time.perf_counter() - t0:.1f} s")
+    with contextlib.ExitStack() as stack:
+        try:  # the staging sibling is created now: an unwritable --out fails before any work
+            staging = stack.enter_context(atomic_directory(out))
+        except OSError as exc:
+            raise click.ClickException(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
+        with console.status("starting") as status:
+            result = run_paper(config, progress=lambda msg: status.update(escape(msg)))
+            status.update("writing figures and the report")
+            write_outputs(result, staging)
+    _print_run(console, result, out / "report.html", out, time.perf_counter() - t0)
 
 
 @app.command("verify")

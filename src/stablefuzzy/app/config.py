@@ -14,7 +14,7 @@ import tomllib
 from pathlib import Path
 from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from stablefuzzy.controllers.gains import OperatingEnvelope
 from stablefuzzy.errors import ConfigError, StableFuzzyError
@@ -33,7 +33,14 @@ from stablefuzzy.plant.uncertainty import ParameterUncertainty
 from stablefuzzy.references import ConstantVelocity, ReferenceTrajectory, Trapezoid
 from stablefuzzy.suite import DesignSpec
 
-__all__ = ["DEFAULT_CONFIG_TOML", "Config", "load_config"]
+__all__ = ["BOUNDARY_LAYER_WIDTHS", "DEFAULT_CONFIG_TOML", "MAX_PLANT_STEPS", "MF_SPACINGS", "Config", "load_config"]
+
+#: Boundary layers Φ [rad/s] of the run's trend claim and of ``study boundary-layer`` (one list for both).
+BOUNDARY_LAYER_WIDTHS = (0.1, 0.2, 0.3, 0.4, 0.6, 0.8, 1.6)
+#: Membership-density exponents [-] of the run's trend claim and of ``study mf-density`` (1 = uniform).
+MF_SPACINGS = (1.0, 1.2, 1.4, 1.6, 1.8, 2.0)
+#: Largest number of plant (RK4) steps of one simulated run: t_final / plant_dt (memory and time stay bounded).
+MAX_PLANT_STEPS = 10_000_000
 
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 NonNegative = Annotated[float, Field(ge=0, allow_inf_nan=False)]
@@ -140,6 +147,22 @@ class ScenarioSection(_Model):
         """The drive (constant speed) and steer (trapezoid) reference."""
         return ReferenceTrajectory(drive=ConstantVelocity(self.speed), steer=Trapezoid(**self.profile.model_dump()))
 
+    @model_validator(mode="after")
+    def _sampling(self) -> ScenarioSection:
+        """t_final a multiple of control_period, plant_dt dividing it, and a bounded number of steps."""
+        n_sub = round(self.control_period / self.plant_dt)
+        if n_sub < 1 or abs(n_sub * self.plant_dt - self.control_period) > 1e-9 * self.control_period:
+            raise ValueError(f"scenario.plant_dt = {self.plant_dt:g} s must divide scenario.control_period = "
+                             f"{self.control_period:g} s")
+        n = round(self.t_final / self.control_period)
+        if n < 1 or abs(n * self.control_period - self.t_final) > 1e-9 * self.t_final:
+            raise ValueError(f"scenario.t_final = {self.t_final:g} s must be a multiple of scenario.control_period "
+                             f"= {self.control_period:g} s")
+        if n * n_sub > MAX_PLANT_STEPS:
+            raise ValueError(f"scenario.t_final / scenario.plant_dt = {n * n_sub} plant steps exceeds "
+                             f"{MAX_PLANT_STEPS}: shorten t_final or lengthen plant_dt")
+        return self
+
     @property
     def holds(self) -> list[tuple[float, float]]:
         """The two hold phases of the trapezoid (plateau, final) [s]."""
@@ -214,6 +237,37 @@ class ControllersSection(_Model):
     fpd: FuzzyLawSection | None = None
 
 
+def _sweep_values(values: list[float], what: str) -> list[float]:
+    if len(values) < 6 or len(set(values)) != len(values):
+        raise ValueError(f"{what} needs at least 6 distinct values to show a trend, got {values}")
+    return sorted(values)
+
+
+class ClaimsSection(_Model):
+    """``[claims]``: the Monte Carlo behind the verdicts on the paper's claims (``stablefuzzy run``)."""
+
+    plants: Annotated[int, Field(ge=10, le=5000)] = 200
+    outside_plants: Annotated[int, Field(ge=10, le=5000)] = 200
+    outside_spread: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)] = 0.1
+    sweep_plants: Annotated[int, Field(ge=5, le=1000)] = 20
+    seed: int = 1
+    bootstrap: Annotated[int, Field(ge=100, le=100_000)] = 2000
+    level: Annotated[float, Field(gt=0, lt=1)] = 0.95
+    similar: Annotated[float, Field(gt=0, lt=1)] = 0.3
+    boundary_layers: list[Positive] = Field(default_factory=lambda: list(BOUNDARY_LAYER_WIDTHS))
+    spacings: list[Positive] = Field(default_factory=lambda: list(MF_SPACINGS))
+
+    @field_validator("boundary_layers")
+    @classmethod
+    def _widths(cls, v: list[float]) -> list[float]:
+        return _sweep_values(v, "claims.boundary_layers")
+
+    @field_validator("spacings")
+    @classmethod
+    def _spacings(cls, v: list[float]) -> list[float]:
+        return _sweep_values(v, "claims.spacings")
+
+
 class Config(_Model):
     """The whole configuration."""
 
@@ -223,6 +277,7 @@ class Config(_Model):
     scenario: ScenarioSection = Field(default_factory=ScenarioSection)
     design: DesignSection = Field(default_factory=lambda: DesignSection.model_validate({}))
     controllers: ControllersSection = Field(default_factory=ControllersSection)
+    claims: ClaimsSection = Field(default_factory=ClaimsSection)
 
     def fixed_laws(self) -> dict[str, Any]:
         """The fuzzy laws given in ``[controllers]`` (name → law), built with the design's spacing."""
@@ -244,6 +299,15 @@ class Config(_Model):
         """Nominal plant (with overrides) and its uncertainty box, from the parameter file."""
         unc = ParameterUncertainty.load(self.plant.parameters or None)
         if self.plant.overrides:
+            for name, value in self.plant.overrides.items():
+                if name in unc.bounds and not unc.bounds[name].low <= value <= unc.bounds[name].high:
+                    b = unc.bounds[name]
+                    group, field = name.split(".", 1)
+                    raise ConfigError(
+                        f"plant.overrides[{name!r}] = {value:g} lies outside the uncertainty box [{b.low:g}, "
+                        f"{b.high:g}] the SMC gains are designed for; widen [uncertainty.{group}.{field}] in a copy "
+                        "of the parameter file (plant.parameters = \"that file\") or use [perturbed] to test a plant "
+                        "outside the box")
             unc = ParameterUncertainty(unc.nominal.with_values(self.plant.overrides), unc.bounds)
         return unc
 
@@ -283,6 +347,8 @@ def _describe(err: ValidationError, where: str) -> str:
     msg = first["msg"]
     if first["type"] == "extra_forbidden":
         return f"{where}: unknown key {key!r}"
+    if isinstance(value, dict):  # a check across the keys of a table: its message names them
+        return f"{where}: {msg.removeprefix('Value error, ')}"
     return f"{where}: {key} = {value!r}: {msg}"
 
 
@@ -377,4 +443,16 @@ steer_rate_max = 1.0         # [rad/s]
 steer_rate_error_max = 0.5   # [rad/s]
 steer_accel_ref_max = 0.5    # [rad/s²]
 steer_angle_error_max = 0.1  # [rad]
+
+[claims]                     # the Monte Carlo behind the verdicts on the paper's claims (stablefuzzy run)
+plants = 200                 # plants drawn uniformly in the uncertainty box (the design box of the SMC gains)
+outside_plants = 200         # plants outside the box, around the [perturbed] plant (robustness claim)
+outside_spread = 0.1         # ± relative spread of the [perturbed] parameters around their perturbed values
+sweep_plants = 20            # plants of the box (the first ones drawn) for each point of the trend sweeps
+seed = 1                     # seed of the draws and of the bootstrap
+bootstrap = 2000             # bootstrap resamples of every interval
+level = 0.95                 # coverage of the intervals
+similar = 0.3                # "A ≈ B" holds when the RMS ratio's interval lies in [1 − similar, 1 + similar]
+boundary_layers = [0.1, 0.2, 0.3, 0.4, 0.6, 0.8, 1.6]   # Φ [rad/s] of the boundary-layer trend (≥ 6 values)
+spacings = [1.0, 1.2, 1.4, 1.6, 1.8, 2.0]                # membership-density exponents of the density trend
 """

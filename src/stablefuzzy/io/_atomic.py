@@ -1,18 +1,23 @@
-"""Atomic file writing: write to a temporary file in the target's directory, then rename it over the target.
+"""Atomic writing: a file through a temporary file renamed over the target (:func:`atomic_write`), and a whole
+directory built in a sibling and swapped into place (:func:`atomic_directory`).
 
-A reader never sees a half-written file, and a failed write leaves the previous file (if any) untouched.
+A reader never sees a half-written file or a mixed directory, and a failed write leaves the previous one (if
+any) untouched.
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
+import ctypes.util
 import os
+import shutil
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
 
-__all__ = ["atomic_write"]
+__all__ = ["atomic_directory", "atomic_write"]
 
 
 @contextlib.contextmanager
@@ -42,3 +47,72 @@ def atomic_write(path: str | os.PathLike[str], *, binary: bool = False) -> Itera
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+
+
+_RENAME_EXCHANGE = 2  # renameat2 flag (Linux ≥ 3.15): swap two paths atomically
+_AT_FDCWD = -100
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two existing paths in one step (Linux renameat2); False where the system cannot."""
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        renameat2 = libc.renameat2
+    except (OSError, AttributeError):
+        return False
+    renameat2.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
+    return renameat2(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), _RENAME_EXCHANGE) == 0
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _remove_stale(target: Path) -> None:
+    """Remove siblings ``NAME.tmp-PID-*`` / ``NAME.old-PID-*`` left by a killed process (PID no longer alive)."""
+    for kind in ("tmp", "old"):
+        for stale in target.parent.glob(f"{target.name}.{kind}-*-*"):
+            pid = stale.name[len(target.name) + len(kind) + 2:].split("-", 1)[0]
+            if stale.is_dir() and pid.isdigit() and not _alive(int(pid)):
+                shutil.rmtree(stale, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def atomic_directory(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Build a directory's new contents in a sibling and swap it into place whole.
+
+    Yields an empty sibling ``NAME.tmp-PID-XXXX`` (mode 0755) — created at once, so an unwritable target fails
+    before any work. On success the sibling replaces ``path``: one atomic exchange where the system has it
+    (Linux renameat2), else ``path`` → ``NAME.old-PID-XXXX`` then the sibling → ``path``; the previous contents
+    are then removed. On an exception the sibling is removed and ``path`` is untouched. A process killed
+    before the swap leaves ``path`` as it was and the sibling, which the next call removes.
+    """
+    target = Path(path).absolute()
+    if target.exists() and not target.is_dir():
+        raise NotADirectoryError(f"{target} exists and is not a directory")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    _remove_stale(target)
+    staging = Path(tempfile.mkdtemp(dir=target.parent, prefix=f"{target.name}.tmp-{os.getpid()}-"))
+    try:
+        os.chmod(staging, 0o755)
+        yield staging
+    except BaseException:
+        shutil.rmtree(staging, ignore_errors=True)
+        raise
+    if not target.exists():
+        os.replace(staging, target)
+        return
+    if _exchange(staging, target):
+        shutil.rmtree(staging, ignore_errors=True)  # now holds the previous contents
+        return
+    old = Path(tempfile.mkdtemp(dir=target.parent, prefix=f"{target.name}.old-{os.getpid()}-"))
+    os.rmdir(old)
+    os.replace(target, old)
+    os.replace(staging, target)
+    shutil.rmtree(old, ignore_errors=True)

@@ -101,6 +101,10 @@ def full_sections() -> list[Section]:
         Section("Claims", [ClaimsTable([
             Claim("FSMC ≈ SMC", True, "rms 0.12° vs 0.11°"),
             {"claim": "PID suffers most", "holds": False, "evidence": "PID's integral removes the dead band <2>"},
+            {"claim": "P(I+D) lowers the hold error", "verdict": "inconclusive", "holds": None, "statistic": 0.9,
+             "ci": [0.7, 1.1], "band": [0.0, 1.0], "n_plants": 200, "evidence": "straddles 1"},
+            {"claim": "PID suffers most", "verdict": "does not hold", "holds": False, "statistic": 0.05,
+             "ci": [0.04, 0.06], "band": [1.0, None], "n_plants": 100, "evidence": "smc_ct ×39"},
         ], caption="Claims")]),
     ]
 
@@ -152,11 +156,14 @@ def test_table_cells_and_claim_verdicts(report: tuple[str, Collector]) -> None:
     start = cells.index("fpd")
     assert cells[start:start + 16] == row1 + row2
     claims = cells[cells.index("FSMC ≈ SMC"):]
-    assert claims == ["FSMC ≈ SMC", "✔ yes", "rms 0.12° vs 0.11°",
-                      "PID suffers most", "✘ no", "PID's integral removes the dead band <2>"]
+    assert claims == ["FSMC ≈ SMC", "✔ holds", "—", "—", "—", "rms 0.12° vs 0.11°",
+                      "PID suffers most", "✘ does not hold", "—", "—", "—", "PID's integral removes the dead band <2>",
+                      "P(I+D) lowers the hold error", "? inconclusive", "0.900 [0.700, 1.10]", "[0, 1.00]", "200",
+                      "straddles 1",
+                      "PID suffers most", "✘ does not hold", "0.0500 [0.0400, 0.0600]", "[1.00, ∞]", "100", "smc_ct ×39"]
     verdict_classes = [attrs.get("class") for tag, attrs in parsed.tags if tag == "td" and attrs.get("class")
-                       in ("holds", "fails")]
-    assert verdict_classes == ["holds", "fails"]
+                       in ("holds", "fails", "unsure")]
+    assert verdict_classes == ["holds", "fails", "unsure", "fails"]
 
 
 def test_format_number_rules() -> None:
@@ -204,11 +211,22 @@ def test_bad_blocks_are_named_errors(tmp_path: Path) -> None:
         write_report(tmp_path / "r.html", title="t", sections=[Section("s", [Image(b"GIF89a...")])])
     with pytest.raises(TypeError, match="unknown report block str"):
         render_report(title="t", sections=[Section("s", ["plain string"])])  # type: ignore[list-item]
-    with pytest.raises(ValueError, match="holds must be True or False"):
+    with pytest.raises(ValueError, match="holds must be True, False or None"):
         render_report(title="t", sections=[Section("s", [ClaimsTable([{"claim": "c", "holds": "yes",
                                                                        "evidence": "e"}])])])
+    with pytest.raises(ValueError, match="verdict 'holds' disagrees with holds = False"):
+        render_report(title="t", sections=[Section("s", [ClaimsTable([{"claim": "c", "holds": False,
+                                                                       "verdict": "holds", "evidence": "e"}])])])
     with pytest.raises(ValueError, match="row 0 has 1 values"):
         render_report(title="t", sections=[Section("s", [Table(header=["a", "b"], rows=[[1]])])])
     with pytest.raises(TypeError):
         write_report(tmp_path / "r.html", title="t", sections=[], theme="dark")  # type: ignore[call-arg]
     assert list(tmp_path.iterdir()) == []
+
+
+def test_explicit_figure_numbers_keep_the_paper_numbering() -> None:
+    text = render_report(title="t", sections=[Section("s", [
+        Image(png_bytes(), caption="SMC", number="2"), Image(png_bytes(), caption="extra"),
+        Image(png_bytes(), caption="FPD", number="4")])])
+    captions = [data for stack, data in parse(text).text if stack and stack[-1] == "figcaption"]
+    assert captions == ["Figure 2. SMC", "Figure 1. extra", "Figure 4. FPD"]

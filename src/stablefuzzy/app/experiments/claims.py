@@ -128,8 +128,10 @@ def trend(values: ArrayLike, metric: ArrayLike, *, seed: int, n_boot: int = 2000
     m = np.asarray(metric, dtype=np.float64)
     if m.ndim != 2 or m.shape[1] != v.size:
         raise ValueError(f"trend: metric must be (n_plants, {v.size}), got {m.shape}")
-    return bootstrap([m], lambda a: rank_correlation(v, np.mean(a, axis=-2)), seed=seed, n_boot=n_boot,
-                     level=level)
+    def rho(a: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.asarray(rank_correlation(v, np.mean(a, axis=-2)), dtype=np.float64)
+
+    return bootstrap([m], rho, seed=seed, n_boot=n_boot, level=level)
 
 
 def claim_record(claim: str, *, statistic: float, ci: Sequence[float], band: Sequence[float], n_plants: int,

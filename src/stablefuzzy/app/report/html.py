@@ -40,6 +40,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "PNG_SIGNATURE",
+    "VERDICTS",
     "Claim",
     "ClaimsTable",
     "Heading",
@@ -124,7 +125,9 @@ class Image:
         A figure (saved as PNG at ``dpi``; not closed), PNG bytes, or a zero-argument callable returning either,
         called while the report is written (so large figures need not all live at once).
     caption : str
-        Shown below the image, numbered ("Figure n.").
+        Shown below the image, numbered ("Figure n.", or "Figure ``number``." when given).
+    number : str
+        The figure's label, e.g. the paper's figure number ("2"); empty: the next of the report's own count.
     alt : str
         Alternative text; default the caption.
     dpi : int
@@ -133,29 +136,66 @@ class Image:
 
     source: FigureSource
     caption: str = ""
+    number: str = ""
     alt: str = ""
     dpi: int = 120
 
 
+VERDICTS = ("holds", "does not hold", "inconclusive")
+"""The three verdicts of a claim judged on an interval (``stablefuzzy.app.experiments.claims``)."""
+
+
 @dataclass(frozen=True, slots=True)
 class Claim:
-    """One claim of the paper tested by a run: does it ``holds`` (True/False), on what ``evidence``."""
+    """One claim of the paper tested by a run.
+
+    Attributes
+    ----------
+    claim : str
+        What the paper says.
+    holds : bool or None
+        True, False, or None (inconclusive).
+    evidence : str
+        The numbers behind the verdict, in words.
+    verdict : str
+        One of :data:`VERDICTS`; default from ``holds``.
+    statistic : float, optional
+        The statistic judged.
+    ci : (float, float), optional
+        Its interval.
+    band : (float, float), optional
+        Where the statistic must lie for the claim to hold (±∞ or None for an open end).
+    n_plants : int, optional
+        Plants behind the statistic.
+    """
 
     claim: str
-    holds: bool
+    holds: bool | None
     evidence: str
+    verdict: str = ""
+    statistic: float | None = None
+    ci: tuple[float | None, float | None] | None = None
+    band: tuple[float | None, float | None] | None = None
+    n_plants: int | None = None
 
     def __post_init__(self) -> None:
-        if not isinstance(self.holds, bool | np.bool_):
-            raise ValueError(f"Claim {self.claim!r}: holds must be True or False, got {self.holds!r}")
+        if self.holds is not None and not isinstance(self.holds, bool | np.bool_):
+            raise ValueError(f"Claim {self.claim!r}: holds must be True, False or None, got {self.holds!r}")
+        implied = {True: "holds", False: "does not hold", None: "inconclusive"}[None if self.holds is None
+                                                                                 else bool(self.holds)]
+        if not self.verdict:
+            object.__setattr__(self, "verdict", implied)
+        elif self.verdict not in VERDICTS or self.verdict != implied:
+            raise ValueError(f"Claim {self.claim!r}: verdict {self.verdict!r} disagrees with holds = {self.holds!r}")
 
 
 @dataclass(frozen=True, slots=True)
 class ClaimsTable:
-    """The claims table: claim, a clear yes/no verdict, evidence.
+    """The claims table: claim, verdict, statistic with its interval, band, plants, evidence.
 
-    ``claims`` are :class:`Claim` objects or mappings with exactly the keys ``claim``, ``holds`` and ``evidence``
-    (the ``claims`` entries of ``metrics.json``).
+    ``claims`` are :class:`Claim` objects or mappings with the keys ``claim``, ``holds`` and ``evidence`` and
+    optionally ``verdict``, ``statistic``, ``ci``, ``band``, ``n_plants`` (the ``claims`` entries of
+    ``metrics.json``).
     """
 
     claims: Sequence[Claim | Mapping[str, object]]
@@ -228,17 +268,22 @@ body { font-family: system-ui, -apple-system, "Segoe UI", Roboto, sans-serif; ma
 h1 { border-bottom: 2px solid #d0d7de; padding-bottom: .3rem; }
 h2 { border-bottom: 1px solid #d0d7de; padding-bottom: .2rem; margin-top: 2.5rem; }
 nav ol { columns: 2; }
-table { border-collapse: collapse; margin: 1rem 0; font-size: .92rem; }
+div.scroll { overflow-x: auto; max-width: 100%; margin: 1rem 0; }
+table { border-collapse: collapse; font-size: .92rem; }
 caption { caption-side: top; text-align: left; font-weight: 600; padding: .3rem 0; }
 th, td { border: 1px solid #d0d7de; padding: .25rem .6rem; vertical-align: top; }
+td { overflow-wrap: anywhere; }
+td.evidence { min-width: 18rem; }
 th { background: #f6f8fa; text-align: left; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
 td.holds { background: #dafbe1; color: #116329; font-weight: 700; white-space: nowrap; }
 td.fails { background: #ffebe9; color: #a40e26; font-weight: 700; white-space: nowrap; }
+td.unsure { background: #fff8c5; color: #7d4e00; font-weight: 700; white-space: nowrap; }
 figure { margin: 1.5rem 0; }
 figure img { max-width: 100%; height: auto; border: 1px solid #d0d7de; }
 figcaption { font-size: .92rem; color: #57606a; margin-top: .3rem; }
 pre { background: #f6f8fa; padding: .8rem; overflow-x: auto; font-size: .85rem; }
+@media (max-width: 40rem) { nav ol { columns: 1; } body { margin: 1rem auto; } }
 """
 
 
@@ -276,7 +321,7 @@ def _table_rows(table: Table) -> tuple[list[str], list[list[object]]]:
 def _render_table(table: Table, count: _Counter) -> str:
     header, cells = _table_rows(table)
     count.tables += 1
-    out = ["<table>"]
+    out = ['<div class="scroll"><table>']
     if table.caption:
         out.append(f"<caption>Table {count.tables}. {_esc(table.caption)}</caption>")
     out.append("<thead><tr>" + "".join(f"<th>{_esc(h)}</th>" for h in header) + "</tr></thead><tbody>")
@@ -287,37 +332,63 @@ def _render_table(table: Table, count: _Counter) -> str:
             cls = ' class="num"' if numeric else ""
             tds.append(f"<td{cls}>{_esc(format_number(value, digits=table.digits))}</td>")
         out.append("<tr>" + "".join(tds) + "</tr>")
-    out.append("</tbody></table>")
+    out.append("</tbody></table></div>")
     return "\n".join(out)
+
+
+_CLAIM_KEYS = {"claim", "holds", "evidence", "verdict", "statistic", "ci", "band", "n_plants"}
 
 
 def _claim(item: Claim | Mapping[str, object], index: int) -> Claim:
     if isinstance(item, Claim):
         return item
-    if not isinstance(item, Mapping) or set(item) != {"claim", "holds", "evidence"}:
-        raise ValueError(f"claims[{index}] must be a Claim or a mapping with keys claim, holds, evidence: {item!r}")
-    return Claim(claim=str(item["claim"]), holds=item["holds"], evidence=str(item["evidence"]))  # type: ignore[arg-type]
+    if not isinstance(item, Mapping) or not {"claim", "holds", "evidence"} <= set(item) <= _CLAIM_KEYS:
+        raise ValueError(f"claims[{index}] must be a Claim or a mapping with keys claim, holds, evidence (and "
+                         f"optionally verdict, statistic, ci, band, n_plants): {item!r}")
+    return Claim(**{k: (tuple(v) if k in ("ci", "band") and v is not None else v)  # type: ignore[arg-type]
+                    for k, v in item.items()})
+
+
+def _bound(x: float | None, *, low: bool) -> str:
+    if x is None or (isinstance(x, float) and math.isinf(x)):
+        return "−∞" if low else "∞"
+    return format_number(x, digits=3)
 
 
 def _render_claims(block: ClaimsTable, count: _Counter) -> str:
     claims = [_claim(c, i) for i, c in enumerate(block.claims)]
     count.tables += 1
-    out = ['<table class="claims">']
+    out = ['<div class="scroll"><table class="claims">']
     if block.caption:
         out.append(f"<caption>Table {count.tables}. {_esc(block.caption)}</caption>")
-    out.append("<thead><tr><th>Claim</th><th>Holds</th><th>Evidence</th></tr></thead><tbody>")
+    out.append("<thead><tr><th>Claim</th><th>Verdict</th><th>Statistic [interval]</th><th>Band</th>"
+               "<th>Plants</th><th>Evidence</th></tr></thead><tbody>")
+    marks = {"holds": ("holds", "✔ holds"), "does not hold": ("fails", "✘ does not hold"),
+             "inconclusive": ("unsure", "? inconclusive")}
     for c in claims:
-        verdict = '<td class="holds">✔ yes</td>' if c.holds else '<td class="fails">✘ no</td>'
-        out.append(f"<tr><td>{_esc(c.claim)}</td>{verdict}<td>{_esc(c.evidence)}</td></tr>")
-    out.append("</tbody></table>")
+        cls, text = marks[c.verdict]
+        stat = "—" if c.statistic is None else format_number(c.statistic, digits=3)
+        if c.ci is not None and c.ci[0] is not None and c.ci[1] is not None and not any(
+                isinstance(x, float) and math.isnan(x) for x in c.ci):
+            stat += f" [{format_number(c.ci[0], digits=3)}, {format_number(c.ci[1], digits=3)}]"
+        band = "—" if c.band is None else f"[{_bound(c.band[0], low=True)}, {_bound(c.band[1], low=False)}]"
+        plants = "—" if c.n_plants is None else str(c.n_plants)
+        out.append(f'<tr><td>{_esc(c.claim)}</td><td class="{cls}">{text}</td><td class="num">{_esc(stat)}</td>'
+                   f'<td class="num">{_esc(band)}</td><td class="num">{plants}</td>'
+                   f'<td class="evidence">{_esc(c.evidence)}</td></tr>')
+    out.append("</tbody></table></div>")
     return "\n".join(out)
 
 
 def _render_image(block: Image, count: _Counter) -> str:
     data = base64.b64encode(_png(block.source, block.dpi)).decode("ascii")
-    count.figures += 1
-    alt = block.alt or block.caption or f"Figure {count.figures}"
-    caption = f"<figcaption>Figure {count.figures}. {_esc(block.caption)}</figcaption>" if block.caption else ""
+    if block.number:
+        label = block.number
+    else:
+        count.figures += 1
+        label = str(count.figures)
+    alt = block.alt or block.caption or f"Figure {label}"
+    caption = f"<figcaption>Figure {_esc(label)}. {_esc(block.caption)}</figcaption>" if block.caption else ""
     return f'<figure><img src="data:image/png;base64,{data}" alt="{_esc(alt)}">{caption}</figure>'
 
 

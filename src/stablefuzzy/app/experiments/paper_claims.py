@@ -1,0 +1,157 @@
+"""The paper's claims judged on populations of plants (:mod:`.population`) and trend sweeps (:mod:`.sweeps`).
+
+Every claim is a statistic of paired per-plant measurements with a bootstrap interval and a band
+(:mod:`.claims`); the verdict is the interval's position in the band. The claims, with their source:
+
+1.–3. **FSMC ≈ SMC, FPD ≈ FSMC, FPD ≈ SMC** (section 6: "very similar … in terms of tracking accuracy"): the
+      mean over the ``box`` plants of the per-plant RMS-error ratio, band [1 − similar, 1 + similar];
+4.–7. **a narrower boundary layer / denser membership functions near zero give a smaller error and more
+      chatter** (section 6): Spearman's ρ between the swept value and the mean RMS error (resp. voltage total
+      variation per second) over the sweep plants, band [0.8, 1] or [−1, −0.8] by the claimed direction
+      (ρ = 0.8 allows about three adjacent swaps among six points);
+8.    **P(I+D) lowers the hold error of the FPD** ("Integral action", Fig. 5): the mean over the ``box`` plants on
+      which *both* holds of *both* controllers settled (:mod:`stablefuzzy.metrics.hold`) of the ratio of the
+      settled hold errors FP(I+D)/FPD, band [0, 1];
+9.    **conventional control performs poorly under significant parametric uncertainty; PID suffers most**
+      (section 1): on the ``outside`` plants, each controller's degradation d = RMS(plant) / RMS(nominal plant);
+      the statistic is the PID's mean d over the largest mean d of the other controllers (all of the suite),
+      band [1, ∞).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from stablefuzzy.app.config import Config
+from stablefuzzy.app.experiments.claims import bootstrap, claim_record, mean_ratio, trend
+from stablefuzzy.app.experiments.population import Population
+from stablefuzzy.app.experiments.sweeps import Sweep
+
+__all__ = ["TREND_BAND", "paper_claims", "stuck_fraction"]
+
+#: |ρ| a trend claim needs (module notes).
+TREND_BAND = 0.8
+#: A steer whose largest |γ| stays below this fraction of the profile's amplitude never broke away.
+_STUCK_FRACTION = 0.05
+
+
+def _kw(config: Config, k: int) -> dict[str, Any]:
+    c = config.claims
+    return {"seed": c.seed * 1000 + k, "n_boot": c.bootstrap, "level": c.level}
+
+
+def _ci_text(stat: float, ci: Sequence[float], digits: int = 3) -> str:
+    if not all(math.isfinite(x) for x in ci):
+        return f"{stat:.{digits}g} (no interval)"
+    return f"{stat:.{digits}g} [{ci[0]:.{digits}g}, {ci[1]:.{digits}g}]"
+
+
+def _similar(config: Config, box: Population, a: str, b: str, k: int, source: str) -> dict[str, Any]:
+    ra, rb = box.metrics[a]["rms_error_deg"], box.metrics[b]["rms_error_deg"]
+    ok = np.isfinite(ra) & np.isfinite(rb) & (rb > 0)
+    stat, ci = mean_ratio(ra[ok], rb[ok], **_kw(config, k))
+    s = config.claims.similar
+    level = f"{config.claims.level:.0%}"
+    ev = (f"per-plant RMS ratio {a}/{b}: mean {_ci_text(stat, ci)} ({level} bootstrap interval) over {ok.sum()} "
+          f"plants {'inside the design box'}; median RMS {a} {np.median(ra[ok]):.3f}°, {b} {np.median(rb[ok]):.3f}°; "
+          f"the claim asks [{1 - s:.2f}, {1 + s:.2f}]")
+    return claim_record(f"{a.upper()} ≈ {b.upper()} (tracking accuracy within ±{s:.0%}; {source})", statistic=stat,
+                        ci=ci, band=(1 - s, 1 + s), n_plants=int(ok.sum()), evidence=ev)
+
+
+_TRENDS = (
+    ("boundary_layer", "rms_error_deg", +1, "a narrower boundary layer gives a smaller error (SMC; section 6)"),
+    ("boundary_layer", "voltage_tv_per_s", -1, "a narrower boundary layer gives more chatter (SMC; section 6)"),
+    ("input_spacing", "rms_error_deg", -1,
+     "denser input membership functions near zero give a smaller error (fuzzy SMC; section 6)"),
+    ("input_spacing", "voltage_tv_per_s", +1,
+     "denser input membership functions near zero give more chatter (fuzzy SMC; section 6)"),
+)
+
+
+def _trend(config: Config, sweep: Sweep, key: str, sign: int, claim: str, k: int) -> dict[str, Any]:
+    m = sweep.metrics[key]
+    ok = np.all(np.isfinite(m), axis=1)
+    rho, ci = trend(sweep.values, m[ok], **_kw(config, k))
+    band = (TREND_BAND, 1.0) if sign > 0 else (-1.0, -TREND_BAND)
+    means = np.mean(m[ok], axis=0) if ok.any() else np.full(len(sweep.values), math.nan)
+    unit = "°" if key.endswith("_deg") else " V/s"
+    pts = ", ".join(f"{v:g}: {x:.3g}{unit}" for v, x in zip(sweep.values, means, strict=True))
+    what = "RMS error" if key == "rms_error_deg" else "voltage total variation per second"
+    name = "Φ [rad/s]" if sweep.parameter == "boundary_layer" else "density exponent"
+    ev = (f"Spearman ρ({name}, mean {what}) = {_ci_text(rho, ci)} over {len(sweep.values)} points × {ok.sum()} "
+          f"plants of the design box; means {pts}")
+    if sweep.parameter == "input_spacing":
+        ev += f"; every variant certified (eq. 12): {'yes' if all(sweep.certified) else 'no'}"
+    return claim_record(claim, statistic=rho, ci=ci, band=band, n_plants=int(ok.sum()), evidence=ev)
+
+
+def _hold(config: Config, box: Population, k: int) -> dict[str, Any]:
+    fpd, fpid = box.metrics["fpd"], box.metrics["fpid"]
+    a, b = fpid["settled_hold_error_deg"], fpd["settled_hold_error_deg"]
+    ok = np.isfinite(a) & np.isfinite(b) & (b > 0)
+    stat, ci = mean_ratio(a[ok], b[ok], **_kw(config, k))
+    n = box.size
+    drift = np.median(fpid["hold_command_drift_v"])
+    ev = (f"settled hold errors on {ok.sum()} of {n} plants of the design box where both controllers settled: "
+          f"mean ratio FP(I+D)/FPD {_ci_text(stat, ci)}. FPD settled on {int(fpd['hold_settled'].sum())}/{n}, "
+          f"FP(I+D) on {int(fpid['hold_settled'].sum())}/{n} (median command drift over the last second of a hold "
+          f"{drift:.2f} V: its integral still winds through the steer stiction when the hold ends), hunting on "
+          f"{int(fpid['hunting'].sum())}/{n}. Unsettled read-outs are not compared: they depend on the hold length")
+    return claim_record("P(I+D) lowers the hold error of the FPD (settled hold error; integral action, Fig. 5)",
+                        statistic=stat, ci=ci, band=(0.0, 1.0), n_plants=int(ok.sum()), evidence=ev)
+
+
+def stuck_fraction(population: Population, name: str, amplitude_deg: float) -> float:
+    """Share of ``population``'s plants on which controller ``name`` never moved the steer (largest |γ| < 5 %)."""
+    return float(np.mean(population.metrics[name]["max_steer_angle_deg"] < _STUCK_FRACTION * amplitude_deg))
+
+
+def _robustness(config: Config, outside: Population, nominal: Mapping[str, Mapping[str, float]], k: int,
+                amplitude_deg: float) -> dict[str, Any]:
+    names = list(outside.metrics)
+    deg = {c: outside.metrics[c]["rms_error_deg"] / nominal[c]["rms_error_deg"] for c in names}
+    ok = np.all([np.isfinite(d) for d in deg.values()], axis=0)
+    arrays = [deg[c][ok] for c in names]
+    i_pid = names.index("pid")
+
+    def ratio(*d: NDArray[np.float64]) -> NDArray[np.float64]:
+        means = np.stack([np.mean(x, axis=-1) for x in d])
+        return np.asarray(means[i_pid] / np.max(np.delete(means, i_pid, axis=0), axis=0))
+
+    stat, ci = bootstrap(arrays, ratio, **_kw(config, k))
+    each = {c: bootstrap([deg[c][ok]], lambda x: np.mean(x, axis=-1), **_kw(config, k))
+            for c in names}
+    order = sorted(names, key=lambda c: -each[c][0])
+    text = ", ".join(f"{c} ×{_ci_text(*each[c])}" for c in order)
+    ev = (f"degradation = RMS on the plant / RMS on the nominal plant, mean over {ok.sum()} plants OUTSIDE the "
+          f"design box (around the perturbed plant): {text}. Largest: {order[0]}; PID / largest other "
+          f"{_ci_text(stat, ci)}")
+    stuck = {c: stuck_fraction(outside, c, amplitude_deg) for c in names}
+    for c, f in stuck.items():
+        if f > 0:
+            ev += f"; {c} never breaks the steer away on {f:.0%} of these plants"
+    return claim_record("conventional control performs poorly under parametric uncertainty; PID suffers most "
+                        "(section 1; plants outside the design box)", statistic=stat, ci=ci, band=(1.0, math.inf),
+                        n_plants=int(ok.sum()), evidence=ev)
+
+
+def paper_claims(config: Config, *, box: Population, outside: Population,
+                 nominal: Mapping[str, Mapping[str, float]], sweeps: Mapping[str, Sweep]) -> list[dict[str, Any]]:
+    """The claims of the module notes, in order. ``nominal``: controller → metrics on the nominal plant."""
+    out = [
+        _similar(config, box, "fsmc", "smc", 1, "section 6"),
+        _similar(config, box, "fpd", "fsmc", 2, "section 6"),
+        _similar(config, box, "fpd", "smc", 3, "section 6"),
+    ]
+    for k, (param, key, sign, claim) in enumerate(_TRENDS, start=4):
+        out.append(_trend(config, sweeps[param], key, sign, claim, k))
+    out.append(_hold(config, box, 8))
+    amplitude_deg = math.degrees(abs(config.scenario.profile.amplitude))
+    out.append(_robustness(config, outside, nominal, 9, amplitude_deg))
+    return out

@@ -1,0 +1,230 @@
+"""The populations of plants behind the claims: a Monte Carlo inside the design box, and one outside it.
+
+* ``box`` — ``claims.plants`` plants drawn uniformly and independently in the uncertainty box of the parameter
+  file (:meth:`~stablefuzzy.plant.uncertainty.ParameterUncertainty.sample`, seed ``claims.seed``): the box the
+  SMC gains are computed for (eq. (8)), so every guarantee of the design applies to these plants.
+* ``outside`` — ``claims.outside_plants`` plants around the ``[perturbed]`` plant, **outside the design box**:
+  every uncertain parameter drawn in its box (seed ``claims.seed + 1``), then every parameter that
+  ``[perturbed]`` changes set to its perturbed value × U(1 − s, 1 + s), s = ``claims.outside_spread`` (seed
+  ``claims.seed + 2``). The default raises the rolling steer friction to 40 N·m against a box of
+  [10.5, 22.5] N·m, so no guarantee of the design applies: this is the robustness population.
+
+:func:`simulate_sets` runs every controller once on the union of the nominal/perturbed pair and both
+populations (one batched simulation per controller) and measures each member with :func:`measure`, the one
+definition of a run's metrics (:func:`~stablefuzzy.metrics.steering_metrics`, the V̇ > 0 fraction,
+the largest steer angle).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from stablefuzzy import metrics
+from stablefuzzy.app.config import Config
+from stablefuzzy.errors import ParameterError
+from stablefuzzy.plant.agv import STEER
+from stablefuzzy.plant.params import PARAMETER_NAMES, PlantBatch
+from stablefuzzy.simulate import SimulationResult, simulate
+from stablefuzzy.stability import lyapunov_rate_positive_fraction
+from stablefuzzy.suite import ControllerSuite
+
+__all__ = ["POPULATION_LABELS", "Population", "box_plants", "box_position", "measure", "outside_plants",
+           "run_scenario", "select_members", "simulate_sets"]
+
+#: Name → description of the two populations (module notes).
+POPULATION_LABELS = {
+    "box": "inside the design box (the uncertainty box the SMC gains are computed for)",
+    "outside": "outside the design box, around the perturbed plant (no guarantee of the design applies)",
+}
+_INDEX = {name: i for i, name in enumerate(PARAMETER_NAMES)}
+_DEG = 180.0 / np.pi
+
+
+@dataclass(frozen=True, slots=True)
+class Population:
+    """A set of plants and every controller's metrics on each of them.
+
+    Attributes
+    ----------
+    name : str
+        ``box`` or ``outside`` (:data:`POPULATION_LABELS`).
+    values : numpy.ndarray
+        (n, N_PARAMS) plant parameters, :data:`~stablefuzzy.plant.params.PARAMETER_NAMES` order [SI].
+    metrics : Mapping
+        controller → metric key → (n,) array (the keys of :func:`measure`).
+    """
+
+    name: str
+    values: NDArray[np.float64]
+    metrics: Mapping[str, Mapping[str, NDArray[np.float64]]]
+
+    @property
+    def size(self) -> int:
+        """Number of plants."""
+        return int(self.values.shape[0])
+
+    def summary(self, keys: Sequence[str]) -> dict[str, dict[str, dict[str, float | None]]]:
+        """controller → key → mean, p5, p50, p95 over the finite values, and their count ``finite``."""
+        out: dict[str, dict[str, dict[str, float | None]]] = {}
+        for name, rows in self.metrics.items():
+            out[name] = {}
+            for key in keys:
+                x = np.asarray(rows[key], dtype=np.float64)
+                x = x[np.isfinite(x)]
+                stats: dict[str, float | None] = dict.fromkeys(("mean", "p5", "p50", "p95"))
+                if x.size:
+                    p5, p50, p95 = np.percentile(x, [5, 50, 95])
+                    stats = {"mean": float(x.mean()), "p5": float(p5), "p50": float(p50), "p95": float(p95)}
+                out[name][key] = {**stats, "finite": int(x.size)}
+        return out
+
+
+def run_scenario(config: Config, plants: PlantBatch, controller: Any, *, record: str = "full",
+                 on_divergence: str = "raise") -> SimulationResult:
+    """Simulate ``controller`` on ``plants`` in the configured scenario (sampling, effects and their seed)."""
+    sc = config.scenario
+    return simulate(plants, controller, sc.reference(), t_final=sc.t_final, control_period=sc.control_period,
+                    plant_dt=sc.plant_dt, effects=config.effects.build(), seed=config.effects.seed,
+                    record=record, on_divergence=on_divergence)  # type: ignore[arg-type]  # checked by simulate
+
+
+def measure(config: Config, result: SimulationResult, *, boundary_layer: float) -> dict[str, NDArray[np.float64]]:
+    """Every metric of every batch member of a run: key → (batch,) float array.
+
+    The keys of :func:`~stablefuzzy.metrics.steering_metrics` (with ``hold_settled`` and ``hunting`` as 1.0 /
+    0.0), ``vdot_positive_fraction`` (the share of samples outside the boundary layer where V̇ > 0) and
+    ``max_steer_angle_deg`` (the largest |γ| [deg]; a steer that never breaks away stays near 0). Needs a result
+    recorded with ``record="full"`` or ``"metrics"`` (the angle is γ_d − e); otherwise ParameterError.
+    """
+    sc = config.scenario
+    if (result.error is None or result.reference is None or result.voltage is None or result.sliding is None
+            or result.lyapunov is None):
+        raise ParameterError("measure needs recorded trajectories (record='full' or 'metrics')")
+    ref = np.broadcast_to(result.reference.position[..., STEER], result.error.shape[:2])
+    angle = ref - result.error[:, :, STEER]
+    m = metrics.steering_metrics(result.t, ref, angle, result.voltage[:, :, STEER], holds=sc.holds,
+                                 ramps_end=sc.ramps_end, amplitude=abs(sc.profile.amplitude),
+                                 voltage_limit=config.nominal_plant().steer_motor.command_limit)
+    out = {k: np.atleast_1d(np.asarray(v, dtype=np.float64)) for k, v in m.items()}
+    out["vdot_positive_fraction"] = np.asarray(lyapunov_rate_positive_fraction(
+        result.t, result.sliding[:, :, STEER], result.lyapunov, boundary_layer=boundary_layer), dtype=np.float64)
+    out["max_steer_angle_deg"] = _DEG * np.max(np.abs(angle), axis=-1)
+    return out
+
+
+def box_plants(config: Config) -> PlantBatch:
+    """The ``box`` population's plants (module notes)."""
+    return config.uncertainty().sample(config.claims.plants, seed=config.claims.seed)
+
+
+def _perturbed_names(config: Config) -> tuple[str, ...]:
+    return tuple(dict.fromkeys((*config.perturbed.factors, *config.perturbed.values)))
+
+
+def outside_plants(config: Config) -> PlantBatch:
+    """The ``outside`` population's plants (module notes)."""
+    c = config.claims
+    base = config.uncertainty().sample(c.outside_plants, seed=c.seed + 1).values.copy()
+    perturbed = config.perturbed_plant().to_array()
+    rng = np.random.default_rng(c.seed + 2)
+    for name in _perturbed_names(config):
+        j = _INDEX[name]
+        base[:, j] = perturbed[j] * rng.uniform(1.0 - c.outside_spread, 1.0 + c.outside_spread, base.shape[0])
+    return PlantBatch(base)
+
+
+def outside_fraction(config: Config, values: NDArray[np.float64]) -> float:
+    """Share of the plants ``values`` (n, N_PARAMS) with at least one parameter outside the design box."""
+    unc = config.uncertainty()
+    out = np.zeros(values.shape[0], dtype=bool)
+    for name in PARAMETER_NAMES:
+        lo, hi = unc.interval(name)
+        x = values[:, _INDEX[name]]
+        out |= (x < lo - 1e-12 * abs(lo)) | (x > hi + 1e-12 * abs(hi))
+    return float(out.mean())
+
+
+def box_position(config: Config) -> list[dict[str, Any]]:
+    """Where the perturbed plant lies relative to the design box, per uncertain or perturbed parameter.
+
+    Rows ``{"parameter", "nominal", "box_low", "box_high", "perturbed", "position"}``; ``position`` is
+    ``inside``, ``exact in the design (not uncertain)`` or ``above`` / ``below the box by x %`` (of the edge).
+    """
+    unc = config.uncertainty()
+    nominal, perturbed = unc.nominal.to_array(), config.perturbed_plant().to_array()
+    names = [n for n in PARAMETER_NAMES if n in unc.bounds or n in _perturbed_names(config)]
+    rows = []
+    for name in names:
+        lo, hi = unc.interval(name)
+        x = float(perturbed[_INDEX[name]])
+        if lo <= x <= hi:
+            where = "inside" if name in unc.bounds else "exact in the design (not uncertain)"
+        elif x > hi:
+            where = f"above the box by {100 * (x - hi) / abs(hi):.0f} %" if hi else "above the box"
+        else:
+            where = f"below the box by {100 * (lo - x) / abs(lo):.0f} %" if lo else "below the box"
+        if name not in unc.bounds and not lo <= x <= hi:
+            where += " (the design treats it as exact)"
+        rows.append({"parameter": name, "nominal": float(nominal[_INDEX[name]]), "box_low": lo, "box_high": hi,
+                     "perturbed": x, "position": where})
+    return rows
+
+
+def select_members(result: SimulationResult, members: slice) -> SimulationResult:
+    """The members ``members`` of a batched result (every per-member array sliced; t and the reference shared)."""
+    batch = result.success.shape[0]
+
+    def cut(x: Any) -> Any:
+        return x[members] if isinstance(x, np.ndarray) and x.ndim and x.shape[0] == batch else x
+
+    summary = dataclasses.replace(result.summary, **{f.name: cut(getattr(result.summary, f.name))
+                                                     for f in dataclasses.fields(result.summary)})
+    meas = None if result.measurements is None else type(result.measurements)(*(cut(a) for a in result.measurements))
+    return dataclasses.replace(
+        result, states=cut(result.states), measurements=meas, error=cut(result.error), voltage=cut(result.voltage),
+        current=cut(result.current), torque=cut(result.torque), sliding=cut(result.sliding),
+        lyapunov=cut(result.lyapunov), summary=summary, success=cut(result.success),
+        voltage_limit=cut(result.voltage_limit))
+
+
+def simulate_sets(
+    config: Config,
+    suite: ControllerSuite,
+    sets: Mapping[str, PlantBatch],
+    *,
+    controllers: Sequence[str],
+    keep: str,
+    progress: Callable[[str], None] | None = None,
+) -> tuple[dict[str, dict[str, dict[str, NDArray[np.float64]]]], dict[str, SimulationResult]]:
+    """Every controller on the union of the plant ``sets`` in one batched simulation per controller.
+
+    Returns set → controller → :func:`measure`'s metrics of that set's members (NaN for a member that
+    diverged), and controller → the recorded result of set ``keep`` only (``record="full"``: the figures and
+    the trajectories). Each member's arithmetic is the same whether it runs alone or in the batch.
+    """
+    names = list(sets)
+    if keep not in sets:
+        raise ParameterError(f"keep = {keep!r} is none of the sets {names}")
+    sizes = np.cumsum([0, *(sets[n].size for n in names)])
+    union = PlantBatch(np.concatenate([np.asarray(sets[n].values) for n in names]))
+    metrics_out: dict[str, dict[str, dict[str, NDArray[np.float64]]]] = {n: {} for n in names}
+    kept: dict[str, SimulationResult] = {}
+    for c in controllers:
+        if progress is not None:
+            progress(f"simulating {c} on {union.size} plants ({', '.join(f'{sets[n].size} {n}' for n in names)})")
+        res = run_scenario(config, union, suite.controllers[c], record="full", on_divergence="stop")
+        with np.errstate(all="ignore"):  # a diverged member's NaN samples; its metrics are set to NaN below
+            m = measure(config, res, boundary_layer=suite.spec.boundary_layer)
+        m = {k: np.where(res.success, v, np.nan) for k, v in m.items()}
+        for i, n in enumerate(names):
+            part = slice(int(sizes[i]), int(sizes[i + 1]))
+            metrics_out[n][c] = {k: v[part] for k, v in m.items()}
+            if n == keep:
+                kept[c] = select_members(res, part)
+    return metrics_out, kept

@@ -1,0 +1,121 @@
+"""The run's trend sweeps: boundary layer Φ (SMC) and membership density (fuzzy SMC), over a set of plants.
+
+Each sweep point is simulated on the same ``claims.sweep_plants`` plants (the first ones of the ``box``
+population), so a trend's rank correlation gets a bootstrap interval over plants. All points of a sweep run in
+one batched simulation: a :class:`StackedLaw` gives block k of the batch the law of point k.
+
+- ``boundary_layer``: the SMC law of the suite (gains from the bounds, eq. (8)) with each Φ of
+  ``claims.boundary_layers`` (the ``study boundary-layer`` values);
+- ``input_spacing``: the fuzzy SMC with its input partition packed denser near zero (exponent
+  ``claims.spacings``, the ``study mf-density`` values) and its synthesised output terms *kept* — the paper's
+  variable is the spacing of the terms around the origin; each variant is certified again (eq. (12)). The
+  ``mf-density`` study differs: it re-synthesises the whole law at each spacing (≈ 1 s each).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from stablefuzzy.app.config import Config
+from stablefuzzy.app.experiments.population import measure, run_scenario
+from stablefuzzy.controllers.laws import FuzzySMCLaw, SwitchingLaw
+from stablefuzzy.controllers.steer import SteerController
+from stablefuzzy.plant.params import PlantBatch
+from stablefuzzy.stability import certify_fsmc
+from stablefuzzy.suite import ControllerSuite
+from stablefuzzy.synthesis import fsmc_law, output_centres
+
+__all__ = ["SWEEP_KEYS", "StackedLaw", "Sweep", "run_sweeps"]
+
+#: Metrics kept per plant and point.
+SWEEP_KEYS = ("rms_error_deg", "hold_error_deg", "settled_hold_error_deg", "voltage_tv_per_s")
+
+
+@dataclass(frozen=True, slots=True)
+class StackedLaw:
+    """Several one-input laws side by side: members [k·block, (k+1)·block) of the batch use ``laws[k]``."""
+
+    laws: tuple[SwitchingLaw | FuzzySMCLaw, ...]
+    block: int
+    n_inputs: int = 1
+
+    def torque(self, s_bar: ArrayLike) -> NDArray[np.float64]:
+        """τ [N·m] of each member from its block's law (s̄ [rad/s], (len(laws)·block,))."""
+        s = np.asarray(s_bar, dtype=np.float64)
+        b = self.block
+        return np.concatenate([law.torque(s[k * b:(k + 1) * b]) for k, law in enumerate(self.laws)])
+
+
+@dataclass(frozen=True, slots=True)
+class Sweep:
+    """One trend sweep.
+
+    Attributes
+    ----------
+    parameter : str
+        ``boundary_layer`` [rad/s] or ``input_spacing`` [-].
+    controller : str
+        The swept controller of the suite.
+    values : tuple of float
+        The points, increasing.
+    metrics : dict
+        key of :data:`SWEEP_KEYS` → (n_plants, n_points).
+    certified : tuple
+        Per point: the eq. (12) verdict of the swept law (``None`` where there is nothing to certify).
+    """
+
+    parameter: str
+    controller: str
+    values: tuple[float, ...]
+    metrics: dict[str, NDArray[np.float64]]
+    certified: tuple[bool | None, ...]
+
+    def rows(self) -> list[dict[str, Any]]:
+        """Per point: the mean over the plants of each metric (settled hold: over the settled plants)."""
+        rows = []
+        for j, value in enumerate(self.values):
+            row: dict[str, Any] = {"value": value, "controller": self.controller}
+            for key in SWEEP_KEYS:
+                col = self.metrics[key][:, j]
+                fin = col[np.isfinite(col)]
+                row[key] = float(fin.mean()) if fin.size else None
+            row["settled_plants"] = int(np.isfinite(self.metrics["settled_hold_error_deg"][:, j]).sum())
+            row["plants"] = int(self.metrics["rms_error_deg"].shape[0])
+            if self.certified[j] is not None:
+                row["certified"] = self.certified[j]
+            rows.append(row)
+        return rows
+
+
+def _run_stacked(config: Config, plants: PlantBatch, base: SteerController, laws: Sequence[Any],
+                 boundary_layer: float) -> dict[str, NDArray[np.float64]]:
+    n = plants.size
+    stacked = PlantBatch(np.tile(plants.values, (len(laws), 1)))
+    ctrl = dataclasses.replace(base, law=StackedLaw(tuple(laws), n))  # type: ignore[arg-type]  # duck-typed law
+    m = measure(config, run_scenario(config, stacked, ctrl, record="metrics"), boundary_layer=boundary_layer)
+    return {k: m[k].reshape(len(laws), n).T for k in SWEEP_KEYS}
+
+
+def run_sweeps(config: Config, suite: ControllerSuite, plants: PlantBatch) -> dict[str, Sweep]:
+    """The two sweeps of the module notes on ``plants``."""
+    smc, fsmc = suite.controllers["smc"], suite.controllers["fsmc"]
+    assert isinstance(smc, SteerController) and isinstance(smc.law, SwitchingLaw)
+    assert isinstance(fsmc, SteerController) and isinstance(fsmc.law, FuzzySMCLaw)
+    widths = tuple(config.claims.boundary_layers)
+    laws_bl = [dataclasses.replace(smc.law, boundary_layer=phi) for phi in widths]
+    bl = Sweep("boundary_layer", "smc", widths, _run_stacked(config, plants, smc, laws_bl, suite.spec.boundary_layer),
+               (None,) * len(widths))
+    spacings = tuple(config.claims.spacings)
+    base = fsmc.law
+    laws_mf = [fsmc_law(output_centres(base), spacing=sp, input_scale=base.input_scale,
+                        output_scale=base.output_scale) for sp in spacings]
+    certified = tuple(bool(certify_fsmc(smc.law, law, domain=law.input_scale).holds) for law in laws_mf)
+    mf = Sweep("input_spacing", "fsmc", spacings,
+               _run_stacked(config, plants, fsmc, laws_mf, suite.spec.boundary_layer), certified)
+    return {"boundary_layer": bl, "input_spacing": mf}
