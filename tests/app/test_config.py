@@ -77,7 +77,8 @@ def test_defaults_are_the_core_dataclasses_defaults() -> None:
 @pytest.mark.parametrize(
     ("text", "match"),
     [
-        ("[scenario]\nt_final = 12.005\n", r"scenario.t_final = 12.005 s must be a multiple of scenario.control_period"),
+        ("[scenario]\nt_final = 12.005\n",
+         r"scenario.t_final = 12.005 s must be a multiple of scenario.control_period"),
         ("[scenario]\nplant_dt = 0.003\n", r"scenario.plant_dt = 0.003 s must divide scenario.control_period = 0.01"),
         ("[scenario]\nt_final = 200000.0\n", r"200000000 plant steps exceeds 10000000"),
         ("[claims]\nspacings = [1.0, 1.5, 2.0]\n", r"claims.spacings needs at least 6 distinct values"),

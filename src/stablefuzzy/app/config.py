@@ -247,7 +247,7 @@ class ClaimsSection(_Model):
     """``[claims]``: the Monte Carlo behind the verdicts on the paper's claims (``stablefuzzy run``)."""
 
     plants: Annotated[int, Field(ge=10, le=5000)] = 200
-    outside_plants: Annotated[int, Field(ge=10, le=5000)] = 200
+    outside_plants: Annotated[int, Field(ge=10, le=5000)] = 100
     outside_spread: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)] = 0.1
     sweep_plants: Annotated[int, Field(ge=5, le=1000)] = 20
     seed: int = 1
@@ -446,7 +446,7 @@ steer_angle_error_max = 0.1  # [rad]
 
 [claims]                     # the Monte Carlo behind the verdicts on the paper's claims (stablefuzzy run)
 plants = 200                 # plants drawn uniformly in the uncertainty box (the design box of the SMC gains)
-outside_plants = 200         # plants outside the box, around the [perturbed] plant (robustness claim)
+outside_plants = 100         # plants outside the box, around the [perturbed] plant (robustness claim)
 outside_spread = 0.1         # ± relative spread of the [perturbed] parameters around their perturbed values
 sweep_plants = 20            # plants of the box (the first ones drawn) for each point of the trend sweeps
 seed = 1                     # seed of the draws and of the bootstrap

@@ -2,6 +2,8 @@
 
 import base64
 import json
+import math
+import re
 from html.parser import HTMLParser
 
 import numpy as np
@@ -33,6 +35,12 @@ RUN_KEYS = (
     "energy_v2s",
     "saturated_fraction",
     "vdot_positive_fraction",
+    "settled_hold_error_deg",
+    "hold_settled",
+    "hold_command_drift_v",
+    "hunting",
+    "hunting_period_s",
+    "max_steer_angle_deg",
 )
 
 
@@ -79,21 +87,88 @@ def test_report_is_self_contained(outputs):
     assert parser.links == []
 
 
+def _verdict(ci, band):
+    """The three-valued verdict, written out again here (not imported): inside, outside or straddling."""
+    lo, hi = ci
+    b_lo, b_hi = band[0], math.inf if band[1] is None else band[1]
+    if lo is None or hi is None:
+        return "inconclusive"
+    if b_lo <= lo and hi <= b_hi:
+        return "holds"
+    if hi < b_lo or lo > b_hi:
+        return "does not hold"
+    return "inconclusive"
+
+
 def test_metrics_json_shape_and_values(outputs):
-    result, out, _ = outputs
+    _result, out, _ = outputs
     doc = json.loads((out / "metrics.json").read_text())
-    assert set(doc) >= {"scenario", "runs", "certificates", "claims"}
+    assert set(doc) >= {"scenario", "runs", "certificates", "claims", "sweeps", "populations",
+                        "perturbed_vs_design_box"}
     for plant in ("nominal", "perturbed"):
-        for name in ("pid", "smc", "fsmc", "fpd", "fpid", "smc_ct"):
+        for name in RUN_CONTROLLERS:
             row = doc["runs"][plant][name]
             assert set(row) >= set(RUN_KEYS)
-            assert 0.0 <= row["saturated_fraction"] <= 1.0
+            assert isinstance(row["hold_settled"], bool) and isinstance(row["hunting"], bool)
+            # No controller reaches the ±10 V limit on either plant: the clip does none of the work (the command
+            # is clipped, so a bound on the voltage itself could not fail).
+            assert row["saturated_fraction"] == 0.0, (plant, name)
     for name in ("fsmc", "fpd", "fpid"):
         assert doc["certificates"][name]["holds"] is True
         assert doc["certificates"][name]["min_margin"] >= 0.05 - 1e-6  # the synthesis margin
-    assert {c["claim"] for c in doc["claims"]} >= {"P(I+D) lowers the hold error of FPD"}
-    assert all(isinstance(c["holds"], bool) and c["evidence"] for c in doc["claims"])
-    # Every controller keeps within the ±10 V command range and tracks the 20° trapezoid on the nominal plant.
-    for name, res in result.results.items():
-        assert np.abs(res.voltage).max() <= 10.0 + 1e-12, name
+    for name in RUN_CONTROLLERS:  # every controller tracks the 20° trapezoid on the nominal plant within 3.5°
         assert doc["runs"]["nominal"][name]["rms_error_deg"] < 3.5, name
+
+
+def test_claims_follow_the_schema_and_each_verdict_agrees_with_its_interval(outputs):
+    _, out, _ = outputs
+    claims = json.loads((out / "metrics.json").read_text())["claims"]
+    assert len(claims) == 9
+    for c in claims:
+        assert set(c) == {"claim", "verdict", "holds", "statistic", "ci", "band", "n_plants", "evidence"}
+        assert c["verdict"] == _verdict(c["ci"], c["band"]), c["claim"]
+        assert c["holds"] is {"holds": True, "does not hold": False, "inconclusive": None}[c["verdict"]]
+        assert c["evidence"] and isinstance(c["n_plants"], int)
+    robust = next(c for c in claims if "PID suffers most" in c["claim"])
+    for name in RUN_CONTROLLERS:  # every controller of the suite is compared
+        assert f"{name} ×" in robust["evidence"], name
+    assert "OUTSIDE the design box" in robust["evidence"] and robust["n_plants"] == 100
+
+
+def test_trend_sweeps_have_six_points_or_more(outputs):
+    _, out, _ = outputs
+    doc = json.loads((out / "metrics.json").read_text())
+    for key in ("boundary_layer", "input_spacing"):
+        assert len(doc["sweeps"][key]) >= 6
+    trends = [c for c in doc["claims"] if " give" in c["claim"]]
+    assert len(trends) == 4 and all(c["n_plants"] == 20 for c in trends)
+
+
+def test_hold_claim_compares_settled_plants_only(outputs):
+    """n_plants of the P(I+D) claim = the plants where both controllers settled, counted from monte_carlo.npz."""
+    _, out, _ = outputs
+    claims = json.loads((out / "metrics.json").read_text())["claims"]
+    hold = next(c for c in claims if c["claim"].startswith("P(I+D)"))
+    with np.load(out / "monte_carlo.npz") as z:
+        both = (z["box/fpd/hold_settled"] == 1) & (z["box/fpid/hold_settled"] == 1)
+        fpid_settled = z["box/fpid/hold_settled"] == 1
+        settled_fpid = z["box/fpid/settled_hold_error_deg"]
+        raw_fpid = z["box/fpid/hold_error_deg"]
+    assert hold["n_plants"] == int(both.sum())
+    # a settled figure exists exactly where the hold settled; the raw read-out exists everywhere
+    assert np.array_equal(np.isfinite(settled_fpid), fpid_settled) and np.isfinite(raw_fpid).all()
+    if hold["n_plants"] < 5:
+        assert hold["verdict"] == "inconclusive"
+
+
+def test_report_states_what_a_reviewer_needs(outputs):
+    _, out, _ = outputs
+    text = (out / "report.html").read_text(encoding="utf-8")
+    for fragment in ("Figure 2. Sliding mode controller", "Figure 3. Fuzzy sliding mode", "Figure 4. Fuzzy PD",
+                     "Figure 5. Fuzzy PD (dotted)", "OUTSIDE the uncertainty box", "never breaks the steer away",
+                     "settling time [s]", "5 Hz cut-off", "null = not settled", "proven margins and certified regions",
+                     "steer_friction_rolling", "RMS error [°]"):
+        assert fragment in text, fragment
+    words = re.sub(r'src="data:[^"]*"', "", text)  # the text without the embedded images
+    for bad in ("np.float64", "{&#x27;", " nan", "NaN"):
+        assert bad not in words, bad

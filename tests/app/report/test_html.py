@@ -160,7 +160,8 @@ def test_table_cells_and_claim_verdicts(report: tuple[str, Collector]) -> None:
                       "PID suffers most", "✘ does not hold", "—", "—", "—", "PID's integral removes the dead band <2>",
                       "P(I+D) lowers the hold error", "? inconclusive", "0.900 [0.700, 1.10]", "[0, 1.00]", "200",
                       "straddles 1",
-                      "PID suffers most", "✘ does not hold", "0.0500 [0.0400, 0.0600]", "[1.00, ∞]", "100", "smc_ct ×39"]
+                      "PID suffers most", "✘ does not hold", "0.0500 [0.0400, 0.0600]", "[1.00, ∞]", "100",
+                      "smc_ct ×39"]
     verdict_classes = [attrs.get("class") for tag, attrs in parsed.tags if tag == "td" and attrs.get("class")
                        in ("holds", "fails", "unsure")]
     assert verdict_classes == ["holds", "fails", "unsure", "fails"]

@@ -46,6 +46,8 @@ def _kw(config: Config, k: int) -> dict[str, Any]:
 
 
 def _ci_text(stat: float, ci: Sequence[float], digits: int = 3) -> str:
+    if math.isnan(stat):
+        return "undefined"
     if not all(math.isfinite(x) for x in ci):
         return f"{stat:.{digits}g} (no interval)"
     return f"{stat:.{digits}g} [{ci[0]:.{digits}g}, {ci[1]:.{digits}g}]"

@@ -367,7 +367,7 @@ def _render_claims(block: ClaimsTable, count: _Counter) -> str:
              "inconclusive": ("unsure", "? inconclusive")}
     for c in claims:
         cls, text = marks[c.verdict]
-        stat = "—" if c.statistic is None else format_number(c.statistic, digits=3)
+        stat = "—" if c.statistic is None or math.isnan(c.statistic) else format_number(c.statistic, digits=3)
         if c.ci is not None and c.ci[0] is not None and c.ci[1] is not None and not any(
                 isinstance(x, float) and math.isnan(x) for x in c.ci):
             stat += f" [{format_number(c.ci[0], digits=3)}, {format_number(c.ci[1], digits=3)}]"

@@ -76,6 +76,13 @@ def _fmt(value: Any) -> str:
     return "—" if value is None else str(value)
 
 
+def _cell(key: str, value: Any) -> Any:
+    """A metric as a table cell: NaN is "not settled" for the settled hold error, "—" for the rest."""
+    if isinstance(value, float) and math.isnan(value):
+        return "not settled" if key == "settled_hold_error_deg" else "—"
+    return value
+
+
 def _summary(result: PaperResult) -> Section:
     counts = {v: sum(c["verdict"] == v for c in result.claims) for v in ("holds", "does not hold", "inconclusive")}
     blocks: list[Any] = [
@@ -185,7 +192,7 @@ def _certificates(result: PaperResult, pngs: Mapping[str, bytes]) -> Section:
 
 def _metric_table(result: PaperResult) -> Table:
     rows = [{"plant": plant, "controller": name,
-             **{METRIC_DEFINITIONS[c][0]: result.runs[plant][name][c] for c in METRIC_COLUMNS}}
+             **{METRIC_DEFINITIONS[c][0]: _cell(c, result.runs[plant][name][c]) for c in METRIC_COLUMNS}}
             for plant in PLANTS for name in RUN_CONTROLLERS]
     return Table(rows, caption="Metrics per plant and controller (e = γ_d − γ; definitions in section Definitions)")
 
@@ -227,7 +234,7 @@ def _populations(result: PaperResult) -> Section:
 def _hold(result: PaperResult) -> Section:
     keys = ("hold_error_deg", "settled_hold_error_deg", "hold_settled", "hold_error_drift_deg",
             "hold_command_drift_v", "hunting", "hunting_period_s", "hunting_amplitude_deg")
-    rows = [{"plant": p, "controller": n, **{METRIC_DEFINITIONS[k][0]: result.runs[p][n][k] for k in keys}}
+    rows = [{"plant": p, "controller": n, **{METRIC_DEFINITIONS[k][0]: _cell(k, result.runs[p][n][k]) for k in keys}}
             for p in PLANTS for n in RUN_CONTROLLERS]
     return Section("Hold error and hunting", [
         Paragraph("The hold error is a property of a controller only where the loop is at rest. A hold is settled "
