@@ -71,8 +71,11 @@ def test_run_with_the_synthesised_config(synthesised, tmp_path):
     assert code == 0, err
     doc = json.loads((out_dir / "metrics.json").read_text())
     assert doc["certificates"]["fsmc"]["holds"] is True
-    assert (out_dir / "report.html").stat().st_size > 100_000
-    assert "does not hold" in out or "holds" in out
+    report = (out_dir / "report.html").read_text(encoding="utf-8")
+    assert "given in config" in report and "NaN" not in report  # fixed laws: no synthesis ratios to show
+    printed = " ".join(out.split())  # the console wraps long lines
+    for claim in doc["claims"]:  # each verdict of metrics.json is the one printed, with its claim
+        assert f"{claim['verdict']} {claim['claim']}" in printed, claim["claim"]
 
 
 @pytest.mark.parametrize(

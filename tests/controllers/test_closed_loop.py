@@ -1,17 +1,18 @@
 """Closed loop of every controller of the default suite on the default trapezoid (0 → 20° → 0, 12 s, Ts = 10 ms).
 
 Measured values (nominal plant; perturbed plant: Mω × 1.5, rolling steer friction 15 → 40 N·m, mass and
-drive mass + 30 %), [deg]:
+drive mass + 30 %), [deg]; "raw hold" is the mean |e| over the last second of each hold whether or not the
+loop is at rest (metrics.hold: PI, PID and FP(I+D) end both holds with the command still ramping):
 
-    controller  RMS nom / pert   hold nom / pert   final error nom
-    PI          2.23 / 4.16      2.17 / 2.23       2.33
-    PD          3.10 / 6.72      2.69 / 7.14       2.69   (its friction dead band)
-    PID         0.34 / 0.61      0.01 / 0.37       0.00
-    SMC         0.61 / 1.72      0.59 / 1.76       0.59
-    SMC_CT      0.30 / 13.4      0.35 / 10.0       0.35   (perturbed: never breaks away)
-    FSMC        0.58 / 1.47      0.56 / 1.51       0.56
-    FPD         0.27 / 0.89      0.23 / 0.87       0.23
-    FP(I+D)     0.18 / 0.52      0.17 / 0.35       0.15
+    controller  RMS nom / pert   raw hold nom / pert   settled?      final error nom
+    PI          2.23 / 4.16      2.17 / 2.23           no / no       2.33
+    PD          3.10 / 6.72      2.69 / 7.14           yes / yes     2.69   (its friction dead band)
+    PID         0.34 / 0.61      0.01 / 0.37           no / no       0.00
+    SMC         0.61 / 1.72      0.59 / 1.76           yes / yes     0.59
+    SMC_CT      0.30 / 13.4      0.35 / 10.0           yes / yes     0.35   (perturbed: never breaks away)
+    FSMC        0.43 / 1.38      0.41 / 1.41           yes / yes     0.41
+    FPD         0.30 / 0.99      0.27 / 0.98           yes / yes     0.27
+    FP(I+D)     0.19 / 0.53      0.17 / 0.28           no / no       0.15
 
 The simulation is deterministic (no noise), so the margins below guard against changes of the design, not
 against randomness; each is stated where it is used. docs/controllers.md discusses the numbers.
@@ -86,9 +87,9 @@ def test_suite_has_every_controller(suite: ControllerSuite) -> None:
 @pytest.mark.parametrize("where", ["nominal", "perturbed"])
 def test_voltage_within_limit(runs, where: str) -> None:
     for name, m in runs[where].items():
-        assert m["max_abs_steer_v"] <= LIMIT and m["max_abs_drive_v"] <= LIMIT, name
-        # The command is clipped, so ≤ 10 V is guaranteed; the informative fact is that no controller ever
-        # reaches the limit on this profile (measured max 3.2 V, FP(I+D)): the clip does none of the work.
+        # The command is clipped at ±10 V, so "≤ 10 V" could not fail; what can is that no controller ever reaches
+        # the limit on this profile (measured max 3.2 V, FP(I+D)): strictly below it, the clip does none of the work.
+        assert m["max_abs_steer_v"] < LIMIT and m["max_abs_drive_v"] < LIMIT, name
         assert m["saturated_fraction"] == 0.0, name
 
 
@@ -149,32 +150,44 @@ def test_friction_dead_band(suite: ControllerSuite, uncertainty: ParameterUncert
 
 @pytest.mark.parametrize("where", ["nominal", "perturbed"])
 def test_fsmc_close_to_smc(runs, where: str) -> None:
-    """Paper, section 6: the FSMC performs like the SMC it fuzzifies. Holds: RMS ratio 0.94 (nominal), 0.85."""
+    """Paper, section 6: the FSMC performs like the SMC it fuzzifies. On these two plants the RMS ratio is 0.71
+    (nominal) and 0.80 (perturbed): inside ±30 % but at its edge, so one plant decides nothing — the claim is
+    judged over 200 plants of the box by ``stablefuzzy run`` (tests/app/experiments/test_paper.py). Asserted
+    here: the FSMC is the more accurate of the two (eq. (12) makes it dominate the SMC law by ≥ 5 %) and within
+    ±30 %."""
     ratio = runs[where]["fsmc"]["rms_error_deg"] / runs[where]["smc"]["rms_error_deg"]
-    assert 0.7 < ratio < 1.3  # the issue's ±30 %
+    assert 0.7 < ratio < 1.0
 
 
 def test_fpd_compared_with_fsmc(runs) -> None:
-    """Paper: FPD ≈ FSMC. Holds within ±30 %, at the edge: the FPD is more accurate, RMS ratio 0.70 nominal and
-    0.72 perturbed. Its certified output scale is about 2× the FSMC's (the anti-diagonal ripple of Table 1 makes
-    eq. (14) bind at the ripple's minima), so it is stiffer (voltage TV 1.55 against 1.08 V/s). Asserted: the
-    measured ratios with ±0.05 for design and grid changes (the synthesis is deterministic)."""
-    for where, ratio in (("nominal", 0.70), ("perturbed", 0.72)):
+    """Paper: FPD ≈ FSMC. The FPD is more accurate: its certified output scale is about 2× the FSMC's (the
+    anti-diagonal ripple of Table 1 makes eq. (14) bind at the ripple's minima), so it is stiffer. On these two
+    plants the RMS ratio sits on the edge of ±30 % (measured 0.697 nominal, 0.717 perturbed), so whether "≈"
+    holds is not decided here but over the box's plants by ``stablefuzzy run`` (its verdict there: does not hold,
+    mean ratio 0.697 with a 95 % interval [0.697, 0.698]). Asserted: the FPD is more accurate and stiffer."""
+    for where in ("nominal", "perturbed"):
         measured = runs[where]["fpd"]["rms_error_deg"] / runs[where]["fsmc"]["rms_error_deg"]
-        assert measured == pytest.approx(ratio, abs=0.05), where
+        assert 0.6 < measured < 0.8, where  # 0.70 and 0.72: the FPD is ≈ 30 % more accurate
+        assert runs[where]["fpd"]["voltage_tv_per_s"] > runs[where]["fsmc"]["voltage_tv_per_s"], where
 
 
-@pytest.mark.parametrize(("where", "bound"), [("nominal", 0.85), ("perturbed", 0.5)])
-def test_fpid_lowers_the_hold_error_of_fpd(runs, where: str, bound: float) -> None:
-    """Paper, Fig. 5: integral action improves the hold. Holds: ratio 0.76 nominal (bound 0.85), 0.41 perturbed
-    (bound 0.5) — the integral removes more of the larger dead band that the raised friction causes."""
-    assert runs[where]["fpid"]["hold_error_deg"] < bound * runs[where]["fpd"]["hold_error_deg"]
+@pytest.mark.parametrize("where", ["nominal", "perturbed"])
+def test_fpid_hold_is_not_settled_when_the_hold_ends(runs, where: str) -> None:
+    """Paper, Fig. 5: integral action improves the hold. Its read-out at the end of a 3–4 s hold is not a settled
+    value: the steer is stuck (e constant) while the integral still ramps the command through the stiction, so a
+    longer hold gives another number. The FPD, without integral, is at rest in its dead band. Asserted: the
+    FP(I+D)'s command drifts by more than the bound over the last second (measured 0.20 V nominal, 0.43 V
+    perturbed; bound 0.1 V) while its error does not move; the FPD's settled."""
+    fpid, fpd = runs[where]["fpid"], runs[where]["fpd"]
+    assert fpid["hold_settled"] == 0.0 and fpid["hold_command_drift_v"] > 0.1
+    assert fpid["hold_error_drift_deg"] < 0.01  # stuck: the error alone would look settled
+    assert fpd["hold_settled"] == 1.0 and fpd["hold_command_drift_v"] < 1e-6
 
 
 def test_does_pid_suffer_most_on_the_perturbed_plant(suite: ControllerSuite, runs) -> None:
     """Paper, section 1: conventional controllers "perform poorly in the presence of significant parametric
     uncertainty". For the PID it does NOT hold here. Degradation = perturbed RMS / nominal RMS, measured:
-    PID 1.78, PI 1.87, PD 2.17, FSMC 2.55, SMC 2.82, FP(I+D) 2.84, FPD 3.36, SMC_CT 45.
+    PID 1.78, PI 1.87, PD 2.17, FP(I+D) 2.72, SMC 2.82, FSMC 3.17, FPD 3.26, SMC_CT 45.
 
     The perturbation is dominated by the friction raise 15 → 40 N·m: every controller without integral action
     keeps a dead band proportional to τsf (test_friction_dead_band), whereas the PID's integral removes it.
@@ -184,8 +197,8 @@ def test_does_pid_suffer_most_on_the_perturbed_plant(suite: ControllerSuite, run
     degradation = {k: pert / nom for k, (nom, pert) in rms.items()}
     assert degradation["pid"] < 2.0  # 1.78
     for name in ("smc", "fsmc", "fpd", "fpid"):
-        assert degradation[name] > 2.4, name  # smallest of these 2.55 (FSMC)
-    assert rms["pid"][1] < 1.0  # 0.61°: second best on the perturbed plant, after the FP(I+D) (0.52°)
+        assert degradation[name] > 2.4, name  # smallest of these 2.72 (FP(I+D))
+    assert rms["pid"][1] < 1.0  # 0.61°: second best on the perturbed plant, after the FP(I+D) (0.53°)
     assert min(rms["pi"][1], rms["pd"][1]) > 4 * rms["pid"][1]
     # SMC_CT: the perturbed plant lies outside the design box (rolling friction box 10.5 … 22.5 N·m). K₁ covers
     # only the mismatch (33.8 N·m), and the computed-torque friction estimate τ̂sf sat(ω/0.05) is 0 at rest, so

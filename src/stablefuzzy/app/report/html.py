@@ -274,6 +274,7 @@ caption { caption-side: top; text-align: left; font-weight: 600; padding: .3rem 
 th, td { border: 1px solid #d0d7de; padding: .25rem .6rem; vertical-align: top; }
 td { overflow-wrap: anywhere; }
 td.evidence { min-width: 18rem; }
+table.claims td:first-child { min-width: 12rem; }
 th { background: #f6f8fa; text-align: left; }
 td.num { text-align: right; font-variant-numeric: tabular-nums; white-space: nowrap; }
 td.holds { background: #dafbe1; color: #116329; font-weight: 700; white-space: nowrap; }

@@ -88,7 +88,7 @@ def _summary(result: PaperResult) -> Section:
     blocks: list[Any] = [
         Paragraph(f"{len(result.claims)} claims of the paper, each judged on a statistic of paired per-plant "
                   f"measurements with a {result.config.claims.level:.0%} bootstrap interval: {counts['holds']} hold, "
-                  f"{counts['does not hold']} do not hold, {counts['inconclusive']} are inconclusive (the interval "
+                  f"{counts['does not hold']} do not hold, {counts['inconclusive']} inconclusive (the interval "
                   "straddles the claim's band). Run time "
                   + ", ".join(f"{k} {v:.1f} s" for k, v in result.timings.items()) + "."),
         ClaimsTable(result.claims, caption="The paper's claims (details in section Claims)"),
