@@ -116,7 +116,7 @@ def test_import_stablefuzzy_loads_no_application_library() -> None:
 
 #: Functions still over the limits (issue 9 is not finished for them); each fails strictly once it is fixed.
 KNOWN_OVERSIZE = {
-    "app/report/paper_report.py:write_outputs", "fuzzy/_pl_kernel.py:pack", "simulate.py:simulate",
+    "fuzzy/_pl_kernel.py:pack", "simulate.py:simulate",
 
 }
 

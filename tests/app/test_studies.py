@@ -57,6 +57,14 @@ def direct_metrics(config: Config, plants: PlantBatch, controller, boundary_laye
     return evaluate_run(config, res, boundary_layer=boundary_layer)
 
 
+def assert_same(stored: float | None, direct: float, key: str) -> None:
+    """A metric read back from a study's JSON equals the direct run's (JSON writes NaN / ∞ as null)."""
+    if stored is None:
+        assert not np.isfinite(direct), key  # e.g. a settled hold error where the hold did not settle
+    else:
+        assert stored == pytest.approx(direct, rel=RTOL_SAME_RUN, abs=0), key
+
+
 def leftovers(directory: Path) -> list[Path]:
     return sorted(p for p in directory.rglob("*") if p.name.endswith(".tmp"))
 
@@ -226,7 +234,7 @@ def test_boundary_layer_study(tmp_path: Path) -> None:
     smc = design_controllers(config.uncertainty(), spec, only=("smc",)).controllers["smc"]
     alone = direct_metrics(config, PlantBatch.from_params([config.nominal_plant()]), smc, 0.8)[0]
     for k in studies.METRIC_KEYS:
-        assert rows[0.8, "smc"][k] == pytest.approx(alone[k], rel=RTOL_SAME_RUN, abs=0), k
+        assert_same(rows[0.8, "smc"][k], alone[k], k)
 
     labels: list[str] = []
     again = studies.boundary_layer_study(config, widths=(0.2, 0.4, 0.8), out_dir=tmp_path, resume=True,
@@ -272,7 +280,7 @@ def test_complexity_study(tmp_path: Path) -> None:
     ctrl = design_controllers(config.uncertainty(), spec, only=("fpid",)).controllers["fpid"]
     alone = direct_metrics(config, PlantBatch.from_params([config.nominal_plant()]), ctrl, spec.boundary_layer)[0]
     for k in studies.METRIC_KEYS:
-        assert fpid[k] == pytest.approx(alone[k], rel=RTOL_SAME_RUN, abs=0), k
+        assert_same(fpid[k], alone[k], k)
 
 
 # ------------------------------------------------------------------------------------------ command line

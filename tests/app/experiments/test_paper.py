@@ -5,6 +5,7 @@ import json
 import math
 import re
 from html.parser import HTMLParser
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -172,3 +173,18 @@ def test_report_states_what_a_reviewer_needs(outputs):
     words = re.sub(r'src="data:[^"]*"', "", text)  # the text without the embedded images
     for bad in ("np.float64", "{&#x27;", " nan", "NaN"):
         assert bad not in words, bad
+
+
+def test_the_docs_result_tables_are_those_of_this_run(outputs):
+    """docs/controllers.md's tables are generated (docs/generate_results.py); stale numbers fail here."""
+    import importlib.util
+
+    _, out, _ = outputs
+    root = Path(__file__).resolve().parents[3]
+    spec = importlib.util.spec_from_file_location("generate_results", root / "docs" / "generate_results.py")
+    assert spec is not None and spec.loader is not None
+    generator = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(generator)
+    text = (root / "docs" / "controllers.md").read_text(encoding="utf-8")
+    doc = json.loads((out / "metrics.json").read_text())
+    assert generator.render(text, doc) == text, "re-run: python docs/generate_results.py"

@@ -39,7 +39,7 @@ from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from stablefuzzy._version import __version__
-from stablefuzzy.app.config import Config
+from stablefuzzy.app.config import BOUNDARY_LAYER_WIDTHS, MF_SPACINGS, Config
 from stablefuzzy.app.experiments.paper import evaluate_run, write_json_atomic
 from stablefuzzy.app.report.figures import plot_study
 from stablefuzzy.controllers.laws import three_input_law
@@ -54,10 +54,8 @@ __all__ = ["BOUNDARY_LAYER_WIDTHS", "METRIC_KEYS", "MF_SPACINGS", "ROBUSTNESS_CO
            "boundary_layer_study", "complexity_study", "config_hash", "mf_density_study", "plot_robustness",
            "robustness_study"]
 
-#: Default boundary layers Φ of :func:`boundary_layer_study` [rad/s].
-BOUNDARY_LAYER_WIDTHS = (0.1, 0.2, 0.4, 0.8, 1.6)
-#: Default partition exponents of :func:`mf_density_study` [-] (1 = uniform).
-MF_SPACINGS = (1.0, 1.5, 2.0)
+# Default boundary layers Φ [rad/s] and partition exponents [-] of the sweeps: BOUNDARY_LAYER_WIDTHS and
+# MF_SPACINGS of app.config, the same points as the run's trend claims (≥ 6 each).
 #: Default controllers of :func:`robustness_study`.
 ROBUSTNESS_CONTROLLERS = ("pid", "smc", "fsmc", "fpd", "fpid")
 #: Metrics of every run, in report order (:func:`~stablefuzzy.app.experiments.paper.evaluate_run`).

@@ -1,0 +1,106 @@
+"""Regenerate the result tables of docs/controllers.md from a ``stablefuzzy run`` (re-run before a release).
+
+    python docs/generate_results.py                   # runs the default experiment (≈ 30 s), rewrites the tables
+    python docs/generate_results.py results/metrics.json   # from an existing run's metrics.json
+    python docs/generate_results.py --check [metrics.json]  # exit 1 if the docs differ from the run
+
+The tables live between ``<!-- results:NAME -->`` and ``<!-- /results:NAME -->`` markers; everything else in
+the file is hand-written and must not quote numbers these tables do not show. ``tests/app/experiments/
+test_paper.py`` checks that the committed tables are those of the current code's default run.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+DOC = Path(__file__).resolve().parent / "controllers.md"
+NAMES = ("pi", "pd", "pid", "smc", "smc_ct", "fsmc", "fpd", "fpid")
+LABELS = {"pi": "PI", "pd": "PD", "pid": "PID", "smc": "SMC", "smc_ct": "SMC_CT", "fsmc": "FSMC", "fpd": "FPD",
+          "fpid": "FP(I+D)"}
+
+
+def _num(x: Any, digits: int = 2) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return "—"
+    return f"{x:.{digits}f}"
+
+
+def _sig(x: Any) -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "∞" if isinstance(x, float) and math.isinf(x) else "—"
+    return f"{x:.3g}"
+
+
+def runs_table(doc: dict[str, Any]) -> str:
+    """The nominal/perturbed metrics of every controller (RMS, max, raw and settled hold, TV/s)."""
+    nom, per = doc["runs"]["nominal"], doc["runs"]["perturbed"]
+    head = ("| controller | RMS [°] nom | RMS [°] pert | max [°] nom | max [°] pert | hold, raw [°] nom | "
+            "hold, raw [°] pert | settled nom / pert | TV/s [V/s] nom | TV/s [V/s] pert |")
+    rows = [head, "|" + "---|" * 10]
+    for n in NAMES:
+        a, b = nom[n], per[n]
+        settled = f"{'yes' if a['hold_settled'] else 'no'} / {'yes' if b['hold_settled'] else 'no'}"
+        rows.append(f"| {LABELS[n]} | {_num(a['rms_error_deg'])} | {_num(b['rms_error_deg'])} | "
+                    f"{_num(a['max_error_deg'])} | {_num(b['max_error_deg'])} | {_num(a['hold_error_deg'])} | "
+                    f"{_num(b['hold_error_deg'])} | {settled} | {_num(a['voltage_tv_per_s'])} | "
+                    f"{_num(b['voltage_tv_per_s'])} |")
+    return "\n".join(rows)
+
+
+def claims_table(doc: dict[str, Any]) -> str:
+    """The claims with verdict, statistic, interval, band and plants."""
+    rows = ["| claim | verdict | statistic [95 % interval] | band | plants |", "|---|---|---|---|---|"]
+    for c in doc["claims"]:
+        lo, hi = c["ci"]
+        ci = "no interval" if lo is None or hi is None else f"[{_sig(lo)}, {_sig(hi)}]"
+        band = f"[{_sig(c['band'][0])}, {'∞' if c['band'][1] is None else _sig(c['band'][1])}]"
+        rows.append(f"| {c['claim']} | **{c['verdict']}** | {_sig(c['statistic'])} {ci} | {band} | "
+                    f"{c['n_plants']} |")
+    return "\n".join(rows)
+
+
+TABLES: dict[str, Callable[[dict[str, Any]], str]] = {"runs": runs_table, "claims": claims_table}
+
+
+def render(text: str, doc: dict[str, Any]) -> str:
+    """``text`` with every marked table replaced by its rendering of ``doc``."""
+    for name, fn in TABLES.items():
+        pattern = re.compile(rf"(<!-- results:{name} -->\n)(?:.*?\n)?(<!-- /results:{name} -->)", re.S)
+        if not pattern.search(text):
+            raise SystemExit(f"{DOC}: no <!-- results:{name} --> … <!-- /results:{name} --> block")
+        text = pattern.sub(lambda m, fn=fn: m.group(1) + fn(doc) + "\n" + m.group(2), text)
+    return text
+
+
+def _document(path: str | None) -> dict[str, Any]:
+    if path is not None:
+        return json.loads(Path(path).read_text(encoding="utf-8"))
+    from stablefuzzy.app.config import Config
+    from stablefuzzy.app.experiments.paper import _jsonable, run_paper
+
+    return json.loads(json.dumps(_jsonable(run_paper(Config()).metrics_document())))
+
+
+def main(argv: list[str]) -> int:
+    check = "--check" in argv
+    args = [a for a in argv if a != "--check"]
+    doc = _document(args[0] if args else None)
+    old = DOC.read_text(encoding="utf-8")
+    new = render(old, doc)
+    if check:
+        if new != old:
+            print(f"{DOC} is out of date: run python docs/generate_results.py", file=sys.stderr)
+            return 1
+        return 0
+    DOC.write_text(new, encoding="utf-8")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
