@@ -57,12 +57,12 @@ def direct_metrics(config: Config, plants: PlantBatch, controller, boundary_laye
     return evaluate_run(config, res, boundary_layer=boundary_layer)
 
 
-def assert_same(stored: float | None, direct: float, key: str) -> None:
+def assert_same(stored: float | None, direct: float | bool, key: str) -> None:
     """A metric read back from a study's JSON equals the direct run's (JSON writes NaN / ∞ as null)."""
     if stored is None:
         assert not np.isfinite(direct), key  # e.g. a settled hold error where the hold did not settle
     else:
-        assert stored == pytest.approx(direct, rel=RTOL_SAME_RUN, abs=0), key
+        assert stored == pytest.approx(float(direct), rel=RTOL_SAME_RUN, abs=0), key  # bools as 1.0 / 0.0
 
 
 def leftovers(directory: Path) -> list[Path]:

@@ -27,6 +27,7 @@ from stablefuzzy.app.config import DEFAULT_CONFIG_TOML, load_config
 from stablefuzzy.app.experiments.paper import PaperResult, run_paper, write_json_atomic
 from stablefuzzy.app.report.fuzzy_figures import plot_surface, plot_terms
 from stablefuzzy.app.report.paper_report import metric_rows, write_outputs
+from stablefuzzy.app.report.paper_sections import METRIC_DEFINITIONS
 from stablefuzzy.errors import NoRuleFiredError, StableFuzzyError
 from stablefuzzy.fuzzy import FuzzySystem, LinguisticVariable
 from stablefuzzy.io import load_fis
@@ -238,13 +239,19 @@ def _verdict_style(verdict: str) -> str:
 
 
 def _print_run(console: Console, result: PaperResult, report: Path, out: Path, seconds: float) -> None:
-    table = Table(title=escape("Steer tracking (e = γ_d − γ) [deg, V/s, 1]"))
-    cols = ("plant", "controller", "rms_error_deg", "max_error_deg", "hold_error_deg", "settled_hold_error_deg",
-            "voltage_tv_per_s", "voltage_hf_fraction", "saturated_fraction")
-    for c in cols:
+    table = Table(title=escape("Steer tracking (e = γ_d − γ)"))
+    cols = ("rms_error_deg", "max_error_deg", "hold_error_deg", "settled_hold_error_deg", "voltage_tv_per_s",
+            "voltage_hf_fraction", "saturated_fraction")
+    for c in ("plant", "controller", *(METRIC_DEFINITIONS[c][0] for c in cols)):
         table.add_column(escape(c), justify="right")
+
+    def cell(key: str, value: object) -> str:
+        if isinstance(value, float) and value != value:
+            return "not settled" if key == "settled_hold_error_deg" else "—"
+        return f"{value:.4g}" if isinstance(value, float) else str(value)
+
     for row in metric_rows(result):
-        table.add_row(*(escape(f"{row[c]:.4g}" if isinstance(row[c], float) else str(row[c])) for c in cols))
+        table.add_row(str(row["plant"]), str(row["controller"]), *(escape(cell(c, row[c])) for c in cols))
     console.print(table)
     for name, cert in result.suite.certificates.items():
         console.print(escape(f"certificate {name} ({cert.condition}): {cert.verdict}, min margin "
