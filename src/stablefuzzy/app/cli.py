@@ -256,11 +256,12 @@ def _print_run(console: Console, result: PaperResult, report: Path, out: Path, s
     for name, cert in result.suite.certificates.items():
         console.print(escape(f"certificate {name} ({cert.condition}): {cert.verdict}, min margin "
                              f"{cert.min_margin:.4g}"))
-    for c in result.claims:
-        ci = "no interval" if any(x != x for x in c["ci"]) else f"[{c['ci'][0]:.3g}, {c['ci'][1]:.3g}]"
-        console.print(f"[{_verdict_style(c['verdict'])}]{escape(c['verdict'])}[/] " + escape(
-            f"{c['claim']}: {c['statistic']:.3g} {ci} in band [{c['band'][0]:g}, {c['band'][1]:g}] "
-            f"({c['n_plants']} plants) — {c['evidence']}"))
+    for claim in result.claims:
+        lo, hi = claim["ci"]
+        ci = "no interval" if lo != lo or hi != hi else f"[{lo:.3g}, {hi:.3g}]"
+        console.print(f"[{_verdict_style(claim['verdict'])}]{escape(claim['verdict'])}[/] " + escape(
+            f"{claim['claim']}: {claim['statistic']:.3g} {ci} in band [{claim['band'][0]:g}, {claim['band'][1]:g}] "
+            f"({claim['n_plants']} plants) — {claim['evidence']}"))
     console.print(escape(f"wrote {out}/ (report: {report}) in {seconds:.1f} s"))
 
 
