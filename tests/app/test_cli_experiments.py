@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import re
 import sys
 import tomllib
 from pathlib import Path
@@ -71,7 +72,7 @@ def test_run_with_the_synthesised_config(synthesised, tmp_path):
     assert code == 0, err
     doc = json.loads((out_dir / "metrics.json").read_text())
     assert doc["certificates"]["fsmc"]["holds"] is True
-    report = (out_dir / "report.html").read_text(encoding="utf-8")
+    report = re.sub(r'src="data:[^"]*"', "", (out_dir / "report.html").read_text(encoding="utf-8"))  # text only
     assert "given in config" in report and "NaN" not in report  # fixed laws: no synthesis ratios to show
     printed = " ".join(out.split())  # the console wraps long lines
     for claim in doc["claims"]:  # each verdict of metrics.json is the one printed, with its claim
