@@ -250,6 +250,7 @@ class ClaimsSection(_Model):
     outside_plants: Annotated[int, Field(ge=10, le=5000)] = 100
     outside_spread: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False)] = 0.1
     sweep_plants: Annotated[int, Field(ge=5, le=1000)] = 20
+    settle_hold: Annotated[float, Field(gt=0, le=600, allow_inf_nan=False)] = 10.0
     seed: int = 1
     bootstrap: Annotated[int, Field(ge=100, le=100_000)] = 2000
     level: Annotated[float, Field(gt=0, lt=1)] = 0.95
@@ -321,6 +322,15 @@ class Config(_Model):
         arr = dict(zip(PARAMETER_NAMES, base.to_array(), strict=True))
         values = {k: arr[k] * f for k, f in self.perturbed.factors.items()} | dict(self.perturbed.values)
         return base.with_values(values)
+
+    def settle_scenario(self) -> Config:
+        """This configuration with both holds lengthened to ``claims.settle_hold`` (the hold-error claim's)."""
+        sc = self.scenario
+        hold = self.claims.settle_hold
+        profile = sc.profile.model_copy(update={"hold": hold, "final_hold": hold})
+        span = profile.start + profile.ramp_time + hold + profile.return_time + hold
+        t_final = math.ceil(span / sc.control_period - 1e-9) * sc.control_period
+        return self.model_copy(update={"scenario": sc.model_copy(update={"profile": profile, "t_final": t_final})})
 
     def design_spec(self) -> DesignSpec:
         """The :class:`DesignSpec`."""
@@ -449,6 +459,7 @@ plants = 200                 # plants drawn uniformly in the uncertainty box (th
 outside_plants = 100         # plants outside the box, around the [perturbed] plant (robustness claim)
 outside_spread = 0.1         # ± relative spread of the [perturbed] parameters around their perturbed values
 sweep_plants = 20            # plants of the box (the first ones drawn) for each point of the trend sweeps
+settle_hold = 10.0           # [s] both holds of the steady-state scenario of the hold-error claim (same plants)
 seed = 1                     # seed of the draws and of the bootstrap
 bootstrap = 2000             # bootstrap resamples of every interval
 level = 0.95                 # coverage of the intervals

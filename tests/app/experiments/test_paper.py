@@ -146,20 +146,23 @@ def test_trend_sweeps_have_six_points_or_more(outputs):
 
 
 def test_hold_claim_compares_settled_plants_only(outputs):
-    """n_plants of the P(I+D) claim = the plants where both controllers settled, counted from monte_carlo.npz."""
+    """n_plants of the P(I+D) claim = the plants of the long-hold scenario where both controllers settled,
+    counted from monte_carlo.npz; in the default scenario's short holds the FP(I+D) does not settle."""
     _, out, _ = outputs
     claims = json.loads((out / "metrics.json").read_text())["claims"]
     hold = next(c for c in claims if c["claim"].startswith("P(I+D)"))
     with np.load(out / "monte_carlo.npz") as z:
-        both = (z["box/fpd/hold_settled"] == 1) & (z["box/fpid/hold_settled"] == 1)
-        fpid_settled = z["box/fpid/hold_settled"] == 1
-        settled_fpid = z["box/fpid/settled_hold_error_deg"]
-        raw_fpid = z["box/fpid/hold_error_deg"]
+        both = (z["settle/fpd/hold_settled"] == 1) & (z["settle/fpid/hold_settled"] == 1)
+        fpid_settled = z["settle/fpid/hold_settled"] == 1
+        settled_fpid = z["settle/fpid/settled_hold_error_deg"]
+        raw_fpid = z["settle/fpid/hold_error_deg"]
+        short_settled = z["box/fpid/hold_settled"]
     assert hold["n_plants"] == int(both.sum())
     # a settled figure exists exactly where the hold settled; the raw read-out exists everywhere
     assert np.array_equal(np.isfinite(settled_fpid), fpid_settled) and np.isfinite(raw_fpid).all()
     if hold["n_plants"] < 5:
         assert hold["verdict"] == "inconclusive"
+    assert f"FP(I+D) on {int(short_settled.sum())}/200" in hold["evidence"]
 
 
 def test_report_states_what_a_reviewer_needs(outputs):

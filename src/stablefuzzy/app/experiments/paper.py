@@ -203,9 +203,15 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None) 
                    for n in ("box", "outside")}
     lap("simulations")
     note("sweeping boundary layer and membership density for the trend claims")
-    sweeps = run_sweeps(config, suite, PlantBatch(box.values[: config.claims.sweep_plants]))
+    few = PlantBatch(box.values[: config.claims.sweep_plants])
+    sweeps = run_sweeps(config, suite, few)
     lap("sweeps")
+    note(f"fpd and fp(i+d) on {few.size} plants with {config.claims.settle_hold:g}-s holds (the hold-error claim)")
+    settle, _ = simulate_sets(config.settle_scenario(), suite, {"settle": few}, controllers=("fpd", "fpid"),
+                              keep="settle")
+    populations["settle"] = Population("settle", np.asarray(few.values, dtype=np.float64), settle["settle"])
+    lap("long holds")
     claims = paper_claims(config, box=populations["box"], outside=populations["outside"], nominal=runs["nominal"],
-                          sweeps=sweeps)
+                          sweeps=sweeps, settle=populations["settle"])
     lap("claims")
     return PaperResult(config, suite, results, runs, populations, sweeps, claims, timings)

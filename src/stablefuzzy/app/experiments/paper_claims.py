@@ -9,9 +9,13 @@ Every claim is a statistic of paired per-plant measurements with a bootstrap int
       chatter** (section 6): Spearman's ρ between the swept value and the mean RMS error (resp. voltage total
       variation per second) over the sweep plants, band [0.8, 1] or [−1, −0.8] by the claimed direction
       (ρ = 0.8 allows about three adjacent swaps among six points);
-8.    **P(I+D) lowers the hold error of the FPD** ("Integral action", Fig. 5): the mean over the ``box`` plants on
-      which *both* holds of *both* controllers settled (:mod:`stablefuzzy.metrics.hold`) of the ratio of the
-      settled hold errors FP(I+D)/FPD, band [0, 1];
+8.    **P(I+D) lowers the hold error of the FPD** ("Integral action", Fig. 5): a steady-state claim, so it is
+      judged where the loop comes to rest: on the ``settle`` plants (the first ``claims.sweep_plants`` of the
+      box) in the same scenario with both holds lengthened to ``claims.settle_hold`` — the default 3–4 s holds
+      end while the FP(I+D)'s integral still winds the command through the stiction (the evidence counts how
+      many ``box`` plants settled there). Statistic: the mean, over the plants on which *both* holds of *both*
+      controllers settled (:mod:`stablefuzzy.metrics.hold`), of the ratio of the settled hold errors
+      FP(I+D)/FPD, band [0, 1];
 9.    **conventional control performs poorly under significant parametric uncertainty; PID suffers most**
       (section 1): on the ``outside`` plants, each controller's degradation d = RMS(plant) / RMS(nominal plant);
       the statistic is the PID's mean d over the largest mean d of the other controllers (all of the suite),
@@ -93,20 +97,22 @@ def _trend(config: Config, sweep: Sweep, key: str, sign: int, claim: str, k: int
     return claim_record(claim, statistic=rho, ci=ci, band=band, n_plants=int(ok.sum()), evidence=ev)
 
 
-def _hold(config: Config, box: Population, k: int) -> dict[str, Any]:
-    fpd, fpid = box.metrics["fpd"], box.metrics["fpid"]
+def _hold(config: Config, box: Population, settle: Population, k: int) -> dict[str, Any]:
+    fpd, fpid = settle.metrics["fpd"], settle.metrics["fpid"]
     a, b = fpid["settled_hold_error_deg"], fpd["settled_hold_error_deg"]
     ok = np.isfinite(a) & np.isfinite(b) & (b > 0)
     stat, ci = mean_ratio(a[ok], b[ok], **_kw(config, k))
-    n = box.size
-    drift = np.median(fpid["hold_command_drift_v"])
-    ev = (f"settled hold errors on {ok.sum()} of {n} plants of the design box where both controllers settled: "
-          f"mean ratio FP(I+D)/FPD {_ci_text(stat, ci)}. FPD settled on {int(fpd['hold_settled'].sum())}/{n}, "
-          f"FP(I+D) on {int(fpid['hold_settled'].sum())}/{n} (median command drift over the last second of a hold "
-          f"{drift:.2f} V: its integral still winds through the steer stiction when the hold ends), hunting on "
-          f"{int(fpid['hunting'].sum())}/{n}. Unsettled read-outs are not compared: they depend on the hold length")
-    return claim_record("P(I+D) lowers the hold error of the FPD (settled hold error; integral action, Fig. 5)",
-                        statistic=stat, ci=ci, band=(0.0, 1.0), n_plants=int(ok.sum()), evidence=ev)
+    n, hold = settle.size, config.claims.settle_hold
+    short = {c: int(box.metrics[c]["hold_settled"].sum()) for c in ("fpd", "fpid")}
+    med = {c: np.median(v[ok]) if ok.any() else math.nan for c, v in (("fpid", a), ("fpd", b))}
+    ev = (f"with {hold:g}-s holds, both controllers settled on {ok.sum()} of {n} plants of the design box: settled "
+          f"hold error FP(I+D)/FPD {_ci_text(stat, ci)} (medians {med['fpid']:.3g}° vs {med['fpd']:.3g}°); hunting on "
+          f"{int(fpid['hunting'].sum())}/{n}. In the default scenario's short holds FPD settled on "
+          f"{short['fpd']}/{box.size} plants, FP(I+D) on {short['fpid']}/{box.size} (median command drift "
+          f"{np.median(box.metrics['fpid']['hold_command_drift_v']):.2f} V over a hold's last second: its integral "
+          "still winds through the steer stiction), so the short-hold read-outs are not compared")
+    return claim_record(f"P(I+D) lowers the hold error of the FPD (settled hold error, {hold:g}-s holds; integral "
+                        "action, Fig. 5)", statistic=stat, ci=ci, band=(0.0, 1.0), n_plants=int(ok.sum()), evidence=ev)
 
 
 def stuck_fraction(population: Population, name: str, amplitude_deg: float) -> float:
@@ -143,9 +149,10 @@ def _robustness(config: Config, outside: Population, nominal: Mapping[str, Mappi
                         n_plants=int(ok.sum()), evidence=ev)
 
 
-def paper_claims(config: Config, *, box: Population, outside: Population,
+def paper_claims(config: Config, *, box: Population, outside: Population, settle: Population,
                  nominal: Mapping[str, Mapping[str, float]], sweeps: Mapping[str, Sweep]) -> list[dict[str, Any]]:
-    """The claims of the module notes, in order. ``nominal``: controller → metrics on the nominal plant."""
+    """The claims of the module notes, in order. ``nominal``: controller → metrics on the nominal plant;
+    ``settle``: the FPD and FP(I+D) with lengthened holds."""
     out = [
         _similar(config, box, "fsmc", "smc", 1, "section 6"),
         _similar(config, box, "fpd", "fsmc", 2, "section 6"),
@@ -153,7 +160,7 @@ def paper_claims(config: Config, *, box: Population, outside: Population,
     ]
     for k, (param, key, sign, claim) in enumerate(_TRENDS, start=4):
         out.append(_trend(config, sweeps[param], key, sign, claim, k))
-    out.append(_hold(config, box, 8))
+    out.append(_hold(config, box, settle, 8))
     amplitude_deg = math.degrees(abs(config.scenario.profile.amplitude))
     out.append(_robustness(config, outside, nominal, 9, amplitude_deg))
     return out

@@ -41,6 +41,7 @@ __all__ = ["POPULATION_LABELS", "Population", "box_plants", "box_position", "mea
 POPULATION_LABELS = {
     "box": "inside the design box (the uncertainty box the SMC gains are computed for)",
     "outside": "outside the design box, around the perturbed plant (no guarantee of the design applies)",
+    "settle": "inside the design box (the first ones drawn), with holds lengthened to claims.settle_hold",
 }
 _INDEX = {name: i for i, name in enumerate(PARAMETER_NAMES)}
 _DEG = 180.0 / np.pi

@@ -108,7 +108,7 @@ def _failures(result: PaperResult) -> list[str]:
                 out.append(f"{_TITLES[name]} ({name}) never breaks the steer away on the {plant} plant (largest "
                            f"|γ| {row['max_steer_angle_deg']:.3f}° for a {amp:.0f}° profile).")
     for pop_name, pop in result.populations.items():
-        for name in RUN_CONTROLLERS:
+        for name in pop.metrics:
             f = stuck_fraction(pop, name, amp)
             if f > 0:
                 out.append(f"{name} never breaks the steer away on {f:.0%} of the {pop.size} plants "
@@ -215,8 +215,7 @@ def _populations(result: PaperResult) -> Section:
     doc = result.population_document()
     for pop in doc.values():
         rows = []
-        for c in RUN_CONTROLLERS:
-            m = pop["metrics"][c]
+        for c, m in pop["metrics"].items():
 
             def q(key: str, m: Mapping[str, Any] = m) -> str:
                 s = m[key]
@@ -242,8 +241,9 @@ def _hold(result: PaperResult) -> Section:
                   "bounds of section Definitions and no stick–slip hunting is detected; elsewhere the value depends "
                   "on the hold's length and is reported as not settled, with its drift. Integral controllers "
                   "(PI, PID, FP(I+D)) typically end a 3–4 s hold with the command still ramping through the steer "
-                  "stiction."),
-        Table(rows, caption="Hold error, drift and hunting (null = not settled / no hunting)"),
+                  "stiction; the hold-error claim is therefore judged on the same plants with holds of "
+                  f"{result.config.claims.settle_hold:g} s (population 'settle')."),
+        Table(rows, caption="Hold error, drift and hunting (— = not settled / no hunting)"),
     ])
 
 
