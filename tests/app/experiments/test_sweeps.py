@@ -1,0 +1,34 @@
+"""The trend sweeps run every point in one batch through a StackedLaw: equal to running each law alone."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from stablefuzzy.app.config import Config
+from stablefuzzy.app.experiments.population import measure, run_scenario
+from stablefuzzy.app.experiments.sweeps import SWEEP_KEYS, StackedLaw, _run_stacked
+from stablefuzzy.plant.params import PlantBatch
+from stablefuzzy.suite import design_controllers
+
+TINY = {"scenario": {"t_final": 3.2, "profile": {"start": 0.2, "ramp_time": 0.5, "hold": 1.0, "return_time": 0.5,
+                                                 "final_hold": 1.0}}}
+
+
+def test_stacked_law_gives_each_block_its_own_law() -> None:
+    config = Config.model_validate(TINY)
+    smc = design_controllers(config.uncertainty(), config.design_spec(), only=("smc",)).controllers["smc"]
+    laws = [dataclasses.replace(smc.law, boundary_layer=phi) for phi in (0.2, 0.8)]
+    s = np.array([0.1, -0.3, 0.5, 0.05])
+    np.testing.assert_array_equal(StackedLaw(tuple(laws), 2).torque(s),
+                                  np.concatenate([laws[0].torque(s[:2]), laws[1].torque(s[2:])]))
+    plants = config.uncertainty().sample(3, seed=4)
+    stacked = _run_stacked(config, plants, smc, laws, 0.4)
+    for j, law in enumerate(laws):
+        alone = measure(config, run_scenario(config, PlantBatch(plants.values), dataclasses.replace(smc, law=law),
+                                             record="metrics"), boundary_layer=0.4)
+        for key in SWEEP_KEYS:
+            # The same arithmetic per member in a larger batch; the metrics' reductions may differ in order.
+            np.testing.assert_allclose(stacked[key][:, j], alone[key], rtol=1e-12, atol=0, err_msg=key)
+    assert stacked["rms_error_deg"][0, 0] < stacked["rms_error_deg"][0, 1]  # the points really differ
