@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -57,6 +56,14 @@ def direct_metrics(config: Config, plants: PlantBatch, controller, boundary_laye
     res = simulate(plants, controller, sc.reference(), t_final=sc.t_final, control_period=sc.control_period,
                    plant_dt=sc.plant_dt, effects=config.effects.build(), seed=config.effects.seed, record="full")
     return evaluate_run(config, res, boundary_layer=boundary_layer)
+
+
+def assert_same(stored: float | None, direct: float | bool, key: str) -> None:
+    """A metric read back from a study's JSON equals the direct run's (JSON writes NaN / ∞ as null)."""
+    if stored is None:
+        assert not np.isfinite(direct), key  # e.g. a settled hold error where the hold did not settle
+    else:
+        assert stored == pytest.approx(float(direct), rel=RTOL_SAME_RUN, abs=0), key  # bools as 1.0 / 0.0
 
 
 def leftovers(directory: Path) -> list[Path]:
@@ -233,10 +240,7 @@ def test_boundary_layer_study(tmp_path: Path) -> None:
     smc = design_controllers(config.uncertainty(), spec, only=("smc",)).controllers["smc"]
     alone = direct_metrics(config, PlantBatch.from_params([config.nominal_plant()]), smc, 0.8)[0]
     for k in studies.METRIC_KEYS:
-        if rows[0.8, "smc"][k] is None:  # JSON null: NaN (e.g. V̇ fraction with no sample outside the layer)
-            assert math.isnan(alone[k]), k
-            continue
-        assert rows[0.8, "smc"][k] == pytest.approx(alone[k], rel=RTOL_SAME_RUN, abs=0), k
+        assert_same(rows[0.8, "smc"][k], alone[k], k)
 
     labels: list[str] = []
     again = studies.boundary_layer_study(config, widths=(0.2, 0.4, 0.8), out_dir=tmp_path, resume=True,
@@ -282,7 +286,7 @@ def test_complexity_study(tmp_path: Path) -> None:
     ctrl = design_controllers(config.uncertainty(), spec, only=("fpid",)).controllers["fpid"]
     alone = direct_metrics(config, PlantBatch.from_params([config.nominal_plant()]), ctrl, spec.boundary_layer)[0]
     for k in studies.METRIC_KEYS:
-        assert fpid[k] == pytest.approx(alone[k], rel=RTOL_SAME_RUN, abs=0), k
+        assert_same(fpid[k], alone[k], k)
 
 
 # ------------------------------------------------------------------------------------------ command line

@@ -43,7 +43,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from stablefuzzy.app.config import Config
+from stablefuzzy.app.config import BOUNDARY_LAYER_WIDTHS, MF_SPACINGS, Config
 from stablefuzzy.app.experiments.monte_carlo import Chunk, compute_chunks
 from stablefuzzy.app.experiments.paper import evaluate_run, write_json_atomic
 from stablefuzzy.app.experiments.store import StudyResumeError, load_chunk, load_point, open_store
@@ -62,10 +62,8 @@ __all__ = ["BOUNDARY_LAYER_WIDTHS", "METRIC_KEYS", "MF_SPACINGS", "ROBUSTNESS_CO
            "boundary_layer_study", "complexity_study", "config_hash", "mf_density_study",
            "robustness_study"]
 
-#: Default boundary layers Φ of :func:`boundary_layer_study` [rad/s].
-BOUNDARY_LAYER_WIDTHS = (0.1, 0.2, 0.4, 0.8, 1.6)
-#: Default partition exponents of :func:`mf_density_study` [-] (1 = uniform).
-MF_SPACINGS = (1.0, 1.5, 2.0)
+# Default boundary layers Φ [rad/s] and partition exponents [-] of the sweeps: BOUNDARY_LAYER_WIDTHS and
+# MF_SPACINGS of app.config, the same points as the run's trend claims (≥ 6 each).
 #: Default controllers of :func:`robustness_study`.
 ROBUSTNESS_CONTROLLERS = ("pid", "smc", "fsmc", "fpd", "fpid")
 #: Metrics of every run, in report order (:func:`~stablefuzzy.app.experiments.paper.evaluate_run`).
