@@ -9,10 +9,10 @@ loop is at rest (metrics.hold: PI, PID and FP(I+D) end both holds with the comma
     PD          3.10 / 6.72      2.69 / 7.14           yes / yes     2.69   (its friction dead band)
     PID         0.34 / 0.61      0.01 / 0.37           no / no       0.00
     SMC         0.61 / 1.72      0.59 / 1.76           yes / yes     0.59
-    SMC_CT      0.30 / 13.4      0.35 / 10.0           yes / yes     0.35   (perturbed: never breaks away)
+    SMC_CT      0.19 / 1.69      0.24 / 1.68           yes / yes     0.24   (K₁ of issue 11; before: 13.4, stuck)
     FSMC        0.43 / 1.38      0.41 / 1.41           yes / yes     0.41
     FPD         0.30 / 0.99      0.27 / 0.98           yes / yes     0.27
-    FP(I+D)     0.19 / 0.53      0.17 / 0.28           no / no       0.15
+    FP(I+D)     0.18 / 0.49      0.16 / 0.27           no / no       0.16   (its own SMC since issue 11)
 
 The simulation is deterministic (no noise), so the margins below guard against changes of the design, not
 against randomness; each is stated where it is used. docs/controllers.md discusses the numbers.
@@ -187,18 +187,18 @@ def test_fpid_hold_is_not_settled_when_the_hold_ends(runs, where: str) -> None:
 def test_does_pid_suffer_most_on_the_perturbed_plant(suite: ControllerSuite, runs) -> None:
     """Paper, section 1: conventional controllers "perform poorly in the presence of significant parametric
     uncertainty". For the PID it does NOT hold here. Degradation = perturbed RMS / nominal RMS, measured:
-    PID 1.78, PI 1.87, PD 2.17, FP(I+D) 2.72, SMC 2.82, FSMC 3.17, FPD 3.26, SMC_CT 45.
+    PID 1.78, PI 1.87, PD 2.17, FP(I+D) 2.7, SMC 2.82, FSMC 3.17, FPD 3.26, SMC_CT 8.9.
 
     The perturbation is dominated by the friction raise 15 → 40 N·m: every controller without integral action
     keeps a dead band proportional to τsf (test_friction_dead_band), whereas the PID's integral removes it.
     The PI and PD do suffer most in absolute terms among the controllers that move (4.2° and 6.7°), and the
-    computed-torque SMC fails outright (below)."""
+    computed-torque SMC degrades most relative to its small nominal error (below)."""
     rms = {k: (runs["nominal"][k]["rms_error_deg"], runs["perturbed"][k]["rms_error_deg"]) for k in NAMES}
     degradation = {k: pert / nom for k, (nom, pert) in rms.items()}
     assert degradation["pid"] < 2.0  # 1.78
     for name in ("smc", "fsmc", "fpd", "fpid"):
-        assert degradation[name] > 2.4, name  # smallest of these 2.72 (FP(I+D))
-    assert rms["pid"][1] < 1.0  # 0.61°: second best on the perturbed plant, after the FP(I+D) (0.53°)
+        assert degradation[name] > 2.4, name  # smallest of these ≈ 2.7 (FP(I+D))
+    assert rms["pid"][1] < 1.0  # 0.61°: second best on the perturbed plant, after the FP(I+D) (0.49°)
     assert min(rms["pi"][1], rms["pd"][1]) > 4 * rms["pid"][1]
     # SMC_CT: the perturbed plant lies outside the design box (rolling friction box 10.5 … 22.5 N·m). Since
     # issue 11 K₁ also covers (ρ − 1)(M̂u + Q̂) (56.7 N·m, was 33.8), which exceeds the 40 N·m of stiction: the
