@@ -91,7 +91,9 @@ def window_drift(x: ArrayLike, t: ArrayLike) -> NDArray[np.float64]:
     t = _time(t, min_len=2)
     x2, _ = _signal(x, "x", t.size)
     tc = t - t.mean()
-    slope = (x2 - x2.mean(axis=-1, keepdims=True)) @ tc / float(tc @ tc)
+    # a row-wise sum, not a matrix product: BLAS blocks rows by the batch size, and a member's drift must not
+    # depend on the batch it is computed in (the studies' results are independent of the chunk size)
+    slope = np.sum((x2 - x2.mean(axis=-1, keepdims=True)) * tc, axis=-1) / float(np.sum(tc * tc))
     return np.asarray(slope * (t[-1] - t[0]), dtype=np.float64)
 
 
