@@ -173,6 +173,8 @@ def test_robustness_resume_recomputes_a_damaged_chunk(uninterrupted: tuple[Path,
     out = tmp_path / "rob_c"
     studies.robustness_study(tiny(), out_dir=out, **ROB)
     (out / "chunks" / "smc_00001.npz").write_bytes(b"not an npz file")
+    half = (out / "chunks" / "smc_00002.npz").read_bytes()
+    (out / "chunks" / "smc_00002.npz").write_bytes(half[: len(half) // 2])  # a truncated zip: BadZipFile
     with np.load(out / "chunks" / "pid_00002.npz") as z:  # right file, wrong shape: also not intact
         arrays = dict(z)
     np.savez(out / "chunks" / "pid_00002.npz", **(arrays | {"metrics": arrays["metrics"][:2]}))

@@ -15,6 +15,7 @@ from __future__ import annotations
 import hashlib
 import json
 import pickle
+import zipfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
@@ -94,7 +95,7 @@ def load_chunk(path: Path, span: tuple[int, int],
     try:
         with np.load(path, allow_pickle=False) as z:
             m, ok, stored_keys, where = z["metrics"], z["success"], tuple(str(k) for k in z["keys"]), tuple(z["span"])
-    except (OSError, ValueError, KeyError, EOFError):
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):  # damaged: recomputed
         return None
     rows = span[1] - span[0]
     if (m.shape != (rows, len(keys)) or m.dtype != np.float64 or ok.shape != (rows,) or stored_keys != tuple(keys)
