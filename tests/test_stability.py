@@ -129,9 +129,9 @@ def test_fsmc_lowered_centre_is_caught_inside_the_changed_region(fsmc: FuzzySMCL
         assert fsmc_margins(SMC, law, np.array([w]))[0] < -ROUND  # the witness is a violation, re-evaluated
         assert cert.domain["s_bar_min"] <= abs(w) <= FSMC_DOMAIN
         assert _fires_changed(system, np.array([w / law.input_scale]), changed)
-    else:  # the change only touches cells where the margin is ≥ 1.6; the least one, 0.05 at ±Φ, is intact
-        assert dense >= 0.05 - 1e-6  # (the synthesis' margin, to its tolerance)
+    else:  # no violation: the certificate proves it, with a lower bound the dense check does not contradict
         assert cert.verdict == "holds"
+        assert cert.certified_lower_bound <= dense + ROUND
 
 
 @pytest.mark.parametrize("k", [3, 5])

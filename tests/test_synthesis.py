@@ -7,6 +7,7 @@ import pytest
 
 from _stability_designs import (
     FSMC_DOMAIN,
+    ROUND,
     SMC,
     default_fpd_band,
     dense_fpd_grid,
@@ -20,10 +21,9 @@ from stablefuzzy.errors import ParameterError
 from stablefuzzy.synthesis import synthesize_fpd, synthesize_fsmc
 
 MARGIN = 0.05  # the synthesis' default requested margin
-# The synthesis enforces the margin exactly (to 1e-9) at the points it examines: its design grid (which holds
-# the SMC law's kink s̄ = ±Φ, where the ratio is least) and the certificate's box midpoints. Between those
-# points the margin may dip by (ratio slope) × (distance); we accept 1e-6, i.e. 0.002 % of the margin.
-MARGIN_TOL = 1e-6
+# The synthesis *proves* r ≥ margin on every certified box (issue 11), so a dense exact evaluation may fall
+# below it only by the rounding of the closed-form centroid (≈1e-15), within the certificates' allowance ROUND.
+MARGIN_TOL = ROUND
 
 
 @pytest.mark.parametrize("spacing", [1.0, 1.5, 2.0])
@@ -32,7 +32,7 @@ def test_synthesised_fsmc_is_certified_with_the_requested_margin(spacing: float)
     cert = result.certificate
     assert cert.condition == "eq12"
     assert cert.verdict == "holds"
-    assert cert.certified_lower_bound >= 0.0  # proven on every box, not sampled
+    assert cert.certified_lower_bound >= MARGIN and cert.domain["margin"] == MARGIN  # proven, not sampled
     assert cert.min_margin >= MARGIN - MARGIN_TOL
     s = dense_s_bar(cert.domain["s_bar_min"], FSMC_DOMAIN, extra=(SMC.boundary_layer,))
     r = fsmc_margins(SMC, result.law, s)
@@ -56,7 +56,7 @@ def test_synthesised_fpd_is_certified_with_the_requested_margin(n_terms: int) ->
     assert cert.condition == "eq14"
     assert law.system.n_inputs == 2 and len(law.system.rules) == n_terms * n_terms  # a full Table-1 grid
     assert cert.verdict == "holds"
-    assert cert.certified_lower_bound >= 0.0
+    assert cert.certified_lower_bound >= MARGIN and cert.domain["margin"] == MARGIN
     assert cert.min_margin >= MARGIN - MARGIN_TOL
     x = dense_fpd_grid(default_fpd_band(SMC, law))
     r = fpd_margins(SMC, law, x)
@@ -107,3 +107,15 @@ def test_bad_arguments_raise_parameter_error(kwargs: dict, match: str) -> None:
         synthesize_fsmc(SMC, domain=FSMC_DOMAIN, **kwargs)
     with pytest.raises(ParameterError, match=match):
         synthesize_fpd(SMC, **kwargs)
+
+
+def test_a_margin_the_law_does_not_have_is_refuted() -> None:
+    """Planted fault: asking the certificate for more margin than the law has gives a witness below it."""
+    from stablefuzzy.stability import certify_fsmc
+
+    result = synthesised_fsmc(1.0)
+    s = dense_s_bar(1e-6 * SMC.boundary_layer, FSMC_DOMAIN, extra=(SMC.boundary_layer,))
+    dense_least = float(fsmc_margins(SMC, result.law, s).min())
+    cert = certify_fsmc(SMC, result.law, domain=FSMC_DOMAIN, margin=2 * dense_least)
+    assert cert.verdict == "violated" and cert.witness is not None
+    assert fsmc_margins(SMC, result.law, np.array(cert.witness))[0] < 2 * dense_least

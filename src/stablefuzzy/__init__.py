@@ -28,6 +28,7 @@ from stablefuzzy.errors import (
     QuadratureError,
     SimulationDiverged,
     StableFuzzyError,
+    SynthesisError,
 )
 from stablefuzzy.fuzzy import (
     FuzzySystem,
@@ -75,6 +76,7 @@ __all__ = [
     "SteerController",
     "SteerPID",
     "SwitchingLaw",
+    "SynthesisError",
     "SynthesisResult",
     "Trapezoid",
     "Verdict",

@@ -15,6 +15,7 @@ __all__ = [
     "QuadratureError",
     "SimulationDiverged",
     "StableFuzzyError",
+    "SynthesisError",
 ]
 
 
@@ -60,3 +61,7 @@ class SimulationDiverged(StableFuzzyError, RuntimeError):
 
 class QuadratureError(StableFuzzyError, ArithmeticError):
     """The adaptive quadrature of a curved-term output did not converge to its tolerance (never returned silently)."""
+
+
+class SynthesisError(StableFuzzyError, RuntimeError):
+    """A synthesis could not prove the requested margin (the message names the law and the bounds reached)."""

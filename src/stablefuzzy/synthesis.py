@@ -26,11 +26,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SwitchingLaw
-from stablefuzzy.errors import ParameterError
+from stablefuzzy.errors import ParameterError, SynthesisError
 from stablefuzzy.fuzzy.partitions import STANDARD_TERM_NAMES, dense_partition, partition_from_centres
 from stablefuzzy.fuzzy.rules import Rule, diagonal_rule_table, rules_from_table
 from stablefuzzy.fuzzy.system import FuzzySystem
-from stablefuzzy.stability import Certificate, Condition, certify_fpd, certify_fsmc
+from stablefuzzy.stability import Certificate, Condition, Verdict, certify_fpd, certify_fsmc
 
 __all__ = ["SynthesisResult", "fpd_law", "fsmc_law", "output_centres", "synthesize_fpd", "synthesize_fsmc"]
 
@@ -148,6 +148,59 @@ def _initial_theta(targets: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.log(np.maximum(inc, floor))
 
 
+#: The first fuzzy SMC aims the grid's least ratio at 1 + half the margin; the proof lifts the rest. (The fuzzy
+#: PD aims at the whole margin: its ratio dips next to the origin band, and a lower first target leaves the
+#: certificate of r ≥ 0 undecided within its box budget.)
+_FIRST_TARGET = 0.5
+#: Designs tried before :func:`_prove` gives up.
+_PROVE_ATTEMPTS = 4
+_LIFT = 1.0 + 1e-9  # each lift overshoots by 1e-9: the scaled bounds are then ≥ the margin despite rounding
+
+
+def _prove(law_at, certify_at, scale: float, margin: float, who: str):
+    """The law at the smallest tried output scale whose certificate *proves* r ≥ ``margin`` (issue 11).
+
+    The relative margin r = sign(s̄)·τ_fuzzy/|τ_smc| − 1 (eq. (12)/(14)) scales exactly with the output scale:
+    G → f·G maps r to f·(1 + r) − 1 at every point and every box's lower bound (whose enclosure is positive)
+    likewise. So from a certificate of r ≥ 0 with proven lower bound L, the law scaled by
+    f = (1 + margin)/(1 + L) has every certified box's bound ≥ margin; this is *verified* by certifying it with
+    ``margin`` as the target (the same boxes then decide). A violated certificate (a dip below the target
+    between grid points) lifts by the least margin seen instead.
+
+    Parameters
+    ----------
+    law_at : callable
+        ``law_at(scale)`` → the law with output scale ``scale`` [N·m].
+    certify_at : callable
+        ``certify_at(law, target)`` → its certificate of r ≥ target.
+    scale : float
+        The first output scale tried [N·m].
+    margin : float
+        The margin that must be proven [-].
+    who : str
+        The synthesis, for the error message.
+
+    Raises
+    ------
+    SynthesisError
+        No proof after :data:`_PROVE_ATTEMPTS` designs, or an undecided certificate (budget exhausted).
+    """
+    target = 0.0
+    for _ in range(_PROVE_ATTEMPTS):
+        law = law_at(scale)
+        cert = certify_at(law, target)
+        if cert.holds and cert.certified_lower_bound >= margin:
+            return law, cert
+        if cert.verdict is Verdict.UNDECIDED:
+            break
+        reached = cert.certified_lower_bound if cert.holds else cert.min_margin
+        scale *= (1.0 + margin) / (1.0 + reached) * _LIFT
+        target = margin
+    raise SynthesisError(f"{who}: could not prove the margin {margin:g} (last certificate {cert.verdict.value}, "
+                         f"proven lower bound {cert.certified_lower_bound:.3g}, least seen {cert.min_margin:.3g}, "
+                         f"output scale {scale:.4g} N·m)")
+
+
 def synthesize_fsmc(
     smc: SwitchingLaw,
     *,
@@ -200,17 +253,9 @@ def synthesize_fsmc(
     theta, n_eval = _optimise_shape(ratio_of, _initial_theta(smc.torque(peaks[half + 1 :])), max_evaluations)
     c_pos = _shape(theta)
     r_min, _ = ratio_of(c_pos)
-    scale = (1.0 + margin) / r_min
-    # The final check also looks at a fine grid (the certificate's own minimum is taken at box midpoints).
-    fine = np.unique(np.concatenate((np.geomspace(1e-6 * tight_from, domain, 100_001), [smc.boundary_layer])))
-    tau_fine = smc.torque(fine)
-    for _ in range(6):
-        law = law_for(c_pos, scale)
-        cert = certify_fsmc(smc, law, domain=domain)
-        worst = min(cert.min_margin, float((law.torque(fine) / tau_fine).min()) - 1.0)
-        if cert.verdict != "violated" and worst >= margin:
-            break
-        scale *= (1.0 + margin) / (1.0 + worst) * (1 + 1e-9)
+    law, cert = _prove(lambda scale: law_for(c_pos, scale),
+                       lambda law, m: certify_fsmc(smc, law, domain=domain, margin=m),
+                       (1.0 + _FIRST_TARGET * margin) / r_min, margin, "synthesize_fsmc")
     r = law.torque(s) / tau
     max_ratio = float(r[outer].max())
     return SynthesisResult(law, cert, margin, max_ratio, max_ratio - (1 + margin), tight_from, n_eval)
@@ -277,13 +322,9 @@ def synthesize_fpd(
     theta, n_eval = _optimise_shape(ratio_of, _initial_theta(smc.torque(ns * s_of)), max_evaluations)
     c_pos = _shape(theta)
     r_min, _ = ratio_of(c_pos)
-    scale = (1.0 + margin) / r_min
-    for _ in range(6):
-        law = law_for(c_pos, scale)
-        cert = certify_fpd(smc, law, condition=condition)
-        if cert.verdict != "violated" and cert.min_margin >= margin:
-            break
-        scale *= (1.0 + margin) / (1.0 + cert.min_margin) * (1 + 1e-9)
+    law, cert = _prove(lambda scale: law_for(c_pos, scale),
+                       lambda law, m: certify_fpd(smc, law, condition=condition, margin=m),
+                       (1.0 + margin) / r_min, margin, "synthesize_fpd")
     r = law.torque(x) / tau
     max_ratio = float(r[outer].max())
     return SynthesisResult(law, cert, margin, max_ratio, max_ratio - (1 + margin), tight_from, n_eval)

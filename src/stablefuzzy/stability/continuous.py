@@ -135,6 +135,7 @@ def certify_fsmc(
     origin_tol: float | None = None,
     box_tol: float | None = None,
     max_boxes: int = 2_000_000,
+    margin: float = 0.0,
 ) -> Certificate:
     """Certify eq. (12) for a fuzzy SMC over s̄ ∈ [−domain, −origin_tol] ∪ [origin_tol, domain].
 
@@ -154,6 +155,10 @@ def certify_fsmc(
         Smallest box width before a box is reported undecided [rad/s]; default 1e-9·domain.
     max_boxes : int
         Budget of boxes; when exhausted the remaining boxes make the verdict undecided.
+    margin : float
+        The relative margin to prove, r ≥ ``margin`` ≥ 0 [-] (0: eq. (12) itself). A box is certified when its
+        lower bound of r is ≥ ``margin``, a midpoint with r < margin − 1e-12 is a witness; so ``holds`` means
+        ``certified_lower_bound ≥ margin``.
     """
     fsmc = getattr(fsmc, "law", fsmc)  # a SteerController: its law
     phi = float(smc.boundary_layer)
@@ -161,6 +166,8 @@ def certify_fsmc(
     box_tol = 1e-9 * domain if box_tol is None else float(box_tol)
     if not (0 < origin_tol < domain):
         raise ValueError(f"certify_fsmc: need 0 < origin_tol < domain, got {origin_tol}, {domain}")
+    if not margin >= 0:
+        raise ValueError(f"certify_fsmc: margin must be ≥ 0, got {margin}")
     system: FuzzySystem = fsmc.system
     n_scale = float(fsmc.input_scale)
     g = float(fsmc.output_scale)
@@ -185,16 +192,18 @@ def certify_fsmc(
         g=g,
         box_tol=box_tol,
         max_boxes=max_boxes,
+        margin=float(margin),
         domain={
             "s_bar_min": origin_tol,
             "s_bar_max": domain,
             "unit": "rad/s",
+            "margin": float(margin),
             "origin": f"|s̄| < {origin_tol:.3g} excluded (both sides vanish at 0)",
         },
     )
 
 
-def _branch_and_bound_1d(boxes, fuzzy, law, system, *, n_scale, g, box_tol, max_boxes, domain):
+def _branch_and_bound_1d(boxes, fuzzy, law, system, *, n_scale, g, box_tol, max_boxes, margin, domain):
     best_r, best_x = np.inf, 0.0
     lower = np.inf
     n_boxes = 0
@@ -206,13 +215,13 @@ def _branch_and_bound_1d(boxes, fuzzy, law, system, *, n_scale, g, box_tol, max_
         k = int(np.argmin(r_mid))
         if r_mid[k] < best_r:
             best_r, best_x = r_mid[k], mid[k]
-        if r_mid[k] < -_ROUND:
+        if r_mid[k] < margin - _ROUND:
             return _finish((best_r, best_x, lower, n_boxes), Condition.EQ12, Verdict.VIOLATED, domain,
                            "branch and bound: exact point evaluation found a violation", witness=mid[k])
         f_lo, f_hi = enclose(system, (a / n_scale)[:, None], (b / n_scale)[:, None])
         positive = a > 0
         r_lo = _box_margin_lower(g * f_lo[:, 0], g * f_hi[:, 0], law(a), law(b), positive)
-        done = r_lo >= 0
+        done = r_lo >= margin
         if done.any():
             lower = min(lower, float(r_lo[done].min()))
         rest = boxes[~done]
@@ -239,6 +248,7 @@ def certify_fpd(
     box_tol: float | None = None,
     max_boxes: int = 2_000_000,
     condition: Condition = Condition.EQ14,
+    margin: float = 0.0,
 ) -> Certificate:
     """Certify eq. (14) for a two-input fuzzy PD (or P(I+D)) over a box of its normalised inputs.
 
@@ -257,7 +267,11 @@ def certify_fpd(
         band runs the whole length of the domain: a band of 1e-6·Φ as for the fuzzy SMC would need ~10⁸ boxes.)
     box_tol : float, optional
         Smallest box side before a box is reported undecided [-]; default 1e-3·origin_tol.
+    margin : float
+        The relative margin to prove, r ≥ ``margin`` ≥ 0 [-] (see :func:`certify_fsmc`).
     """
+    if not margin >= 0:
+        raise ValueError(f"certify_fpd: margin must be ≥ 0, got {margin}")
     fpd = getattr(fpd, "law", fpd)  # a SteerController: its law
     system: FuzzySystem = fpd.system
     ns = float(fpd.surface_scale)
@@ -285,13 +299,14 @@ def certify_fpd(
         "x1": [l1, h1],
         "x2": [l2, h2],
         "surface_scale_rad_per_s": ns,
+        "margin": float(margin),
         "origin": f"|x1 + x2| < {origin_tol:.3g} excluded (both sides vanish on the anti-diagonal)",
     }
     return _branch_and_bound_2d(boxes, fuzzy, law, system, g=g, origin_tol=origin_tol, box_tol=box_tol,
-                                max_boxes=max_boxes, condition=condition, dom=dom)
+                                max_boxes=max_boxes, condition=condition, dom=dom, margin=float(margin))
 
 
-def _branch_and_bound_2d(boxes, fuzzy, law, system, *, g, origin_tol, box_tol, max_boxes, condition, dom):
+def _branch_and_bound_2d(boxes, fuzzy, law, system, *, g, origin_tol, box_tol, max_boxes, condition, dom, margin):
     """Eq. (14) over boxes (x1_lo, x1_hi, x2_lo, x2_hi) (:func:`certify_fpd`)."""
     best_r, best_x, lower, n_boxes = np.inf, (0.0, 0.0), np.inf, 0
     while boxes.size:
@@ -310,7 +325,7 @@ def _branch_and_bound_2d(boxes, fuzzy, law, system, *, g, origin_tol, box_tol, m
             k = int(np.argmin(r_mid))
             if r_mid[k] < best_r:
                 best_r, best_x = r_mid[k], tuple(mid[valid][k])
-            if r_mid[k] < -_ROUND:
+            if r_mid[k] < margin - _ROUND:
                 return _finish((best_r, best_x, lower, n_boxes), condition, Verdict.VIOLATED, dom,
                                "2-D branch and bound: exact point evaluation found a violation", witness=mid[valid][k])
         # A box whose part outside the band lies on one side of it is decided against the law on that part.
@@ -325,7 +340,7 @@ def _branch_and_bound_2d(boxes, fuzzy, law, system, *, g, origin_tol, box_tol, m
             sa = np.where(positive, np.maximum(s_lo[one_side], origin_tol), s_lo[one_side])
             sb = np.where(positive, s_hi[one_side], np.minimum(s_hi[one_side], -origin_tol))
             r_lo = _box_margin_lower(g * f_lo[:, 0], g * f_hi[:, 0], law(sa), law(sb), positive)
-            ok = r_lo >= 0
+            ok = r_lo >= margin
             if ok.any():
                 lower = min(lower, float(r_lo[ok].min()))
             done[np.flatnonzero(one_side)[ok]] = True
