@@ -119,3 +119,27 @@ def test_a_margin_the_law_does_not_have_is_refuted() -> None:
     cert = certify_fsmc(SMC, result.law, domain=FSMC_DOMAIN, margin=2 * dense_least)
     assert cert.verdict == "violated" and cert.witness is not None
     assert fsmc_margins(SMC, result.law, np.array(cert.witness))[0] < 2 * dense_least
+
+
+def test_the_margin_is_bounded_by_the_actuator() -> None:
+    """(1 + margin)·K₁ above the torque capacity is refused; below it the margin's region is stated."""
+    import dataclasses
+
+    import stablefuzzy as sf
+    from stablefuzzy.suite import DesignSpec, design_controllers
+
+    unc = sf.ParameterUncertainty.load()
+    m = unc.nominal.steer_motor
+    k = m.efficiency * m.gear_ratio * m.torque_constant
+    omega = DesignSpec().envelope.steer_rate_max
+    # τ_cap by hand from the motor's data: current limit, or voltage minus back-EMF over R (actuation.py).
+    cap = min(k * m.current_limit, k * (m.max_terminal_voltage - m.back_emf_constant * m.gear_ratio * omega)
+              / m.resistance)
+    suite = design_controllers(unc, DesignSpec(), only=("smc",))
+    k1 = suite.gains["smc"].k1  # K₂ = 0 in the default envelope: τ_smc(Φ) = K₁
+    with pytest.raises(ParameterError, match=r"design\.margin"):
+        design_controllers(unc, dataclasses.replace(DesignSpec(), margin=cap / k1 - 1 + 1e-6), only=("fsmc",))
+    region = design_controllers(unc, DesignSpec(), only=("fsmc",)).certificates["fsmc"].actuator_region
+    assert region is not None and region["torque_capacity_nm"] == pytest.approx(cap, rel=1e-12)
+    # Where the margin survives: (1 + margin)·τ_smc(s̄) ≤ τ_cap; with K₂ = 0 the whole plane once (1+m)K₁ ≤ τ_cap.
+    assert region["margin_s_bar_limit_rad_per_s"] == float("inf") and 1.05 * k1 <= cap

@@ -286,6 +286,9 @@ def design_controllers(
         actuator=SteerMotorInverse(plant.steer_motor),
     )
     want = CONTROLLER_NAMES if only is None else tuple(n for n in CONTROLLER_NAMES if n in only)
+    synthesised = {r for n in want if (r := RECIPES[n].synthesis) is not None} - set(design.laws)
+    _check_deliverable(spec, {n: design.switching("fpid" if n == "fpid" else "smc") for n in synthesised},
+                       design.actuator)
     controllers = {name: RECIPES[name].build(design) for name in want}
     region = actuator_region(design.switching("smc"), design.actuator, spec)
     syntheses = {
@@ -295,21 +298,52 @@ def design_controllers(
     return ControllerSuite(MappingProxyType(controllers), MappingProxyType(gains), MappingProxyType(syntheses), spec)
 
 
+def _check_deliverable(spec: DesignSpec, laws: Mapping[str, SwitchingLaw], actuator: SteerMotorInverse) -> None:
+    """Refuse, before any synthesis, a margin the actuator cannot deliver anywhere outside the boundary layer.
+
+    A synthesised law promises |τ_fuzzy| ≥ (1 + margin)|τ_smc| (eq. (12)/(14)); at the layer's edge |s̄| = Φ that
+    is (1 + margin)(K₁ + K₂Φ). Above the nominal actuator's torque capacity τ_cap at the envelope's largest
+    steer rate (:func:`actuator_region`) the margin is delivered nowhere beyond the layer, so the design is an
+    error naming the configuration key (``design.margin``; ``design.boundary_layer`` when the SMC law alone
+    already exceeds τ_cap there).
+
+    Raises
+    ------
+    ParameterError
+        The key, the torque demanded at the layer's edge and τ_cap.
+    """
+    cap = float(actuator.torque_capacity(spec.envelope.steer_rate_max))
+    for name, law in sorted(laws.items()):
+        edge = float(law.torque(law.boundary_layer))
+        if edge > cap:
+            raise ParameterError(f"design.boundary_layer = {spec.boundary_layer:g}: the SMC law of {name} demands "
+                                 f"{edge:.4g} N·m at |s̄| = Φ, above the actuator's {cap:.4g} N·m")
+        if (1.0 + spec.margin) * edge > cap:
+            raise ParameterError(f"design.margin = {spec.margin:g}: {name} would need (1 + margin)·τ_smc(Φ) = "
+                                 f"{(1.0 + spec.margin) * edge:.4g} N·m, above the actuator's torque capacity "
+                                 f"{cap:.4g} N·m (at most {cap / edge - 1.0:.3g})")
+
+
 def actuator_region(law: SwitchingLaw, actuator: SteerMotorInverse, spec: DesignSpec) -> dict[str, Any]:
     """Where the certificates' guarantee survives the actuator limits, in the (e, ė) plane.
 
     With the command saturated, the delivered torque is min(|τ_fuzzy|, τ_cap(ω)); since |τ_fuzzy| ≥ |τ_smc|,
     V̇ ≤ 0 is kept wherever |τ_smc(s̄)| ≤ τ_cap(ω), i.e. |ė + λe| ≤ s̄_lim = τ_smc⁻¹(τ_cap). τ_cap is the
     nominal actuator's quasi-static torque at the envelope's largest steer rate (current and voltage limits).
+    The requested margin survives on the smaller region (1 + margin)|τ_smc(s̄)| ≤ τ_cap
+    (``margin_s_bar_limit_rad_per_s``).
     """
     omega = spec.envelope.steer_rate_max
     cap = float(actuator.torque_capacity(omega))
     top = law.k1 + law.k2 * spec.envelope.s_bar_max(spec.lambda_)
     s_lim = float(law.inverse(cap)) if cap < top else float("inf")
+    with_margin = cap / (1.0 + spec.margin)
+    m_lim = float(law.inverse(with_margin)) if with_margin < top else float("inf")
     return {
         "torque_capacity_nm": cap,
         "at_steer_rate_rad_per_s": omega,
         "s_bar_limit_rad_per_s": s_lim,
+        "margin_s_bar_limit_rad_per_s": m_lim,
         "lambda_per_s": spec.lambda_,
         "region": f"|ė + {spec.lambda_:g}·e| ≤ {s_lim:.4g} rad/s (e [rad], ė [rad/s]) for |ω| ≤ {omega:g} rad/s"
         if s_lim != float("inf") else f"the whole (e, ė) plane for |ω| ≤ {omega:g} rad/s (K₁ ≤ τ_cap)",

@@ -89,3 +89,13 @@ def test_bad_config_is_one_line_exit_2(tmp_path, text, fragment):
         code, _out, err = cli(command, "--config", bad, "--out", tmp_path / "o")
         assert code == 2 and err.count("\n") == 1 and fragment in err and "Traceback" not in err
     assert not (tmp_path / "o").exists()  # nothing written
+
+
+def test_a_margin_the_actuator_cannot_deliver_is_one_line_exit_2(tmp_path):
+    """design.margin = 1e9 would synthesise ~1e11 N·m against a ~10² N·m actuator: refused before synthesis."""
+    bad = tmp_path / "huge.toml"
+    bad.write_text("[design]\nmargin = 1e9\n")
+    for args in (("synth", "--out", tmp_path / "s.toml"), ("verify", "--out", tmp_path / "o")):
+        code, _out, err = cli(args[0], "--config", bad, *args[1:])
+        assert code == 2 and err.count("\n") == 1 and "design.margin = 1e+09" in err and "Traceback" not in err
+    assert not (tmp_path / "s.toml").exists() and not (tmp_path / "o").exists()
