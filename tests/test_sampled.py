@@ -90,3 +90,35 @@ def test_default_design_holds_and_does_not_chatter(name: str) -> None:
     assert cert.holds and cert.region["e_max_rad"] > 0 and cert.to_dict()["verdict"] == "holds"
     for plant in (NOM, _fast_vertex()):
         assert _hf(ctrl, plant, 0.01) < 0.3
+
+
+def test_region_fraction_counts_the_samples_in_the_certified_ellipsoid() -> None:
+    """Planted samples on known sides of V = xᵀPx ≤ c_max, then the default SMC's own trajectory."""
+    from types import SimpleNamespace
+
+    from stablefuzzy.stability import region_fraction
+
+    ctrl = design_controllers(UNC, DesignSpec(), only=("smc",)).controllers["smc"]
+    cert = certify_sampled(ctrl, uncertainty=UNC)
+    assert cert.holds and cert.region["state_names"] == ["e", "edot", "i"]
+    p, c = np.asarray(cert.region["lyapunov_matrix"]), cert.region["lyapunov_level"]
+    lam = cert.region["lambda_per_s"]
+    # The point of the ellipsoid with the largest e: x* = √(c / (P⁻¹)₁₁)·P⁻¹e₁ (on its boundary, e = e_max).
+    col = np.linalg.inv(p)[:, 0]
+    x_star = np.sqrt(c / col[0]) * col
+    assert x_star[0] == pytest.approx(cert.region["e_max_rad"], rel=1e-12)  # the certificate's own extent
+    xs = np.array([[0.0, 0.0, 0.0], 0.99 * x_star, 1.01 * x_star, [1.01 * x_star[0], 0.0, 0.0]])
+    rec = np.zeros((1, xs.shape[0], 2))
+
+    def with_steer(values: np.ndarray) -> np.ndarray:
+        out = rec.copy()
+        out[0, :, 1] = values
+        return out
+
+    # The simulator records e, s = −(ė + λe) (eq. (5), θ − θ_d signs) and i.
+    fake = SimpleNamespace(error=with_steer(xs[:, 0]), sliding=with_steer(-(xs[:, 1] + lam * xs[:, 0])),
+                           current=with_steer(xs[:, 2]))
+    np.testing.assert_array_equal(region_fraction(fake, cert), [0.5])  # the origin and 0.99 x* only
+    res = sf.simulate(NOM, ctrl, sf.default_reference(), t_final=12.0, control_period=0.01)
+    # Started at rest on the reference (x = 0, inside) and the region is invariant (Theorem S): every sample.
+    np.testing.assert_array_equal(region_fraction(res, cert), [1.0])

@@ -13,7 +13,7 @@ from stablefuzzy.controllers.steer import SteerController
 from stablefuzzy.stability.certificate import Certificate, Condition, FrozenDict, Verdict
 from stablefuzzy.stability.continuous import certify_fpd, certify_fsmc, enclose, margin_1d, margin_2d
 from stablefuzzy.stability.sampled import SampledCertificate, certify_sampled
-from stablefuzzy.stability.trajectory import lyapunov_rate_positive_fraction, samples_outside_layer
+from stablefuzzy.stability.trajectory import lyapunov_rate_positive_fraction, region_fraction, samples_outside_layer
 
 __all__ = [
     "Certificate",
@@ -30,6 +30,7 @@ __all__ = [
     "lyapunov_rate_positive_fraction",
     "margin_1d",
     "margin_2d",
+    "region_fraction",
     "samples_outside_layer",
 ]
 

@@ -64,8 +64,9 @@ class SampledCertificate:
     sector : Mapping
         α, β [N·m·s/rad], Y, s₀ [rad/s], ν̄ [N·m], the slope at 0 [N·m·s/rad].
     region : Mapping
-        The certified region in physical units (|e| [rad], |ė| [rad/s], |s̄| [rad/s], |i| [A] on V ≤ c_max) and
-        the limits assumed (rate, current, voltage, disturbance w̄).
+        The certified region V = xᵀPx ≤ c_max: its extents in physical units (|e| [rad], |ė| [rad/s], |s̄| [rad/s],
+        |i| [A]), ``state_names`` (x = (e, ė, i) [+ z] [+ held pair]), ``lyapunov_matrix`` P and
+        ``lyapunov_level`` c_max, and the limits assumed (rate, current, voltage, disturbance w̄).
     witness : Mapping or None
         ``violated``: the plant vertex and the eigenvalue of the linearised loop outside the unit circle.
     spectral_radius : float
@@ -231,7 +232,8 @@ def certify_sampled(
         if inv is not None:
             return SampledCertificate(verdict=Verdict.HOLDS, band=inv.band, sector=_sector_dict(sector),
                                       region=_region(inv, w_bar, rate_max, ref_rate, motor.current_limit,
-                                                     motor.command_limit, lam=controller.lambda_), witness=None,
+                                                     motor.command_limit, lam=controller.lambda_,
+                                                     names=loops[0].names), witness=None,
                                       method="sector + common quadratic invariant ellipsoid (SDP, verified "
                                              "with numpy) over the plant vertices", **base)
     return SampledCertificate(verdict=Verdict.UNDECIDED, band=float("nan"), sector=_sector_dict(first), region={},
@@ -257,9 +259,11 @@ def _sector_dict(s: LawSector) -> dict[str, float]:
             "slope_at_origin_n_m_s_per_rad": s.slope_at_origin}
 
 
-def _region(inv: Invariance, w_bar, rate_max, ref_rate, current, command, *, lam: float) -> dict[str, Any]:
+def _region(inv: Invariance, w_bar, rate_max, ref_rate, current, command, *, lam: float,
+            names: tuple[str, ...]) -> dict[str, Any]:
     ext, band = inv.extents, inv.band_extents
     return {
+        "state_names": list(names), "lyapunov_matrix": inv.p.tolist(),
         "e_max_rad": ext["e"], "edot_max_rad_per_s": ext["edot"], "s_bar_max_rad_per_s": ext["s_bar"],
         "current_max_a": ext["i"], "band_e_rad": band["e"], "band_edot_rad_per_s": band["edot"],
         "lyapunov_level": inv.c_max, "contraction_per_sample": inv.contraction,

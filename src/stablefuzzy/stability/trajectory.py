@@ -1,11 +1,20 @@
-"""Lyapunov function along simulated trajectories: how often V̇ > 0 outside the boundary layer (eq. (6)-(8))."""
+"""Along simulated trajectories: how often V̇ > 0 outside the boundary layer (eq. (6)-(8)), and how much of the time
+the state lies in the sampled-data certificate's region (Theorem S)."""
 
 from __future__ import annotations
+
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["lyapunov_rate_positive_fraction", "samples_outside_layer"]
+from stablefuzzy.plant.agv import STEER
+
+if TYPE_CHECKING:
+    from stablefuzzy.simulate import SimulationResult
+    from stablefuzzy.stability.sampled import SampledCertificate
+
+__all__ = ["lyapunov_rate_positive_fraction", "region_fraction", "samples_outside_layer"]
 
 
 def lyapunov_rate_positive_fraction(
@@ -82,3 +91,50 @@ def _counts(t, s, V, boundary_layer) -> tuple[NDArray[np.int64], NDArray[np.int6
     n_out = counted.sum(axis=1)
     n_pos = (counted & (dv > 0)).sum(axis=1)
     return n_out, n_pos
+
+
+def region_fraction(result: SimulationResult, certificate: SampledCertificate) -> NDArray[np.float64]:
+    """Fraction of the recorded samples whose steer state lies in the certified region, per batch member.
+
+    The region of a sampled-data certificate that holds (Theorem S, docs/stability.md) is the ellipsoid
+    V = xᵀPx ≤ c_max with x = (e, ė, i) [+ the P(I+D)'s integral z] [+ the held pair with a delay]. The
+    simulation records e = γ_d − γ, the sliding variable s = −(ė + λe) of eq. (5) and the current i, so a
+    sample counts as inside when (e, ė, i), ė = −s − λe, lies in the ellipsoid's projection onto (e, ė, i):
+    xᵀ Q x ≤ c_max with Q = ((P⁻¹)₁₁)⁻¹, the (e, ė, i) block of P⁻¹ inverted. Exact for x = (e, ė, i); with
+    z or a held pair it is the necessary condition (those components are not recorded). Non-finite samples
+    (a diverged member's tail) are not counted.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        Recorded with ``error``, ``sliding`` and ``current`` (``record="full"`` or the default).
+    certificate : SampledCertificate
+        A certificate that holds (``certificate.region`` carries P and c_max).
+
+    Returns
+    -------
+    ndarray, shape (batch,)
+        The fraction in [0, 1]; NaN for a member with no finite sample.
+
+    Raises
+    ------
+    ValueError
+        The certificate does not hold, or the result lacks the recorded signals.
+    """
+    if not certificate.holds:
+        raise ValueError(f"region_fraction: the certificate is {certificate.verdict.value}: it has no region")
+    if result.error is None or result.sliding is None or result.current is None:
+        raise ValueError("region_fraction: the result must record error, sliding and current")
+    region = certificate.region
+    p_inv = np.linalg.inv(np.asarray(region["lyapunov_matrix"], dtype=np.float64))
+    idx = [list(region["state_names"]).index(n) for n in ("e", "edot", "i")]
+    q = np.linalg.inv(p_inv[np.ix_(idx, idx)])
+    lam = float(region["lambda_per_s"])
+    e = result.error[:, :, STEER]
+    x = np.stack((e, -result.sliding[:, :, STEER] - lam * e, result.current[:, :, STEER]), axis=-1)
+    v = np.einsum("bti,ij,btj->bt", x, q, x)
+    finite = np.isfinite(v)
+    n = finite.sum(axis=1)
+    inside = (finite & (v <= float(region["lyapunov_level"]))).sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(n > 0, inside / np.maximum(n, 1), np.nan)
