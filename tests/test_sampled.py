@@ -122,3 +122,19 @@ def test_region_fraction_counts_the_samples_in_the_certified_ellipsoid() -> None
     res = sf.simulate(NOM, ctrl, sf.default_reference(), t_final=12.0, control_period=0.01)
     # Started at rest on the reference (x = 0, inside) and the region is invariant (Theorem S): every sample.
     np.testing.assert_array_equal(region_fraction(res, cert), [1.0])
+
+
+def test_tightest_boundary_layer_of_the_smc_lies_between_violated_and_holding() -> None:
+    """Bisection with the certificate as oracle: Φ = 0.1 is violated and 0.2 holds at 10 ms (tests above)."""
+    from stablefuzzy.suite import tightest_design
+
+    rtol = 0.1  # a coarse bracket: each evaluation is an SDP over the 17 plant points
+    found = tightest_design(UNC, DesignSpec(boundary_layer=0.2), names=("smc",), low=0.1, rtol=rtol)
+    phi = found.spec.boundary_layer
+    assert 0.1 <= found.not_below < phi <= 0.2 and phi / found.not_below <= 1 + rtol
+    # Re-derived with the certificate directly: holds at Φ*, not at the bracket's lower end.
+    def smc_at(b: float):
+        return design_controllers(UNC, DesignSpec(boundary_layer=b), only=("smc",)).controllers["smc"]
+
+    assert certify_sampled(smc_at(phi), uncertainty=UNC).holds
+    assert not certify_sampled(smc_at(found.not_below), uncertainty=UNC).holds

@@ -99,3 +99,15 @@ def test_a_margin_the_actuator_cannot_deliver_is_one_line_exit_2(tmp_path):
         code, _out, err = cli(args[0], "--config", bad, *args[1:])
         assert code == 2 and err.count("\n") == 1 and "design.margin = 1e+09" in err and "Traceback" not in err
     assert not (tmp_path / "s.toml").exists() and not (tmp_path / "o").exists()
+
+
+def test_synth_tightest_writes_the_narrowest_holding_design(tmp_path):
+    out = tmp_path / "tight.toml"
+    code, text, _err = cli("synth", "--tightest", "--rtol", "0.5", "--out", out)
+    assert code == 0
+    design = tomllib.loads(out.read_text())["design"]
+    # The printed design is the written one; a coarse bracket (rtol 0.5) around the default Φ = 0.4.
+    assert f"design.boundary_layer = {design['boundary_layer']:.4g} rad/s" in text
+    assert 0.4 / 1.5 <= design["boundary_layer"] <= 0.4 and design["spacing"] >= 1.0
+    cfg = Config.model_validate(tomllib.loads(out.read_text()))
+    assert cfg.design_spec().boundary_layer == design["boundary_layer"]

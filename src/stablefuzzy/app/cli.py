@@ -30,7 +30,7 @@ from stablefuzzy.fuzzy import FuzzySystem, LinguisticVariable
 from stablefuzzy.io import load_fis
 from stablefuzzy.io._atomic import atomic_write
 from stablefuzzy.stability import SampledCertificate, certify_sampled
-from stablefuzzy.suite import CONTROLLER_NAMES, design_controllers
+from stablefuzzy.suite import CONTROLLER_NAMES, design_controllers, tightest_design
 from stablefuzzy.synthesis import output_centres
 
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
@@ -324,6 +324,9 @@ def run(config_path: Path | None, out: Path) -> None:
 
 
 SAMPLED_LAWS = ("smc", "fsmc", "fpd", "fpid")
+#: The laws ``synth --tightest`` keeps certified (the fuzzy PD / P(I+D) are undecided by Theorem S at the default).
+TIGHTEST_LAWS = ("smc", "fsmc")
+TIGHTEST_MAX_SPACING = 3.0
 
 
 def _sampled_certificates(config, suite) -> dict[str, SampledCertificate]:
@@ -383,13 +386,28 @@ def _witness_text(samp: SampledCertificate) -> str:
 @_CONFIG
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
               help="Configuration TOML to write, with the synthesised fuzzy laws under [controllers].")
-def synth(config_path: Path | None, out: Path) -> int:
+@click.option("--tightest", is_flag=True,
+              help="First bisect design.boundary_layer (then design.spacing, up to 3) down to the narrowest whose "
+                   "sampled-data certificates of smc and fsmc hold at the configured Ts, and write that design.")
+@click.option("--rtol", type=click.FloatRange(min=1e-4, min_open=False), default=0.02, show_default=True,
+              help="Relative width of the --tightest bracket.")
+def synth(config_path: Path | None, out: Path, tightest: bool, rtol: float) -> int:
     """Synthesise the stable fuzzy SMC and fuzzy PD and write a configuration that uses them."""
     config = load_config(config_path)
-    with _console().status("synthesising"):
-        suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build(),
-                                   only=("fsmc", "fpd"))
+    spec, fx = config.design_spec(), config.effects.build()
     doc = config.model_dump(by_alias=True, exclude={"controllers"})
+    if tightest:
+        with _console().status("bisecting the boundary layer with the sampled-data certificate"):
+            found = tightest_design(config.uncertainty(), spec, names=TIGHTEST_LAWS, effects=fx, rtol=rtol,
+                                    max_spacing=TIGHTEST_MAX_SPACING)
+        spec = found.spec
+        doc["design"] = {**doc["design"], "boundary_layer": spec.boundary_layer, "spacing": spec.spacing}
+        spacing_bound = "" if found.spacing_not_above is None else f", not at spacing {found.spacing_not_above:.4g}"
+        click.echo(f"tightest design for {', '.join(TIGHTEST_LAWS)} at Ts = {spec.control_period:g} s: "
+                   f"design.boundary_layer = {spec.boundary_layer:.4g} rad/s (not at {found.not_below:.4g}), "
+                   f"design.spacing = {spec.spacing:.4g}{spacing_bound}; {found.evaluations} designs certified")
+    with _console().status("synthesising"):
+        suite = design_controllers(config.uncertainty(), spec, effects=fx, only=("fsmc", "fpd"))
     fsmc, fpd = suite.syntheses["fsmc"].law, suite.syntheses["fpd"].law
     doc["controllers"] = {
         "fsmc": {"output_centres": output_centres(fsmc).tolist(), "input_scale": fsmc.input_scale,
