@@ -138,3 +138,42 @@ def test_tightest_boundary_layer_of_the_smc_lies_between_violated_and_holding() 
 
     assert certify_sampled(smc_at(phi), uncertainty=UNC).holds
     assert not certify_sampled(smc_at(found.not_below), uncertainty=UNC).holds
+
+
+def _largest_mismatch_vertex() -> sf.PlantParams:
+    """Where smc_ct's K₁ is tight (tests/controllers/test_gains_vertices.py): Mω, N, Cs2, τsf at their maxima,
+    ρ = (η Kt / R)/(η̂ K̂t / R̂) at its minimum."""
+    i = UNC.interval
+    return NOM.with_values({"vehicle.steer_inertia": i("vehicle.steer_inertia")[1],
+                            "vehicle.coupling_inertia": i("vehicle.coupling_inertia")[1],
+                            "vehicle.cs2": i("vehicle.cs2")[1],
+                            "vehicle.steer_friction_rolling": i("vehicle.steer_friction_rolling")[1],
+                            "vehicle.steer_friction_standstill": i("vehicle.steer_friction_standstill")[1],
+                            "steer_motor.efficiency": i("steer_motor.efficiency")[0],
+                            "steer_motor.torque_constant": i("steer_motor.torque_constant")[0],
+                            "steer_motor.resistance": i("steer_motor.resistance")[1]})
+
+
+@pytest.mark.parametrize("gamma0", [-0.2, 0.2])
+def test_smc_ct_reaches_and_stays_in_its_boundary_layer_on_the_mismatch_vertex(gamma0: float) -> None:
+    """Eq. (3)-(8): outside the layer Mω d|s̄|/dt ≤ −δ, so |s̄| ≤ Φ from t_r = (|s̄(0)| − Φ)·Mω/δ on, and stays."""
+    from stablefuzzy.plant.agv import GAMMA, GAMMA_MOTOR, STEER, cruise_state
+
+    spec = DesignSpec()
+    ctrl = design_controllers(UNC, spec, only=("smc_ct",)).controllers["smc_ct"]
+    plant = _largest_mismatch_vertex()
+    x0 = cruise_state(plant, 1.0)
+    x0[:, GAMMA] = x0[:, GAMMA_MOTOR] = gamma0  # the reference starts at γ_d = 0, ω_d = 0: s̄(0) = λ·(−γ₀)
+    res = sf.simulate(plant, ctrl, sf.default_reference(), t_final=20.0, control_period=spec.control_period,
+                      initial_state=x0)
+    s_bar = np.abs(res.sliding[0, :, STEER])
+    assert res.success[0] and s_bar[0] == pytest.approx(spec.lambda_ * abs(gamma0), rel=1e-12)
+    phi, m_max = spec.boundary_layer, UNC.interval("vehicle.steer_inertia")[1]
+    t_reach = (s_bar[0] - phi) * m_max / spec.delta
+    # Allowance on the time: the law acts through the held sample (≤ Ts) and the current lag (5 L/R to settle).
+    motor = plant.steer_motor
+    after = res.t >= t_reach + spec.control_period + 5 * motor.inductance / motor.resistance
+    assert after.sum() > 0.8 * res.t.size  # most of the run is checked
+    # No allowance on |s̄|: at Φ = 0.4 the layer is not widened by the sampling (the SMC's sampled certificate
+    # at the same Ts and Φ holds with a band of 0.15 rad/s, and smc_ct's slope K₁/Φ is lower than the SMC's).
+    assert s_bar[after].max() <= phi
