@@ -63,6 +63,24 @@ def test_fuzzy_sector_contains_every_evaluated_ratio() -> None:
     assert np.abs(law.torque(np.linspace(-sec.band, sec.band, 1001))).max() <= sec.band_torque
 
 
+def test_clipped_sector_bounds_the_ripple_of_the_fuzzy_pd() -> None:
+    """Every dense point's distance from the cone [α s̄, β s̄] is within the sound ν̄ (and ν̄ is not loose)."""
+    from stablefuzzy.stability.slope import clipped_sector
+
+    law = design_controllers(UNC, DesignSpec(), only=("fpd",)).controllers["fpd"].law  # type: ignore[attr-defined]
+    k0 = law_sector(law, s_max=0.4).slope_at_origin
+    sec = clipped_sector(law, alpha=0.67 * k0, beta=1.5 * k0, s_max=0.4)
+    g = np.linspace(-1.0, 1.0, 1201)
+    x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    s = x.sum(axis=1) * law.surface_scale
+    keep = (np.abs(s) <= 0.4) & (s != 0)
+    t, s = law.torque(x[keep]) * np.sign(s[keep]), np.abs(s[keep])
+    dist = np.maximum(0.0, np.maximum(t - sec.beta * s, sec.alpha * s - t))
+    assert dist.max() <= sec.band_torque
+    # The bound's looseness: enclosures on boxes down to 1e-5 wide against a 1/600 grid: within 50 %.
+    assert sec.band_torque <= 1.5 * dist.max()
+
+
 def _hf(controller, plant, ts: float) -> float:
     res = sf.simulate(plant, controller, sf.default_reference(), t_final=12.0, control_period=ts)
     keep = res.t >= 1.0  # after the transient of the first ramp's start
@@ -83,7 +101,7 @@ def test_verdict_moves_with_the_sample_rate(ts: float) -> None:
         assert hf < 0.3
 
 
-@pytest.mark.parametrize("name", ["smc", "fsmc"])
+@pytest.mark.parametrize("name", ["smc", "fsmc", "fpd"])
 def test_default_design_holds_and_does_not_chatter(name: str) -> None:
     ctrl = design_controllers(UNC, DesignSpec(), only=(name,)).controllers[name]
     cert = certify_sampled(ctrl, uncertainty=UNC)

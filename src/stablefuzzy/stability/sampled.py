@@ -41,12 +41,15 @@ from stablefuzzy.plant.uncertainty import ParameterUncertainty
 from stablefuzzy.stability.axis import AxisParams, SampledLoop, axis_params, discretise
 from stablefuzzy.stability.certificate import FrozenDict, Verdict
 from stablefuzzy.stability.lmi import Invariance, check, invariance, with_columns
-from stablefuzzy.stability.slope import LawSector, law_sector
+from stablefuzzy.stability.slope import LawSector, clipped_sector, law_sector
 
 __all__ = ["SampledCertificate", "axis_vertices", "certify_sampled", "layer_of"]
 
 #: Sector intervals tried, as multiples of the law's layer (|s̄| ≤ Y = m·layer), smallest first.
 LAYER_MULTIPLES = (1.0, 1.5, 2.0, 3.0)
+#: Two-input laws: the sectors [α, β] tried after the law's own secant range, as multiples of its slope at
+#: s̄ = 0, with the ripple outside them as the bounded torque ν (:func:`~stablefuzzy.stability.slope.clipped_sector`).
+CLIPPED_SECTORS = ((0.67, 1.5),)
 
 
 @dataclass(frozen=True, slots=True)
@@ -219,38 +222,65 @@ def certify_sampled(
                                   **base)
     g = motor.resistance / (motor.efficiency * motor.gear_ratio * motor.torque_constant)
     bemf = motor.back_emf_constant * motor.gear_ratio
-    for m in multiples:
-        sector = first if m == multiples[0] else law_sector(controller.law, s_max=m * layer)
-        y = sector.s_max
-        # |u| ≤ (g (β Y + ν̄) + Kb n (ω_ref + |ė|)) / G ≤ u_max, and |ω| ≤ ω_ref + |ė| ≤ ω_max.
-        edot_volt = (motor.amplifier_gain * motor.command_limit - g * (sector.beta * y + sector.band_torque)) / bemf
+    for model in _models(controller, loops[0], first, layer, multiples):
+        # |u| ≤ (g |τ|max + Kb n (ω_ref + |ė|)) / G ≤ u_max, and |ω| ≤ ω_ref + |ė| ≤ ω_max.
+        edot_volt = (motor.amplifier_gain * motor.command_limit - g * model.torque_max) / bemf
         edot_limit = min(rate_max - ref_rate, edot_volt - ref_rate)
-        if edot_limit <= 0 or sector.alpha <= 0:
+        if edot_limit <= 0 or model.alpha <= 0:
             continue
-        rows = _rows(controller, loops[0], y, edot_limit, motor.current_limit)
-        inv = _invariance(loops, sector, rows, w_bar)
+        rows = _rows(controller, loops[0], model.s_max, edot_limit, motor.current_limit)
+        inv = _invariance(loops, model.kappas, model.nu_bar, rows, w_bar)
         if inv is not None:
-            return SampledCertificate(verdict=Verdict.HOLDS, band=inv.band, sector=_sector_dict(sector),
+            return SampledCertificate(verdict=Verdict.HOLDS, band=inv.band, sector=model.described,
                                       region=_region(inv, w_bar, rate_max, ref_rate, motor.current_limit,
                                                      motor.command_limit, lam=controller.lambda_,
                                                      names=loops[0].names), witness=None,
-                                      method="sector + common quadratic invariant ellipsoid (SDP, verified "
+                                      method=f"{model.kind} + common quadratic invariant ellipsoid (SDP, verified "
                                              "with numpy) over the plant vertices", **base)
     return SampledCertificate(verdict=Verdict.UNDECIDED, band=float("nan"), sector=_sector_dict(first), region={},
                               witness=None, method="no verified invariant ellipsoid for the sector intervals tried",
                               **base)
 
 
-def _invariance(loops: list[SampledLoop], sector: LawSector, rows, w_bar: float) -> Invariance | None:
+def _invariance(loops: list[SampledLoop], kappas: tuple[float, float], nu_bar: float, rows,
+                w_bar: float) -> Invariance | None:
     """Search P on a few extreme plant points, verify on all; retry with all of them if that fails."""
-    kappas = (sector.alpha, sector.beta)
     few = [loops[0], loops[5], loops[6], loops[11], loops[12]]  # nominal, fastest and slowest (c low, high)
-    inv = invariance(few, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=sector.band_torque)
+    inv = invariance(few, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar)
     if inv is not None:
-        every = check(loops, inv, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=sector.band_torque)
+        every = check(loops, inv, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar)
         if every.proven:
             return every
-    return invariance(loops, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=sector.band_torque)
+    return invariance(loops, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar)
+
+
+@dataclass(frozen=True, slots=True)
+class _Model:
+    """The law on the region as gains and a bounded torque: what the LMI is solved for."""
+
+    kind: str
+    kappas: tuple[float, float]  # sector ends α, β [N·m·s/rad]
+    nu_bar: float  # [N·m]
+    torque_max: float  # |τ| on the region [N·m]
+    s_max: float  # Y [rad/s]
+    alpha: float  # least gain [N·m·s/rad]
+    described: dict[str, Any]
+
+
+def _models(controller: SteerController, loop: SampledLoop, first: LawSector, layer: float,
+            multiples: tuple[float, ...]):
+    """The law's sectors on |s̄| ≤ m·layer, then (two-input laws) the clipped sectors of :data:`CLIPPED_SECTORS`."""
+    for m in multiples:
+        sec = first if m == multiples[0] else law_sector(controller.law, s_max=m * layer)
+        yield _Model("sector", (sec.alpha, sec.beta), sec.band_torque, sec.beta * sec.s_max + sec.band_torque,
+                     sec.s_max, sec.alpha, _sector_dict(sec))
+    law = controller.law
+    if not isinstance(law, FuzzyPDLaw):
+        return
+    for m, (lo, hi) in itertools.product(multiples, CLIPPED_SECTORS):
+        sec = clipped_sector(law, alpha=lo * first.slope_at_origin, beta=hi * first.slope_at_origin, s_max=m * layer)
+        yield _Model("clipped sector (ripple as ν)", (sec.alpha, sec.beta), sec.band_torque,
+                     sec.beta * sec.s_max + sec.band_torque, sec.s_max, sec.alpha, _sector_dict(sec))
 
 
 def _sector_dict(s: LawSector) -> dict[str, float]:

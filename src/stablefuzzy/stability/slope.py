@@ -34,7 +34,7 @@ from stablefuzzy._checks import check_positive
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SteerLaw, SwitchingLaw
 from stablefuzzy.stability.continuous import enclose
 
-__all__ = ["LawSector", "law_sector"]
+__all__ = ["LawSector", "clipped_sector", "law_sector"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -153,14 +153,7 @@ def _sector_2d(law: FuzzyPDLaw, s_max: float, band: float, rtol: float, max_boxe
         if fin_band.any():
             nu_abs = max(nu_abs, float(np.maximum(np.abs(f_lo), np.abs(f_hi))[fin_band].max()))
             nu_s = max(nu_s, float(np.maximum(np.abs(s_lo), np.abs(s_hi))[fin_band].max()) * ns)
-        rest = boxes[split]
-        w1, w2 = rest[:, 1] - rest[:, 0], rest[:, 3] - rest[:, 2]
-        along1 = w1 >= w2
-        m1, m2 = rest[:, [0, 1]].mean(axis=1), rest[:, [2, 3]].mean(axis=1)
-        left, right = rest.copy(), rest.copy()
-        left[along1, 1], right[along1, 0] = m1[along1], m1[along1]
-        left[~along1, 3], right[~along1, 2] = m2[~along1], m2[~along1]
-        boxes = np.concatenate((left, right))
+        boxes = _halves(boxes[split])
     eps = 1e-9 * s_max / ns
     x = np.array([[eps / 2, eps / 2], [-eps / 2, -eps / 2]])
     t = law.torque(x)
@@ -194,3 +187,61 @@ def law_sector(
     if isinstance(law, FuzzyPDLaw) and law.n_inputs == 2:
         return _sector_2d(law, s_max, 2e-3 * s_max if band is None else band, rtol, max_boxes)
     raise TypeError(f"law_sector: no sector for a {type(law).__name__} with {law.n_inputs} inputs")
+
+
+def clipped_sector(law: FuzzyPDLaw, *, alpha: float, beta: float, s_max: float, nu_tol: float = 0.02,
+                   min_width: float = 1e-5, max_boxes: int = 2_000_000) -> LawSector:
+    """A two-input law in a *given* sector: τ = κ s̄ + ν, κ ∈ [α, β], with a sound bound ν̄ of what leaves it.
+
+    The sector of :func:`law_sector` is the law's whole secant range, which the ripple of a Table-1 law along
+    the anti-diagonals widens to 3.4× its slope at 0 (docs/stability.md). Here [α, β] is chosen and the
+    excess is bounded instead: at x with s̄ > 0, |ν| = dist(τ, [α s̄, β s̄]); on a box of x with
+    s̄ ∈ [a, b] (a > 0) and the enclosure τ ∈ [f_lo, f_hi] (:func:`~stablefuzzy.stability.continuous.enclose`)
+    |ν| ≤ max(0, f_hi − β a, α b − f_lo), the negative side by symmetry of the signs; on a box that straddles
+    s̄ = 0, |ν| ≤ max|f| + β max|s̄| (κ = β). No origin band: both sides vanish at 0 and the bound shrinks
+    with the box. Boxes of [−1, 1]² ∩ {|s̄| ≤ Y} whose bound exceeds ``nu_tol`` [N·m] are split (longer side)
+    down to ``min_width`` or the budget; ν̄ (``band_torque``) is the largest bound over the final boxes.
+    """
+    check_positive("clipped_sector", alpha=alpha, s_max=s_max, nu_tol=nu_tol)
+    if not beta >= alpha:
+        raise ValueError(f"clipped_sector: need beta ≥ alpha, got {alpha}, {beta}")
+    ns, g = law.surface_scale, law.output_scale
+    y_hat = s_max / ns
+    grid = np.linspace(-1.0, 1.0, 65)
+    g1, g2 = np.meshgrid(np.arange(64), np.arange(64), indexing="ij")
+    boxes = np.stack((grid[g1.ravel()], grid[g1.ravel() + 1], grid[g2.ravel()], grid[g2.ravel() + 1]), axis=1)
+    nu, n_boxes = 0.0, 0
+    while boxes.size:
+        s_lo, s_hi = boxes[:, 0] + boxes[:, 2], boxes[:, 1] + boxes[:, 3]
+        keep = (s_lo <= y_hat) & (s_hi >= -y_hat)
+        boxes, s_lo, s_hi = boxes[keep], s_lo[keep] * ns, np.minimum(s_hi[keep], y_hat) * ns
+        s_lo = np.maximum(s_lo, -s_max)
+        if not boxes.size:
+            break
+        n_boxes += boxes.shape[0]
+        f_lo, f_hi = enclose(law.system, boxes[:, [0, 2]], boxes[:, [1, 3]])
+        f_lo, f_hi = g * f_lo[:, 0], g * f_hi[:, 0]
+        pos, neg = s_lo > 0, s_hi < 0
+        a, b = np.where(pos, s_lo, -s_hi), np.where(pos, s_hi, -s_lo)
+        top, bottom = np.where(pos, f_hi, -f_lo), np.where(pos, f_lo, -f_hi)  # sign(s̄)·τ ∈ [bottom, top]
+        side = np.maximum(0.0, np.maximum(top - beta * a, alpha * b - bottom))
+        across = np.maximum(np.abs(f_lo), np.abs(f_hi)) + beta * np.maximum(np.abs(s_lo), np.abs(s_hi))
+        viol = np.where(pos | neg, side, across)
+        width = np.maximum(boxes[:, 1] - boxes[:, 0], boxes[:, 3] - boxes[:, 2])
+        split = (viol > nu_tol) & (width > min_width) & (n_boxes < max_boxes)
+        nu = max(nu, float(viol[~split].max(initial=0.0)))
+        boxes = _halves(boxes[split])
+    eps = 1e-9 * s_max / ns
+    t = law.torque(np.array([[eps / 2, eps / 2], [-eps / 2, -eps / 2]]))
+    return LawSector(alpha=float(alpha), beta=float(beta), s_max=float(s_max), band=0.0, band_torque=nu,
+                     slope_at_origin=float(t[0] - t[1]) / (2 * eps * ns), n_boxes=n_boxes)
+
+
+def _halves(rest: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Boxes (x1_lo, x1_hi, x2_lo, x2_hi) split in two along their longer side."""
+    along1 = (rest[:, 1] - rest[:, 0]) >= (rest[:, 3] - rest[:, 2])
+    m1, m2 = rest[:, [0, 1]].mean(axis=1), rest[:, [2, 3]].mean(axis=1)
+    left, right = rest.copy(), rest.copy()
+    left[along1, 1], right[along1, 0] = m1[along1], m1[along1]
+    left[~along1, 3], right[~along1, 2] = m2[~along1], m2[~along1]
+    return np.concatenate((left, right))
