@@ -277,7 +277,7 @@ def _models(controller: SteerController, loop: SampledLoop, first: LawSector, la
     law = controller.law
     if not isinstance(law, FuzzyPDLaw):
         return
-    for m, (lo, hi) in itertools.product(multiples, CLIPPED_SECTORS):
+    for m, (lo, hi) in itertools.product(multiples[:2], CLIPPED_SECTORS):  # ~5 s each: the two smallest Y
         sec = clipped_sector(law, alpha=lo * first.slope_at_origin, beta=hi * first.slope_at_origin, s_max=m * layer)
         yield _Model("clipped sector (ripple as ν)", (sec.alpha, sec.beta), sec.band_torque,
                      sec.beta * sec.s_max + sec.band_torque, sec.s_max, sec.alpha, _sector_dict(sec))
