@@ -143,3 +143,27 @@ def test_the_margin_is_bounded_by_the_actuator() -> None:
     assert region is not None and region["torque_capacity_nm"] == pytest.approx(cap, rel=1e-12)
     # Where the margin survives: (1 + margin)·τ_smc(s̄) ≤ τ_cap; with K₂ = 0 the whole plane once (1+m)K₁ ≤ τ_cap.
     assert region["margin_s_bar_limit_rad_per_s"] == float("inf") and 1.05 * k1 <= cap
+
+
+def test_the_proof_loop_lifts_by_the_missing_factor_and_gives_up_with_a_named_error() -> None:
+    """_prove on stand-in certificates: r scales as f·(1 + r) − 1 with the output scale, so one lift suffices."""
+    from stablefuzzy.errors import SynthesisError
+    from stablefuzzy.stability import Certificate
+    from stablefuzzy.synthesis import _prove
+
+    def cert(verdict: str, lower: float) -> Certificate:
+        return Certificate(condition="eq12", verdict=verdict, min_margin=lower, worst_point=(0.0,),
+                           certified_lower_bound=lower, witness=None, undecided_box=None, domain={}, method="",
+                           n_boxes=0)
+
+    seen: list[tuple[float, float]] = []
+
+    def certify_at(scale: float, target: float) -> Certificate:  # a law whose least margin is 1.01·scale − 1
+        seen.append((scale, target))
+        return cert("holds", 1.01 * scale - 1.0)
+
+    _law, c = _prove(lambda scale: scale, certify_at, 1.0, 0.05, "test")
+    assert c.certified_lower_bound >= 0.05 and len(seen) == 2 and seen[1][1] == 0.05
+    assert seen[1][0] == pytest.approx(1.05 / 1.01, rel=1e-8)  # (1 + m)/(1 + L), L = 0.01, and the 1e-9 overshoot
+    with pytest.raises(SynthesisError, match=r"test: could not prove the margin 0\.05"):
+        _prove(lambda scale: scale, lambda law, m: cert("undecided", 0.0), 1.0, 0.05, "test")
