@@ -167,3 +167,13 @@ def test_the_proof_loop_lifts_by_the_missing_factor_and_gives_up_with_a_named_er
     assert seen[1][0] == pytest.approx(1.05 / 1.01, rel=1e-8)  # (1 + m)/(1 + L), L = 0.01, and the 1e-9 overshoot
     with pytest.raises(SynthesisError, match=r"test: could not prove the margin 0\.05"):
         _prove(lambda scale: scale, lambda law, m: cert("undecided", 0.0), 1.0, 0.05, "test")
+
+
+def test_a_three_term_law_cannot_be_proven_and_says_so() -> None:
+    """With 3 terms the fuzzy SMC's ratio to the SMC collapses towards s̄ = 0 (the default suite's first design
+    needs G = 4.7e6 N·m and still has r = −0.99 at s̄ = 5.9e-7 rad/s): the synthesis raises instead of
+    returning a law."""
+    from stablefuzzy.errors import SynthesisError
+
+    with pytest.raises(SynthesisError, match="synthesize_fsmc: could not prove"):
+        synthesize_fsmc(SMC, domain=FSMC_DOMAIN, n_terms=3)

@@ -39,7 +39,7 @@ hold = 1.0
 return_time = 0.5
 final_hold = 1.0
 [design]
-n_terms = 3
+n_terms = 5
 """
 # Same arithmetic per member whether a plant runs alone or in a batch (the kernel loops over members); the
 # reductions of the metrics may be ordered differently, hence a few ulps rather than bitwise equality.
@@ -250,9 +250,11 @@ def test_mf_density_study(tmp_path: Path) -> None:
     uniform, dense = doc["rows"]
     # A different partition is a different law: the runs differ well beyond rounding.
     assert abs(dense["voltage_tv_per_s"] - uniform["voltage_tv_per_s"]) > 1e-3 * uniform["voltage_tv_per_s"]
-    with_fpd = studies.mf_density_study(tiny(n_terms=3), spacings=(1.5,), out_dir=tmp_path / "b")
+    # 5 terms: a 3-term law's ratio to the SMC vanishes at s̄ → 0, so no output scale proves the margin
+    # (SynthesisError; the synthesis once returned ~1e9 N·m laws "holding" there).
+    with_fpd = studies.mf_density_study(tiny(n_terms=5), spacings=(1.5,), out_dir=tmp_path / "b")
     assert [(r["value"], r["controller"]) for r in with_fpd["rows"]] == [(1.5, "fsmc"), (1.5, "fpd")]
-    fpd = design_controllers(tiny(n_terms=3).uncertainty(), dataclasses.replace(tiny(n_terms=3).design_spec(),
+    fpd = design_controllers(tiny(n_terms=5).uncertainty(), dataclasses.replace(tiny(n_terms=5).design_spec(),
                              spacing=1.5), only=("fpd",)).syntheses["fpd"].certificate  # eq. (14)
     assert (with_fpd["rows"][1]["certificate_verdict"], with_fpd["rows"][1]["certificate_min_margin"]) == (
         fpd.verdict, fpd.certified_lower_bound)  # the proven margin (issue 11)
@@ -267,15 +269,15 @@ def test_sweep_rejects_bad_values(tmp_path: Path) -> None:
 # ------------------------------------------------------------------------------------------ complexity
 def test_complexity_study(tmp_path: Path) -> None:
     config = tiny()
-    doc = studies.complexity_study(config, out_dir=tmp_path, n_terms=3, repeats=1, batch=50, sampled_batch=20)
+    doc = studies.complexity_study(config, out_dir=tmp_path, n_terms=5, repeats=1, batch=50, sampled_batch=20)
     assert doc["parameter"] == "complexity" and json.loads((tmp_path / "study.json").read_text()) == doc
     fpid, pid3 = doc["rows"]
-    assert (fpid["controller"], fpid["inputs"], fpid["rules"]) == ("fpid", 2, 9)  # 3 × 3
-    assert (pid3["controller"], pid3["inputs"], pid3["rules"]) == ("fuzzy_pid3", 3, 27)  # 3 × 3 × 3
+    assert (fpid["controller"], fpid["inputs"], fpid["rules"]) == ("fpid", 2, 25)  # 5 × 5
+    assert (pid3["controller"], pid3["inputs"], pid3["rules"]) == ("fuzzy_pid3", 3, 125)  # 5 × 5 × 5
     for row in (fpid, pid3):  # measured durations are reported, never compared
         assert all(np.isfinite(row[k]) and row[k] > 0 for k in ("eval_one_s", "eval_batch_s", "eval_sampled_s"))
     assert (tmp_path / "complexity.png").stat().st_size > 10_000
-    spec = dataclasses.replace(config.design_spec(), n_terms=3)
+    spec = dataclasses.replace(config.design_spec(), n_terms=5)
     ctrl = design_controllers(config.uncertainty(), spec, only=("fpid",)).controllers["fpid"]
     alone = direct_metrics(config, PlantBatch.from_params([config.nominal_plant()]), ctrl, spec.boundary_layer)[0]
     for k in studies.METRIC_KEYS:
