@@ -148,10 +148,10 @@ def _initial_theta(targets: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.log(np.maximum(inc, floor))
 
 
-#: The first fuzzy SMC aims the grid's least ratio at 1 + half the margin; the proof lifts the rest. (The fuzzy
+#: The first fuzzy SMC aims the grid's least ratio at 1 + a tenth of the margin; the proof lifts the rest. (The fuzzy
 #: PD aims at the whole margin: its ratio dips next to the origin band, and a lower first target leaves the
 #: certificate of r ≥ 0 undecided within its box budget.)
-_FIRST_TARGET = 0.5
+_FIRST_TARGET = 0.1
 #: Designs tried before :func:`_prove` gives up.
 _PROVE_ATTEMPTS = 4
 _LIFT = 1.0 + 1e-9  # each lift overshoots by 1e-9: the scaled bounds are then ≥ the margin despite rounding

@@ -175,10 +175,10 @@ def test_fpid_integral_frozen_under_sustained_saturation(suite: ControllerSuite)
 def test_fpid_integral_clamped_without_saturation(suite: ControllerSuite) -> None:
     """Output below the limit while the integral keeps growing: the clamp |kᵢ∫ê| ≤ 1 (the input range) stops it."""
     ctrl = suite.controllers["fpid"]
-    # e = 0.02 rad (ê = 0.0625) while the steer moves away at 1.1 rad/s (ê̇ = −0.6875): the command stays below
-    # the limit (≤ 9.85 V). (1.1, not 1 rad/s: since issue 11 the P(I+D) is synthesised against its own, larger K₁,
-    # and at 1 rad/s its command reaches the limit.)
-    y, r = _measure(omega=1.1), _hold(0.02)
+    # e = 0.02 rad (ê = 0.0625) while the steer moves away at 1.3 rad/s (ê̇ = −0.8125): the command stays below
+    # the limit (measured ≤ 9.53 V). (1.3, not 1 rad/s: since issue 11 the P(I+D) is synthesised against its own,
+    # larger K₁ with its margin proven, and from 1 to 1.2 rad/s its command reaches the limit.)
+    y, r = _measure(omega=1.3), _hold(0.02)
     state = ctrl.reset(1)
     integral = []
     for k in range(2500):
