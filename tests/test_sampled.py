@@ -63,6 +63,24 @@ def test_fuzzy_sector_contains_every_evaluated_ratio() -> None:
     assert np.abs(law.torque(np.linspace(-sec.band, sec.band, 1001))).max() <= sec.band_torque
 
 
+def test_clipped_sector_bounds_the_ripple_of_the_fuzzy_pd() -> None:
+    """Every dense point's distance from the cone [α s̄, β s̄] is within the sound ν̄ (and ν̄ is not loose)."""
+    from stablefuzzy.stability.slope import clipped_sector
+
+    law = design_controllers(UNC, DesignSpec(), only=("fpd",)).controllers["fpd"].law  # type: ignore[attr-defined]
+    k0 = law_sector(law, s_max=0.4).slope_at_origin
+    sec = clipped_sector(law, alpha=0.67 * k0, beta=1.5 * k0, s_max=0.4)
+    g = np.linspace(-1.0, 1.0, 1201)
+    x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    s = x.sum(axis=1) * law.surface_scale
+    keep = (np.abs(s) <= 0.4) & (s != 0)
+    t, s = law.torque(x[keep]) * np.sign(s[keep]), np.abs(s[keep])
+    dist = np.maximum(0.0, np.maximum(t - sec.beta * s, sec.alpha * s - t))
+    assert dist.max() <= sec.band_torque
+    # The bound's looseness: enclosures on boxes down to 1e-5 wide against a 1/600 grid: within 50 %.
+    assert sec.band_torque <= 1.5 * dist.max()
+
+
 def _hf(controller, plant, ts: float) -> float:
     res = sf.simulate(plant, controller, sf.default_reference(), t_final=12.0, control_period=ts)
     keep = res.t >= 1.0  # after the transient of the first ramp's start
@@ -83,10 +101,97 @@ def test_verdict_moves_with_the_sample_rate(ts: float) -> None:
         assert hf < 0.3
 
 
-@pytest.mark.parametrize("name", ["smc", "fsmc"])
+@pytest.mark.parametrize("name", ["smc", "fsmc", "fpd"])
 def test_default_design_holds_and_does_not_chatter(name: str) -> None:
     ctrl = design_controllers(UNC, DesignSpec(), only=(name,)).controllers[name]
     cert = certify_sampled(ctrl, uncertainty=UNC)
     assert cert.holds and cert.region["e_max_rad"] > 0 and cert.to_dict()["verdict"] == "holds"
     for plant in (NOM, _fast_vertex()):
         assert _hf(ctrl, plant, 0.01) < 0.3
+
+
+def test_region_fraction_counts_the_samples_in_the_certified_ellipsoid() -> None:
+    """Planted samples on known sides of V = xᵀPx ≤ c_max, then the default SMC's own trajectory."""
+    from types import SimpleNamespace
+
+    from stablefuzzy.stability import region_fraction
+
+    ctrl = design_controllers(UNC, DesignSpec(), only=("smc",)).controllers["smc"]
+    cert = certify_sampled(ctrl, uncertainty=UNC)
+    assert cert.holds and cert.region["state_names"] == ["e", "edot", "i"]
+    p, c = np.asarray(cert.region["lyapunov_matrix"]), cert.region["lyapunov_level"]
+    lam = cert.region["lambda_per_s"]
+    # The point of the ellipsoid with the largest e: x* = √(c / (P⁻¹)₁₁)·P⁻¹e₁ (on its boundary, e = e_max).
+    col = np.linalg.inv(p)[:, 0]
+    x_star = np.sqrt(c / col[0]) * col
+    assert x_star[0] == pytest.approx(cert.region["e_max_rad"], rel=1e-12)  # the certificate's own extent
+    xs = np.array([[0.0, 0.0, 0.0], 0.99 * x_star, 1.01 * x_star, [1.01 * x_star[0], 0.0, 0.0]])
+    rec = np.zeros((1, xs.shape[0], 2))
+
+    def with_steer(values: np.ndarray) -> np.ndarray:
+        out = rec.copy()
+        out[0, :, 1] = values
+        return out
+
+    # The simulator records e, s = −(ė + λe) (eq. (5), θ − θ_d signs) and i.
+    fake = SimpleNamespace(error=with_steer(xs[:, 0]), sliding=with_steer(-(xs[:, 1] + lam * xs[:, 0])),
+                           current=with_steer(xs[:, 2]))
+    np.testing.assert_array_equal(region_fraction(fake, cert), [0.5])  # the origin and 0.99 x* only
+    res = sf.simulate(NOM, ctrl, sf.default_reference(), t_final=12.0, control_period=0.01)
+    # Started at rest on the reference (x = 0, inside) and the region is invariant (Theorem S): every sample.
+    np.testing.assert_array_equal(region_fraction(res, cert), [1.0])
+
+
+def test_tightest_boundary_layer_of_the_smc_lies_between_violated_and_holding() -> None:
+    """Bisection with the certificate as oracle: Φ = 0.1 is violated and 0.2 holds at 10 ms (tests above)."""
+    from stablefuzzy.suite import tightest_design
+
+    rtol = 0.1  # a coarse bracket: each evaluation is an SDP over the 17 plant points
+    found = tightest_design(UNC, DesignSpec(boundary_layer=0.2), names=("smc",), low=0.1, rtol=rtol)
+    phi = found.spec.boundary_layer
+    assert 0.1 <= found.not_below < phi <= 0.2 and phi / found.not_below <= 1 + rtol
+    # Re-derived with the certificate directly: holds at Φ*, not at the bracket's lower end.
+    def smc_at(b: float):
+        return design_controllers(UNC, DesignSpec(boundary_layer=b), only=("smc",)).controllers["smc"]
+
+    assert certify_sampled(smc_at(phi), uncertainty=UNC).holds
+    assert not certify_sampled(smc_at(found.not_below), uncertainty=UNC).holds
+
+
+def _largest_mismatch_vertex() -> sf.PlantParams:
+    """Where smc_ct's K₁ is tight (tests/controllers/test_gains_vertices.py): Mω, N, Cs2, τsf at their maxima,
+    ρ = (η Kt / R)/(η̂ K̂t / R̂) at its minimum."""
+    i = UNC.interval
+    return NOM.with_values({"vehicle.steer_inertia": i("vehicle.steer_inertia")[1],
+                            "vehicle.coupling_inertia": i("vehicle.coupling_inertia")[1],
+                            "vehicle.cs2": i("vehicle.cs2")[1],
+                            "vehicle.steer_friction_rolling": i("vehicle.steer_friction_rolling")[1],
+                            "vehicle.steer_friction_standstill": i("vehicle.steer_friction_standstill")[1],
+                            "steer_motor.efficiency": i("steer_motor.efficiency")[0],
+                            "steer_motor.torque_constant": i("steer_motor.torque_constant")[0],
+                            "steer_motor.resistance": i("steer_motor.resistance")[1]})
+
+
+@pytest.mark.parametrize("gamma0", [-0.2, 0.2])
+def test_smc_ct_reaches_and_stays_in_its_boundary_layer_on_the_mismatch_vertex(gamma0: float) -> None:
+    """Eq. (3)-(8): outside the layer Mω d|s̄|/dt ≤ −δ, so |s̄| ≤ Φ from t_r = (|s̄(0)| − Φ)·Mω/δ on, and stays."""
+    from stablefuzzy.plant.agv import GAMMA, GAMMA_MOTOR, STEER, cruise_state
+
+    spec = DesignSpec()
+    ctrl = design_controllers(UNC, spec, only=("smc_ct",)).controllers["smc_ct"]
+    plant = _largest_mismatch_vertex()
+    x0 = cruise_state(plant, 1.0)
+    x0[:, GAMMA] = x0[:, GAMMA_MOTOR] = gamma0  # the reference starts at γ_d = 0, ω_d = 0: s̄(0) = λ·(−γ₀)
+    res = sf.simulate(plant, ctrl, sf.default_reference(), t_final=20.0, control_period=spec.control_period,
+                      initial_state=x0)
+    s_bar = np.abs(res.sliding[0, :, STEER])
+    assert res.success[0] and s_bar[0] == pytest.approx(spec.lambda_ * abs(gamma0), rel=1e-12)
+    phi, m_max = spec.boundary_layer, UNC.interval("vehicle.steer_inertia")[1]
+    t_reach = (s_bar[0] - phi) * m_max / spec.delta
+    # Allowance on the time: the law acts through the held sample (≤ Ts) and the current lag (5 L/R to settle).
+    motor = plant.steer_motor
+    after = res.t >= t_reach + spec.control_period + 5 * motor.inductance / motor.resistance
+    assert after.sum() > 0.8 * res.t.size  # most of the run is checked
+    # No allowance on |s̄|: at Φ = 0.4 the layer is not widened by the sampling (the SMC's sampled certificate
+    # at the same Ts and Φ holds with a band of 0.15 rad/s, and smc_ct's slope K₁/Φ is lower than the SMC's).
+    assert s_bar[after].max() <= phi

@@ -7,6 +7,7 @@ import pytest
 
 from _stability_designs import (
     FSMC_DOMAIN,
+    ROUND,
     SMC,
     default_fpd_band,
     dense_fpd_grid,
@@ -20,10 +21,9 @@ from stablefuzzy.errors import ParameterError
 from stablefuzzy.synthesis import synthesize_fpd, synthesize_fsmc
 
 MARGIN = 0.05  # the synthesis' default requested margin
-# The synthesis enforces the margin exactly (to 1e-9) at the points it examines: its design grid (which holds
-# the SMC law's kink s̄ = ±Φ, where the ratio is least) and the certificate's box midpoints. Between those
-# points the margin may dip by (ratio slope) × (distance); we accept 1e-6, i.e. 0.002 % of the margin.
-MARGIN_TOL = 1e-6
+# The synthesis *proves* r ≥ margin on every certified box (issue 11), so a dense exact evaluation may fall
+# below it only by the rounding of the closed-form centroid (≈1e-15), within the certificates' allowance ROUND.
+MARGIN_TOL = ROUND
 
 
 @pytest.mark.parametrize("spacing", [1.0, 1.5, 2.0])
@@ -32,7 +32,7 @@ def test_synthesised_fsmc_is_certified_with_the_requested_margin(spacing: float)
     cert = result.certificate
     assert cert.condition == "eq12"
     assert cert.verdict == "holds"
-    assert cert.certified_lower_bound >= 0.0  # proven on every box, not sampled
+    assert cert.certified_lower_bound >= MARGIN and cert.domain["margin"] == MARGIN  # proven, not sampled
     assert cert.min_margin >= MARGIN - MARGIN_TOL
     s = dense_s_bar(cert.domain["s_bar_min"], FSMC_DOMAIN, extra=(SMC.boundary_layer,))
     r = fsmc_margins(SMC, result.law, s)
@@ -56,7 +56,7 @@ def test_synthesised_fpd_is_certified_with_the_requested_margin(n_terms: int) ->
     assert cert.condition == "eq14"
     assert law.system.n_inputs == 2 and len(law.system.rules) == n_terms * n_terms  # a full Table-1 grid
     assert cert.verdict == "holds"
-    assert cert.certified_lower_bound >= 0.0
+    assert cert.certified_lower_bound >= MARGIN and cert.domain["margin"] == MARGIN
     assert cert.min_margin >= MARGIN - MARGIN_TOL
     x = dense_fpd_grid(default_fpd_band(SMC, law))
     r = fpd_margins(SMC, law, x)
@@ -107,3 +107,73 @@ def test_bad_arguments_raise_parameter_error(kwargs: dict, match: str) -> None:
         synthesize_fsmc(SMC, domain=FSMC_DOMAIN, **kwargs)
     with pytest.raises(ParameterError, match=match):
         synthesize_fpd(SMC, **kwargs)
+
+
+def test_a_margin_the_law_does_not_have_is_refuted() -> None:
+    """Planted fault: asking the certificate for more margin than the law has gives a witness below it."""
+    from stablefuzzy.stability import certify_fsmc
+
+    result = synthesised_fsmc(1.0)
+    s = dense_s_bar(1e-6 * SMC.boundary_layer, FSMC_DOMAIN, extra=(SMC.boundary_layer,))
+    dense_least = float(fsmc_margins(SMC, result.law, s).min())
+    cert = certify_fsmc(SMC, result.law, domain=FSMC_DOMAIN, margin=2 * dense_least)
+    assert cert.verdict == "violated" and cert.witness is not None
+    assert fsmc_margins(SMC, result.law, np.array(cert.witness))[0] < 2 * dense_least
+
+
+def test_the_margin_is_bounded_by_the_actuator() -> None:
+    """(1 + margin)·K₁ above the torque capacity is refused; below it the margin's region is stated."""
+    import dataclasses
+
+    import stablefuzzy as sf
+    from stablefuzzy.suite import DesignSpec, design_controllers
+
+    unc = sf.ParameterUncertainty.load()
+    m = unc.nominal.steer_motor
+    k = m.efficiency * m.gear_ratio * m.torque_constant
+    omega = DesignSpec().envelope.steer_rate_max
+    # τ_cap by hand from the motor's data: current limit, or voltage minus back-EMF over R (actuation.py).
+    cap = min(k * m.current_limit, k * (m.max_terminal_voltage - m.back_emf_constant * m.gear_ratio * omega)
+              / m.resistance)
+    suite = design_controllers(unc, DesignSpec(), only=("smc",))
+    k1 = suite.gains["smc"].k1  # K₂ = 0 in the default envelope: τ_smc(Φ) = K₁
+    with pytest.raises(ParameterError, match=r"design\.margin"):
+        design_controllers(unc, dataclasses.replace(DesignSpec(), margin=cap / k1 - 1 + 1e-6), only=("fsmc",))
+    region = design_controllers(unc, DesignSpec(), only=("fsmc",)).certificates["fsmc"].actuator_region
+    assert region is not None and region["torque_capacity_nm"] == pytest.approx(cap, rel=1e-12)
+    # Where the margin survives: (1 + margin)·τ_smc(s̄) ≤ τ_cap; with K₂ = 0 the whole plane once (1+m)K₁ ≤ τ_cap.
+    assert region["margin_s_bar_limit_rad_per_s"] == float("inf") and 1.05 * k1 <= cap
+
+
+def test_the_proof_loop_lifts_by_the_missing_factor_and_gives_up_with_a_named_error() -> None:
+    """_prove on stand-in certificates: r scales as f·(1 + r) − 1 with the output scale, so one lift suffices."""
+    from stablefuzzy.errors import SynthesisError
+    from stablefuzzy.stability import Certificate
+    from stablefuzzy.synthesis import _prove
+
+    def cert(verdict: str, lower: float) -> Certificate:
+        return Certificate(condition="eq12", verdict=verdict, min_margin=lower, worst_point=(0.0,),
+                           certified_lower_bound=lower, witness=None, undecided_box=None, domain={}, method="",
+                           n_boxes=0)
+
+    seen: list[tuple[float, float]] = []
+
+    def certify_at(scale: float, target: float) -> Certificate:  # a law whose least margin is 1.01·scale − 1
+        seen.append((scale, target))
+        return cert("holds", 1.01 * scale - 1.0)
+
+    _law, c = _prove(lambda scale: scale, certify_at, 1.0, 0.05, "test")
+    assert c.certified_lower_bound >= 0.05 and len(seen) == 2 and seen[1][1] == 0.05
+    assert seen[1][0] == pytest.approx(1.05 / 1.01, rel=1e-8)  # (1 + m)/(1 + L), L = 0.01, and the 1e-9 overshoot
+    with pytest.raises(SynthesisError, match=r"test: could not prove the margin 0\.05"):
+        _prove(lambda scale: scale, lambda law, m: cert("undecided", 0.0), 1.0, 0.05, "test")
+
+
+def test_a_three_term_law_cannot_be_proven_and_says_so() -> None:
+    """With 3 terms the fuzzy SMC's ratio to the SMC collapses towards s̄ = 0 (the default suite's first design
+    needs G = 4.7e6 N·m and still has r = −0.99 at s̄ = 5.9e-7 rad/s): the synthesis raises instead of
+    returning a law."""
+    from stablefuzzy.errors import SynthesisError
+
+    with pytest.raises(SynthesisError, match="synthesize_fsmc: could not prove"):
+        synthesize_fsmc(SMC, domain=FSMC_DOMAIN, n_terms=3)
