@@ -147,7 +147,7 @@ def reference(tmp_path_factory: pytest.TempPathFactory, config_file: Path) -> di
 def test_chunk_size_does_not_change_a_byte(tmp_path: Path) -> None:
     # Measurement noise on: each plant draws its own stream, whatever chunk it falls in. Chunks of 13 leave a
     # one-plant chunk (run as a pair, numpy reducing one row along another path).
-    config = Config.model_validate({"scenario": {"t_final": 3.2, "profile": PROFILE}, "design": {"n_terms": 3},
+    config = Config.model_validate({"scenario": {"t_final": 3.2, "profile": PROFILE}, "design": {"n_terms": 5},
                                     "effects": {"noise": True}})
     for size in (40, 13):
         studies.robustness_study(config, out_dir=tmp_path / f"c{size}", **(STUDY | {"chunk_size": size}))
@@ -156,7 +156,7 @@ def test_chunk_size_does_not_change_a_byte(tmp_path: Path) -> None:
 
 
 def test_design_is_stored_once_and_redone_only_when_damaged(tmp_path: Path) -> None:
-    config = Config.model_validate({"scenario": {"t_final": 3.2, "profile": PROFILE}, "design": {"n_terms": 3}})
+    config = Config.model_validate({"scenario": {"t_final": 3.2, "profile": PROFILE}, "design": {"n_terms": 5}})
     study = STUDY | {"samples": 12, "chunk_size": 4}
     studies.robustness_study(config, out_dir=tmp_path, **study)
     first = {name: (tmp_path / name).read_bytes() for name in STORED}

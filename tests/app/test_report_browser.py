@@ -28,7 +28,7 @@ ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-net
 TINY = {
     "scenario": {"t_final": 3.2, "profile": {"start": 0.2, "ramp_time": 0.5, "hold": 1.0, "return_time": 0.5,
                                              "final_hold": 1.0}},
-    "design": {"n_terms": 3},
+    "design": {"n_terms": 5},
     "claims": {"plants": 10, "outside_plants": 10, "sweep_plants": 5, "bootstrap": 200},
 }
 

@@ -30,7 +30,7 @@ hold = 1.0
 return_time = 0.5
 final_hold = 1.0
 [design]
-n_terms = 3
+n_terms = 5
 [claims]
 plants = 10
 outside_plants = 10
