@@ -51,18 +51,18 @@ def row(table: Table, name: str, t_synth: float, t_cert: float, result: Synthesi
 
 
 def main() -> None:
-    certify_fsmc(SMC, synthesize_fsmc(SMC, domain=DOMAIN, n_terms=3).law, domain=DOMAIN)  # load the kernels
+    certify_fsmc(SMC, synthesize_fsmc(SMC, domain=DOMAIN, n_terms=5).law, domain=DOMAIN)  # load the kernels
     table = Table(title="Stability certificates (eq. 12 / 14) and synthesis, margin 0.05")
     for col in ("design", "synthesis [s]", "certify [s]", "boxes", "verdict", "min margin", "lower bound"):
         table.add_column(escape(col), justify="left" if col in ("design", "verdict") else "right")
     table.add_column("max ratio / slack", justify="right")
     for spacing in (1.0, 2.0):
         t_s, res = timed(lambda spacing=spacing: synthesize_fsmc(SMC, domain=DOMAIN, spacing=spacing))
-        t_c, cert = timed(lambda res=res: certify_fsmc(SMC, res.law, domain=DOMAIN), repeat=3)
+        t_c, cert = timed(lambda res=res: certify_fsmc(SMC, res.law, domain=DOMAIN, margin=res.margin), repeat=3)
         row(table, f"FSMC 9 terms, spacing {spacing:g}", t_s, t_c, res, cert)
     for n in (9, 7):
         t_s, res = timed(lambda n=n: synthesize_fpd(SMC, n_terms=n))
-        t_c, cert = timed(lambda res=res: certify_fpd(SMC, res.law))
+        t_c, cert = timed(lambda res=res: certify_fpd(SMC, res.law, margin=res.margin))
         row(table, f"FPD {n}×{n} (Table 1)", t_s, t_c, res, cert)
     Console(width=140).print(table)
 
