@@ -22,6 +22,17 @@ __all__ = ["plot_fpd_margin", "plot_fsmc_margin"]
 _SAMPLES = 2001
 
 
+def _mark_points(ax: Axes, certificate: Certificate, worst: tuple[float, float],
+                 witness: tuple[float, float] | None, *, color: str) -> None:
+    """The least margin seen (with the proven bound in its label) and, if any, the witness of a violation."""
+    ax.plot([worst[0]], [worst[1]], linestyle="none", marker="v", color=color, markersize=8,
+            label=f"worst point, least margin seen {certificate.min_margin:.3g} "
+                  f"(proven ≥ {certificate.certified_lower_bound:.3g})")
+    if witness is not None:
+        ax.plot([witness[0]], [witness[1]], linestyle="none", marker="x", color=color, markersize=10,
+                markeredgewidth=2, label="witness of violation")
+
+
 def plot_fsmc_margin(smc: Any, fsmc: Any, certificate: Certificate, *, ax: Axes | None = None) -> Figure:
     """The SMC law and the fuzzy SMC over s̄ ∈ [−domain, domain], with the eq. (12) margin shaded.
 
@@ -73,28 +84,11 @@ def plot_fsmc_margin(smc: Any, fsmc: Any, certificate: Certificate, *, ax: Axes 
         ax.fill_between(s, tau_smc, tau_fz, where=~ok, interpolate=True, color="C3", alpha=0.5, label="violation")
     ax.axvline(-phi, color="0.4", linestyle="--", linewidth=0.8, label="boundary layer ±Φ")
     ax.axvline(phi, color="0.4", linestyle="--", linewidth=0.8)
-    w = float(certificate.worst_point[0])
-    ax.plot(
-        [w],
-        np.sign(w) * fsmc.torque(np.array([w])),
-        linestyle="none",
-        marker="v",
-        color="C3",
-        markersize=8,
-        label=f"worst point, margin {certificate.min_margin:.3g}",
-    )
-    if certificate.witness is not None:
-        v = float(certificate.witness[0])
-        ax.plot(
-            [v],
-            np.sign(v) * fsmc.torque(np.array([v])),
-            linestyle="none",
-            marker="x",
-            color="C3",
-            markersize=10,
-            markeredgewidth=2,
-            label="witness of violation",
-        )
+    def on_curve(x: float) -> tuple[float, float]:
+        return x, float(np.sign(x) * fsmc.torque(np.array([x]))[0])
+
+    _mark_points(ax, certificate, on_curve(float(certificate.worst_point[0])),
+                 None if certificate.witness is None else on_curve(float(certificate.witness[0])), color="C3")
     ax.set_xlim(-domain, domain)
     ax.set_xlabel("s̄ [rad/s]")
     ax.set_ylabel("torque [N·m]")
@@ -170,27 +164,8 @@ def plot_fpd_margin(
         linewidth=0.0,
         label=f"excluded |ŝ| < {tol:.3g}",
     )
-    wp = certificate.worst_point
-    ax.plot(
-        [wp[0]],
-        [wp[1]],
-        linestyle="none",
-        marker="v",
-        color="k",
-        markersize=8,
-        label=f"worst point, margin {certificate.min_margin:.3g}",
-    )
-    if certificate.witness is not None:
-        ax.plot(
-            [certificate.witness[0]],
-            [certificate.witness[1]],
-            linestyle="none",
-            marker="x",
-            color="k",
-            markersize=10,
-            markeredgewidth=2,
-            label="witness of violation",
-        )
+    wp, wit = certificate.worst_point, certificate.witness
+    _mark_points(ax, certificate, (wp[0], wp[1]), None if wit is None else (wit[0], wit[1]), color="k")
     fig.colorbar(mesh, ax=ax, label="relative margin r [-]")
     names = [v.name for v in fpd.system.inputs]
     ax.set_xlim(l1, h1)
