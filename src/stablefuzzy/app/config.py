@@ -334,20 +334,10 @@ class Config(_Model):
 
     def design_spec(self) -> DesignSpec:
         """The :class:`DesignSpec`."""
-        d = self.design
-        return DesignSpec(
-            lambda_=d.lambda_,
-            boundary_layer=d.boundary_layer,
-            delta=d.delta,
-            n_terms=d.n_terms,
-            spacing=d.spacing,
-            margin=d.margin,
-            integral_gain=d.integral_gain,
-            pid_bandwidth=d.pid_bandwidth,
-            speed=self.scenario.speed,
-            control_period=self.scenario.control_period,
-            envelope=OperatingEnvelope(**d.envelope.model_dump()),
-        )
+        d = self.design  # its fields are DesignSpec's (by name), the speed and Ts come from the scenario
+        return DesignSpec(**d.model_dump(exclude={"envelope"}), speed=self.scenario.speed,
+                          control_period=self.scenario.control_period,
+                          envelope=OperatingEnvelope(**d.envelope.model_dump()))
 
 
 def _describe(err: ValidationError, where: str) -> str:
