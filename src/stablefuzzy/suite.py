@@ -36,18 +36,21 @@ from stablefuzzy.controllers.steer import SteerController
 from stablefuzzy.errors import ParameterError
 from stablefuzzy.plant.effects import Effects
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
+from stablefuzzy.regions import actuator_region, certified_region
 from stablefuzzy.stability import Certificate, Condition, SampledCertificate, certify, certify_sampled
 from stablefuzzy.synthesis import SynthesisResult, synthesize_fpd, synthesize_fsmc
 
 __all__ = [
     "CONTROLLER_NAMES",
     "RECIPES",
+    "SAMPLED_LAWS",
     "ControllerSuite",
     "DesignSpec",
     "Recipe",
     "TightestDesign",
     "actuator_region",
     "design_controllers",
+    "sampled_certificates",
     "tightest_design",
 ]
 
@@ -294,12 +297,37 @@ def design_controllers(
     _check_deliverable(spec, {n: design.switching("fpid" if n == "fpid" else "smc") for n in synthesised},
                        design.actuator)
     controllers = {name: RECIPES[name].build(design) for name in want}
-    region = actuator_region(design.switching("smc"), design.actuator, spec)
-    syntheses = {
-        k: dataclasses.replace(v, certificate=dataclasses.replace(v.certificate, actuator_region=region))
-        for k, v in design.syntheses.items()
-    }
+    syntheses = {k: dataclasses.replace(v, certificate=_with_regions(design, k, v))
+                 for k, v in design.syntheses.items()}
     return ControllerSuite(MappingProxyType(controllers), MappingProxyType(gains), MappingProxyType(syntheses), spec)
+
+
+def _with_regions(design: _Design, name: str, synthesis: SynthesisResult) -> Certificate:
+    """The synthesis's certificate with its actuator region and certified region (against its own SMC)."""
+    spec, smc = design.spec, design.switching("fpid" if name == "fpid" else "smc")
+    ki = spec.integral_gain if name == "fpid" else 0.0
+    region = certified_region(synthesis.certificate, synthesis.law, smc=smc, actuator=design.actuator,
+                              envelope=spec.envelope, lambda_=spec.lambda_, integral_gain=ki,
+                              control_period=spec.control_period, margin=spec.margin)
+    act = actuator_region(smc, design.actuator, envelope=spec.envelope, lambda_=spec.lambda_, margin=spec.margin)
+    return dataclasses.replace(synthesis.certificate, actuator_region=act, region=region)
+
+
+#: The laws the sampled-data certificate (Theorem S) covers.
+SAMPLED_LAWS = ("smc", "fsmc", "fpd", "fpid")
+
+
+def sampled_certificates(suite: ControllerSuite, *, uncertainty: ParameterUncertainty,
+                         effects: Effects | None = None) -> dict[str, SampledCertificate]:
+    """The sampled-data certificate (Theorem S) of each of :data:`SAMPLED_LAWS` that ``suite`` designed.
+
+    Each certifies the very controller that is simulated, at the spec's Ts, over ``uncertainty``'s box with the
+    spec's envelope and drive speed.
+    """
+    spec = suite.spec
+    return {n: certify_sampled(suite.controllers[n], uncertainty=uncertainty,  # type: ignore[arg-type]
+                               envelope=spec.envelope, effects=effects, speed=spec.speed)
+            for n in SAMPLED_LAWS if n in suite.controllers}
 
 
 def _check_deliverable(spec: DesignSpec, laws: Mapping[str, SwitchingLaw], actuator: SteerMotorInverse) -> None:
@@ -326,32 +354,6 @@ def _check_deliverable(spec: DesignSpec, laws: Mapping[str, SwitchingLaw], actua
             raise ParameterError(f"design.margin = {spec.margin:g}: {name} would need (1 + margin)·τ_smc(Φ) = "
                                  f"{(1.0 + spec.margin) * edge:.4g} N·m, above the actuator's torque capacity "
                                  f"{cap:.4g} N·m (at most {cap / edge - 1.0:.3g})")
-
-
-def actuator_region(law: SwitchingLaw, actuator: SteerMotorInverse, spec: DesignSpec) -> dict[str, Any]:
-    """Where the certificates' guarantee survives the actuator limits, in the (e, ė) plane.
-
-    With the command saturated, the delivered torque is min(|τ_fuzzy|, τ_cap(ω)); since |τ_fuzzy| ≥ |τ_smc|,
-    V̇ ≤ 0 is kept wherever |τ_smc(s̄)| ≤ τ_cap(ω), i.e. |ė + λe| ≤ s̄_lim = τ_smc⁻¹(τ_cap). τ_cap is the
-    nominal actuator's quasi-static torque at the envelope's largest steer rate (current and voltage limits).
-    The requested margin survives on the smaller region (1 + margin)|τ_smc(s̄)| ≤ τ_cap
-    (``margin_s_bar_limit_rad_per_s``).
-    """
-    omega = spec.envelope.steer_rate_max
-    cap = float(actuator.torque_capacity(omega))
-    top = law.k1 + law.k2 * spec.envelope.s_bar_max(spec.lambda_)
-    s_lim = float(law.inverse(cap)) if cap < top else float("inf")
-    with_margin = cap / (1.0 + spec.margin)
-    m_lim = float(law.inverse(with_margin)) if with_margin < top else float("inf")
-    return {
-        "torque_capacity_nm": cap,
-        "at_steer_rate_rad_per_s": omega,
-        "s_bar_limit_rad_per_s": s_lim,
-        "margin_s_bar_limit_rad_per_s": m_lim,
-        "lambda_per_s": spec.lambda_,
-        "region": f"|ė + {spec.lambda_:g}·e| ≤ {s_lim:.4g} rad/s (e [rad], ė [rad/s]) for |ω| ≤ {omega:g} rad/s"
-        if s_lim != float("inf") else f"the whole (e, ė) plane for |ω| ≤ {omega:g} rad/s (K₁ ≤ τ_cap)",
-    }
 
 
 @dataclass(frozen=True, slots=True)

@@ -32,8 +32,8 @@ from stablefuzzy.errors import NoRuleFiredError, StableFuzzyError
 from stablefuzzy.fuzzy import FuzzySystem, LinguisticVariable
 from stablefuzzy.io import load_fis
 from stablefuzzy.io._atomic import atomic_directory, atomic_write
-from stablefuzzy.stability import SampledCertificate, certify_sampled
-from stablefuzzy.suite import CONTROLLER_NAMES, design_controllers, tightest_design
+from stablefuzzy.stability import SampledCertificate
+from stablefuzzy.suite import CONTROLLER_NAMES, SAMPLED_LAWS, design_controllers, sampled_certificates, tightest_design
 from stablefuzzy.synthesis import output_centres
 
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
@@ -349,18 +349,9 @@ def run(config_path: Path | None, out: Path) -> None:
     _print_run(console, result, out / "report.html", out, time.perf_counter() - t0)
 
 
-SAMPLED_LAWS = ("smc", "fsmc", "fpd", "fpid")
 #: The laws ``synth --tightest`` keeps certified (the fuzzy PD / P(I+D) are undecided by Theorem S at the default).
 TIGHTEST_LAWS = ("smc", "fsmc")
 TIGHTEST_MAX_SPACING = 3.0
-
-
-def _sampled_certificates(config, suite) -> dict[str, SampledCertificate]:
-    """The sampled-data certificate (Theorem S) of each of :data:`SAMPLED_LAWS` that the suite designed."""
-    env, fx = config.design_spec().envelope, config.effects.build()
-    return {n: certify_sampled(suite.controllers[n], uncertainty=config.uncertainty(), envelope=env, effects=fx,
-                               speed=config.design_spec().speed)
-            for n in SAMPLED_LAWS if n in suite.controllers}
 
 
 @app.command("verify")
@@ -374,7 +365,7 @@ def verify(config_path: Path | None, out: Path | None) -> int:
     with console.status("designing and certifying"):
         suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build(),
                                    only=SAMPLED_LAWS, laws=config.fixed_laws())
-        sampled = _sampled_certificates(config, suite)
+        sampled = sampled_certificates(suite, uncertainty=config.uncertainty(), effects=config.effects.build())
     table = Table(title="Stability certificates (margin = proven lower bound of the relative margin)")
     for c in ("controller", "condition", "verdict", "proven margin", "least margin seen", "region",
               f"sampled Ts = {suite.spec.control_period:g} s", "band |s̄| ≤ [rad/s]", "sampled region"):
@@ -384,7 +375,7 @@ def verify(config_path: Path | None, out: Path | None) -> int:
         cert, samp = certs.get(name), sampled[name]
         cols = ("-", "-", "-", "-", "-") if cert is None else (
             cert.condition, cert.verdict, f"{cert.certified_lower_bound:.3g}", f"{cert.min_margin:.4g}",
-            _region_text(cert.domain))
+            cert.region["text"] if cert.region is not None else dict(cert.domain))
         table.add_row(name, *cols, samp.verdict, f"{samp.band:.3g}", samp.region.get("text", _witness_text(samp)))
     console.print(table)
     if out is not None:
@@ -393,13 +384,6 @@ def verify(config_path: Path | None, out: Path | None) -> int:
         console.print(f"wrote {out / 'certificates.json'}")
     ok = all(c.holds for c in certs.values()) and all(c.verdict != "violated" for c in sampled.values())
     return 0 if ok else 1
-
-
-def _region_text(domain) -> str:
-    if "s_bar_max" in domain:
-        return f"{domain['s_bar_min']:.2g} ≤ |s̄| ≤ {domain['s_bar_max']:.3g} rad/s"
-    ns = domain.get("surface_scale_rad_per_s", 1.0)
-    return f"|ė| ≤ {ns:.3g} rad/s, |λe| ≤ {ns:.3g} rad/s (x in [-1, 1]²)"
 
 
 def _witness_text(samp: SampledCertificate) -> str:
@@ -441,7 +425,7 @@ def synth(config_path: Path | None, out: Path, tightest: bool, rtol: float) -> i
         "fpd": {"output_centres": output_centres(fpd).tolist(), "input_scale": fpd.surface_scale,
                 "output_scale": fpd.output_scale},
     }
-    sampled = _sampled_certificates(config, suite)
+    sampled = sampled_certificates(suite, uncertainty=config.uncertainty(), effects=config.effects.build())
     for name, cert in suite.certificates.items():
         click.echo(f"{name}: {cert.condition} {cert.verdict} (proven margin {cert.certified_lower_bound:.3g}); "
                    f"sampled at Ts = {suite.spec.control_period:g} s: {sampled[name].verdict}")

@@ -69,6 +69,11 @@ class Certificate:
         Number of boxes examined.
     actuator_region : Mapping or None
         Where the guarantee survives the actuator's torque limit (read-only; set by the suite's design).
+    region : Mapping or None
+        The certified region in physical units — the domain checked, intersected with the actuator region, as
+        linear constraints on (e [rad], ė [rad/s], ∫e dt [rad·s]) — with the limits and the assumptions the
+        continuous-time argument rests on (read-only; set by the suite's design,
+        :func:`stablefuzzy.suite.certified_region`).
     """
 
     condition: Condition
@@ -82,6 +87,7 @@ class Certificate:
     method: str
     n_boxes: int
     actuator_region: Mapping[str, Any] | None = None
+    region: Mapping[str, Any] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "condition", Condition(self.condition))
@@ -89,6 +95,8 @@ class Certificate:
         object.__setattr__(self, "domain", FrozenDict(self.domain))
         if self.actuator_region is not None:
             object.__setattr__(self, "actuator_region", FrozenDict(self.actuator_region))
+        if self.region is not None:
+            object.__setattr__(self, "region", FrozenDict(self.region))
 
     @property
     def holds(self) -> bool:
@@ -110,4 +118,5 @@ class Certificate:
             "method": self.method,
             "n_boxes": self.n_boxes,
             **({} if self.actuator_region is None else {"actuator_region": dict(self.actuator_region)}),
+            **({} if self.region is None else {"region": dict(self.region)}),
         }

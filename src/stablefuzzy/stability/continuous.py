@@ -300,6 +300,7 @@ def certify_fpd(
         "x2": [l2, h2],
         "surface_scale_rad_per_s": ns,
         "margin": float(margin),
+        "origin_tol": float(origin_tol),
         "origin": f"|x1 + x2| < {origin_tol:.3g} excluded (both sides vanish on the anti-diagonal)",
     }
     return _branch_and_bound_2d(boxes, fuzzy, law, system, g=g, origin_tol=origin_tol, box_tol=box_tol,

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -222,10 +222,14 @@ def certify_sampled(
                                   **base)
     g = motor.resistance / (motor.efficiency * motor.gear_ratio * motor.torque_constant)
     bemf = motor.back_emf_constant * motor.gear_ratio
-    for model in _models(controller, loops[0], first, layer, multiples):
+
+    def edot_bound(torque_max: float) -> float:
         # |u| ≤ (g |τ|max + Kb n (ω_ref + |ė|)) / G ≤ u_max, and |ω| ≤ ω_ref + |ė| ≤ ω_max.
-        edot_volt = (motor.amplifier_gain * motor.command_limit - g * model.torque_max) / bemf
-        edot_limit = min(rate_max - ref_rate, edot_volt - ref_rate)
+        edot_volt = (motor.amplifier_gain * motor.command_limit - g * torque_max) / bemf
+        return min(rate_max - ref_rate, edot_volt - ref_rate)
+
+    for model in _models(controller, first, layer, multiples, usable=lambda tau: edot_bound(tau) > 0):
+        edot_limit = edot_bound(model.torque_max)
         if edot_limit <= 0 or model.alpha <= 0:
             continue
         rows = _rows(controller, loops[0], model.s_max, edot_limit, motor.current_limit)
@@ -267,9 +271,10 @@ class _Model:
     described: dict[str, Any]
 
 
-def _models(controller: SteerController, loop: SampledLoop, first: LawSector, layer: float,
-            multiples: tuple[float, ...]):
-    """The law's sectors on |s̄| ≤ m·layer, then (two-input laws) the clipped sectors of :data:`CLIPPED_SECTORS`."""
+def _models(controller: SteerController, first: LawSector, layer: float, multiples: tuple[float, ...], *,
+            usable: Callable[[float], bool]):
+    """The law's sectors on |s̄| ≤ m·layer, then (two-input laws) the clipped sectors of :data:`CLIPPED_SECTORS`
+    — those whose least possible torque bound β·Y is ``usable`` (a clipped sector costs seconds)."""
     for m in multiples:
         sec = first if m == multiples[0] else law_sector(controller.law, s_max=m * layer)
         yield _Model("sector", (sec.alpha, sec.beta), sec.band_torque, sec.beta * sec.s_max + sec.band_torque,
@@ -278,6 +283,8 @@ def _models(controller: SteerController, loop: SampledLoop, first: LawSector, la
     if not isinstance(law, FuzzyPDLaw):
         return
     for m, (lo, hi) in itertools.product(multiples[:2], CLIPPED_SECTORS):  # ~5 s each: the two smallest Y
+        if not usable(hi * first.slope_at_origin * m * layer):
+            continue
         sec = clipped_sector(law, alpha=lo * first.slope_at_origin, beta=hi * first.slope_at_origin, s_max=m * layer)
         yield _Model("clipped sector (ripple as ν)", (sec.alpha, sec.beta), sec.band_torque,
                      sec.beta * sec.s_max + sec.band_torque, sec.s_max, sec.alpha, _sector_dict(sec))

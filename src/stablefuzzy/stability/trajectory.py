@@ -12,6 +12,7 @@ from stablefuzzy.plant.agv import STEER
 
 if TYPE_CHECKING:
     from stablefuzzy.simulate import SimulationResult
+    from stablefuzzy.stability.certificate import Certificate
     from stablefuzzy.stability.sampled import SampledCertificate
 
 __all__ = ["lyapunov_rate_positive_fraction", "region_fraction", "samples_outside_layer"]
@@ -93,23 +94,29 @@ def _counts(t, s, V, boundary_layer) -> tuple[NDArray[np.int64], NDArray[np.int6
     return n_out, n_pos
 
 
-def region_fraction(result: SimulationResult, certificate: SampledCertificate) -> NDArray[np.float64]:
+def region_fraction(result: SimulationResult, certificate: SampledCertificate | Certificate) -> NDArray[np.float64]:
     """Fraction of the recorded samples whose steer state lies in the certified region, per batch member.
 
-    The region of a sampled-data certificate that holds (Theorem S, docs/stability.md) is the ellipsoid
+    *Sampled-data certificate* (Theorem S, docs/stability.md) that holds: the region is the ellipsoid
     V = xᵀPx ≤ c_max with x = (e, ė, i) [+ the P(I+D)'s integral z] [+ the held pair with a delay]. The
     simulation records e = γ_d − γ, the sliding variable s = −(ė + λe) of eq. (5) and the current i, so a
     sample counts as inside when (e, ė, i), ė = −s − λe, lies in the ellipsoid's projection onto (e, ė, i):
     xᵀ Q x ≤ c_max with Q = ((P⁻¹)₁₁)⁻¹, the (e, ė, i) block of P⁻¹ inverted. Exact for x = (e, ė, i); with
-    z or a held pair it is the necessary condition (those components are not recorded). Non-finite samples
-    (a diverged member's tail) are not counted.
+    z or a held pair it is the necessary condition (those components are not recorded).
+
+    *Eq. (12) / (14) certificate* with its physical region (:func:`stablefuzzy.regions.certified_region`): a
+    sample counts when every constraint |c_e e + c_ė ė| ≤ bound holds. Constraints on the P(I+D)'s second
+    input involve the controller's integral, which is not recorded: they are skipped, so for the P(I+D) the
+    fraction is an upper bound (the necessary condition).
+
+    Non-finite samples (a diverged member's tail) are not counted.
 
     Parameters
     ----------
     result : SimulationResult
         Recorded with ``error``, ``sliding`` and ``current`` (``record="full"`` or the default).
-    certificate : SampledCertificate
-        A certificate that holds (``certificate.region`` carries P and c_max).
+    certificate : SampledCertificate or Certificate
+        A certificate that holds (``region`` carries P and c_max, or the constraints).
 
     Returns
     -------
@@ -119,22 +126,36 @@ def region_fraction(result: SimulationResult, certificate: SampledCertificate) -
     Raises
     ------
     ValueError
-        The certificate does not hold, or the result lacks the recorded signals.
+        The certificate does not hold or has no region, or the result lacks the recorded signals.
     """
     if not certificate.holds:
         raise ValueError(f"region_fraction: the certificate is {certificate.verdict.value}: it has no region")
+    if certificate.region is None:
+        raise ValueError("region_fraction: the certificate carries no region (design it with the suite)")
     if result.error is None or result.sliding is None or result.current is None:
         raise ValueError("region_fraction: the result must record error, sliding and current")
     region = certificate.region
-    p_inv = np.linalg.inv(np.asarray(region["lyapunov_matrix"], dtype=np.float64))
-    idx = [list(region["state_names"]).index(n) for n in ("e", "edot", "i")]
-    q = np.linalg.inv(p_inv[np.ix_(idx, idx)])
     lam = float(region["lambda_per_s"])
     e = result.error[:, :, STEER]
-    x = np.stack((e, -result.sliding[:, :, STEER] - lam * e, result.current[:, :, STEER]), axis=-1)
-    v = np.einsum("bti,ij,btj->bt", x, q, x)
-    finite = np.isfinite(v)
+    edot = -result.sliding[:, :, STEER] - lam * e
+    if "constraints" in region:
+        inside_all = np.isfinite(e) & np.isfinite(edot)
+        finite = inside_all.copy()
+        for row in region["constraints"]:
+            coef = row["coefficients"]
+            if coef.get("integral_e"):
+                continue
+            value = coef.get("e", 0.0) * e + coef.get("edot", 0.0) * edot
+            inside_all &= np.abs(value) <= row["bound"]
+    else:
+        p_inv = np.linalg.inv(np.asarray(region["lyapunov_matrix"], dtype=np.float64))
+        idx = [list(region["state_names"]).index(n) for n in ("e", "edot", "i")]
+        q = np.linalg.inv(p_inv[np.ix_(idx, idx)])
+        x = np.stack((e, edot, result.current[:, :, STEER]), axis=-1)
+        v = np.einsum("bti,ij,btj->bt", x, q, x)
+        finite = np.isfinite(v)
+        inside_all = finite & (v <= float(region["lyapunov_level"]))
     n = finite.sum(axis=1)
-    inside = (finite & (v <= float(region["lyapunov_level"]))).sum(axis=1)
+    inside = inside_all.sum(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(n > 0, inside / np.maximum(n, 1), np.nan)

@@ -8,7 +8,11 @@ import pytest
 from stablefuzzy.app.config import Config
 from stablefuzzy.controllers.actuation import SteerMotorInverse
 from stablefuzzy.controllers.laws import SwitchingLaw
-from stablefuzzy.suite import actuator_region
+from stablefuzzy.regions import actuator_region as _actuator_region
+
+
+def actuator_region(law, inverse, spec):
+    return _actuator_region(law, inverse, envelope=spec.envelope, lambda_=spec.lambda_, margin=spec.margin)
 
 
 def test_whole_plane_when_k1_is_within_the_capacity():

@@ -191,3 +191,30 @@ def test_the_docs_result_tables_are_those_of_this_run(outputs):
     text = (root / "docs" / "controllers.md").read_text(encoding="utf-8")
     doc = json.loads((out / "metrics.json").read_text())
     assert generator.render(text, doc) == text, "re-run: python docs/generate_results.py"
+
+
+def test_certificates_of_what_runs_and_the_share_of_the_run_inside_their_regions(outputs):
+    """Every sampled law has its Theorem-S entry; the share inside the fuzzy PD's eq. (14) region, recounted
+    from the written trajectories (e = γ_d − γ, ė = ω_d − ω, the box |λe| ≤ N_s, |ė| ≤ N_s), is the stored one."""
+    import csv
+
+    _result, out, _ = outputs
+    certs = json.loads((out / "metrics.json").read_text())["certificates"]
+    for name in ("smc", "fsmc", "fpd", "fpid"):
+        assert certs[name]["sampled"]["verdict"] in ("holds", "violated", "undecided"), name
+        assert certs[name]["sampled"]["period"] == pytest.approx(0.01)
+    fpd = certs["fpd"]
+    rows = [(r["coefficients"], r["bound"]) for r in fpd["region"]["constraints"]]
+    lam = fpd["region"]["lambda_per_s"]
+    with (out / "trajectories" / "fpd.csv").open() as fh:
+        recs = list(csv.DictReader(fh))
+    for member, plant in enumerate(("nominal", "perturbed")):
+        inside = n = 0
+        for r in (r for r in recs if int(r["member"]) == member):
+            e = float(r["reference_position_steer"]) - float(r["states_gamma"])
+            edot = float(r["reference_velocity_steer"]) - float(r["states_omega"])
+            n += 1
+            inside += all(abs(c.get("e", 0.0) * e + c.get("edot", 0.0) * edot) <= b for c, b in rows)
+        assert fpd["trajectory_inside"]["continuous"][plant] == pytest.approx(inside / n, abs=1e-12), plant
+        assert lam == 5.0
+    assert "Sampled-data certificates at Ts" in (out / "report.html").read_text()

@@ -41,7 +41,8 @@ from stablefuzzy.io._atomic import atomic_write
 from stablefuzzy.metrics.hold import HOLD_KEYS
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.simulate import SimulationResult
-from stablefuzzy.suite import CONTROLLER_NAMES, ControllerSuite, design_controllers
+from stablefuzzy.stability import Certificate, SampledCertificate, region_fraction
+from stablefuzzy.suite import CONTROLLER_NAMES, ControllerSuite, design_controllers, sampled_certificates
 
 __all__ = ["RUN_CONTROLLERS", "PaperResult", "evaluate_run", "run_paper", "write_json_atomic"]
 
@@ -77,6 +78,11 @@ class PaperResult:
         (:func:`~.claims.claim_record`).
     timings : dict
         stage → wall time [s] (design, runs, Monte Carlo, sweeps).
+    sampled : dict
+        controller → its sampled-data certificate (Theorem S) at the scenario's Ts.
+    inside : dict
+        controller → ``{"continuous" | "sampled": {plant: fraction}}``: the share of the run's samples inside
+        each certificate's region (:func:`~stablefuzzy.stability.region_fraction`; None where it does not hold).
     """
 
     config: Config
@@ -87,6 +93,8 @@ class PaperResult:
     sweeps: dict[str, Sweep]
     claims: list[dict[str, Any]]
     timings: dict[str, float]
+    sampled: dict[str, SampledCertificate]
+    inside: dict[str, dict[str, dict[str, float | None]]]
 
     def metrics_document(self) -> dict[str, Any]:
         """The ``metrics.json`` document."""
@@ -115,13 +123,22 @@ class PaperResult:
                 },
             },
             "runs": self.runs,
-            "certificates": {k: c.to_dict() for k, c in self.suite.certificates.items()},
+            "certificates": self.certificate_document(),
             "claims": self.claims,
             "sweeps": {k: sw.rows() for k, sw in self.sweeps.items()},
             "populations": self.population_document(),
             "perturbed_vs_design_box": box_position(self.config),
             "timings_s": self.timings,
         }
+
+    def certificate_document(self) -> dict[str, Any]:
+        """Per certified controller: eq. (12)/(14) (where the paper states one), ``sampled`` (Theorem S) and
+        ``trajectory_inside`` (the share of the run's samples in each certified region, per plant)."""
+        certs = self.suite.certificates
+        names = [n for n in CONTROLLER_NAMES if n in certs or n in self.sampled]
+        return {n: {**(certs[n].to_dict() if n in certs else {}),
+                    **({"sampled": self.sampled[n].to_dict()} if n in self.sampled else {}),
+                    "trajectory_inside": self.inside.get(n, {})} for n in names}
 
     def population_document(self) -> dict[str, Any]:
         """Per population: its label, size, seed, share outside the box and every controller's summary."""
@@ -192,6 +209,9 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None) 
     suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build(),
                                laws=config.fixed_laws())
     lap("design")
+    note("certifying the sampled loops (Theorem S) at the configured Ts")
+    sampled = sampled_certificates(suite, uncertainty=config.uncertainty(), effects=config.effects.build())
+    lap("sampled certificates")
     box = box_plants(config)
     sets = {"runs": PlantBatch.from_params([config.nominal_plant(), config.perturbed_plant()]), "box": box,
             "outside": outside_plants(config)}
@@ -214,4 +234,21 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None) 
     claims = paper_claims(config, box=populations["box"], outside=populations["outside"], nominal=runs["nominal"],
                           sweeps=sweeps, settle=populations["settle"])
     lap("claims")
-    return PaperResult(config, suite, results, runs, populations, sweeps, claims, timings)
+    inside = {n: _inside(results[n], cert, sampled.get(n)) for n, cert in {**dict.fromkeys(sampled),
+                                                                           **suite.certificates}.items()}
+    return PaperResult(config, suite, results, runs, populations, sweeps, claims, timings, sampled, inside)
+
+
+def _inside(result: SimulationResult, continuous: Certificate | None,
+            sampled: SampledCertificate | None) -> dict[str, dict[str, float | None]]:
+    """The share of the run's samples (nominal, perturbed) inside each certificate's region; None: no region."""
+    out: dict[str, dict[str, float | None]] = {}
+    for kind, cert in (("continuous", continuous), ("sampled", sampled)):
+        if cert is None:
+            continue
+        if not cert.holds or cert.region is None or not cert.region:
+            out[kind] = dict.fromkeys(PLANTS)
+            continue
+        frac = region_fraction(result, cert)
+        out[kind] = {p: float(frac[i]) for i, p in enumerate(PLANTS)}
+    return out

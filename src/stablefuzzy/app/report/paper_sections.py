@@ -176,6 +176,7 @@ def _certificates(result: PaperResult, pngs: Mapping[str, bytes]) -> Section:
     rows = []
     for name, cert in result.suite.certificates.items():
         d = cert.to_dict()
+        d["region"] = d.get("region", {}).get("text", "—")
         rows.append({"controller": name, **{k.replace("_", " "): _fmt(v) if isinstance(v, Mapping | list | tuple)
                                             or v is None else v for k, v in d.items()}})
     return Section("Stability certificates: proven margins and certified regions", [
@@ -184,10 +185,41 @@ def _certificates(result: PaperResult, pngs: Mapping[str, bytes]) -> Section:
                   "bound, the domain it covers (what is excluded at the origin) and the region of the state space "
                   "where the actuator can deliver the law."),
         Table(rows, caption="Certificates"),
+        Paragraph("What runs is the law sampled every Ts through the inverse motor, holding a voltage on the R–L "
+                  "servo. The sampled-data certificate (Theorem S, docs/stability.md) proves that loop over the "
+                  "plant vertices of the declared box: holds (with the ultimate band of |s̄| and the certified "
+                  "ellipsoid), violated (a vertex whose linearised loop has an eigenvalue outside the unit circle) "
+                  "or undecided. The last columns give the share of this run's samples inside each certified region "
+                  "(nominal / perturbed plant; for the P(I+D) the continuous region's integral input is not "
+                  "recorded, so its share is an upper bound)."),
+        Table(_sampled_rows(result), caption=f"Sampled-data certificates at Ts = "
+                                             f"{result.suite.spec.control_period:g} s and the runs inside the regions"),
         Image(pngs["cert_fsmc.png"], caption="eq. (12): fuzzy SMC against the SMC law", number="S3"),
         Image(pngs["cert_fpd.png"], caption="eq. (14): fuzzy PD margin over its normalised inputs", number="S4"),
         Image(pngs["fpd_surface.png"], caption="fuzzy PD control surface [N·m]", number="S5"),
     ])
+
+
+def _share(inside: Mapping[str, Any], kind: str) -> str:
+    got = inside.get(kind)
+    if got is None:
+        return "—"
+    return " / ".join("—" if v is None else f"{v:.1%}" for v in (got.get(p) for p in PLANTS))
+
+
+def _sampled_rows(result: PaperResult) -> list[dict[str, Any]]:
+    rows = []
+    for name, samp in result.sampled.items():
+        cert, inside = result.suite.certificates.get(name), result.inside.get(name, {})
+        witness = "" if samp.witness is None else f"; witness |z| = {samp.witness['modulus']:.4g}"
+        rows.append({"controller": name, "sampled verdict": samp.verdict.value,
+                     "band |s̄| ≤ [rad/s]": samp.band if samp.holds else "—",
+                     "spectral radius at s̄ = 0": samp.spectral_radius,
+                     "certified region (Theorem S)": samp.region.get("text", samp.method + witness),
+                     "inside it, nominal / perturbed": _share(inside, "sampled"),
+                     "eq. (12)/(14) region": "—" if cert is None or cert.region is None else cert.region["text"],
+                     "inside the eq. (12)/(14) region, nominal / perturbed": _share(inside, "continuous")})
+    return rows
 
 
 def _metric_table(result: PaperResult) -> Table:
