@@ -65,7 +65,31 @@ def claims_table(doc: dict[str, Any]) -> str:
     return "\n".join(rows)
 
 
-TABLES: dict[str, Callable[[dict[str, Any]], str]] = {"runs": runs_table, "claims": claims_table}
+def certificates_table(doc: dict[str, Any]) -> str:
+    """Per certified law: eq. (12)/(14) (verdict, proven margin), Theorem S (verdict, condition, band) and the
+    share of the nominal / perturbed run inside each certified region."""
+    rows = ["| law | eq. (12)/(14) | proven margin | inside, nom / pert | Theorem S (Ts) | condition | band of s̄ "
+            "[rad/s] | inside, nom / pert |", "|---|---|---|---|---|---|---|---|"]
+
+    def share(d: dict[str, Any] | None) -> str:
+        if not d:
+            return "—"
+        return " / ".join("—" if d[p] is None else f"{d[p]:.0%}" for p in ("nominal", "perturbed"))
+
+    for n, c in doc["certificates"].items():
+        samp, inside = c["sampled"], c["trajectory_inside"]
+        cond = c.get("condition", "—")
+        eq = f"{cond} **{c['verdict']}**" if "verdict" in c else "—"
+        margin = _sig(c["certified_lower_bound"]) if "certified_lower_bound" in c else "—"
+        which = samp["region"].get("condition", "—") if samp["region"] else "—"
+        rows.append(f"| {LABELS[n]} | {eq} | {margin} | {share(inside.get('continuous'))} | "
+                    f"**{samp['verdict']}** ({_sig(samp['period'] * 1e3)} ms) | {which} | {_sig(samp['band'])} | "
+                    f"{share(inside.get('sampled'))} |")
+    return "\n".join(rows)
+
+
+TABLES: dict[str, Callable[[dict[str, Any]], str]] = {"runs": runs_table, "claims": claims_table,
+                                                      "certificates": certificates_table}
 
 
 def render(text: str, doc: dict[str, Any]) -> str:

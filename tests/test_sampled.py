@@ -101,7 +101,7 @@ def test_verdict_moves_with_the_sample_rate(ts: float) -> None:
         assert hf < 0.3
 
 
-@pytest.mark.parametrize("name", ["smc", "fsmc", "fpd"])
+@pytest.mark.parametrize("name", ["smc", "fsmc", "fpd", "fpid"])
 def test_default_design_holds_and_does_not_chatter(name: str) -> None:
     ctrl = design_controllers(UNC, DesignSpec(), only=(name,)).controllers[name]
     cert = certify_sampled(ctrl, uncertainty=UNC)
@@ -156,6 +156,7 @@ def test_tightest_boundary_layer_of_the_smc_lies_between_violated_and_holding() 
 
     assert certify_sampled(smc_at(phi), uncertainty=UNC).holds
     assert not certify_sampled(smc_at(found.not_below), uncertainty=UNC).holds
+    assert _hf(smc_at(phi), _fast_vertex(), 0.01) < 0.3  # the narrowest proven layer does not chatter either
 
 
 def _largest_mismatch_vertex() -> sf.PlantParams:
@@ -195,3 +196,84 @@ def test_smc_ct_reaches_and_stays_in_its_boundary_layer_on_the_mismatch_vertex(g
     # No allowance on |s̄|: at Φ = 0.4 the layer is not widened by the sampling (the SMC's sampled certificate
     # at the same Ts and Φ holds with a band of 0.15 rad/s, and smc_ct's slope K₁/Φ is lower than the SMC's).
     assert s_bar[after].max() <= phi
+
+
+def _peak_setup(spread: float):
+    from stablefuzzy.stability.lmi import disturbance_columns, with_columns
+
+    ax = axis_params(_fast_vertex(), NOM.steer_motor, speed=0.5)
+    loop = with_columns(discretise(ax, period=0.01, lambda_=5.0, integral_gain=1.0, surface_scale=1.6))
+    kappas = (300.0 * (1 - spread), 300.0 * (1 + spread))
+    rows = [(loop.c, 10.0), (loop.row("i"), 1e3)]
+    return loop, kappas, rows, disturbance_columns(loop, 6.0, 2.0)
+
+
+def test_peak_bound_is_the_exact_peak_gain_of_the_fixed_gain_loop() -> None:
+    """δ̄ = 0: Δ is the ℓ1 norm of the surface's response to the bounded inputs, attained by the input
+    d_k = sign(C A^(N−1−k) D̃) (worst case written out, simulated step by step)."""
+    from stablefuzzy.stability.peak import peak_bound
+
+    loop, kappas, rows, d = _peak_setup(0.0)
+    got = peak_bound([loop], kappas=kappas, rows=rows, w_bar=6.0, nu_bar=2.0, half_widths=np.ones(4))
+    assert got.proven and got.loop_gain == 0.0
+    a = loop.closed(kappas[0])
+    n_steps = 3000
+    resp = [loop.c.copy()]
+    for _ in range(n_steps - 1):
+        resp.append(resp[-1] @ a)  # C Aᵏ
+    x = np.zeros(4)
+    for k in range(n_steps):
+        x = a @ x + d @ np.sign(resp[n_steps - 1 - k] @ d)
+    assert loop.c @ x == pytest.approx(got.band, rel=1e-8)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_peak_bound_holds_under_a_switching_gain_and_bang_bang_inputs(seed: int) -> None:
+    """δ̄ > 0: a gain switching in [α, β] every sample and ±1 inputs, from the corners of the initial box,
+    never leave the proven bounds of s̄ and of each state."""
+    from stablefuzzy.stability.peak import peak_bound
+
+    loop, kappas, rows, d = _peak_setup(0.2)
+    got = peak_bound([loop], kappas=kappas, rows=rows, w_bar=6.0, nu_bar=2.0, half_widths=np.ones(4))
+    assert got.proven and 0 < got.loop_gain < 1
+    rng = np.random.default_rng(seed)
+    box = np.array([got.initial_box[n] for n in loop.names])
+    worst = np.zeros(5)
+    for _ in range(20):
+        x = box * rng.choice([-1.0, 1.0], size=4)
+        hold = rng.integers(1, 40)
+        for k in range(1500):
+            if k % hold == 0:
+                kappa = rng.choice(kappas)
+                dk = rng.choice([-1.0, 1.0], size=d.shape[1])
+            x = loop.closed(kappa) @ x + d @ dk
+            worst = np.maximum(worst, np.abs(np.append(x, loop.c @ x)))
+    bound = np.array([got.peaks[n] for n in (*loop.names, "s_bar")])
+    assert np.all(worst <= bound)
+    assert worst[-1] > 0.3 * bound[-1]  # the inputs do reach a fair share of the bound (not a vacuous check)
+
+
+def _slow_vertex() -> sf.PlantParams:
+    """Mω high, motor weakest (R high, Kt and η low)."""
+    i = UNC.interval
+    return NOM.with_values({"vehicle.steer_inertia": i("vehicle.steer_inertia")[1],
+                            "steer_motor.resistance": i("steer_motor.resistance")[1],
+                            "steer_motor.torque_constant": i("steer_motor.torque_constant")[0],
+                            "steer_motor.efficiency": i("steer_motor.efficiency")[0]})
+
+
+@pytest.mark.parametrize(("name", "options"), [
+    ("smc", {"boundary_layer": 0.1}), ("smc", {"boundary_layer": 0.2}), ("fsmc", {"boundary_layer": 0.135}),
+    ("fsmc", {"spacing": 1.5}), ("fsmc", {"spacing": 2.0}), ("fpd", {"spacing": 1.5}),
+])
+def test_a_sampled_holds_is_never_contradicted_by_simulation(name: str, options: dict[str, float]) -> None:
+    """Issue 11's soundness sweep over Φ and the spacing, on the nominal plant and two box vertices: every
+    "holds" shows no limit cycle (HF fraction < 0.3 after the first ramp starts); a design that chatters
+    somewhere is "violated" or "undecided"."""
+    ctrl = design_controllers(UNC, DesignSpec(**options), only=(name,)).controllers[name]
+    cert = certify_sampled(ctrl, uncertainty=UNC)
+    hf = [_hf(ctrl, plant, 0.01) for plant in (NOM, _fast_vertex(), _slow_vertex())]
+    if cert.holds:
+        assert max(hf) < 0.3, (cert.method, hf)
+    if max(hf) >= 0.3:
+        assert cert.verdict in ("violated", "undecided")

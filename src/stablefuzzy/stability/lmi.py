@@ -36,7 +36,7 @@ from scipy.linalg import expm
 
 from stablefuzzy.stability.axis import SampledLoop
 
-__all__ = ["Invariance", "check", "invariance", "with_columns"]
+__all__ = ["Invariance", "check", "disturbance_columns", "invariance", "with_columns"]
 
 #: Contraction factors a of V per sample tried, as rates σ [1/s]: a = exp(−2σ Ts).
 RATES = (0.5, 1.5, 3.0)
@@ -112,9 +112,14 @@ def _m_matrix(p, a_k, dt, contraction, mu):
     return g.T @ p @ g - blk
 
 
-def _disturbance(loop: SampledLoop, w_bar: float, nu_bar: float) -> tuple[NDArray[np.float64], int]:
+def disturbance_columns(loop: SampledLoop, w_bar: float, nu_bar: float) -> NDArray[np.float64]:
+    """D̃ = [B ν̄, D w̄, diag(ε) w̄]: the bounded inputs of one period, each scaled to |·| ≤ 1 (module docstring)."""
     d, eps = loop.columns if loop.columns is not None else _columns(loop)
-    return np.hstack((nu_bar * loop.b[:, None], w_bar * d, w_bar * loop.embed * eps[None, :])), 4 + _SUB
+    return np.hstack((nu_bar * loop.b[:, None], w_bar * d, w_bar * loop.embed * eps[None, :]))
+
+
+def _disturbance(loop: SampledLoop, w_bar: float, nu_bar: float) -> tuple[NDArray[np.float64], int]:
+    return disturbance_columns(loop, w_bar, nu_bar), 4 + _SUB
 
 
 def _solve(loops, kappas, rows, dts, contraction):

@@ -41,15 +41,17 @@ from stablefuzzy.plant.uncertainty import ParameterUncertainty
 from stablefuzzy.stability.axis import AxisParams, SampledLoop, axis_params, discretise
 from stablefuzzy.stability.certificate import FrozenDict, Verdict
 from stablefuzzy.stability.lmi import Invariance, check, invariance, with_columns
+from stablefuzzy.stability.peak import PeakBound, peak_bound
 from stablefuzzy.stability.slope import LawSector, clipped_sector, law_sector
 
 __all__ = ["SampledCertificate", "axis_vertices", "certify_sampled", "layer_of"]
 
 #: Sector intervals tried, as multiples of the law's layer (|s̄| ≤ Y = m·layer), smallest first.
 LAYER_MULTIPLES = (1.0, 1.5, 2.0, 3.0)
-#: Two-input laws: the sectors [α, β] tried after the law's own secant range, as multiples of its slope at
-#: s̄ = 0, with the ripple outside them as the bounded torque ν (:func:`~stablefuzzy.stability.slope.clipped_sector`).
-CLIPPED_SECTORS = ((0.67, 1.5),)
+#: Two-input laws: (Y as a multiple of the layer, [α, β] as multiples of the slope at s̄ = 0) tried after the law's
+#: own secant ranges, with the ripple outside [α, β] as the bounded torque ν
+#: (:func:`~stablefuzzy.stability.slope.clipped_sector`). The last, narrower one is where S2 proves the P(I+D).
+CLIPPED_SECTORS = ((1.0, (0.67, 1.5)), (1.5, (0.67, 1.5)), (0.75, (0.75, 1.33)))
 
 
 @dataclass(frozen=True, slots=True)
@@ -233,17 +235,37 @@ def certify_sampled(
         if edot_limit <= 0 or model.alpha <= 0:
             continue
         rows = _rows(controller, loops[0], model.s_max, edot_limit, motor.current_limit)
+        assumed = {"steer_rate_max_rad_per_s": rate_max, "reference_rate_max_rad_per_s": ref_rate,
+                   "current_limit_a": motor.current_limit, "command_limit_v": motor.command_limit,
+                   "disturbance_n_m": w_bar}
         inv = _invariance(loops, model.kappas, model.nu_bar, rows, w_bar)
         if inv is not None:
             return SampledCertificate(verdict=Verdict.HOLDS, band=inv.band, sector=model.described,
-                                      region=_region(inv, w_bar, rate_max, ref_rate, motor.current_limit,
-                                                     motor.command_limit, lam=controller.lambda_,
+                                      region=_region(inv, assumed, ref_rate, lam=controller.lambda_,
                                                      names=loops[0].names), witness=None,
-                                      method=f"{model.kind} + common quadratic invariant ellipsoid (SDP, verified "
-                                             "with numpy) over the plant vertices", **base)
+                                      method=f"{model.kind} + S1: common quadratic invariant ellipsoid (SDP, "
+                                             "verified with numpy) over the plant vertices", **base)
+        peak = _peak(loops, model, rows, w_bar)
+        if peak is not None:
+            return SampledCertificate(verdict=Verdict.HOLDS, band=peak.band, sector=model.described,
+                                      region=_peak_region(peak, assumed, ref_rate, lam=controller.lambda_,
+                                                          names=loops[0].names), witness=None,
+                                      method=f"{model.kind} + S2: ℓ1 small gain about the sector's centre "
+                                             f"(loop gain {peak.loop_gain:.3g}) over the plant vertices", **base)
     return SampledCertificate(verdict=Verdict.UNDECIDED, band=float("nan"), sector=_sector_dict(first), region={},
-                              witness=None, method="no verified invariant ellipsoid for the sector intervals tried",
-                              **base)
+                              witness=None, method="neither S1 (invariant ellipsoid) nor S2 (ℓ1 small gain) for the "
+                                                   "sector intervals tried", **base)
+
+
+def _peak(loops: list[SampledLoop], model: _Model, rows, w_bar: float) -> PeakBound | None:
+    """Condition S2, its initial box shaped like the ultimate bounds (a first pass gives them)."""
+    first = peak_bound(loops, kappas=model.kappas, rows=rows, w_bar=w_bar, nu_bar=model.nu_bar,
+                       half_widths=np.ones(len(loops[0].names)))
+    if not first.proven:
+        return None
+    shape = np.array([first.band_peaks[n] for n in loops[0].names])
+    got = peak_bound(loops, kappas=model.kappas, rows=rows, w_bar=w_bar, nu_bar=model.nu_bar, half_widths=shape)
+    return got if got.proven else first
 
 
 def _invariance(loops: list[SampledLoop], kappas: tuple[float, float], nu_bar: float, rows,
@@ -282,7 +304,7 @@ def _models(controller: SteerController, first: LawSector, layer: float, multipl
     law = controller.law
     if not isinstance(law, FuzzyPDLaw):
         return
-    for m, (lo, hi) in itertools.product(multiples[:2], CLIPPED_SECTORS):  # ~5 s each: the two smallest Y
+    for m, (lo, hi) in CLIPPED_SECTORS:  # ~5 s each
         if not usable(hi * first.slope_at_origin * m * layer):
             continue
         sec = clipped_sector(law, alpha=lo * first.slope_at_origin, beta=hi * first.slope_at_origin, s_max=m * layer)
@@ -296,19 +318,34 @@ def _sector_dict(s: LawSector) -> dict[str, float]:
             "slope_at_origin_n_m_s_per_rad": s.slope_at_origin}
 
 
-def _region(inv: Invariance, w_bar, rate_max, ref_rate, current, command, *, lam: float,
+def _region(inv: Invariance, assumed: dict[str, float], ref_rate: float, *, lam: float,
             names: tuple[str, ...]) -> dict[str, Any]:
     ext, band = inv.extents, inv.band_extents
     return {
-        "state_names": list(names), "lyapunov_matrix": inv.p.tolist(),
+        "condition": "S1", "state_names": list(names), "lyapunov_matrix": inv.p.tolist(),
         "e_max_rad": ext["e"], "edot_max_rad_per_s": ext["edot"], "s_bar_max_rad_per_s": ext["s_bar"],
         "current_max_a": ext["i"], "band_e_rad": band["e"], "band_edot_rad_per_s": band["edot"],
         "lyapunov_level": inv.c_max, "contraction_per_sample": inv.contraction,
-        "assumed": {"steer_rate_max_rad_per_s": rate_max, "reference_rate_max_rad_per_s": ref_rate,
-                    "current_limit_a": current, "command_limit_v": command, "disturbance_n_m": w_bar},
-        "lambda_per_s": lam,
+        "assumed": assumed, "lambda_per_s": lam,
         "text": f"ellipsoid with |e| ≤ {ext['e']:.3g} rad, |ė| ≤ {ext['edot']:.3g} rad/s, |s̄| ≤ {ext['s_bar']:.3g} "
                 f"rad/s, |i| ≤ {ext['i']:.3g} A (|ω_d| ≤ {ref_rate:g} rad/s, no dry friction in w)",
+    }
+
+
+def _peak_region(peak: PeakBound, assumed: dict[str, float], ref_rate: float, *, lam: float,
+                 names: tuple[str, ...]) -> dict[str, Any]:
+    box, top, band = peak.initial_box, peak.peaks, peak.band_peaks
+    return {
+        "condition": "S2", "state_names": list(names), "initial_box": box,
+        "e_max_rad": top["e"], "edot_max_rad_per_s": top["edot"], "s_bar_max_rad_per_s": top["s_bar"],
+        "current_max_a": top["i"], "band_e_rad": band["e"], "band_edot_rad_per_s": band["edot"],
+        "loop_gain": peak.loop_gain, "sector_centre_n_m_s_per_rad": peak.centre, "assumed": assumed,
+        "lambda_per_s": lam,
+        "text": f"from |e| ≤ {box['e']:.2g} rad, |ė| ≤ {box['edot']:.2g} rad/s, |i| ≤ {box['i']:.2g} A"
+                + (f", |z| ≤ {box['z']:.2g}" if "z" in box else "")
+                + f" the state stays in |e| ≤ {top['e']:.3g} rad, |ė| ≤ {top['edot']:.3g} rad/s, |s̄| ≤ "
+                  f"{top['s_bar']:.3g} rad/s, |i| ≤ {top['i']:.3g} A (|ω_d| ≤ {ref_rate:g} rad/s, no dry friction "
+                  "in w)",
     }
 
 

@@ -102,7 +102,9 @@ def region_fraction(result: SimulationResult, certificate: SampledCertificate | 
     simulation records e = γ_d − γ, the sliding variable s = −(ė + λe) of eq. (5) and the current i, so a
     sample counts as inside when (e, ė, i), ė = −s − λe, lies in the ellipsoid's projection onto (e, ė, i):
     xᵀ Q x ≤ c_max with Q = ((P⁻¹)₁₁)⁻¹, the (e, ė, i) block of P⁻¹ inverted. Exact for x = (e, ė, i); with
-    z or a held pair it is the necessary condition (those components are not recorded).
+    z or a held pair it is the necessary condition (those components are not recorded). Proven by condition S2
+    (ℓ1 small gain), the region is the initial box |xⱼ| ≤ hⱼ from which the guarantee holds; (e, ė, i) are
+    checked, z and a held pair are not recorded (the necessary condition again).
 
     *Eq. (12) / (14) certificate* with its physical region (:func:`stablefuzzy.regions.certified_region`): a
     sample counts when every constraint |c_e e + c_ė ė| ≤ bound holds. Constraints on the P(I+D)'s second
@@ -147,6 +149,11 @@ def region_fraction(result: SimulationResult, certificate: SampledCertificate | 
                 continue
             value = coef.get("e", 0.0) * e + coef.get("edot", 0.0) * edot
             inside_all &= np.abs(value) <= row["bound"]
+    elif "initial_box" in region:
+        box = region["initial_box"]
+        cur = result.current[:, :, STEER]
+        finite = np.isfinite(e) & np.isfinite(edot) & np.isfinite(cur)
+        inside_all = finite & (np.abs(e) <= box["e"]) & (np.abs(edot) <= box["edot"]) & (np.abs(cur) <= box["i"])
     else:
         p_inv = np.linalg.inv(np.asarray(region["lyapunov_matrix"], dtype=np.float64))
         idx = [list(region["state_names"]).index(n) for n in ("e", "edot", "i")]
