@@ -235,3 +235,9 @@ def test_overflowing_file_exits_2_naming_the_line(tmp_path: Path) -> None:
     for cmd in (["eval"], ["show"], ["plot", "--out", str(tmp_path / "x.png")]):
         assert_one_line_error(*cli("fis", cmd[0], big, *cmd[1:], stdin="0.5\n"), f"{big}:{line}:", "overflows")
     assert not (tmp_path / "x.png").exists()
+
+
+def test_synth_laws_names_the_unknown_law_before_any_work(tmp_path: Path) -> None:
+    code, out, err = cli("synth", "--out", tmp_path / "x.toml", "--tightest", "--laws", "smc,fpdd")
+    assert_one_line_error(code, out, err, "--laws", "'fpdd'", "fpid")
+    assert not (tmp_path / "x.toml").exists()

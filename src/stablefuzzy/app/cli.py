@@ -349,7 +349,8 @@ def run(config_path: Path | None, out: Path) -> None:
     _print_run(console, result, out / "report.html", out, time.perf_counter() - t0)
 
 
-#: The laws ``synth --tightest`` keeps certified (the fuzzy PD / P(I+D) are undecided by Theorem S at the default).
+#: The laws ``synth --tightest`` keeps certified by default (``--laws``): the fuzzy PD / P(I+D) hold too at the
+#: default design, but cost ≈ 30 s per design evaluated (synthesis and the clipped sector).
 TIGHTEST_LAWS = ("smc", "fsmc")
 TIGHTEST_MAX_SPACING = 3.0
 
@@ -386,6 +387,15 @@ def verify(config_path: Path | None, out: Path | None) -> int:
     return 0 if ok else 1
 
 
+def _laws(value: str) -> tuple[str, ...]:
+    names = tuple(v.strip() for v in value.split(",") if v.strip())
+    bad = [n for n in names if n not in SAMPLED_LAWS]
+    if bad or not names:
+        raise click.BadParameter(f"{bad[0] if bad else value!r}: not one of {', '.join(SAMPLED_LAWS)}",
+                                 param_hint="--laws")
+    return names
+
+
 def _witness_text(samp: SampledCertificate) -> str:
     if samp.witness is None:
         return samp.method
@@ -398,22 +408,25 @@ def _witness_text(samp: SampledCertificate) -> str:
               help="Configuration TOML to write, with the synthesised fuzzy laws under [controllers].")
 @click.option("--tightest", is_flag=True,
               help="First bisect design.boundary_layer (then design.spacing, up to 3) down to the narrowest whose "
-                   "sampled-data certificates of smc and fsmc hold at the configured Ts, and write that design.")
+                   "sampled-data certificates of --laws hold at the configured Ts, and write that design.")
 @click.option("--rtol", type=click.FloatRange(min=1e-4, min_open=False), default=0.02, show_default=True,
               help="Relative width of the --tightest bracket.")
-def synth(config_path: Path | None, out: Path, tightest: bool, rtol: float) -> int:
+@click.option("--laws", default=",".join(TIGHTEST_LAWS), show_default=True, callback=lambda _c, _p, v: _laws(v),
+              help=f"Comma-separated laws whose sampled-data certificates --tightest keeps holding "
+                   f"(of {', '.join(SAMPLED_LAWS)}).")
+def synth(config_path: Path | None, out: Path, tightest: bool, rtol: float, laws: tuple[str, ...]) -> int:
     """Synthesise the stable fuzzy SMC and fuzzy PD and write a configuration that uses them."""
     config = load_config(config_path)
     spec, fx = config.design_spec(), config.effects.build()
     doc = config.model_dump(by_alias=True, exclude={"controllers"})
     if tightest:
         with _console().status("bisecting the boundary layer with the sampled-data certificate"):
-            found = tightest_design(config.uncertainty(), spec, names=TIGHTEST_LAWS, effects=fx, rtol=rtol,
+            found = tightest_design(config.uncertainty(), spec, names=laws, effects=fx, rtol=rtol,
                                     max_spacing=TIGHTEST_MAX_SPACING)
         spec = found.spec
         doc["design"] = {**doc["design"], "boundary_layer": spec.boundary_layer, "spacing": spec.spacing}
         spacing_bound = "" if found.spacing_not_above is None else f", not at spacing {found.spacing_not_above:.4g}"
-        click.echo(f"tightest design for {', '.join(TIGHTEST_LAWS)} at Ts = {spec.control_period:g} s: "
+        click.echo(f"tightest design for {', '.join(laws)} at Ts = {spec.control_period:g} s: "
                    f"design.boundary_layer = {spec.boundary_layer:.4g} rad/s (not at {found.not_below:.4g}), "
                    f"design.spacing = {spec.spacing:.4g}{spacing_bound}; {found.evaluations} designs certified")
     with _console().status("synthesising"):
