@@ -277,3 +277,13 @@ def test_a_sampled_holds_is_never_contradicted_by_simulation(name: str, options:
         assert max(hf) < 0.3, (cert.method, hf)
     if max(hf) >= 0.3:
         assert cert.verdict in ("violated", "undecided")
+
+
+def test_certificates_in_two_processes_are_those_of_one() -> None:
+    from stablefuzzy.suite import sampled_certificates
+
+    suite = design_controllers(UNC, DesignSpec(), only=("smc", "fsmc"))
+    one = sampled_certificates(suite, uncertainty=UNC)
+    two = sampled_certificates(suite, uncertainty=UNC, workers=2)
+    assert list(two) == ["smc", "fsmc"]
+    assert {k: v.to_dict() for k, v in two.items()} == {k: v.to_dict() for k, v in one.items()}

@@ -318,16 +318,31 @@ SAMPLED_LAWS = ("smc", "fsmc", "fpd", "fpid")
 
 
 def sampled_certificates(suite: ControllerSuite, *, uncertainty: ParameterUncertainty,
-                         effects: Effects | None = None) -> dict[str, SampledCertificate]:
+                         effects: Effects | None = None, workers: int = 1) -> dict[str, SampledCertificate]:
     """The sampled-data certificate (Theorem S) of each of :data:`SAMPLED_LAWS` that ``suite`` designed.
 
     Each certifies the very controller that is simulated, at the spec's Ts, over ``uncertainty``'s box with the
-    spec's envelope and drive speed.
+    spec's envelope and drive speed. ``workers`` > 1 certifies them in that many spawned processes (the
+    certificates are deterministic: the same as in one process).
     """
     spec = suite.spec
-    return {n: certify_sampled(suite.controllers[n], uncertainty=uncertainty,  # type: ignore[arg-type]
-                               envelope=spec.envelope, effects=effects, speed=spec.speed)
-            for n in SAMPLED_LAWS if n in suite.controllers}
+    names = [n for n in SAMPLED_LAWS if n in suite.controllers]
+    jobs = [dict(controller=suite.controllers[n], uncertainty=uncertainty, envelope=spec.envelope, effects=effects,
+                 speed=spec.speed) for n in names]
+    if workers <= 1 or len(jobs) <= 1:
+        return {n: _certify_job(job) for n, job in zip(names, jobs, strict=True)}
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    # The P(I+D) first: the longest job starts at once.
+    order = sorted(range(len(names)), key=lambda j: names[j] != "fpid")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+        done = dict(zip((names[j] for j in order), pool.map(_certify_job, [jobs[j] for j in order]), strict=True))
+    return {n: done[n] for n in names}
+
+
+def _certify_job(job: dict[str, Any]) -> SampledCertificate:
+    return certify_sampled(**job)
 
 
 def _check_deliverable(spec: DesignSpec, laws: Mapping[str, SwitchingLaw], actuator: SteerMotorInverse) -> None:

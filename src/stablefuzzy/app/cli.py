@@ -24,7 +24,7 @@ from rich.table import Table
 from stablefuzzy._version import __version__
 from stablefuzzy.app.cli_study import study
 from stablefuzzy.app.config import DEFAULT_CONFIG_TOML, load_config
-from stablefuzzy.app.experiments.paper import PaperResult, run_paper, write_json_atomic
+from stablefuzzy.app.experiments.paper import CERTIFY_WORKERS, PaperResult, run_paper, write_json_atomic
 from stablefuzzy.app.report.fuzzy_figures import plot_curve, plot_surface, plot_terms
 from stablefuzzy.app.report.paper_report import metric_rows, write_outputs
 from stablefuzzy.app.report.paper_sections import METRIC_DEFINITIONS
@@ -366,7 +366,8 @@ def verify(config_path: Path | None, out: Path | None) -> int:
     with console.status("designing and certifying"):
         suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build(),
                                    only=SAMPLED_LAWS, laws=config.fixed_laws())
-        sampled = sampled_certificates(suite, uncertainty=config.uncertainty(), effects=config.effects.build())
+        sampled = sampled_certificates(suite, uncertainty=config.uncertainty(), effects=config.effects.build(),
+                                       workers=CERTIFY_WORKERS)
     table = Table(title="Stability certificates (margin = proven lower bound of the relative margin)")
     for c in ("controller", "condition", "verdict", "proven margin", "least margin seen", "region",
               f"sampled Ts = {suite.spec.control_period:g} s", "band |s̄| ≤ [rad/s]", "sampled region"):
@@ -376,8 +377,9 @@ def verify(config_path: Path | None, out: Path | None) -> int:
         cert, samp = certs.get(name), sampled[name]
         cols = ("-", "-", "-", "-", "-") if cert is None else (
             cert.condition, cert.verdict, f"{cert.certified_lower_bound:.3g}", f"{cert.min_margin:.4g}",
-            cert.region["text"] if cert.region is not None else dict(cert.domain))
-        table.add_row(name, *cols, samp.verdict, f"{samp.band:.3g}", samp.region.get("text", _witness_text(samp)))
+            escape(cert.region["text"]) if cert.region is not None else escape(str(dict(cert.domain))))
+        table.add_row(name, *cols, samp.verdict, f"{samp.band:.3g}",
+                      escape(samp.region.get("text", _witness_text(samp))))
     console.print(table)
     if out is not None:
         doc = {k: {**(certs[k].to_dict() if k in certs else {}), "sampled": sampled[k].to_dict()} for k in sampled}

@@ -104,6 +104,10 @@ class ParameterUncertainty:
             self.vertices((name,))
         self.vertices(tuple(n for n in _INERTIA if n in self.bounds))
 
+
+    def __reduce__(self) -> tuple[type, tuple[PlantParams, dict[str, ParameterBound]]]:
+        """Picklable (a read-only mapping proxy is not): rebuilt, and so re-validated, from a plain dict."""
+        return (type(self), (self.nominal, dict(self.bounds)))
     @classmethod
     def from_fractions(
         cls, nominal: PlantParams, fractions: Mapping[str, float | tuple[float, float]]

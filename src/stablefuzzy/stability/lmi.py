@@ -28,6 +28,7 @@ the band V ≤ 1 gives |s̄| ≤ √(C P⁻¹ Cᵀ).
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -144,7 +145,9 @@ def _solve(loops, kappas, rows, dts, contraction):
     cons.append(cp.bmat([[cp.reshape(t, (1, 1), order="C"), c_s[None, :]], [c_s[:, None], p]]) >> 0)
     prob = cp.Problem(cp.Minimize(t), cons)
     try:
-        prob.solve(solver=cp.CLARABEL)
+        with warnings.catch_warnings():  # "solution may be inaccurate": every claim is re-verified by _verify
+            warnings.simplefilter("ignore", UserWarning)
+            prob.solve(solver=cp.CLARABEL)
     except cp.error.SolverError:
         return None, None
     if p.value is None or mu.value is None:

@@ -8,13 +8,15 @@ discrete loop unstable (a limit cycle: chatter), whatever the continuous conditi
 1. the axis in the linear region, discretised exactly over Ts (:mod:`.axis`), at every vertex of its effective
    parameter box (Mω, k = η n Kt, R, c = Cs2·v) and at the nominal point;
 2. the law replaced by its sound sector τ = κ s̄ + ν, κ ∈ [α, β] on |s̄| ≤ Y (:mod:`.slope`);
-3. a common quadratic V = xᵀPx found by an SDP and verified with NumPy (:mod:`.lmi`): the level set V ≤ c_max
-   stays in the region where 1-2 are valid and is attracted to V ≤ 1, whose |s̄| extent is the band Δ.
+3. condition S1: a common quadratic V = xᵀPx found by an SDP and verified with NumPy (:mod:`.lmi`): the level
+   set V ≤ c_max stays in the region where 1-2 are valid and is attracted to V ≤ 1, whose |s̄| extent is the
+   band Δ; failing that, condition S2: the ℓ1 small-gain peak bound about the sector's centre (:mod:`.peak`):
+   from an initial box the state stays in the region and |s̄| ends within Δ.
 
 Verdict ``holds`` (with Δ and the region), ``violated`` — the loop linearised at the equilibrium with the
 law's slope at s̄ = 0 has an eigenvalue outside the unit circle at a plant vertex (the witness): the
-equilibrium of the friction-free sampled loop is unstable there — or ``undecided`` (no Y among the
-candidates gave a verified P).
+equilibrium of the friction-free sampled loop is unstable there — or ``undecided`` (neither S1 nor S2 for any
+of the sector candidates).
 
 Assumptions stated in the certificate: dry friction is not in w (it is dissipative — opposes ω — and stops
 the steer in the dead band; a worst-case bound of 15–22 N·m would swamp the band); the rate governor and the
@@ -356,4 +358,6 @@ _ASSUMPTIONS = (
     "reference with γ̈_d = 0 (holds and ramps of the trapezoid), |ω_d| ≤ envelope ω_max − |ė| bound",
     "plant box checked at the vertices of (Mω, η n Kt, R, Cs2·v) and at the nominal point",
     "the P(I+D)'s integral clamp and its input clipping inactive on the region — checked",
+    "the region's bounds are checked at the sampling instants: the rate and the current between two samples are "
+    "not bounded",
 )

@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -49,6 +50,8 @@ __all__ = ["RUN_CONTROLLERS", "PaperResult", "evaluate_run", "run_paper", "write
 #: Controllers of the comparison, in report order (the whole suite).
 RUN_CONTROLLERS = CONTROLLER_NAMES
 PLANTS = ("nominal", "perturbed")
+#: Processes that certify the sampled loops (:func:`~stablefuzzy.suite.sampled_certificates`).
+CERTIFY_WORKERS = min(2, os.cpu_count() or 1)
 
 
 #: Metrics kept in ``metrics.json`` as booleans (``steering_metrics`` gives them as 1.0 / 0.0).
@@ -210,7 +213,8 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None) 
                                laws=config.fixed_laws())
     lap("design")
     note("certifying the sampled loops (Theorem S) at the configured Ts")
-    sampled = sampled_certificates(suite, uncertainty=config.uncertainty(), effects=config.effects.build())
+    sampled = sampled_certificates(suite, uncertainty=config.uncertainty(), effects=config.effects.build(),
+                                   workers=CERTIFY_WORKERS)
     lap("sampled certificates")
     box = box_plants(config)
     sets = {"runs": PlantBatch.from_params([config.nominal_plant(), config.perturbed_plant()]), "box": box,
