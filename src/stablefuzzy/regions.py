@@ -66,9 +66,9 @@ def _text(row: dict[str, Any]) -> str:
     return f"|{terms}| ≤ {row['bound']:.4g}"
 
 
-def certified_region(certificate: Certificate, law: FuzzySMCLaw | FuzzyPDLaw, *, smc: SwitchingLaw,
+def certified_region(certificate: Certificate, law: FuzzySMCLaw | FuzzyPDLaw, *, actuator_limits: dict[str, Any],
                      actuator: SteerMotorInverse, envelope: OperatingEnvelope, lambda_: float,
-                     integral_gain: float = 0.0, control_period: float, margin: float = 0.0) -> dict[str, Any]:
+                     integral_gain: float = 0.0, control_period: float) -> dict[str, Any]:
     """The region where ``certificate`` holds on the steer axis, in physical units (module docstring).
 
     Parameters
@@ -77,8 +77,8 @@ def certified_region(certificate: Certificate, law: FuzzySMCLaw | FuzzyPDLaw, *,
         Of eq. (12) or (14), for ``law`` against ``smc``.
     law : FuzzySMCLaw or FuzzyPDLaw
         The certified law (its input scale N or N_s [rad/s]).
-    smc : SwitchingLaw
-        The SMC law it dominates (for the actuator region).
+    actuator_limits : dict
+        :func:`actuator_region` of the SMC law it dominates.
     actuator : SteerMotorInverse
         The nominal servo inverse (torque capacity, electrical time constant).
     envelope : OperatingEnvelope
@@ -87,8 +87,6 @@ def certified_region(certificate: Certificate, law: FuzzySMCLaw | FuzzyPDLaw, *,
         λ [1/s] and kᵢ [1/s] (0: no integral) of the surface.
     control_period : float
         Ts [s] (stated next to L/R).
-    margin : float
-        The requested margin (where it survives the actuator).
 
     Returns
     -------
@@ -105,16 +103,16 @@ def certified_region(certificate: Certificate, law: FuzzySMCLaw | FuzzyPDLaw, *,
     else:
         assert isinstance(law, FuzzyPDLaw)
         ns = law.surface_scale
-        x1, x2 = (max(abs(v) for v in dom[k]) * ns for k in ("x1", "x2"))
-        e_row = _row(f"input ê = λe/N_s in ±{x1 / ns if integral_gain else x2 / ns:g}", x1 if integral_gain else x2,
-                     e=lambda_)
-        d_row = (_row(f"input ê̇ + kᵢ∫ê in ±{x2 / ns:g}", x2, edot=1.0, integral_e=ki_lam) if integral_gain
-                 else _row(f"input ê̇ = ė/N_s in ±{x1 / ns:g}", x1, edot=1.0))
-        rows = [e_row, d_row]
+        x1, x2 = (max(abs(v) for v in dom[k]) for k in ("x1", "x2"))
+        # Input order: the fuzzy PD is fed (ê̇, ê), the P(I+D) (ê, ê̇ + kᵢ∫ê) (controllers/steer.py).
+        e_half, d_half = (x1, x2) if integral_gain else (x2, x1)
+        d_what = "ê̇ + kᵢ∫ê" if integral_gain else "ê̇ = ė/N_s"
+        rows = [_row(f"input ê = λe/N_s in ±{e_half:g}", e_half * ns, e=lambda_),
+                _row(f"input {d_what} in ±{d_half:g}", d_half * ns, edot=1.0, integral_e=ki_lam)]
         band = float(dom.get("origin_tol", 0.0)) * ns
         excluded = (f"|ė + {lambda_:g}·e{f' + {ki_lam:g}·∫e' if integral_gain else ''}| < {band:.3g} rad/s "
                     "(the anti-diagonal band of eq. (14))")
-    act = actuator_region(smc, actuator, envelope=envelope, lambda_=lambda_, margin=margin)
+    act = actuator_limits
     if act["s_bar_limit_rad_per_s"] != float("inf"):
         rows.append(_row("SMC law deliverable: |τ_smc(s̄)| ≤ τ_cap(ω_max)", act["s_bar_limit_rad_per_s"],
                          e=lambda_, edot=1.0, integral_e=ki_lam))

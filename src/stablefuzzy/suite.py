@@ -306,10 +306,10 @@ def _with_regions(design: _Design, name: str, synthesis: SynthesisResult) -> Cer
     """The synthesis's certificate with its actuator region and certified region (against its own SMC)."""
     spec, smc = design.spec, design.switching("fpid" if name == "fpid" else "smc")
     ki = spec.integral_gain if name == "fpid" else 0.0
-    region = certified_region(synthesis.certificate, synthesis.law, smc=smc, actuator=design.actuator,
-                              envelope=spec.envelope, lambda_=spec.lambda_, integral_gain=ki,
-                              control_period=spec.control_period, margin=spec.margin)
     act = actuator_region(smc, design.actuator, envelope=spec.envelope, lambda_=spec.lambda_, margin=spec.margin)
+    region = certified_region(synthesis.certificate, synthesis.law, actuator_limits=act, actuator=design.actuator,
+                              envelope=spec.envelope, lambda_=spec.lambda_, integral_gain=ki,
+                              control_period=spec.control_period)
     return dataclasses.replace(synthesis.certificate, actuator_region=act, region=region)
 
 

@@ -238,8 +238,9 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None) 
     claims = paper_claims(config, box=populations["box"], outside=populations["outside"], nominal=runs["nominal"],
                           sweeps=sweeps, settle=populations["settle"])
     lap("claims")
-    inside = {n: _inside(results[n], cert, sampled.get(n)) for n, cert in {**dict.fromkeys(sampled),
-                                                                           **suite.certificates}.items()}
+    certs = suite.certificates
+    inside = {n: _inside(results[n], certs.get(n), sampled.get(n)) for n in CONTROLLER_NAMES
+              if n in certs or n in sampled}
     return PaperResult(config, suite, results, runs, populations, sweeps, claims, timings, sampled, inside)
 
 
@@ -250,7 +251,7 @@ def _inside(result: SimulationResult, continuous: Certificate | None,
     for kind, cert in (("continuous", continuous), ("sampled", sampled)):
         if cert is None:
             continue
-        if not cert.holds or cert.region is None or not cert.region:
+        if not cert.holds or not cert.region:
             out[kind] = dict.fromkeys(PLANTS)
             continue
         frac = region_fraction(result, cert)
