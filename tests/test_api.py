@@ -20,8 +20,10 @@ def test_newcomer_snippet_runs_as_written() -> None:
     res = sf.simulate(unc.nominal, fpd, sf.default_reference(), t_final=12.0)
     print(cert.verdict, res.metrics()["rms_error_deg"])  # one line to a number
     assert cert.verdict == sf.Verdict.HOLDS == "holds" and cert.condition is sf.Condition.EQ14
-    # K₁ by hand from the default box (docs/controllers.md): Σ W̄ψ̄ + δ = 55.6 N·m over ρ_min = 0.6058.
-    assert smc.k1 == pytest.approx((4.0 + 22.5 + 0.1 + 4.5 + 22.5 + 2.0) / 0.6057692307692308, rel=1e-12)
+    # K₁ by hand from the default box (docs/controllers.md): Σ W̄ψ̄ + δ = 51.85 N·m over ρ_min = 0.6058 (|u_s| ≤
+    # 0.5 + 5·0.4 rad/s², Mω ≤ 7.5), plus the back-EMF mismatch over ρ, (0.8·100·0.052/0.39)·100·(0.1·0.0521)·1.
+    emf = (0.8 * 100 * 0.052 / 0.39) * 100 * (0.1 * 0.0521) * 1.0
+    assert smc.k1 == pytest.approx((4.0 + 18.75 + 0.1 + 4.5 + 22.5 + 2.0) / 0.6057692307692308 + emf, rel=1e-12)
     # res.metrics() is the metrics module's RMS of the recorded steer error (trapezoid rule), in degrees.
     e = res.error[0, :, 1]
     trap = (np.sum(e * e) - 0.5 * (e[0] ** 2 + e[-1] ** 2)) * 0.01

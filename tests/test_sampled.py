@@ -31,24 +31,38 @@ def _fast_vertex() -> sf.PlantParams:
                             "vehicle.cs2": i("vehicle.cs2")[0]})
 
 
-def test_discretisation_matches_an_independent_integration() -> None:
-    """One period of (e, ė, i) with τ_k = κ s̄_k and ė_k held, integrated by solve_ivp (not expm)."""
-    ax = axis_params(_fast_vertex(), NOM.steer_motor, speed=0.5)
-    lam, ts, kappa = 5.0, 0.01, 300.0
+@pytest.mark.parametrize("kt_factor", [1.0, 0.9])
+def test_discretisation_matches_an_independent_integration(kt_factor: float) -> None:
+    """One period of (e, ė, i) with τ_k = κ s̄_k and ė_k held, integrated by solve_ivp (not expm).
+
+    With Kt (and so the plant's Kb = K̂b Kt/K̂t) 10 % low, the voltage V = g τ + K̂b n ω_k meets the back-EMF
+    Kb n ω(t), ω = ω_d − ė with the reference rate ω_d = 0.3 rad/s: the period must equal the loop's matrix plus the
+    held-torque column times τ_b = (K̂b − Kb) n ω_d / g."""
+    m = NOM.steer_motor
+    plant = _fast_vertex().with_values({"steer_motor.torque_constant": kt_factor * m.torque_constant,
+                                        "steer_motor.back_emf_constant": kt_factor * m.back_emf_constant})
+    ax = axis_params(plant, m, speed=0.5)
+    lam, ts, kappa, w_d = 5.0, 0.01, 300.0, 0.3
     loop = discretise(ax, period=ts, lambda_=lam)
+    kb_hat_n, kb_n = m.back_emf_constant * m.gear_ratio, kt_factor * m.back_emf_constant * m.gear_ratio
 
     def one_period(x0: np.ndarray) -> np.ndarray:
         tau, edot_h = kappa * (x0[1] + lam * x0[0]), x0[1]
 
         def f(_t: float, x: np.ndarray) -> list[float]:
             _e, de, i = x
+            volts = ax.inverse_gain * tau + kb_hat_n * (w_d - edot_h)
             return [de, (-ax.torque_per_amp * i - ax.damping * de) / ax.inertia,
-                    (ax.inverse_gain * tau + ax.back_emf * (de - edot_h) - ax.resistance * i) / ax.inductance]
+                    (volts - kb_n * (w_d - de) - ax.resistance * i) / ax.inductance]
 
         # rtol 1e-11: the stiff current (R/L ≈ 185 1/s) integrated by the implicit Radau method.
         return solve_ivp(f, (0.0, ts), x0, method="Radau", rtol=1e-11, atol=1e-13).y[:, -1]
 
-    hand = np.column_stack([one_period(col) for col in np.eye(3)])
+    offset = one_period(np.zeros(3))
+    tau_b = (kb_hat_n - kb_n) * w_d / ax.inverse_gain
+    np.testing.assert_allclose(offset, loop.b * tau_b, rtol=1e-7, atol=1e-12)
+    assert (kt_factor == 1.0) == (tau_b == 0.0)
+    hand = np.column_stack([one_period(col) - offset for col in np.eye(3)])
     np.testing.assert_allclose(loop.closed(kappa), hand, rtol=1e-7, atol=1e-9)
     np.testing.assert_allclose(np.sort(np.abs(np.linalg.eigvals(loop.closed(kappa)))),
                                np.sort(np.abs(np.linalg.eigvals(hand))), rtol=1e-7)
@@ -96,7 +110,7 @@ def test_verdict_moves_with_the_sample_rate(ts: float) -> None:
     cert = certify_sampled(ctrl, uncertainty=UNC)
     hf = _hf(ctrl, _fast_vertex(), ts)
     if ts == 0.01:
-        assert cert.verdict == "violated" and cert.witness is not None and cert.witness["modulus"] > 1.0
+        assert cert.verdict == "small_signal_unstable" and cert.witness is not None and cert.witness["modulus"] > 1.0
         assert hf > 0.3
     else:
         assert cert.verdict == "holds" and 0 < cert.band < 0.1
@@ -107,6 +121,9 @@ def test_verdict_moves_with_the_sample_rate(ts: float) -> None:
 def test_default_design_holds_and_does_not_chatter(name: str, suite, sampled) -> None:
     ctrl, cert = suite.controllers[name], sampled[name]
     assert cert.holds and cert.region["e_max_rad"] > 0 and cert.to_dict()["verdict"] == "holds"
+    # What "holds" covers is stated with it (issue 21): not the friction, not between samples or vertices.
+    coverage = cert.to_dict()["coverage"]
+    assert coverage["friction"].startswith("not included") and coverage["time"].startswith("the sampling instants")
     for plant in (NOM, _fast_vertex()):
         assert _hf(ctrl, plant, 0.01) < 0.3
 
@@ -278,7 +295,7 @@ def test_a_sampled_holds_is_never_contradicted_by_simulation(name: str, options:
     if cert.holds:
         assert max(hf) < 0.3, (cert.method, hf)
     if max(hf) >= 0.3:
-        assert cert.verdict in ("violated", "undecided")
+        assert cert.verdict in ("small_signal_unstable", "undecided")
 
 
 def test_certificates_in_two_processes_are_those_of_one() -> None:

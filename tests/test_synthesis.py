@@ -177,3 +177,19 @@ def test_a_three_term_law_cannot_be_proven_and_says_so() -> None:
 
     with pytest.raises(SynthesisError, match="synthesize_fsmc: could not prove"):
         synthesize_fsmc(SMC, domain=FSMC_DOMAIN, n_terms=3)
+
+
+def test_certify_proves_the_margin_the_law_was_designed_for() -> None:
+    """A synthesised law carries its design margin; ``certify`` proves that target unless told otherwise (issue 21)."""
+    import dataclasses
+
+    from stablefuzzy.stability import certify
+
+    result = synthesised_fsmc(1.0)
+    assert result.law.design_margin == 0.05
+    cert = certify(result.law, against=SMC)
+    assert cert.domain["margin"] == 0.05 and cert.holds and cert.certified_lower_bound >= 0.05
+    # A law without one (0) is proven to eq. (12) itself; an explicit margin overrides the law's.
+    bare = certify(dataclasses.replace(result.law, design_margin=0.0), against=SMC)
+    assert bare.domain["margin"] == 0.0 and bare.holds
+    assert certify(result.law, against=SMC, margin=0.0).domain["margin"] == 0.0

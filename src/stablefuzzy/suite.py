@@ -200,7 +200,8 @@ class _Design:
         if name in self.laws:
             law = self.laws[name]
             nan = float("nan")
-            return SynthesisResult(law, certify(law, against=smc), spec.margin, nan, nan, nan, 0)
+            # proven to the margin the law was designed for (its design_margin; issue 21)
+            return SynthesisResult(law, certify(law, against=smc), law.design_margin, nan, nan, nan, 0)
         if name == "fsmc":
             return synthesize_fsmc(smc, domain=spec.envelope.s_bar_max(spec.lambda_), n_terms=spec.n_terms,
                                    spacing=spec.spacing, margin=spec.margin, torque_limit=self.torque_limit)

@@ -87,11 +87,12 @@ def _odd_partition(c_pos: NDArray[np.float64], names: tuple[str, ...] | None):
 
 
 def fsmc_law(
-    output_centres: ArrayLike, *, spacing: float, input_scale: float, output_scale: float
+    output_centres: ArrayLike, *, spacing: float, input_scale: float, output_scale: float, design_margin: float = 0.0
 ) -> FuzzySMCLaw:
     """The fuzzy SMC law with the given positive normalised output centres (0 < c₁ < … < c_h = 1).
 
-    n = 2h + 1 terms per variable; input partition ``dense_partition(n, spacing)`` on [−1, 1]; odd output.
+    n = 2h + 1 terms per variable; input partition ``dense_partition(n, spacing)`` on [−1, 1]; odd output;
+    ``design_margin`` the margin of eq. (12) it was designed for.
     """
     c_pos = np.asarray(output_centres, dtype=np.float64)
     n = 2 * c_pos.size + 1
@@ -99,7 +100,8 @@ def fsmc_law(
     inp = dense_partition("s_bar", n, (-1.0, 1.0), spacing=spacing, names=names)
     rules = tuple(Rule(antecedent=(k,), consequent=(k,)) for k in range(n))
     system = FuzzySystem((inp,), (_odd_partition(c_pos, names),), rules, name="fsmc")
-    return FuzzySMCLaw(system=system, input_scale=float(input_scale), output_scale=float(output_scale))
+    return FuzzySMCLaw(system=system, input_scale=float(input_scale), output_scale=float(output_scale),
+                       design_margin=float(design_margin))
 
 
 def fpd_law(
@@ -109,6 +111,7 @@ def fpd_law(
     surface_scale: float,
     output_scale: float,
     names: tuple[str, str] = ("edot", "e"),
+    design_margin: float = 0.0,
 ) -> FuzzyPDLaw:
     """The Table-1 fuzzy PD law with the given positive normalised output centres (see :func:`fsmc_law`)."""
     c_pos = np.asarray(output_centres, dtype=np.float64)
@@ -119,7 +122,8 @@ def fpd_law(
     system = FuzzySystem(
         (in1, in2), (_odd_partition(c_pos, term_names),), rules_from_table(diagonal_rule_table(n)), name="fpd"
     )
-    return FuzzyPDLaw(system=system, surface_scale=float(surface_scale), output_scale=float(output_scale))
+    return FuzzyPDLaw(system=system, surface_scale=float(surface_scale), output_scale=float(output_scale),
+                      design_margin=float(design_margin))
 
 
 def output_centres(law: FuzzySMCLaw | FuzzyPDLaw) -> NDArray[np.float64]:
@@ -272,7 +276,7 @@ def synthesize_fsmc(
     outer = s >= tight_from
 
     def law_for(c_pos: NDArray[np.float64], scale: float) -> FuzzySMCLaw:
-        return fsmc_law(c_pos, spacing=spacing, input_scale=domain, output_scale=scale)
+        return fsmc_law(c_pos, spacing=spacing, input_scale=domain, output_scale=scale, design_margin=margin)
 
     def ratio_of(c_pos: NDArray[np.float64]) -> tuple[float, float]:
         r = law_for(c_pos, 1.0).torque(s) / tau
@@ -342,7 +346,8 @@ def synthesize_fpd(
     outer = s_hat >= tight_from
 
     def law_for(c_pos: NDArray[np.float64], scale: float) -> FuzzyPDLaw:
-        return fpd_law(c_pos, spacing=spacing, surface_scale=ns, output_scale=scale, names=names)
+        return fpd_law(c_pos, spacing=spacing, surface_scale=ns, output_scale=scale, names=names,
+                       design_margin=margin)
 
     def ratio_of(c_pos: NDArray[np.float64]) -> tuple[float, float]:
         r = law_for(c_pos, 1.0).torque(x) / tau

@@ -58,6 +58,9 @@ def test_synth_writes_a_loadable_config(synthesised):
         assert doc["controllers"][name]["output_scale"] > 0
     fixed = Config.model_validate(doc).fixed_laws()
     assert fixed["fpid"].system.inputs[1].name == "edot_plus_integral"  # what the P(I+D) is fed
+    # Each law carries the margin it was designed for, and is certified to it when given back (issue 21).
+    assert all(doc["controllers"][n]["design_margin"] == Config().design.margin for n in ("fsmc", "fpd", "fpid"))
+    assert all(fixed[n].design_margin == Config().design.margin for n in ("fsmc", "fpd", "fpid"))
 
 
 def test_verify_holds_then_planted_violation(synthesised, tmp_path):
@@ -69,8 +72,13 @@ def test_verify_holds_then_planted_violation(synthesised, tmp_path):
     assert all(c["holds"] for n, c in certs.items() if n != "smc")  # eq. 12 / 14 (none for the SMC itself)
     # The sampled-data certificate of each law, next to eq. 12 / 14 (issue 11): the SMC and the fuzzy SMC hold.
     assert certs["smc"]["sampled"]["holds"] and certs["fsmc"]["sampled"]["verdict"] == "holds"
-    assert all(c["sampled"]["verdict"] != "violated" for c in certs.values())
+    assert all(c["sampled"]["verdict"] != "small_signal_unstable" for c in certs.values())
     assert certs["fsmc"]["condition"] == "eq12" and certs["fpd"]["condition"] == "eq14"
+    # The round trip proves the design margin, not r ≥ 0 (issue 21): the target and a proven bound above it.
+    margin = Config().design.margin
+    for name in ("fsmc", "fpd", "fpid"):
+        assert certs[name]["domain"]["margin"] == margin, name
+        assert certs[name]["certified_lower_bound"] >= margin, name
     doc = tomllib.loads(synthesised.read_text())
     doc["controllers"]["fsmc"]["output_scale"] *= 0.9  # planted: 10 % too weak everywhere
     weak = tmp_path / "weak.toml"

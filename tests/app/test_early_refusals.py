@@ -57,6 +57,8 @@ def assert_refused(code: int, err: str, seconds: float, *fragments: str) -> None
     ("[scenario]\nt_final = 3000\n", ["scenario.t_final = 3000", "302 plants × 300001 samples", "GiB"]),
     ("[claims]\nsweep_plants = 1000\nsettle_hold = 600\n", ["claims.settle_hold = 600 s", "1000 plants × 120501",
                                                              "claims.sweep_plants"]),
+    ("[scenario.profile]\nramp_time = 0.5\n", ["scenario.profile ramps at 0.7 rad/s",
+                                                "design.envelope.steer_rate_ref_max = 0.3"]),
     ("[plant]\nparameters = \"no-such-params.toml\"\n", ["plant.parameters", "no-such-params.toml",
                                                           "no such parameter file"]),
 ])
@@ -138,6 +140,7 @@ t_final = 3.2
 [scenario.profile]
 start = 0.2
 ramp_time = 0.5
+amplitude = 0.1
 hold = 1.0
 return_time = 0.5
 final_hold = 1.0

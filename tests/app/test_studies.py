@@ -28,13 +28,14 @@ from stablefuzzy.suite import design_controllers
 if "study" not in app.commands:  # until cli.py registers the group itself
     app.add_command(study)
 
-PROFILE = {"start": 0.2, "ramp_time": 0.5, "hold": 1.0, "return_time": 0.5, "final_hold": 1.0}
+PROFILE = {"start": 0.2, "ramp_time": 0.5, "amplitude": 0.1, "hold": 1.0, "return_time": 0.5, "final_hold": 1.0}
 TINY_TOML = """\
 [scenario]
 t_final = 3.2
 [scenario.profile]
 start = 0.2
 ramp_time = 0.5
+amplitude = 0.1
 hold = 1.0
 return_time = 0.5
 final_hold = 1.0
@@ -235,7 +236,7 @@ def test_boundary_layer_study(tmp_path: Path) -> None:
     # certificate_min_margin is the proven lower bound (issue 11), ≥ 0 when it holds; the sampled verdict is on
     # every row.
     assert all(r["certificate_verdict"] == "holds" and r["certificate_min_margin"] >= 0 for r in fuzzy)
-    assert all(r["sampled_verdict"] in ("holds", "violated", "undecided") for r in doc["rows"])
+    assert all(r["sampled_verdict"] in ("holds", "small_signal_unstable", "undecided") for r in doc["rows"])
     rows = {(r["value"], r["controller"]): r for r in doc["rows"]}
     # A narrower layer chatters more (section 2): here the SMC's voltage TV grows by far more than 10 %.
     assert rows[0.2, "smc"]["voltage_tv_per_s"] > 1.1 * rows[0.8, "smc"]["voltage_tv_per_s"]

@@ -23,6 +23,7 @@ from stablefuzzy.controllers.base import Measurement
 from stablefuzzy.controllers.gains import OperatingEnvelope, smc_gains
 from stablefuzzy.controllers.laws import SwitchingLaw
 from stablefuzzy.controllers.steer import SteerController, computed_torque
+from stablefuzzy.errors import ParameterError
 from stablefuzzy.plant import ParameterBound, ParameterUncertainty
 from stablefuzzy.plant.agv import N_STATE, OMEGA, STEER, V, inertia_matrix
 from stablefuzzy.plant.effects import Disturbance, Effects
@@ -31,7 +32,8 @@ from stablefuzzy.references import Reference
 REL = 1e-12  # hand sum vs code sum of the same terms, see the module docstring
 LAMBDA = 5.0
 DELTA = 2.0
-ENV = OperatingEnvelope()
+#: The envelope of the hand values: issue 11's default (|ω_d − ω| ≤ 0.5 rad/s; the default is now 0.4, issue 21).
+ENV = OperatingEnvelope(steer_rate_error_max=0.5)
 
 
 # ---------------------------------------------------------------------------------------------- switching law
@@ -129,12 +131,14 @@ def test_k1_steer_inertia_only(uncertainty: ParameterUncertainty) -> None:
     # |u_s| = |γ̈_d + λ(ω_d − ω)| ≤ 0.5 + 5·0.5 = 3 rad/s²
     u_s = ENV.steer_accel_ref_max + LAMBDA * ENV.steer_rate_error_max
     assert u_s == 3.0
-    # With computed torque only ψ̄_Mω = max|Mω − 5| = 2.5 is non-zero; motor exact, ρ_min = 1, ē_emf = 0.
+    # With computed torque only ψ̄_Mω = max|Mω − 5| = 2.5 is non-zero; motor exact, ρ_min = 1, ē_emf = 0. The
+    # friction is exact too, yet it enters: in the stick band (|ω| < 0.05) the plant's friction opposes the push at
+    # its full 15 N·m whatever the sign of ω, while the estimate 15·sat(ω/0.05) may push the other way (issue 21).
     ct = smc_gains(box, ENV, lambda_=LAMBDA, computed_torque=True, delta=DELTA)
-    assert ct.k1 == pytest.approx(u_s * 2.5 + DELTA, rel=REL)
-    assert ct.k1 == pytest.approx(9.5, rel=REL)
+    assert ct.k1 == pytest.approx(u_s * 2.5 + 2 * veh.steer_friction_rolling + DELTA, rel=REL)
+    assert ct.k1 == pytest.approx(39.5, rel=REL)
     assert ct.terms["inertia Mω·u"] == pytest.approx(7.5, rel=REL)
-    assert ct.terms["rho_min"] == 1.0 and ct.terms["back-EMF mismatch"] == 0.0
+    assert ct.terms["rho_min"] == 1.0 and ct.terms["back-EMF mismatch / ρ"] == 0.0
     # Without computed torque ψ̄ⱼ = |Ωⱼ|, max over the box for Mω: W̄ψ̄ = |v̇|N + |u_s|Mω_max + ω²Cs1 + vωCs2 + τsf.
     # The standstill friction does not enter: b(v) = 0 for v ≥ speed_min = 0.5 m/s = the blend speed.
     hand = (
@@ -154,7 +158,7 @@ def test_k1_steer_inertia_only(uncertainty: ParameterUncertainty) -> None:
 def test_k1_standstill_friction_blend(uncertainty: ParameterUncertainty) -> None:
     """An envelope reaching below the blend speed weights in the standstill friction (50 N·m)."""
     veh = uncertainty.nominal.vehicle
-    env = OperatingEnvelope(speed_min=0.2)
+    env = OperatingEnvelope(speed_min=0.2, steer_rate_error_max=0.5)
     box = _one(uncertainty, "vehicle.steer_inertia", 4.0, 7.5)
     b = (1 - (0.2 / veh.friction_blend_speed) ** 2) ** 2  # (1 − 0.16)² = 0.7056
     friction = max(veh.steer_friction_rolling, veh.steer_friction_rolling * (1 - b) + veh.steer_friction_standstill * b)
@@ -162,9 +166,9 @@ def test_k1_standstill_friction_blend(uncertainty: ParameterUncertainty) -> None
     no_ct = smc_gains(box, env, lambda_=LAMBDA, computed_torque=False, delta=DELTA)
     assert no_ct.terms["steer friction"] == pytest.approx(friction, rel=REL)
     assert no_ct.k1 == pytest.approx(2.0 + 22.5 + 0.1 + 3.0 + friction + DELTA, rel=REL)
-    # The friction is exact in this box, so with computed torque it does not enter at all.
+    # The friction is exact in this box; with computed torque the stick band still costs level + estimate.
     ct = smc_gains(box, env, lambda_=LAMBDA, computed_torque=True, delta=DELTA)
-    assert ct.k1 == pytest.approx(9.5, rel=REL)
+    assert ct.k1 == pytest.approx(7.5 + 2 * friction + DELTA, rel=REL)
 
 
 def test_k1_resistance_only_rho_min(uncertainty: ParameterUncertainty) -> None:
@@ -177,11 +181,13 @@ def test_k1_resistance_only_rho_min(uncertainty: ParameterUncertainty) -> None:
     assert ct.terms["rho_min"] == pytest.approx(rho_min, rel=REL)
     # Vehicle exact, but the inverse motor scales the computed torque too: (ρ − 1)(M̂u + Q̂) with
     # |M̂u + Q̂| ≤ 2·1 + 5·3 + 0.1·1 + 2·1.5·1 + 15 = 35.1 N·m must be covered at both ends of ρ (issue 11).
-    bracket = 35.1
+    # The stick band costs the friction level plus its estimate, 15 + 15 N·m (test_k1_steer_inertia_only).
+    bracket, band = 35.1, 30.0
     rho_max = r_hat / 0.351
-    hand_ct = max((DELTA + (1 - rho_min) * bracket) / rho_min, (DELTA + (rho_max - 1) * bracket) / rho_max)
+    hand_ct = max((DELTA + band + (1 - rho_min) * bracket) / rho_min,
+                  (DELTA + band + (rho_max - 1) * bracket) / rho_max)
     assert ct.k1 == pytest.approx(hand_ct, rel=REL)
-    assert ct.k1 == pytest.approx(13.13, abs=0.005)
+    assert ct.k1 == pytest.approx(52.13, abs=0.005)
     no_ct = smc_gains(box, ENV, lambda_=LAMBDA, computed_torque=False, delta=DELTA)
     hand = (2.0 + 3.0 * 5.0 + 0.1 + 3.0 + 15.0 + DELTA) / rho_min  # nominal Mω = 5 now
     assert no_ct.k1 == pytest.approx(hand, rel=REL)
@@ -190,37 +196,49 @@ def test_k1_resistance_only_rho_min(uncertainty: ParameterUncertainty) -> None:
 
 def test_k1_back_emf_and_disturbance(uncertainty: ParameterUncertainty) -> None:
     m = uncertainty.nominal.steer_motor
-    kb_low = 0.9 * m.back_emf_constant
-    box = _one(uncertainty, "steer_motor.back_emf_constant", kb_low, 1.1 * m.back_emf_constant)
-    # ē_emf = |(η n Kt / R) n (K̂b − Kb)| ω_max = (0.8·100·0.052/0.39)·100·0.00521·1 = 5.557 N·m; ρ_min = 1.
+    # Kb is one constant with Kt (SI units): it is tied, and a bound of its own is refused.
+    with pytest.raises(ParameterError, match=r"tied to steer_motor\.torque_constant"):
+        _one(uncertainty, "steer_motor.back_emf_constant", 0.9 * m.back_emf_constant, 1.1 * m.back_emf_constant)
+    box = _one(uncertainty, "steer_motor.torque_constant", 0.9 * m.torque_constant, 1.1 * m.torque_constant)
+    assert box.interval("steer_motor.back_emf_constant") == pytest.approx(
+        (0.9 * m.back_emf_constant, 1.1 * m.back_emf_constant), rel=1e-15)
+    # ē_emf/ρ = (η̂ n K̂t / R̂) n |K̂b − Kb| ω_max = (0.8·100·0.052/0.39)·100·0.00521·1 = 5.557 N·m at Kt ± 10 %.
     emf = m.efficiency * m.gear_ratio * m.torque_constant / m.resistance * m.gear_ratio * (0.1 * m.back_emf_constant)
     emf *= ENV.steer_rate_max
     assert emf == pytest.approx(5.557333, rel=1e-6)
     ct = smc_gains(box, ENV, lambda_=LAMBDA, computed_torque=True, delta=DELTA)
-    assert ct.terms["back-EMF mismatch"] == pytest.approx(emf, rel=REL)
-    assert ct.k1 == pytest.approx(DELTA + emf, rel=REL)
+    assert ct.terms["back-EMF mismatch / ρ"] == pytest.approx(emf, rel=REL)
+    # ρ = Kt/K̂t ∈ [0.9, 1.1]; the friction costs 15 + 15 N·m in the stick band, the bracket is 35.1 N·m.
+    rest = max((DELTA + 30.0 + abs(rho - 1) * 35.1) / rho for rho in (0.9, 1.1))
+    assert ct.k1 == pytest.approx(rest + emf, rel=REL)
     # d̄ of a steer disturbance 3 + 1.5 sin(…) N·m is 4.5 N·m and adds to K₁.
     effects = Effects(disturbance=Disturbance(constant=(0.0, 3.0), amplitude=(0.0, 1.5)))
     disturbed = smc_gains(box, ENV, lambda_=LAMBDA, computed_torque=True, delta=DELTA, effects=effects)
     assert disturbed.terms["disturbance d̄"] == 4.5
-    assert disturbed.k1 == pytest.approx(DELTA + emf + 4.5, rel=REL)
+    rest = max((DELTA + 4.5 + 30.0 + abs(rho - 1) * 35.1) / rho for rho in (0.9, 1.1))
+    assert disturbed.k1 == pytest.approx(rest + emf, rel=REL)
 
 
-def test_default_gains_computed_torque_is_smaller(uncertainty: ParameterUncertainty) -> None:
+def test_default_gains_computed_torque_and_the_stick_band(uncertainty: ParameterUncertainty) -> None:
     ct = smc_gains(uncertainty, ENV, lambda_=LAMBDA, computed_torque=True, delta=DELTA)
     no_ct = smc_gains(uncertainty, ENV, lambda_=LAMBDA, computed_torque=False, delta=DELTA)
-    # The model removes the known part of every term, so each bound shrinks, not only the total.
-    for name in ("coupling N·v̇", "inertia Mω·u", "Cs2·vω", "steer friction"):
+    # The model removes the known part of the smooth terms, so their bounds shrink ...
+    for name in ("coupling N·v̇", "inertia Mω·u", "Cs2·vω"):
         assert ct.terms[name] < no_ct.terms[name]
-    assert ct.k1 < 0.65 * no_ct.k1  # measured 56.68 vs 91.78 N·m (the (ρ − 1)(M̂u + Q̂) term, issue 11)
+    # ... but not the friction's: near rest the estimate is ≈ 0 (or of the wrong sign) against a full-level
+    # friction, 22.5 + 15 N·m against 22.5 without it (issue 21), and the inverse scales the bracket by ρ.
+    assert ct.terms["steer friction"] == pytest.approx(22.5 + 15.0, rel=REL)
+    assert no_ct.terms["steer friction"] == pytest.approx(22.5, rel=REL)
+    assert ct.k1 > no_ct.k1
     # ρ_min of the default box by hand: η 0.7/0.8, Kt −10 %, R +30 % → 0.875·0.9/1.3 (shared by both).
     assert ct.terms["rho_min"] == no_ct.terms["rho_min"] == pytest.approx(0.875 * 0.9 / 1.3, rel=REL)
-    extra = ("rho_min", "rho_max", "computed-torque bracket T̄_ct")
+    extra = ("rho_min", "rho_max", "computed-torque bracket T̄_ct", "back-EMF mismatch / ρ")
     for g in (ct, no_ct):
         total = sum(v for k, v in g.terms.items() if k not in extra)
         bracket = g.terms["computed-torque bracket T̄_ct"]
         rho = g.terms["rho_min"]  # the binding end for this box (ρ_min < 1)
-        assert g.k1 == pytest.approx((total + (1 - rho) * bracket) / rho, rel=REL)  # the breakdown adds up
+        emf = g.terms["back-EMF mismatch / ρ"]
+        assert g.k1 == pytest.approx((total + (1 - rho) * bracket) / rho + emf, rel=REL)  # the breakdown adds up
 
 
 def test_k2_zero_for_constant_inertia(uncertainty: ParameterUncertainty) -> None:

@@ -428,7 +428,8 @@ TIGHTEST_MAX_SPACING = 3.0
               help="Directory for certificates.json (default: print only).")
 @NO_CACHE
 def verify(config_path: Path | None, out: Path | None, no_cache: bool) -> int:
-    """Certify eq. 12 / eq. 14 and the sampled loop (Theorem S). Exit 0: nothing violated, 1: one is violated."""
+    """Certify eq. 12 / eq. 14 and the sampled loop (Theorem S). Exit 0: eq. 12 / 14 hold and no sampled loop is
+    small-signal unstable; 1 otherwise."""
     _load()  # the modules this command needs (not loaded for --help / --version)
     config = load_config(config_path)
     if out is not None:
@@ -457,7 +458,7 @@ def verify(config_path: Path | None, out: Path | None, no_cache: bool) -> int:
         doc = {k: {**(certs[k].to_dict() if k in certs else {}), "sampled": sampled[k].to_dict()} for k in sampled}
         write_json_atomic(out / "certificates.json", doc)
         console.print(f"wrote {out / 'certificates.json'}")
-    ok = all(c.holds for c in certs.values()) and all(c.verdict != "violated" for c in sampled.values())
+    ok = all(c.holds for c in certs.values()) and all(c.verdict != "small_signal_unstable" for c in sampled.values())
     return 0 if ok else 1
 
 
@@ -520,13 +521,13 @@ def synth(config_path: Path | None, out: Path, tightest: bool, rtol: float, laws
                    f"sampled at Ts = {suite.spec.control_period:g} s: {sampled[name].verdict}")
     # With --tightest the design was tightened for --laws only: those must hold; the others are reported.
     must = [n for n in sampled if n in laws] if tightest else list(sampled)
-    bad = [n for n in must if sampled[n].verdict == "violated"]
-    others = [n for n in sampled if n not in must and sampled[n].verdict == "violated"]
+    bad = [n for n in must if sampled[n].verdict == "small_signal_unstable"]
+    others = [n for n in sampled if n not in must and sampled[n].verdict == "small_signal_unstable"]
     if others and not bad:
-        click.echo(f"stablefuzzy: note: the sampled-data certificate of {', '.join(others)} is violated at this "
+        click.echo(f"stablefuzzy: note: the sampled loop of {', '.join(others)} is small-signal unstable at this "
                    f"design (not in --laws {','.join(laws)}; add it to keep it holding)", err=True)
     if bad:
-        click.echo(f"stablefuzzy: refused: the sampled-data certificate of {', '.join(bad)} is violated "
+        click.echo(f"stablefuzzy: refused: the sampled loop of {', '.join(bad)} is small-signal unstable "
                    f"({_witness_text(sampled[bad[0]])}); widen design.boundary_layer or lower the spacing",
                    err=True)
         return 1

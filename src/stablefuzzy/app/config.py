@@ -208,6 +208,7 @@ class EnvelopeSection(_Model):
     steer_rate_error_max: Positive = _default(OperatingEnvelope, "steer_rate_error_max")
     steer_accel_ref_max: NonNegative = _default(OperatingEnvelope, "steer_accel_ref_max")
     steer_angle_error_max: Positive = _default(OperatingEnvelope, "steer_angle_error_max")
+    steer_rate_ref_max: Positive = _default(OperatingEnvelope, "steer_rate_ref_max")
 
 
 class DesignSection(_Model):
@@ -241,6 +242,8 @@ class FuzzyLawSection(_Model):
     output_centres: list[Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)]]
     input_scale: Positive
     output_scale: Positive
+    #: The margin of eq. (12)/(14) the law was designed for (``synth`` writes it); absent: ``design.margin``.
+    design_margin: NonNegative | None = None
 
     @field_validator("output_centres")
     @classmethod
@@ -263,7 +266,8 @@ def law_section(law: Any) -> dict[str, Any]:
     from stablefuzzy.synthesis import output_centres
 
     scale = law.input_scale if hasattr(law, "input_scale") else law.surface_scale
-    return {"output_centres": output_centres(law).tolist(), "input_scale": scale, "output_scale": law.output_scale}
+    return {"output_centres": output_centres(law).tolist(), "input_scale": scale, "output_scale": law.output_scale,
+            "design_margin": law.design_margin}
 
 
 def _sweep_values(values: list[float], what: str) -> list[float]:
@@ -319,6 +323,12 @@ class Config(_Model):
             raise ValueError(f"design.lambda = {lam:g} 1/s: its time constant 1/λ must lie between "
                              f"scenario.control_period = {sc.control_period:g} s and scenario.t_final = "
                              f"{sc.t_final:g} s (λ in [{1.0 / sc.t_final:g}, {1.0 / sc.control_period:g}])")
+        p, ref = sc.profile, self.design.envelope.steer_rate_ref_max
+        ramp = abs(p.amplitude) / min(p.ramp_time, p.return_time)
+        if ramp > ref:  # the sampled-data certificates assume |ω_d| ≤ this (OperatingEnvelope.steer_rate_ref_max)
+            raise ValueError(f"scenario.profile ramps at {ramp:g} rad/s (|amplitude| / ramp_time or return_time), "
+                             f"above design.envelope.steer_rate_ref_max = {ref:g} rad/s, which the certificates "
+                             "assume: slow the ramps or raise the bound")
         c, per_sample = self.claims, _FULL_FLOATS * 8
         batches = (  # the run's two largest batches: every population on the scenario, the long holds' plants
             (c.plants + c.outside_plants + 2, sc.t_final, "scenario.t_final", "claims.plants / claims.outside_plants"),
@@ -340,14 +350,17 @@ class Config(_Model):
 
         laws: dict[str, Any] = {}
         c, sp = self.controllers, self.design.spacing
+
+        def margin(section: FuzzyLawSection) -> float:
+            return self.design.margin if section.design_margin is None else section.design_margin
+
         if c.fsmc is not None:
-            laws["fsmc"] = fsmc_law(
-                c.fsmc.output_centres, spacing=sp, input_scale=c.fsmc.input_scale, output_scale=c.fsmc.output_scale
-            )
+            laws["fsmc"] = fsmc_law(c.fsmc.output_centres, spacing=sp, input_scale=c.fsmc.input_scale,
+                                    output_scale=c.fsmc.output_scale, design_margin=margin(c.fsmc))
         for name, section, inputs in (("fpd", c.fpd, ("edot", "e")), ("fpid", c.fpid, ("e", "edot_plus_integral"))):
             if section is not None:
                 laws[name] = fpd_law(section.output_centres, spacing=sp, surface_scale=section.input_scale,
-                                     output_scale=section.output_scale, names=inputs)
+                                     output_scale=section.output_scale, names=inputs, design_margin=margin(section))
         return laws
 
     def uncertainty(self) -> ParameterUncertainty:
@@ -504,9 +517,10 @@ speed_min = 0.5              # [m/s]
 speed_max = 1.5              # [m/s]
 drive_accel_max = 1.0        # [m/s²]
 steer_rate_max = 1.0         # [rad/s]
-steer_rate_error_max = 0.5   # [rad/s]
+steer_rate_error_max = 0.4   # [rad/s] (0.5 would put the P(I+D)'s K₁ with the margin above the actuator's)
 steer_accel_ref_max = 0.5    # [rad/s²]
 steer_angle_error_max = 0.1  # [rad]
+steer_rate_ref_max = 0.3     # [rad/s] |ω_d| of the reference (the profile's ramps must stay within it)
 
 [claims]                     # the Monte Carlo behind the verdicts on the paper's claims (stablefuzzy run)
 plants = 200                 # plants drawn uniformly in the uncertainty box (the design box of the SMC gains)

@@ -31,6 +31,7 @@ from stablefuzzy.references import Reference
 __all__ = [
     "DEFAULT_SLIDING_LAMBDA",
     "DRIVE",
+    "FRICTION_ESTIMATE_BAND",
     "STEER",
     "Controller",
     "Measurement",
@@ -41,6 +42,9 @@ __all__ = [
 
 #: λ [1/s] used for a channel whose controller defines no sliding surface (notes sec. 4: λ = 5–10 1/s).
 DEFAULT_SLIDING_LAMBDA = 5.0
+#: Width of the saturation replacing sgn(ω) in the computed torque's friction estimate τ̂sf(v)·sat(ω/β) [rad/s]
+#: (the default plant's stick band ω_w; :func:`~stablefuzzy.controllers.gains.smc_gains` bounds what it misses).
+FRICTION_ESTIMATE_BAND = 0.05
 
 #: A controller's state: any immutable value (a tuple or NamedTuple of (batch, …) arrays).
 State: TypeAlias = Any

@@ -8,17 +8,23 @@ component" (section 4): this is the SMC the fuzzy SMC fuzzifies.
 
 Gains (:func:`smc_gains`), eq. (8): with M(θ̈ − u) = τ_smc − (W(θ, θ̇, u) ψ + d) (eq. (4)), ψ = Ω − Ω̂,
 
-    K₁ = max over ρ ∈ {ρ_min, ρ_max} of (Σⱼ W̄ⱼ ψ̄ⱼ + d̄ + δ + ē_emf + |ρ − 1| T̄_ct) / ρ,   K₂ = Σⱼ bound|Ṁ_sj|/2,
+    K₁ = max over ρ ∈ {ρ_min, ρ_max} of (Σⱼ W̄ⱼ ψ̄ⱼ + d̄ + δ + |ρ − 1| T̄_ct) / ρ + max (ē_emf / ρ),
+    K₂ = Σⱼ bound|Ṁ_sj|/2,
 
 - W̄ⱼ bounds |W_steer,j| over the declared :class:`OperatingEnvelope` (W's steer row is v̇, u_s, ω², vω and the
   two friction columns sgn(ω)(1 − b(v)), sgn(ω) b(v), b the standstill weight; each entry is a product of
-  envelope variables, so its bound is the product of their bounds; the friction pair is a convex
-  combination, bounded jointly by the larger end of b's range);
+  envelope variables, so its bound is the product of their bounds);
 - ψ̄ⱼ = max over the uncertainty box of |Ω_j − Ω̂_j| with computed torque, of |Ω_j| without (Ω̂ = 0);
+- the steer friction, which the regressor's sgn(ω) does not describe inside the stick band, is bounded over
+  *every* ω, the band included (:func:`_friction_bound`): hi(v) without computed torque, hi(v) + τ̂sf(v) with
+  it (its estimate τ̂sf·sat(ω/0.05) is ≈ 0 near rest while the plant's friction is at full level, and of either
+  sign against the push in the band);
 - d̄: the disturbance bound of the enabled effects; δ > 0 the reaching margin;
 - ρ_min: the smallest ratio of actual to nominal motor torque per ampere-volt, η Kt / R over the box against
   the nominal (the inverse motor scales the delivered torque by ρ); ē_emf the back-EMF compensation error
-  |(η n Kt / R) n (K̂b − Kb)| ω_max;
+  |(η n Kt / R) n (K̂b − Kb)| ω_max, with Kb moving with Kt (one constant in SI units:
+  :data:`~stablefuzzy.plant.uncertainty.TIED_PARAMETERS`); ē_emf/ρ = (η̂ n K̂t / R̂) n |K̂b − Kb| ω_max does not
+  depend on η or R (:func:`_motor_mismatch`);
 - T̄_ct: with computed torque, the bound of the bracket |M̂u + Q̂| (steer row) over the envelope. The inverse
   motor scales the *whole* command by ρ, so the delivered-minus-needed torque is
   ρ τ_smc + (ρ − 1)(M̂u + Q̂) − (W ψ + d) + emf: the sliding condition ρ K₁ ≥ Σ + |ρ − 1| T̄_ct must hold at
@@ -40,6 +46,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from stablefuzzy._checks import check_finite, check_nonnegative, check_positive
+from stablefuzzy.controllers.base import FRICTION_ESTIMATE_BAND
 from stablefuzzy.errors import ParameterError
 from stablefuzzy.plant.agv import OMEGA_DEPENDENCIES, OMEGA_NAMES, STEER, parameter_vector, standstill_weight
 from stablefuzzy.plant.effects import Effects
@@ -62,20 +69,26 @@ class OperatingEnvelope:
     steer_rate_max : float
         |ω| bound [rad/s] (the steer rate limit).
     steer_rate_error_max : float
-        |ω_d − ω| bound [rad/s].
+        |ω_d − ω| bound [rad/s]. 0.4 by default (issue 21): with Kb tied to Kt, 0.5 made the P(I+D)'s K₁ with the
+        design margin exceed the actuator's torque capacity (≈ 104 N·m); the trapezoid's runs stay far inside.
     steer_accel_ref_max : float
         |γ̈_d| bound [rad/s²] (0 a.e. for a sharp trapezoid).
     steer_angle_error_max : float
         |γ_d − γ| bound [rad]; with the rate error it bounds |s̄| ≤ rate error + λ·angle error.
+    steer_rate_ref_max : float
+        |ω_d| bound [rad/s] of the reference (the default trapezoid ramps at 0.175 rad/s). The sampled-data
+        certificate assumes min(this, steer_rate_max − steer_rate_error_max): the viscous term Cs2·v·ω_d and
+        the back-EMF the inverse misses of ω_d scale with it.
     """
 
     speed_min: float = 0.5
     speed_max: float = 1.5
     drive_accel_max: float = 1.0
     steer_rate_max: float = 1.0
-    steer_rate_error_max: float = 0.5
+    steer_rate_error_max: float = 0.4
     steer_accel_ref_max: float = 0.5
     steer_angle_error_max: float = 0.1
+    steer_rate_ref_max: float = 0.3
 
     def __post_init__(self) -> None:
         check_finite("OperatingEnvelope", speed_min=self.speed_min)
@@ -86,10 +99,16 @@ class OperatingEnvelope:
             steer_rate_max=self.steer_rate_max,
             steer_rate_error_max=self.steer_rate_error_max,
             steer_angle_error_max=self.steer_angle_error_max,
+            steer_rate_ref_max=self.steer_rate_ref_max,
         )
         check_finite("OperatingEnvelope", steer_accel_ref_max=self.steer_accel_ref_max)
         if not 0 <= self.speed_min <= self.speed_max:
             raise ParameterError(f"OperatingEnvelope: need 0 ≤ speed_min ≤ speed_max, got {self}")
+
+    @property
+    def reference_rate_max(self) -> float:
+        """|ω_d| bound the sampled-data certificate assumes [rad/s]: leaves |ė| room below ω_max."""
+        return min(self.steer_rate_ref_max, self.steer_rate_max - self.steer_rate_error_max)
 
     def s_bar_max(self, lambda_: float) -> float:
         """Largest |s̄| = |ė + λe| in the envelope [rad/s]."""
@@ -107,7 +126,8 @@ class SMCGains:
     k2 : float
         [N·m·s/rad].
     terms : dict
-        The contributions to K₁ before the division by ρ_min [N·m], by name, plus ``rho_min`` [-].
+        The contributions to K₁ before the division by ρ [N·m], by name; ``back-EMF mismatch / ρ`` [N·m], added
+        after it; ``rho_min``, ``rho_max`` [-].
     """
 
     k1: float
@@ -159,10 +179,7 @@ def smc_gains(
     col = {name: j for j, name in enumerate(OMEGA_NAMES)}
     u_s = (env.steer_accel_ref_max + lambda_ * env.steer_rate_error_max
            + integral_gain * lambda_ * env.steer_angle_error_max)
-    blend = nominal.vehicle.friction_blend_speed
-    b_hi = float(standstill_weight(env.speed_min, blend))
-    b_lo = float(standstill_weight(env.speed_max, blend))
-    friction = max(psi[col["tsf_roll"]] * (1 - b) + psi[col["tsf_stand"]] * b for b in (b_lo, b_hi))
+    friction = _friction_bound(uncertainty, env, computed_torque=computed_torque)
     terms = {
         "coupling N·v̇": env.drive_accel_max * psi[col["N"]],
         "inertia Mω·u": u_s * psi[col["Mw"]],
@@ -173,32 +190,66 @@ def smc_gains(
     dbar = 0.0 if effects is None else float(uncertainty.disturbance_bound(effects)[STEER])
     terms["disturbance d̄"] = dbar
     terms["margin δ"] = float(delta)
-    # Actuator mismatch: delivered torque = ρ τ + (η n Kt / R) n (K̂b − Kb) ω.
-    m = nominal.steer_motor
-    names = tuple(
-        f"steer_motor.{f}"
-        for f in ("resistance", "torque_constant", "efficiency", "back_emf_constant")
-        if f"steer_motor.{f}" in uncertainty.bounds
-    )
-    verts = uncertainty.vertices(names) if names else None
-    if verts is not None:
-        r = verts.column("steer_motor.resistance")
-        kt = verts.column("steer_motor.torque_constant")
-        eta = verts.column("steer_motor.efficiency")
-        kb = verts.column("steer_motor.back_emf_constant")
-        rho = (eta * kt / r) / (m.efficiency * m.torque_constant / m.resistance)
-        emf = np.abs(eta * m.gear_ratio * kt / r * m.gear_ratio * (m.back_emf_constant - kb)) * env.steer_rate_max
-        rho_min, rho_max, emf_max = float(rho.min()), float(rho.max()), float(emf.max())
-    else:
-        rho_min, rho_max, emf_max = 1.0, 1.0, 0.0
-    terms["back-EMF mismatch"] = emf_max
+    rho_min, rho_max, emf = _motor_mismatch(uncertainty, env)
     total = sum(terms.values())
     ct = _bracket_bound(nominal.vehicle, env, u_s) if computed_torque else 0.0
-    k1 = max((total + abs(rho - 1.0) * ct) / rho for rho in (rho_min, rho_max))
+    k1 = max((total + abs(rho - 1.0) * ct) / rho for rho in (rho_min, rho_max)) + emf
+    terms["back-EMF mismatch / ρ"] = emf
     terms["computed-torque bracket T̄_ct"] = ct
     terms["rho_min"] = rho_min
     terms["rho_max"] = rho_max
     return SMCGains(k1=k1, k2=0.0, terms=terms)
+
+
+def _motor_mismatch(uncertainty: ParameterUncertainty, env: OperatingEnvelope) -> tuple[float, float, float]:
+    """ρ_min, ρ_max and the back-EMF mismatch over ρ, ē_emf/ρ [N·m], over the box (module docstring).
+
+    The delivered torque is ρ τ + q n (K̂b − Kb) ω with q = η n Kt / R and ρ = q / q̂, so the reaching condition
+    ρ K₁ ≥ Σ + |ρ − 1| T̄_ct + q n |K̂b − Kb| ω_max is K₁ ≥ (Σ + |ρ − 1| T̄_ct)/ρ + q̂ n |K̂b − Kb| ω_max: the
+    back-EMF term over ρ does not depend on q. The first part is largest at an end of ρ's range (it is convex in
+    1/ρ), the second at an end of Kt's (Kb = K̂b Kt/K̂t, :data:`~stablefuzzy.plant.uncertainty.TIED_PARAMETERS`),
+    so their sum of maxima bounds the maximum over the box — and is attained when both ends are the weak motor's.
+    """
+    m = uncertainty.nominal.steer_motor
+    names = tuple(f"steer_motor.{f}" for f in ("resistance", "torque_constant", "efficiency")
+                  if f"steer_motor.{f}" in uncertainty.bounds)
+    if not names:
+        return 1.0, 1.0, 0.0
+    verts = uncertainty.vertices(names)  # Kb moves with Kt
+    q = verts.column("steer_motor.efficiency") * verts.column("steer_motor.torque_constant") / verts.column(
+        "steer_motor.resistance")
+    rho = q / (m.efficiency * m.torque_constant / m.resistance)
+    q_hat = m.efficiency * m.gear_ratio * m.torque_constant / m.resistance
+    kb = verts.column("steer_motor.back_emf_constant")
+    emf = q_hat * m.gear_ratio * np.abs(m.back_emf_constant - kb) * env.steer_rate_max
+    return float(rho.min()), float(rho.max()), float(emf.max())
+
+
+def _friction_bound(uncertainty: ParameterUncertainty, env: OperatingEnvelope, *, computed_torque: bool) -> float:
+    """Bound of the steer friction the law must overcome, over every ω and the speed range [N·m].
+
+    The plant's friction f (:mod:`stablefuzzy.plant.agv`) is τsf(v)·sgn ω while slipping (|ω| ≥ ω_w) and, in the
+    stick band |ω| < ω_w, the torque that brings the steer to rest limited to ±τsf(v): when the law pushes, it
+    opposes the push at up to the full level, whatever the sign of ω. With τsf ∈ [lo(v), hi(v)] over the box:
+
+    - without computed torque |f| ≤ hi(v);
+    - with it, the estimate ĉ = τ̂sf(v)·sat(ω/β) is subtracted. In the band |f − ĉ| ≤ hi + τ̂sf·sat(ω_w/β) (the
+      friction at full level against the push, the estimate of the other sign — a push reversing ω); slipping,
+      |τsf − τ̂sf·sat(ω/β)| ≤ max(hi − τ̂sf·sat(ω_w/β), τ̂sf − lo), never more than the band's value (τ̂sf ≤ hi).
+      So the estimate cannot lower the worst case below hi: near rest it is ≈ 0 while the plant's friction is
+      at full level (issue 21; the ω = ±1 corners alone give only |τsf − τ̂sf|).
+
+    hi, lo and τ̂sf are blends (1 − b) τsf_roll + b τsf_stand, linear in b = b(v) ∈ [b(v_max), b(v_min)]: the
+    bound is taken at both ends.
+    """
+    vehicle = uncertainty.nominal.vehicle
+    blend = vehicle.friction_blend_speed
+    ends = (float(standstill_weight(env.speed_max, blend)), float(standstill_weight(env.speed_min, blend)))
+    roll, stand = uncertainty.interval("vehicle.steer_friction_rolling"), uncertainty.interval(
+        "vehicle.steer_friction_standstill")
+    reach = min(1.0, vehicle.steer_stick_rate / FRICTION_ESTIMATE_BAND) if computed_torque else 0.0
+    estimate = (vehicle.steer_friction_rolling, vehicle.steer_friction_standstill)
+    return max(roll[1] * (1 - b) + stand[1] * b + reach * (estimate[0] * (1 - b) + estimate[1] * b) for b in ends)
 
 
 def _bracket_bound(model: VehicleParams, env: OperatingEnvelope, u_s: float) -> float:

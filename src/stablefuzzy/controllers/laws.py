@@ -112,11 +112,15 @@ class FuzzySMCLaw:
         N: s̄ = N·(normalised input) [rad/s]; inputs beyond ±N saturate.
     output_scale : float
         G: torque per unit of the output [N·m].
+    design_margin : float
+        The relative margin r ≥ m of eq. (12) the law was designed for [-] (0: eq. (12) itself); what
+        :func:`~stablefuzzy.stability.certify` proves unless told otherwise.
     """
 
     system: FuzzySystem
     input_scale: float
     output_scale: float
+    design_margin: float = 0.0
 
     #: One input: s̄ [rad/s].
     n_inputs: ClassVar[int] = 1
@@ -125,6 +129,7 @@ class FuzzySMCLaw:
         if self.system.n_inputs != 1 or self.system.n_outputs != 1:
             raise ParameterError(f"FuzzySMCLaw.system must have one input and one output, got {self.system.name!r}")
         check_positive("FuzzySMCLaw", input_scale=self.input_scale, output_scale=self.output_scale)
+        check_nonnegative("FuzzySMCLaw", design_margin=self.design_margin)
 
     def torque(self, s_bar: ArrayLike) -> NDArray[np.float64]:
         """τ_fsmc(s̄) [N·m] for s̄ [rad/s] of any shape."""
@@ -147,11 +152,14 @@ class FuzzyPDLaw:
         N_s of eq. (13) [rad/s].
     output_scale : float
         Torque per unit of the output [N·m].
+    design_margin : float
+        The relative margin r ≥ m of eq. (14) the law was designed for [-] (see :class:`FuzzySMCLaw`).
     """
 
     system: FuzzySystem
     surface_scale: float
     output_scale: float
+    design_margin: float = 0.0
 
     def __post_init__(self) -> None:
         if self.system.n_inputs not in (2, 3) or self.system.n_outputs != 1:
@@ -159,6 +167,7 @@ class FuzzyPDLaw:
                 f"FuzzyPDLaw.system must have two (or three) inputs and one output, got {self.system.name!r}"
             )
         check_positive("FuzzyPDLaw", surface_scale=self.surface_scale, output_scale=self.output_scale)
+        check_nonnegative("FuzzyPDLaw", design_margin=self.design_margin)
 
     @property
     def n_inputs(self) -> int:
@@ -201,4 +210,5 @@ def three_input_law(law: FuzzyPDLaw) -> FuzzyPDLaw:
     )
     inputs = tuple(replace(inp, name=name) for name in ("e", "edot", "integral"))
     system = FuzzySystem(inputs, base.outputs, rules, name="fuzzy_pid3")
-    return FuzzyPDLaw(system=system, surface_scale=law.surface_scale, output_scale=law.output_scale)
+    return FuzzyPDLaw(system=system, surface_scale=law.surface_scale, output_scale=law.output_scale,
+                      design_margin=law.design_margin)

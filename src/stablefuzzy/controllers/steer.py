@@ -33,17 +33,14 @@ from numpy.typing import NDArray
 
 from stablefuzzy._checks import check_nonnegative, check_positive
 from stablefuzzy.controllers.actuation import SpeedLoop, SpeedState, SteerMotorInverse, steer_and_drive, steer_errors
-from stablefuzzy.controllers.base import DEFAULT_SLIDING_LAMBDA, Measurement
+from stablefuzzy.controllers.base import DEFAULT_SLIDING_LAMBDA, FRICTION_ESTIMATE_BAND, Measurement
 from stablefuzzy.controllers.laws import FuzzyPDLaw, SteerLaw
 from stablefuzzy.errors import ParameterError
 from stablefuzzy.plant.agv import DRIVE, STEER, standstill_weight
 from stablefuzzy.plant.params import PlantParams, VehicleParams
 from stablefuzzy.references import Reference
 
-__all__ = ["SteerController", "SteerState", "computed_torque"]
-
-#: Width of the saturation replacing sgn(ω) in the friction estimate [rad/s] (the plant's stick band).
-FRICTION_ESTIMATE_BAND = 0.05
+__all__ = ["FRICTION_ESTIMATE_BAND", "SteerController", "SteerState", "computed_torque"]
 
 
 class SteerState(NamedTuple):

@@ -19,6 +19,13 @@ steer stops, the actuator dynamics and quantisation/noise. M is constant in this
 
 Structural constants (the friction blend speed, stick band and time constant) cannot be perturbed: the
 regressor W uses them, and ψ̄ assumes W is exactly known.
+
+**Tied parameters** (:data:`TIED_PARAMETERS`). A DC motor's back-EMF constant Kb [V·s/rad] and its torque
+constant Kt [N·m/A] are one constant in SI units (the power balance Kt i ω = Kb ω i). A box that varies Kt (magnet
+temperature, tolerance) therefore varies Kb with it: Kb(p) = K̂b · Kt(p) / K̂t (the data sheet's two nominal values
+may differ by its rounding; their ratio is kept). A tied parameter cannot be given bounds of its own (bound the
+one it follows); :meth:`~ParameterUncertainty.interval`, :meth:`~ParameterUncertainty.vertices` and
+:meth:`~ParameterUncertainty.sample` move it with its leader.
 """
 
 from __future__ import annotations
@@ -43,7 +50,7 @@ from stablefuzzy.plant.params import (
     read_parameter_file,
 )
 
-__all__ = ["STRUCTURAL_PARAMETERS", "ParameterBound", "ParameterUncertainty"]
+__all__ = ["STRUCTURAL_PARAMETERS", "TIED_PARAMETERS", "ParameterBound", "ParameterUncertainty"]
 
 #: Model constants that the uncertainty model refuses to perturb (W depends on them).
 STRUCTURAL_PARAMETERS = (
@@ -52,6 +59,11 @@ STRUCTURAL_PARAMETERS = (
     "vehicle.drive_stick_speed",
     "vehicle.stick_time_constant",
 )
+#: Follower → leader: the follower is nominal_follower · leader / nominal_leader (module notes: Kb = Kt in SI).
+TIED_PARAMETERS = MappingProxyType({
+    "steer_motor.back_emf_constant": "steer_motor.torque_constant",
+    "drive_motor.back_emf_constant": "drive_motor.torque_constant",
+})
 _INDEX = {name: i for i, name in enumerate(PARAMETER_NAMES)}
 _INERTIA = ("vehicle.drive_mass", "vehicle.coupling_inertia", "vehicle.steer_inertia", "vehicle.wheel_radius")
 
@@ -92,6 +104,9 @@ class ParameterUncertainty:
                 raise ParameterError(f"unknown parameter {name!r} in uncertainty bounds")
             if name in STRUCTURAL_PARAMETERS:
                 raise ParameterError(f"{name} is a structural model constant and cannot be uncertain")
+            if name in TIED_PARAMETERS:
+                raise ParameterError(f"{name} is tied to {TIED_PARAMETERS[name]} (Kb = Kt in SI units) and follows "
+                                     f"it: bound {TIED_PARAMETERS[name]} instead")
             if not isinstance(bound, ParameterBound):
                 raise ParameterError(f"bound of {name} must be a ParameterBound, got {bound!r}")
             x = nominal[_INDEX[name]]
@@ -170,7 +185,13 @@ class ParameterUncertainty:
             raise ParameterError(f"unknown parameter {name!r}")
         if name in self.bounds:
             return self.bounds[name].low, self.bounds[name].high
-        x = float(self.nominal.to_array()[_INDEX[name]])
+        base = self.nominal.to_array()
+        x = float(base[_INDEX[name]])
+        leader = TIED_PARAMETERS.get(name)
+        if leader is not None and leader in self.bounds:
+            ratio = x / float(base[_INDEX[leader]])
+            lo, hi = self.interval(leader)
+            return lo * ratio, hi * ratio
         return x, x
 
     def vertices(self, names: tuple[str, ...] | None = None) -> PlantBatch:
@@ -182,7 +203,7 @@ class ParameterUncertainty:
         for row, corner in zip(values, corners, strict=True):
             for name, x in zip(names, corner, strict=True):
                 row[_INDEX[name]] = x
-        return PlantBatch(values)
+        return PlantBatch(self._tie(values))
 
     def sample(self, n: int, *, seed: int) -> PlantBatch:
         """``n`` plants drawn uniformly and independently in the box, from ``np.random.default_rng(seed)``."""
@@ -193,7 +214,15 @@ class ParameterUncertainty:
         for name in self.names:
             lo, hi = self.interval(name)
             values[:, _INDEX[name]] = rng.uniform(lo, hi, int(n)) if hi > lo else lo
-        return PlantBatch(values)
+        return PlantBatch(self._tie(values))
+
+    def _tie(self, values: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``values`` (n, N_PARAMS) with every tied parameter moved with its leader (module notes), in place."""
+        base = self.nominal.to_array()
+        for follower, leader in TIED_PARAMETERS.items():
+            i, j = _INDEX[follower], _INDEX[leader]
+            values[:, i] = base[i] * (values[:, j] / base[j])
+        return values
 
     def parameter_estimate(self) -> NDArray[np.float64]:
         """Ω̂ = Ω(p̂), (N_OMEGA,)."""

@@ -61,7 +61,8 @@ def certify(obj: SteerController | SteerLaw, *, against: SwitchingLaw, **options
         The SMC law (eq. (9)).
     **options
         Passed to :func:`certify_fsmc` (``domain`` defaults to the law's input scale N [rad/s]) or
-        :func:`certify_fpd` (``domain``, ``origin_tol``, ``box_tol``, ``max_boxes``).
+        :func:`certify_fpd` (``domain``, ``origin_tol``, ``box_tol``, ``max_boxes``). ``margin`` (the r ≥ m to
+        prove) defaults to the law's ``design_margin``: a certificate proves what the law was designed for.
 
     Raises
     ------
@@ -72,6 +73,8 @@ def certify(obj: SteerController | SteerLaw, *, against: SwitchingLaw, **options
         raise TypeError(f"certify: against= must be a SwitchingLaw, got {type(against).__name__}")
     law = _law(obj)
     condition = condition_of(law)
+    if condition is not None:
+        options.setdefault("margin", law.design_margin)  # type: ignore[union-attr]
     if condition is Condition.EQ12:
         assert isinstance(law, FuzzySMCLaw)
         options.setdefault("domain", law.input_scale)

@@ -7,11 +7,14 @@ trapezoid) and the motor current i [A]::
 
     ė' = −(k/Mω) i − (c/Mω) ė + w/Mω                     Mω ω̇ = k i − c ω − d  (eq. (1), steer row)
     e' = ė
-    L i' = g τ_h + Kb n (ė − ė_h) − R i                  the nominal inverse motor, held (actuation.py)
+    L i' = g (τ_h + τ_b) + Kb n ė − K̂b n ė_h − R i      the nominal inverse motor, held (actuation.py)
 
 k = η n Kt [N·m/A] (actual), c = Cs2·v [N·m·s/rad] the speed-dependent viscous term of Q, g = R̂/(η̂ n K̂t)
-[V/(N·m)] the nominal inverse's volts per newton-metre, Kb n the back-EMF [V·s/rad] (compensated at the
-sample, ω_k: ω_k − ω(t) = ė(t) − ė_k, so ω_d drops out) and w [N·m] everything else — dry friction τsf(v)
+[V/(N·m)] the nominal inverse's volts per newton-metre, Kb n the plant's back-EMF and K̂b n the inverse's
+[V·s/rad] (compensated at the sample: V = g τ_h + K̂b n ω_k with ω_k = ω_d − ė_k; Kb moves with Kt over the box,
+one constant in SI units), τ_b = (K̂b − Kb) n ω_d / g [N·m] what the compensation misses of the reference rate —
+constant while γ̈_d = 0, it enters exactly as the held torque does (a bounded torque of the law's sector model,
+:func:`~stablefuzzy.stability.sampled.certify_sampled`) — and w [N·m] everything else — dry friction τsf(v)
 sgn ω, Cs1 ω², the drive coupling N v̇, c ω_d, the disturbance d — as a bounded input, |w| ≤ w̄.
 
 The held pair h = (τ_h, ė_h) is the law's torque and the rate error at t_k (or at t_{k−1} with the
@@ -56,9 +59,11 @@ class AxisParams:
     resistance, inductance : float
         R [Ω], L [H].
     back_emf : float
-        Kb n [V·s/rad] (equal in the plant and in the inverse: Kb is exact in the box).
+        Kb n of the plant [V·s/rad].
     inverse_gain : float
         g = R̂/(η̂ n K̂t) [V/(N·m)] of the nominal inverse motor.
+    inverse_back_emf : float or None
+        K̂b n of the nominal inverse [V·s/rad] (None: equal to ``back_emf``).
     """
 
     inertia: float
@@ -68,11 +73,18 @@ class AxisParams:
     inductance: float
     back_emf: float
     inverse_gain: float
+    inverse_back_emf: float | None = None
 
     def __post_init__(self) -> None:
         check_positive("AxisParams", inertia=self.inertia, torque_per_amp=self.torque_per_amp,
                        resistance=self.resistance, inductance=self.inductance, inverse_gain=self.inverse_gain)
         check_nonnegative("AxisParams", damping=self.damping, back_emf=self.back_emf)
+        check_nonnegative("AxisParams", inverse_back_emf=self.compensated_back_emf)
+
+    @property
+    def compensated_back_emf(self) -> float:
+        """K̂b n [V·s/rad]: what the inverse compensates (``inverse_back_emf``, else the plant's)."""
+        return self.back_emf if self.inverse_back_emf is None else self.inverse_back_emf
 
     @property
     def torque_ratio(self) -> float:
@@ -87,7 +99,8 @@ def axis_params(plant: PlantParams, nominal_motor: DcMotorParams, *, speed: floa
     return AxisParams(inertia=v.steer_inertia, damping=v.cs2 * speed,
                       torque_per_amp=m.efficiency * m.gear_ratio * m.torque_constant, resistance=m.resistance,
                       inductance=m.inductance, back_emf=m.back_emf_constant * m.gear_ratio,
-                      inverse_gain=nominal_motor.resistance / k_hat)
+                      inverse_gain=nominal_motor.resistance / k_hat,
+                      inverse_back_emf=nominal_motor.back_emf_constant * nominal_motor.gear_ratio)
 
 
 @dataclass(frozen=True, slots=True)
@@ -173,7 +186,7 @@ def discretise(
     f[CUR, EDOT] = ax.back_emf / ax.inductance
     f[CUR, CUR] = -ax.resistance / ax.inductance
     f[CUR, 3] = ax.inverse_gain / ax.inductance
-    f[CUR, 4] = -ax.back_emf / ax.inductance
+    f[CUR, 4] = -ax.compensated_back_emf / ax.inductance
     phi = expm(f * period)
     ad, bh = phi[:3, :3], phi[:3, 3:]
     names = ["e", "edot", "i"]

@@ -14,7 +14,9 @@ class Verdict(StrEnum):
     """Outcome of a certificate."""
 
     HOLDS = "holds"
-    VIOLATED = "violated"
+    VIOLATED = "violated"  #: a witness: a point where the condition fails (eq. (12)/(14))
+    SMALL_SIGNAL_UNSTABLE = "small_signal_unstable"  #: Theorem S: the friction-free loop linearised at s̄ = 0 is
+    #: unstable at a plant point (its witness) — a small-signal cycle that dry friction may quench or not
     UNDECIDED = "undecided"
 
 

@@ -13,13 +13,15 @@ discrete loop unstable (a limit cycle: chatter), whatever the continuous conditi
    band Δ; failing that, condition S2: the ℓ1 small-gain peak bound about the sector's centre (:mod:`.peak`):
    from an initial box the state stays in the region and |s̄| ends within Δ.
 
-Verdict ``holds`` (with Δ and the region), ``violated`` — the loop linearised at the equilibrium with the
-law's slope at s̄ = 0 has an eigenvalue outside the unit circle at a plant vertex (the witness): the
-equilibrium of the friction-free sampled loop is unstable there — or ``undecided`` (neither S1 nor S2 for any
-of the sector candidates).
+Verdict ``holds`` (with Δ and the region), ``small_signal_unstable`` — the loop linearised at the equilibrium
+with the law's slope at s̄ = 0 has an eigenvalue outside the unit circle at a plant vertex (the witness): the
+equilibrium of the *friction-free* sampled loop is unstable there, which the loop that runs turns into a small
+limit cycle or, where dry friction quenches it, not (so it is not called "violated": no witness of the loop that
+runs) — or ``undecided`` (neither S1 nor S2 for any of the sector candidates: nothing is proven either way).
 
-Assumptions stated in the certificate: dry friction is not in w (it is dissipative — opposes ω — and stops
-the steer in the dead band; a worst-case bound of 15–22 N·m would swamp the band); the rate governor and the
+Assumptions stated in the certificate: dry friction is not in w — so what is proven is the friction-free loop:
+on the ramps the plant's friction is a bias of up to τsf (22.5 N·m on the default box), 3.5× w̄, which as a
+bounded input S1 and S2 cannot carry at the default design (issue 21, open); the rate governor and the
 current limiter inactive (|ω| ≤ ω_max and |i| ≤ I_max on the region: checked), the command unsaturated and,
 for the P(I+D), the integral clamp inactive (checked on the region); the reference with γ̈_d = 0 and
 |ω_d| ≤ the envelope's ω_max − |ė|max.
@@ -46,7 +48,7 @@ from stablefuzzy.stability.lmi import Invariance, check, invariance, with_column
 from stablefuzzy.stability.peak import PeakBound, peak_bound
 from stablefuzzy.stability.slope import LawSector, clipped_sector, law_sector
 
-__all__ = ["SampledCertificate", "axis_vertices", "certify_sampled", "layer_of"]
+__all__ = ["SampledCertificate", "axis_vertices", "back_emf_offset", "certify_sampled", "layer_of"]
 
 #: Sector intervals tried, as multiples of the law's layer (|s̄| ≤ Y = m·layer), smallest first.
 LAYER_MULTIPLES = (1.0, 1.5, 2.0, 3.0)
@@ -63,7 +65,7 @@ class SampledCertificate:
     Attributes
     ----------
     verdict : Verdict
-        ``holds``, ``violated`` or ``undecided``.
+        ``holds``, ``small_signal_unstable`` or ``undecided``.
     band : float
         Ultimate bound |s̄| ≤ Δ [rad/s] (NaN unless holds).
     period : float
@@ -75,7 +77,8 @@ class SampledCertificate:
         |i| [A]), ``state_names`` (x = (e, ė, i) [+ z] [+ held pair]), ``lyapunov_matrix`` P and
         ``lyapunov_level`` c_max, and the limits assumed (rate, current, voltage, disturbance w̄).
     witness : Mapping or None
-        ``violated``: the plant vertex and the eigenvalue of the linearised loop outside the unit circle.
+        ``small_signal_unstable``: the plant vertex and the eigenvalue of the linearised loop outside the unit
+        circle.
     spectral_radius : float
         Largest |eigenvalue| of the loop linearised at s̄ = 0 over the plant points [-].
     method : str
@@ -105,9 +108,15 @@ class SampledCertificate:
     def holds(self) -> bool:
         return self.verdict is Verdict.HOLDS
 
+    @property
+    def coverage(self) -> dict[str, str]:
+        """What the verdict covers, in words (``certificates.json``): the plant box, time, friction, inputs."""
+        return dict(COVERAGE)
+
     def to_dict(self) -> dict[str, Any]:
         """JSON form (``certificates.json``: the ``sampled`` entry of each law)."""
         return {"verdict": self.verdict.value, "holds": self.holds, "band": self.band, "period": self.period,
+                "coverage": self.coverage,
                 "sector": dict(self.sector), "region": dict(self.region),
                 "witness": None if self.witness is None else dict(self.witness),
                 "spectral_radius": self.spectral_radius, "method": self.method,
@@ -126,19 +135,33 @@ def layer_of(controller: SteerController) -> float:
 
 def axis_vertices(uncertainty: ParameterUncertainty, envelope: OperatingEnvelope, nominal: AxisParams,
                   speed: float) -> list[tuple[dict[str, Any], AxisParams]]:
-    """The nominal axis and the vertices of the effective box (Mω, k = η n Kt, R, c = Cs2·v) [labelled]."""
+    """The nominal axis and the vertices of the effective box (Mω, η, Kt, R, c = Cs2·v) [labelled].
+
+    Kt sets k = η n Kt and, with it, the plant's back-EMF Kb n = K̂b n Kt/K̂t (one constant in SI units,
+    :data:`~stablefuzzy.plant.uncertainty.TIED_PARAMETERS`); the inverse keeps the nominal K̂b.
+    """
     def rng(name: str) -> tuple[float, float]:
         return uncertainty.interval(name)
 
     mw, (r_lo, r_hi), cs2 = rng("vehicle.steer_inertia"), rng("steer_motor.resistance"), rng("vehicle.cs2")
-    n = uncertainty.nominal.steer_motor.gear_ratio
-    ks = [e * n * kt for e in rng("steer_motor.efficiency") for kt in rng("steer_motor.torque_constant")]
+    motor = uncertainty.nominal.steer_motor
+    n = motor.gear_ratio
     cs = (cs2[0] * envelope.speed_min, cs2[1] * envelope.speed_max)
     out: list[tuple[dict[str, Any], AxisParams]] = [({"point": "nominal", "speed": speed}, nominal)]
-    for m, k, r, c in itertools.product(mw, (min(ks), max(ks)), (r_lo, r_hi), cs):
-        label = {"steer_inertia": m, "torque_per_amp": k, "resistance": r, "damping": c}
-        out.append((label, dataclasses.replace(nominal, inertia=m, torque_per_amp=k, resistance=r, damping=c)))
+    for m, eta, kt, r, c in itertools.product(mw, rng("steer_motor.efficiency"), rng("steer_motor.torque_constant"),
+                                              (r_lo, r_hi), cs):
+        kb_n = motor.back_emf_constant * (kt / motor.torque_constant) * n
+        label = {"steer_inertia": m, "efficiency": eta, "torque_constant": kt, "resistance": r, "damping": c,
+                 "torque_per_amp": eta * n * kt, "back_emf": kb_n}
+        out.append((label, dataclasses.replace(nominal, inertia=m, torque_per_amp=eta * n * kt, resistance=r,
+                                               damping=c, back_emf=kb_n)))
     return out
+
+
+def back_emf_offset(points: list[tuple[dict[str, Any], AxisParams]], reference_rate: float) -> float:
+    """τ̄_b = max |K̂b n − Kb n| ω_ref / g [N·m]: the reference rate's back-EMF the inverse misses, as a held torque
+    (:mod:`.axis`), over the plant points."""
+    return max(abs(ax.compensated_back_emf - ax.back_emf) * reference_rate / ax.inverse_gain for _, ax in points)
 
 
 def _disturbance_bound(uncertainty: ParameterUncertainty, envelope: OperatingEnvelope, lambda_: float,
@@ -210,7 +233,7 @@ def certify_sampled(
     fx = Effects() if effects is None else effects
     motor = controller.actuator.motor
     rate_max = env.steer_rate_max if fx.rate_limit is None else min(env.steer_rate_max, fx.rate_limit.max_rate)
-    ref_rate = env.steer_rate_max - env.steer_rate_error_max
+    ref_rate = env.reference_rate_max
     points = axis_vertices(uncertainty, env, axis_params(uncertainty.nominal, motor, speed=speed), speed)
     labels = [p[0] for p in points]
     integral = controller.integral_gain
@@ -223,9 +246,11 @@ def certify_sampled(
     radius, witness = _witness(loops, labels, first.slope_at_origin)
     base: dict[str, Any] = {"period": controller.control_period, "spectral_radius": radius, "assumptions": _ASSUMPTIONS}
     if witness is not None:
-        return SampledCertificate(verdict=Verdict.VIOLATED, band=float("nan"), sector=_sector_dict(first),
-                                  region={}, witness=witness,
-                                  method="loop linearised at s̄ = 0 (law's slope there): eigenvalue outside |z| = 1",
+        return SampledCertificate(verdict=Verdict.SMALL_SIGNAL_UNSTABLE, band=float("nan"),
+                                  sector=_sector_dict(first), region={}, witness=witness,
+                                  method="friction-free loop linearised at s̄ = 0 (law's slope there): eigenvalue "
+                                         "outside |z| = 1 (small-signal instability, not a witness of the loop "
+                                         "with friction)",
                                   **base)
     g = motor.resistance / (motor.efficiency * motor.gear_ratio * motor.torque_constant)
     bemf = motor.back_emf_constant * motor.gear_ratio
@@ -235,7 +260,10 @@ def certify_sampled(
         edot_volt = (motor.amplifier_gain * motor.command_limit - g * torque_max) / bemf
         return min(rate_max - ref_rate, edot_volt - ref_rate)
 
-    for model in _models(controller, first, layer, multiples, usable=lambda tau: edot_bound(tau) > 0):
+    offset = back_emf_offset(points, ref_rate)
+    for law_model in _models(controller, first, layer, multiples, usable=lambda tau: edot_bound(tau) > 0):
+        model = dataclasses.replace(law_model, nu_bar=law_model.nu_bar + offset,
+                                    described={**law_model.described, "back_emf_offset_n_m": offset})
         edot_limit = edot_bound(model.torque_max)
         if edot_limit <= 0 or model.alpha <= 0:
             continue
@@ -243,7 +271,7 @@ def certify_sampled(
         assumed = {"steer_rate_max_rad_per_s": rate_max, "reference_rate_max_rad_per_s": ref_rate,
                    "current_limit_a": motor.current_limit, "command_limit_v": motor.command_limit,
                    "disturbance_n_m": w_bar}
-        inv = _invariance(loops, model.kappas, model.nu_bar, rows, w_bar)
+        inv = _invariance(loops, model.kappas, model.nu_bar, rows, w_bar, _extremes(points))
         if inv is not None:
             return SampledCertificate(verdict=Verdict.HOLDS, band=inv.band, sector=model.described,
                                       region=_region(inv, assumed, ref_rate, lam=controller.lambda_,
@@ -273,10 +301,17 @@ def _peak(loops: list[SampledLoop], model: _Model, rows, w_bar: float) -> PeakBo
     return got if got.proven else first
 
 
+def _extremes(points: list[tuple[dict[str, Any], AxisParams]]) -> list[int]:
+    """Indices of the nominal point and of the fastest and slowest axes (k/(Mω R) largest, smallest), c low and high."""
+    speed = [ax.torque_per_amp / (ax.inertia * ax.resistance) for _, ax in points[1:]]
+    fast, slow = max(speed), min(speed)
+    return [0] + [i + 1 for i, x in enumerate(speed) if x in (fast, slow)]
+
+
 def _invariance(loops: list[SampledLoop], kappas: tuple[float, float], nu_bar: float, rows,
-                w_bar: float) -> Invariance | None:
+                w_bar: float, extreme_points: list[int]) -> Invariance | None:
     """Search P on a few extreme plant points, verify on all; retry with all of them if that fails."""
-    few = [loops[0], loops[5], loops[6], loops[11], loops[12]]  # nominal, fastest and slowest (c low, high)
+    few = [loops[i] for i in extreme_points]  # nominal, fastest and slowest (c low, high)
     inv = invariance(few, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar)
     if inv is not None:
         every = check(loops, inv, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar)
@@ -354,12 +389,25 @@ def _peak_region(peak: PeakBound, assumed: dict[str, float], ref_rate: float, *,
     }
 
 
+#: What a sampled-data verdict covers (issue 21: stated, so that "holds" is read for what it proves).
+COVERAGE = {
+    "plant_box": "the nominal point and the 32 vertices of (Mω, η, Kt, R, Cs2·v), Kb moving with Kt; not the "
+                 "points between the vertices",
+    "time": "the sampling instants (the rate and current between two samples are not bounded)",
+    "friction": "not included: the friction-free loop (on the ramps the plant's dry friction is a bias of up to "
+                "the box's largest level)",
+    "inputs": "any disturbance waveform with |w| ≤ w̄ (region.assumed.disturbance_n_m) and the reference with "
+              "γ̈_d = 0, |ω_d| ≤ region.assumed.reference_rate_max_rad_per_s",
+}
+
 _ASSUMPTIONS = (
     "linear region of the servo: |i| ≤ I_max, |ω| ≤ ω_max (rate governor off), command unsaturated — checked on "
     "the region",
-    "dry friction left out of w (dissipative; it stops the steer in its dead band)",
+    "dry friction left out of w: the proof is of the friction-free loop (on the ramps the plant's friction is a "
+    "bias of up to the box's largest level, not covered)",
     "reference with γ̈_d = 0 (holds and ramps of the trapezoid), |ω_d| ≤ envelope ω_max − |ė| bound",
-    "plant box checked at the vertices of (Mω, η n Kt, R, Cs2·v) and at the nominal point",
+    "plant box checked at the vertices of (Mω, η, Kt, R, Cs2·v) — the plant's Kb moving with Kt, the reference "
+    "rate's back-EMF the inverse misses carried as a bounded held torque — and at the nominal point",
     "the P(I+D)'s integral clamp and its input clipping inactive on the region — checked",
     "the region's bounds are checked at the sampling instants: the rate and the current between two samples are "
     "not bounded",

@@ -202,7 +202,7 @@ def test_certificates_of_what_runs_and_the_share_of_the_run_inside_their_regions
     _result, out, _ = outputs
     certs = json.loads((out / "metrics.json").read_text())["certificates"]
     for name in ("smc", "fsmc", "fpd", "fpid"):
-        assert certs[name]["sampled"]["verdict"] in ("holds", "violated", "undecided"), name
+        assert certs[name]["sampled"]["verdict"] in ("holds", "small_signal_unstable", "undecided"), name
         assert certs[name]["sampled"]["period"] == pytest.approx(0.01)
     fpd = certs["fpd"]
     rows = [(r["coefficients"], r["bound"]) for r in fpd["region"]["constraints"]]

@@ -12,7 +12,8 @@ from stablefuzzy.app.experiments.sweeps import SWEEP_KEYS, StackedLaw, _run_stac
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.suite import design_controllers
 
-TINY = {"scenario": {"t_final": 3.2, "profile": {"start": 0.2, "ramp_time": 0.5, "hold": 1.0, "return_time": 0.5,
+TINY = {"scenario": {"t_final": 3.2, "profile": {"start": 0.2, "ramp_time": 0.5, "amplitude": 0.1, "hold": 1.0,
+                                                 "return_time": 0.5,
                                                  "final_hold": 1.0}}}
 
 

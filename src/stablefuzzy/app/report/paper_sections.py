@@ -168,11 +168,14 @@ def _design(result: PaperResult) -> Section:
     def given(x: float) -> object:
         return "given in config" if isinstance(x, float) and math.isnan(x) else x
 
-    synth = [{"law": k, "margin [1]": s.margin, "max ratio [1]": given(s.max_ratio), "slack [1]": given(s.slack),
+    synth = [{"law": k, "design margin [1]": s.margin, "proven margin ≥ [1]": s.certificate.certified_lower_bound,
+              "max ratio [1]": given(s.max_ratio), "slack [1]": given(s.slack),
               "output scale [N·m]": s.law.output_scale} for k, s in suite.syntheses.items()]
     return Section("Design", [
-        Paragraph("SMC gains from the uncertainty bounds (eq. 8): K₁ = (Σ W̄ψ̄ + d̄ + δ + EMF error)/ρ_min; the "
-                  "terms are listed before the division by ρ_min."),
+        Paragraph("SMC gains from the uncertainty bounds (eq. 8): K₁ = max over ρ's ends of (Σ W̄ψ̄ + d̄ + δ + "
+                  "|ρ − 1| T̄_ct)/ρ + the back-EMF mismatch over ρ; the terms are listed before the division by ρ "
+                  "(the back-EMF one after it). The friction is bounded over every steer rate, the stick band "
+                  "included, and Kb moves with Kt over the box."),
         Table(gains, caption="SMC gains and their terms"),
         Table(synth, caption="Synthesised fuzzy laws (ratio |τ_fuzzy|/|τ_smc| outside the first input term)"),
     ])
@@ -237,8 +240,10 @@ def _certificates(result: PaperResult, pngs: Mapping[str, bytes]) -> Section:
         Paragraph("What runs is the law sampled every Ts through the inverse motor, holding a voltage on the R–L "
                   "servo. The sampled-data certificate (Theorem S, docs/stability.md) proves that loop over the "
                   "plant vertices of the declared box: holds (with the ultimate band of |s̄| and the certified "
-                  "ellipsoid), violated (a vertex whose linearised loop has an eigenvalue outside the unit circle) "
-                  "or undecided. The last columns give the share of this run's samples inside each certified region "
+                  "region), small-signal unstable (a vertex where the friction-free loop linearised at s̄ = 0 has an "
+                  "eigenvalue outside the unit circle: a small cycle, which dry friction may quench) or undecided "
+                  "(nothing proven either way). Dry friction is not in the theorem: it proves the friction-free "
+                  "loop. The last columns give the share of this run's samples inside each certified region "
                   "(nominal / perturbed plant; for the P(I+D) the continuous region's integral input is not "
                   "recorded, so its share is an upper bound)."),
         Table(_sampled_rows(result), caption=f"Sampled-data certificates at Ts = "
