@@ -24,7 +24,7 @@ LAYERS = {
     "stability": 4,
     "synthesis": 5,
     "simulate": 5,
-    "suite": 6, "regions": 6,
+    "suite": 6, "regions": 6, "witness": 6,
     "io.c_controller": 6,  # exports the designed controllers: reads controllers, certificates, the DesignSpec
     "_compile": 7, "__init__": 7, "interop": 7,
     "app": 8,

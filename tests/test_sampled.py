@@ -26,6 +26,7 @@ def _fast_vertex() -> sf.PlantParams:
     return NOM.with_values({"vehicle.steer_inertia": i("vehicle.steer_inertia")[0],
                             "steer_motor.resistance": i("steer_motor.resistance")[0],
                             "steer_motor.torque_constant": i("steer_motor.torque_constant")[1],
+                            "steer_motor.back_emf_constant": i("steer_motor.back_emf_constant")[1],  # Kb moves with Kt
                             "steer_motor.efficiency": i("steer_motor.efficiency")[1],
                             "vehicle.steer_friction_rolling": i("vehicle.steer_friction_rolling")[0],
                             "vehicle.cs2": i("vehicle.cs2")[0]})
@@ -277,6 +278,7 @@ def _slow_vertex() -> sf.PlantParams:
     return NOM.with_values({"vehicle.steer_inertia": i("vehicle.steer_inertia")[1],
                             "steer_motor.resistance": i("steer_motor.resistance")[1],
                             "steer_motor.torque_constant": i("steer_motor.torque_constant")[0],
+                            "steer_motor.back_emf_constant": i("steer_motor.back_emf_constant")[0],
                             "steer_motor.efficiency": i("steer_motor.efficiency")[0]})
 
 
@@ -310,3 +312,63 @@ def test_certificates_in_two_processes_are_those_of_one() -> None:
     # As JSON text: a violated certificate's band is NaN, and two NaN objects never compare equal in a dict.
     assert {k: json.dumps(v.to_dict(), sort_keys=True) for k, v in two.items()} == {
         k: json.dumps(v.to_dict(), sort_keys=True) for k, v in one.items()}
+
+
+def _friction_vertex() -> sf.PlantParams:
+    """The weak motor (R high, Kt — and Kb with it — and η low) with the highest steer friction of the box."""
+    i = UNC.interval
+    return NOM.with_values({name: i(name)[end] for name, end in (
+        ("steer_motor.resistance", 1), ("steer_motor.torque_constant", 0), ("steer_motor.back_emf_constant", 0),
+        ("steer_motor.efficiency", 0), ("vehicle.steer_friction_rolling", 1),
+        ("vehicle.steer_friction_standstill", 1))})
+
+
+#: Issue 21, item 1 (open): dry friction is not in Theorem S. On the friction vertex the ramps' friction bias
+#: (22.5 N·m, 3.3× w̄) holds |s̄| above the proven band: measured max |s̄| 0.19 / 0.18 / 0.20 rad/s against the
+#: bands 0.147 / 0.134 / 0.177 (smc / fsmc / fpid); the fuzzy PD's band (0.222) happens to cover its 0.175.
+FRICTION_NOT_PROVEN = ("smc", "fsmc", "fpid")
+
+
+@pytest.mark.parametrize("name", [
+    pytest.param(n, marks=pytest.mark.xfail(strict=True, reason="issue 21 item 1: friction not in Theorem S"))
+    if n in FRICTION_NOT_PROVEN else n for n in ("smc", "fsmc", "fpd", "fpid")])
+def test_the_friction_vertex_stays_within_the_proven_band(name: str, suite, sampled) -> None:
+    """The adversary of issue 21: the default scenario on the weak-motor / highest-friction vertex, no
+    disturbance; after the first second |s̄(t)| must stay within the certificate's band (at every sample)."""
+    cert = sampled[name]
+    assert cert.holds
+    res = sf.simulate(_friction_vertex(), suite.controllers[name], sf.default_reference(), t_final=12.0,
+                      control_period=0.01)
+    s = np.abs(res.sliding[0, res.t >= 1.0, 1])
+    assert s.max() <= cert.band, (name, float(s.max()), cert.band)
+
+
+def test_a_chattering_design_is_violated_with_a_witness_of_the_full_plant() -> None:
+    """Φ = 0.1 at 10 ms: small-signal unstable by Theorem S, and the adversarial search finds the loop that runs
+    chattering at a named box vertex (HF fraction ≥ 0.3, measured 0.91): "violated", with both witnesses."""
+    from stablefuzzy.suite import sampled_certificates
+
+    suite = design_controllers(UNC, DesignSpec(boundary_layer=0.1), only=("smc",))
+    cert = sampled_certificates(suite, uncertainty=UNC)["smc"]
+    assert cert.verdict == "violated" and cert.witness is not None and cert.search is not None
+    assert cert.witness["hf_fraction"] >= 0.3 and cert.search["chatter_found"] is True
+    assert cert.witness["small_signal"]["modulus"] > 1.0
+    point, m = cert.witness["plant"], NOM.steer_motor
+    kb = m.back_emf_constant * point["steer_motor.torque_constant"] / m.torque_constant  # Kb moves with Kt
+    plant = NOM.with_values({**point, "steer_motor.back_emf_constant": kb})
+    assert _hf(suite.controllers["smc"], plant, 0.01) >= 0.3  # the witness, re-simulated on its own
+    json.dumps(cert.to_dict())  # certificates.json can hold it
+
+
+def test_the_search_attaches_its_result_where_it_finds_no_chatter(suite, sampled) -> None:
+    """A planted open verdict on a design that does not chatter keeps its verdict and carries the search."""
+    import dataclasses
+
+    from stablefuzzy.stability import Verdict
+    from stablefuzzy.witness import with_search
+
+    open_cert = dataclasses.replace(sampled["smc"], verdict=Verdict.UNDECIDED)
+    got = with_search(open_cert, suite.controllers["smc"], uncertainty=UNC)
+    assert got.verdict == "undecided" and got.search is not None and got.search["chatter_found"] is False
+    assert got.search["plants"] == 1 + 2**6 and 0.0 <= got.search["hf_fraction"] < 0.3
+    assert with_search(sampled["smc"], suite.controllers["smc"], uncertainty=UNC) is sampled["smc"]  # holds: as is

@@ -41,6 +41,7 @@ from stablefuzzy.plant.uncertainty import ParameterUncertainty
 from stablefuzzy.regions import actuator_region, certified_region
 from stablefuzzy.stability import Certificate, Condition, SampledCertificate, certify, certify_sampled
 from stablefuzzy.synthesis import SynthesisResult, synthesize_fpd, synthesize_fsmc
+from stablefuzzy.witness import with_search
 
 __all__ = [
     "CONTROLLER_NAMES",
@@ -338,7 +339,9 @@ def _with_regions(design: _Design, name: str, synthesis: SynthesisResult) -> Cer
 def sampled_certificates(suite: ControllerSuite, *, uncertainty: ParameterUncertainty,
                          effects: Effects | None = None, workers: int = 1,
                          cache: ResultCache | None = None) -> dict[str, SampledCertificate]:
-    """The sampled-data certificate (Theorem S) of each of :data:`SAMPLED_LAWS` that ``suite`` designed.
+    """The sampled-data certificate (Theorem S) of each of :data:`SAMPLED_LAWS` that ``suite`` designed; where it
+    does not hold, with the adversarial simulation search of the full plant (:func:`~stablefuzzy.witness.
+    with_search`: ``violated`` with a witness when the loop that runs chatters, else the search attached).
 
     Each certifies the very controller that is simulated, at the spec's Ts, over ``uncertainty``'s box with the
     spec's envelope and drive speed. ``workers`` > 1 certifies them in that many spawned processes (the
@@ -403,7 +406,9 @@ def _ignore_sigint() -> None:
 
 
 def _certify_job(job: dict[str, Any]) -> SampledCertificate:
-    return certify_sampled(**job)
+    """Theorem S, and where it proves nothing the adversarial search of the full plant (:mod:`.witness`)."""
+    cert = certify_sampled(**job)
+    return with_search(cert, job["controller"], uncertainty=job["uncertainty"], effects=job["effects"])
 
 
 def _check_deliverable(spec: DesignSpec, laws: Mapping[str, SwitchingLaw], actuator: SteerMotorInverse) -> None:

@@ -422,6 +422,10 @@ TIGHTEST_LAWS = ("smc", "fsmc")
 TIGHTEST_MAX_SPACING = 3.0
 
 
+#: Sampled verdicts that fail verify and synth: a chatter witness of the loop that runs, or a small-signal instability.
+_FAILED = ("violated", "small_signal_unstable")
+
+
 @app.command("verify")
 @_CONFIG
 @click.option("--out", type=click.Path(file_okay=False, path_type=Path), default=None,
@@ -458,7 +462,7 @@ def verify(config_path: Path | None, out: Path | None, no_cache: bool) -> int:
         doc = {k: {**(certs[k].to_dict() if k in certs else {}), "sampled": sampled[k].to_dict()} for k in sampled}
         write_json_atomic(out / "certificates.json", doc)
         console.print(f"wrote {out / 'certificates.json'}")
-    ok = all(c.holds for c in certs.values()) and all(c.verdict != "small_signal_unstable" for c in sampled.values())
+    ok = all(c.holds for c in certs.values()) and not any(c.verdict in _FAILED for c in sampled.values())
     return 0 if ok else 1
 
 
@@ -473,9 +477,15 @@ def _laws(value: str) -> tuple[str, ...]:
 
 def _witness_text(samp: SampledCertificate) -> str:
     if samp.witness is None:
-        return samp.method
-    plant = ", ".join(f"{k} = {float(v):.4g}" for k, v in samp.witness["plant"].items())
-    return f"witness |z| = {samp.witness['modulus']:.4g} at {plant}"
+        return samp.method if samp.search is None else (
+            f"{samp.method}; simulated: no chatter (HF fraction ≤ {samp.search['hf_fraction']:.2f}, TV ≤ "
+            f"{samp.search['tv_v_per_s']:.3g} V/s on {samp.search['plants']} plants)")
+    plant = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}"
+                      for k, v in samp.witness["plant"].items())
+    if "modulus" in samp.witness:
+        return f"small-signal witness |z| = {samp.witness['modulus']:.4g} at {plant}"
+    return (f"chatter in simulation of the full plant: HF fraction {samp.witness['hf_fraction']:.2f}, TV "
+            f"{samp.witness['tv_v_per_s']:.3g} V/s at {plant}")
 
 
 @app.command("synth")
@@ -521,13 +531,13 @@ def synth(config_path: Path | None, out: Path, tightest: bool, rtol: float, laws
                    f"sampled at Ts = {suite.spec.control_period:g} s: {sampled[name].verdict}")
     # With --tightest the design was tightened for --laws only: those must hold; the others are reported.
     must = [n for n in sampled if n in laws] if tightest else list(sampled)
-    bad = [n for n in must if sampled[n].verdict == "small_signal_unstable"]
-    others = [n for n in sampled if n not in must and sampled[n].verdict == "small_signal_unstable"]
+    bad = [n for n in must if sampled[n].verdict in _FAILED]
+    others = [n for n in sampled if n not in must and sampled[n].verdict in _FAILED]
     if others and not bad:
-        click.echo(f"stablefuzzy: note: the sampled loop of {', '.join(others)} is small-signal unstable at this "
+        click.echo(f"stablefuzzy: note: the sampled loop of {', '.join(others)} is not stable at this "
                    f"design (not in --laws {','.join(laws)}; add it to keep it holding)", err=True)
     if bad:
-        click.echo(f"stablefuzzy: refused: the sampled loop of {', '.join(bad)} is small-signal unstable "
+        click.echo(f"stablefuzzy: refused: the sampled loop of {', '.join(bad)} is {sampled[bad[0]].verdict} "
                    f"({_witness_text(sampled[bad[0]])}); widen design.boundary_layer or lower the spacing",
                    err=True)
         return 1

@@ -78,13 +78,17 @@ class SampledCertificate:
         ``lyapunov_level`` c_max, and the limits assumed (rate, current, voltage, disturbance w̄).
     witness : Mapping or None
         ``small_signal_unstable``: the plant vertex and the eigenvalue of the linearised loop outside the unit
-        circle.
+        circle; ``violated`` (only from :func:`stablefuzzy.witness.with_search`): the plant point where the full
+        plant chatters in simulation, with its HF fraction and voltage TV.
     spectral_radius : float
         Largest |eigenvalue| of the loop linearised at s̄ = 0 over the plant points [-].
     method : str
         How the verdict was reached.
     assumptions : tuple of str
         What the proof rests on.
+    search : Mapping or None
+        Where the proof leaves the loop open (not ``holds``), the result of an adversarial simulation of the
+        full plant (:func:`stablefuzzy.witness.with_search`); None when none was made.
     """
 
     verdict: Verdict
@@ -96,6 +100,7 @@ class SampledCertificate:
     spectral_radius: float
     method: str
     assumptions: tuple[str, ...]
+    search: Mapping[str, Any] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "verdict", Verdict(self.verdict))
@@ -103,6 +108,8 @@ class SampledCertificate:
         object.__setattr__(self, "region", FrozenDict(self.region))
         if self.witness is not None:
             object.__setattr__(self, "witness", FrozenDict(self.witness))
+        if self.search is not None:
+            object.__setattr__(self, "search", FrozenDict(self.search))
 
     @property
     def holds(self) -> bool:
@@ -120,7 +127,8 @@ class SampledCertificate:
                 "sector": dict(self.sector), "region": dict(self.region),
                 "witness": None if self.witness is None else dict(self.witness),
                 "spectral_radius": self.spectral_radius, "method": self.method,
-                "assumptions": list(self.assumptions)}
+                "assumptions": list(self.assumptions),
+                "search": None if self.search is None else dict(self.search)}
 
 
 def layer_of(controller: SteerController) -> float:
