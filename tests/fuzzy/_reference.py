@@ -5,22 +5,27 @@ parameters, the rules, the operator names); memberships, firing strengths, impli
 integrals are written here afresh, from the formulas of MATLAB's Fuzzy Logic Toolbox documentation.
 
 Integration: the output range is cut into ``CELLS`` cells of 8 intervals. A cell is integrated by Boole's rule
-on its two halves (step h) unless that and Boole's rule on the whole cell (step 2h) disagree by more than
-``FLAG`` × (the row's largest sample) × (the cell's width), a sign that the cell holds a kink (a crossing, a clip
-point, a vertex) or curvature too strong for the grid. Such a cell is cut again into ``SUB`` cells of 8
-intervals, and so on ``DEPTH`` times; at the last level it is integrated by the dense trapezoid rule with
-Richardson extrapolation (trapezoid on h and 2h: (4T_h − T_2h)/3). Why this converges to ≈ 1e-15 of the range
-(the tests assert 1e-12):
+on its two halves (step h) and accepted when that and Boole's rule on the whole cell (step 2h) agree to
+``FLAG`` × (the row's area × the cell's share of the range + the cell's own area); otherwise it is cut into
+``SUB`` cells of 8 intervals and each is judged again, to convergence: no fixed depth. A cell narrower than
+``W_FLOOR`` of the range is accepted as it is; a cell still flagged after ``MAX_DEPTH`` levels raises. Why this
+converges to ≈ 1e-15 of the range (the tests assert 1e-12):
 
-- a smooth cell: the two Boole values differ by ≈ 63× the error of the finer one, ≤ FLAG·peak·w;
-- a kink of slope jump J: after DEPTH levels its cell is w_leaf = range/CELLS/SUB^(DEPTH−1) wide, its step
-  w_leaf/(8·SUB), and the trapezoid's error is ≤ J·step²/8 ≈ J·1e-19 (range 5, defaults): nothing;
-- an undetected kink disagreed by less than FLAG·peak·w, so it costs at most about that: 1e-15·peak·w per cell;
+- a smooth cell: the two Boole values differ by ≈ 63× the error of the finer one, so the accepted errors add up
+  to ≤ 2·FLAG/63 of the row's area;
+- a cell holding a kink (a crossing, a clip point, a vertex): the two values err by the same order, so it is cut
+  until the disagreement is below the tolerance or the cell is W_FLOOR·range wide, where a slope jump J costs
+  ≤ J·w² ≈ 1e-28·J·range²;
+- the tolerance is relative to the row's **area** (a Riemann estimate from the first level), not to its largest
+  value times the range: a rule that barely fires (level 1e-9, min implication) keeps its term's full slope J
+  at its foot, next to a clip point 1e-10 away. Issue 20's seed 38339 has such a row: a fixed three levels
+  with a trapezoid on the last one (step 2e-8, wider than the ramp) erred by 7.5e-10 of the area, 8.6e-10 of
+  the range in the centroid, where the engine agreed with an mpmath quadrature split at every kink to 1e-16;
 - a feature narrower than the grid's step (two crossings δ ≪ h apart: a bump between two samples) shows no
   disagreement at all; where the test designed one it passes its location as ``focus``, refined regardless
   down to cells 16× narrower than it (measured: without it, a bump 4e-5 wide moved the reference by 1.9e-12
   of the range). Narrower still, the bump's area (≈ |d''|δ³/12) is below what the tests can see.
-The self-consistency is checked in the tests (a halved FLAG and twice the cells give the same centroid).
+The reference is checked against closed forms (a trapezoid clipped at 1e-9, in ``test_exact_hard.py``).
 """
 
 from __future__ import annotations
@@ -28,9 +33,10 @@ from __future__ import annotations
 import numpy as np
 
 CELLS = 2048  # cells over the range, 8 intervals each
-SUB = 128  # cells a flagged cell is cut into
-DEPTH = 3  # levels of refinement (the last is dense trapezoid + Richardson)
-FLAG = 1e-15  # Simpson disagreement that flags a cell, × peak × cell width (rounding alone is ≈ 1e-16 of that)
+SUB = 32  # cells a flagged cell is cut into
+MAX_DEPTH = 12  # levels of refinement before giving up (W_FLOOR is reached after ≈ 8)
+FLAG = 1e-15  # Boole disagreement that flags a cell, relative (rounding alone is ≈ 1e-16 of that)
+W_FLOOR = 1e-14  # cells narrower than this fraction of the range are accepted as they are
 
 
 def _smf(a: float, b: float, x: np.ndarray) -> np.ndarray:
@@ -133,22 +139,18 @@ def _boole(h: np.ndarray, c: list[np.ndarray]) -> np.ndarray:
     return 2 * h / 45 * (7 * c[0] + 32 * c[1] + 12 * c[2] + 32 * c[3] + 7 * c[4])
 
 
-def _cells(f: Aggregate, rows: np.ndarray, a: np.ndarray, b: np.ndarray, n: int, peak: np.ndarray, level: int,
-           focus: tuple[float, float] | None = None):
-    """Integrate f on cells [a, b] of rows, each cut into n cells of 8 intervals: leaf (rows, a, b, area, moment)."""
+def _cells(f: Aggregate, rows: np.ndarray, a: np.ndarray, b: np.ndarray, n: int, scale: np.ndarray, width: float,
+           level: int, focus: tuple[float, float] | None = None):
+    """Integrate f on cells [a, b] of rows, each cut into n cells of 8 intervals, to convergence.
+
+    ``scale`` (batch,) is each row's area estimate, ``width`` the range's: the leaves (rows, a, b, area, moment).
+    """
+    if level > MAX_DEPTH:
+        raise RuntimeError(f"reference: {rows.size} cells still flagged after {MAX_DEPTH} levels")
     t = np.linspace(0.0, 1.0, 8 * n + 1)
     y = a[:, None] + (b - a)[:, None] * t[None, :]
     v = f(rows, y)
     h = ((b - a) / (8 * n))[:, None]
-    if level == DEPTH:  # trapezoid on h and 2h, Richardson: (4 T_h − T_2h)/3, over each whole cell
-        yy = y - 0.5 * (a + b)[:, None]
-
-        def trap(g: np.ndarray, step: int) -> np.ndarray:
-            return step * h[:, 0] * (g[:, ::step].sum(axis=1) - 0.5 * (g[:, 0] + g[:, -1]))
-
-        area = (4 * trap(v, 1) - trap(v, 2)) / 3
-        moment = (4 * trap(v * yy, 1) - trap(v * yy, 2)) / 3 + 0.5 * (a + b) * area
-        return rows, a, b, area, moment
     c = [v[:, k : 8 * n + k : 8] if k < 8 else v[:, 8::8] for k in range(9)]
     yc = [y[:, k : 8 * n + k : 8] if k < 8 else y[:, 8::8] for k in range(9)]
     mid = yc[4]
@@ -156,8 +158,9 @@ def _cells(f: Aggregate, rows: np.ndarray, a: np.ndarray, b: np.ndarray, n: int,
     fine = _boole(h, c[:5]) + _boole(h, c[4:])  # two Boole panels of step h
     coarse = _boole(2 * h, c[::2])  # one of step 2h: their difference ≈ 63 × the error of the fine one
     moment = _boole(h, g[:5]) + _boole(h, g[4:]) + mid * fine
-    flag = np.abs(fine - coarse) > FLAG * peak[rows][:, None] * 8 * h
     w = 8 * h  # this level's cell width
+    allowed = FLAG * (scale[rows][:, None] * w / width + np.abs(fine))
+    flag = (np.abs(fine - coarse) > allowed) & (w > W_FLOOR * width)
     if focus is not None:  # a designed feature narrower than this level's cells: refined whatever the grid shows
         near = (yc[8] >= focus[0] - 2 * w) & (yc[0] <= focus[1] + 2 * w)
         flag |= near & (focus[1] - focus[0] < 16 * w)
@@ -165,9 +168,10 @@ def _cells(f: Aggregate, rows: np.ndarray, a: np.ndarray, b: np.ndarray, n: int,
     keep = ~flag
     parts = [(crow[keep], yc[0][keep], yc[8][keep], fine[keep], moment[keep])]
     i, k = np.nonzero(flag)
-    for s in range(0, i.size, 64):  # bounded memory
-        sl = slice(s, s + 64)
-        parts.append(_cells(f, rows[i[sl]], yc[0][i[sl], k[sl]], yc[8][i[sl], k[sl]], SUB, peak, level + 1, focus))
+    for s in range(0, i.size, 256):  # bounded memory
+        sl = slice(s, s + 256)
+        parts.append(_cells(f, rows[i[sl]], yc[0][i[sl], k[sl]], yc[8][i[sl], k[sl]], SUB, scale, width, level + 1,
+                            focus))
     return tuple(np.concatenate(p) for p in zip(*parts, strict=True))
 
 
@@ -185,8 +189,10 @@ def reference(
     batch = w.shape[0]
     rows = np.arange(batch)
     grid = np.linspace(lo, hi, 8 * CELLS + 1)
-    peak = f(rows, np.broadcast_to(grid, (batch, grid.size))).max(axis=1)
-    leaf = _cells(f, rows, np.full(batch, lo), np.full(batch, hi), CELLS, peak, 1, focus)
+    samples = f(rows, np.broadcast_to(grid, (batch, grid.size)))
+    peak = samples.max(axis=1)
+    scale = samples.sum(axis=1) * (hi - lo) / (grid.size - 1)  # the row's area, roughly: for the tolerance only
+    leaf = _cells(f, rows, np.full(batch, lo), np.full(batch, hi), CELLS, scale, hi - lo, 1, focus)
     r, a, b, area, moment = leaf
     total = np.bincount(r, weights=area, minlength=batch)
     with np.errstate(invalid="ignore", divide="ignore"):  # NaN where the aggregate is 0 on the whole range

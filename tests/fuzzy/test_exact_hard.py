@@ -272,31 +272,65 @@ def random_system(seed: int) -> tuple[FuzzySystem, np.ndarray]:
     return system, rng.uniform(0.0, 1.0, (20, 2))
 
 
-#: Seeds whose system the engine and the reference disagree on beyond 5e-12 of the range: open (issue 20). Found by
-#: hypothesis 6.100 (the lowest-versions run) at the end of the stop that added this test; not yet diagnosed
-#: (engine or reference). Kept out of the random draws, tested on their own below (strict: a fix must remove them).
-KNOWN_DISAGREEMENTS = (38339,)
+#: Seeds on which the engine and the reference once disagreed (issue 20): regression cases. 38339 has rows that
+#: barely fire (levels 1e-9, min implication, probor) a triangle whose clip points lie 2e-10 to 6e-10 from its
+#: feet; the reference's fixed-depth trapezoid stepped over them and erred by 8.6e-10 of the range, the engine
+#: agreed with an mpmath quadrature split at every kink to 1e-16 of the range. The reference now refines to
+#: convergence relative to each row's area.
+REGRESSIONS = (38339,)
 
 
-@pytest.mark.xfail(strict=False, reason="issue 20 open: some random systems disagree with the reference (≈3e-11)")
 @settings(max_examples=30)  # make test; the slow twin below draws 250
-@given(st.integers(0, 2**63 - 1).filter(lambda s: s not in KNOWN_DISAGREEMENTS))
+@given(st.integers(0, 2**63 - 1))
 def test_random_systems_against_the_independent_reference(seed):
     assert_matches_reference(*random_system(seed))
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="issue 20 open: some random systems disagree with the reference (≈3e-11)")
 @settings(max_examples=250)
-@given(st.integers(0, 2**63 - 1).filter(lambda s: s not in KNOWN_DISAGREEMENTS))
+@given(st.integers(0, 2**63 - 1))
 def test_random_systems_against_the_independent_reference_long(seed):
     assert_matches_reference(*random_system(seed))
 
 
-@pytest.mark.xfail(strict=True, reason="issue 20 open: seed 38339 disagrees with the reference beyond 5e-12")
-@pytest.mark.parametrize("seed", KNOWN_DISAGREEMENTS)
-def test_known_disagreement_with_the_reference(seed):
+@pytest.mark.parametrize("seed", REGRESSIONS)
+def test_former_disagreements_with_the_reference(seed):
     assert_matches_reference(*random_system(seed))
+
+
+def _polygon_centroid(xs: np.ndarray, ys: np.ndarray) -> float:
+    """Centroid of the region under a piecewise-linear function through (xs, ys): exact up to rounding."""
+    dx = np.diff(xs)
+    area = np.sum(dx * (ys[:-1] + ys[1:])) / 2
+    moment = np.sum(dx * (xs[:-1] * (2 * ys[:-1] + ys[1:]) + xs[1:] * (ys[:-1] + 2 * ys[1:]))) / 6
+    return float(moment / area)
+
+
+@pytest.mark.parametrize("levels", [(1e-9, 6e-10), (1e-5, 0.3), (0.4, 0.7), (1e-12, 1e-3)])
+@pytest.mark.parametrize("aggregation", ["max", "sum"])
+def test_reference_and_engine_against_a_closed_form(levels, aggregation):
+    # Two triangles clipped at their levels (min implication): the aggregate is piecewise linear with kinks at the
+    # vertices, the clip points (h·(b − a) from a foot: 3e-10 at level 1e-9) and, under max, the crossings; its
+    # centroid is the polygon's. The reference must hit it to 1e-14 of the range (a barely fired rule next to a
+    # full one is how seed 38339 fooled the fixed-depth reference), the engine to the acceptance 1e-12.
+    tris = [TriMF((-1.2345678, 0.1111111, 0.4567891)), TriMF((-0.3333333, 1.4142135, 2.7182818))]
+    rules = [Rule((0,), (k,), weight=h) for k, h in enumerate(levels)]
+    system = _system(tris, rules, "min", aggregation, "centroid")
+    # Each clipped triangle through its 4 vertices (np.interp: exactly h at the clip points, which a membership
+    # evaluated there misses by ≈ 1e-7 of h, an ulp of x over the 3e-10 ramp).
+    shapes = [(np.array([a, a + h * (b - a), c - h * (c - b), c]), np.array([0.0, h, h, 0.0]))
+              for (a, b, c), h in zip((t.params for t in tris), levels, strict=True)]
+    xs = np.sort(np.concatenate([[LO, HI], *(x for x, _ in shapes)]))
+    if aggregation == "max":  # the crossings: where the ordering of the two flips between vertices
+        d = np.interp(xs, *shapes[0]) - np.interp(xs, *shapes[1])
+        i = np.flatnonzero(d[:-1] * d[1:] < 0)
+        xs = np.sort(np.concatenate((xs, xs[i] + (xs[i + 1] - xs[i]) * d[i] / (d[i] - d[i + 1]))))
+    parts = [np.interp(xs, *shape) for shape in shapes]
+    ys = np.maximum(*parts) if aggregation == "max" else parts[0] + parts[1]
+    expected = _polygon_centroid(xs, ys)
+    x = np.array([[0.5]])
+    assert abs(reference(system, x)["centroid"][0] - expected) <= 1e-14 * WIDTH  # exact up to rounding
+    assert abs(system.evaluate(x)[0, 0] - expected) <= 1e-12 * WIDTH  # the acceptance of issue 20
 
 
 @settings(max_examples=300)
