@@ -9,10 +9,12 @@ on its two halves (step h) and accepted when that and Boole's rule on the whole 
 ``FLAG`` × (the row's area × the cell's share of the range + the cell's own area); otherwise it is cut into
 ``SUB`` cells of 8 intervals and each is judged again, to convergence: no fixed depth. A cell narrower than
 ``W_FLOOR`` of the range is accepted as it is; a cell still flagged after ``MAX_DEPTH`` levels raises. Why this
-converges to ≈ 1e-15 of the range (the tests assert 1e-12):
+converges to ≈ 1e-14 of the range (the tests assert 1e-12):
 
 - a smooth cell: the two Boole values differ by ≈ 63× the error of the finer one, so the accepted errors add up
-  to ≤ 2·FLAG/63 of the row's area;
+  to ≤ 2·FLAG/63 of the row's area; FLAG = 1e-14 stays above the rounding noise of the memberships (a
+  Gaussian's exp(−u²/2) is good to ≈ u²·1e-16 relative: at FLAG = 1e-15 the noise flagged cells down to the
+  floor and multiplied them by 32 a level);
 - a cell holding a kink (a crossing, a clip point, a vertex): the two values err by the same order, so it is cut
   until the disagreement is below the tolerance or the cell is W_FLOOR·range wide, where a slope jump J costs
   ≤ J·w² ≈ 1e-28·J·range²;
@@ -35,7 +37,8 @@ import numpy as np
 CELLS = 2048  # cells over the range, 8 intervals each
 SUB = 32  # cells a flagged cell is cut into
 MAX_DEPTH = 12  # levels of refinement before giving up (W_FLOOR is reached after ≈ 8)
-FLAG = 1e-15  # Boole disagreement that flags a cell, relative (rounding alone is ≈ 1e-16 of that)
+FLAG = 1e-14  # Boole disagreement that flags a cell, relative (rounding alone: ≈ 1e-15 of μ where u ≈ 3 in a gaussmf)
+MAX_CELLS = 1 << 16  # flagged cells at one level before giving up (rounding noise above FLAG would explode)
 W_FLOOR = 1e-14  # cells narrower than this fraction of the range are accepted as they are
 
 
@@ -145,8 +148,8 @@ def _cells(f: Aggregate, rows: np.ndarray, a: np.ndarray, b: np.ndarray, n: int,
 
     ``scale`` (batch,) is each row's area estimate, ``width`` the range's: the leaves (rows, a, b, area, moment).
     """
-    if level > MAX_DEPTH:
-        raise RuntimeError(f"reference: {rows.size} cells still flagged after {MAX_DEPTH} levels")
+    if level > MAX_DEPTH or rows.size > MAX_CELLS:
+        raise RuntimeError(f"reference: {rows.size} cells still flagged at level {level}")
     t = np.linspace(0.0, 1.0, 8 * n + 1)
     y = a[:, None] + (b - a)[:, None] * t[None, :]
     v = f(rows, y)

@@ -276,8 +276,10 @@ def random_system(seed: int) -> tuple[FuzzySystem, np.ndarray]:
 #: barely fire (levels 1e-9, min implication, probor) a triangle whose clip points lie 2e-10 to 6e-10 from its
 #: feet; the reference's fixed-depth trapezoid stepped over them and erred by 8.6e-10 of the range, the engine
 #: agreed with an mpmath quadrature split at every kink to 1e-16 of the range. The reference now refines to
-#: convergence relative to each row's area.
-REGRESSIONS = (38339,)
+#: convergence relative to each row's area. 38154 was the engine's: a psigmf 0.05 wide (slopes ±300) inside a
+#: kink-free piece 4 wide fell between all 15 Gauss–Kronrod nodes, and the bisector came out 0.1 of the range off
+#: (mpmath on 400 pieces agreed with the reference to 1e-16); the engine now cuts on each curved term's scale.
+REGRESSIONS = (38154, 38339)
 
 
 @settings(max_examples=30)  # make test; the slow twin below draws 250

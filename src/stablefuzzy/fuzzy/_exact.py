@@ -3,7 +3,9 @@
 For each batch row and output the output range is split at every point where the aggregated set may fail to be
 analytic:
 
-1. the kinks of every term of the output (:func:`~stablefuzzy.fuzzy._shapes.kinks`);
+1. the kinks of every term of the output (:func:`~stablefuzzy.fuzzy._shapes.kinks`), and cuts on each curved
+   term's own scale (:func:`~stablefuzzy.fuzzy._shapes.landmarks`: its centre and c ± s·2^k), so that no
+   quadrature interval is wide enough for a narrow term to fall between its nodes;
 2. with ``min`` implication, where each implied term meets its firing level: μ(y) = α, in closed form
    (:func:`~stablefuzzy.fuzzy._shapes.level_points`), or, where the family has no closed form for its
    parameters, every root of μ − α by the complete root isolation of :mod:`stablefuzzy.fuzzy._roots`;
@@ -151,8 +153,8 @@ def _level_breakpoints(sets: _Sets, lo: float, hi: float) -> tuple[NDArray[np.in
     batch = sets.levels.shape[0]
     rows_out, x_out = [], []
     mfs = [t.mf for t in sets.var.terms]
-    for t in np.unique(sets.terms):
-        k = np.array(_shapes.kinks(mfs[t]), dtype=np.float64)
+    for t in np.unique(sets.terms):  # kinks, and cuts on each curved term's own scale (see _shapes.landmarks)
+        k = np.concatenate((np.array(_shapes.kinks(mfs[t]), dtype=np.float64), _shapes.landmarks(mfs[t], lo, hi)))
         rows_out.append(np.repeat(np.arange(batch), k.size))
         x_out.append(np.tile(k, batch))
     if sets.prod:

@@ -10,7 +10,9 @@ aggregate may not be smooth. For each family this module gives
   slopes and psigmf with opposite slopes (a quadratic in e^(−a(x − c₁))), smf/zmf (square roots), pimf (b ≤ c).
   ``None`` where the family has no closed form for these parameters: the caller then brackets the roots
   numerically;
-- :func:`derivative` — dμ/dx where μ is smooth (used to locate isolated maxima).
+- :func:`derivative` — dμ/dx where μ is smooth (used to locate isolated maxima);
+- :func:`landmarks` — where to cut the axis so that no quadrature interval is much wider than a curved term's
+  own scale near it (a feature narrower than the spacing of 15 Gauss–Kronrod nodes is invisible to them).
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ from stablefuzzy.fuzzy.membership import (
     sigmoid_q,
 )
 
-__all__ = ["curvature_bound", "derivative", "kinks", "level_points"]
+__all__ = ["curvature_bound", "derivative", "kinks", "landmarks", "level_points"]
 
 Array = NDArray[np.float64]
 
@@ -55,6 +57,44 @@ def kinks(mf: MembershipFunction) -> tuple[float, ...]:
         a, b, c, d = p
         return (a, 0.5 * (a + b), b, c, 0.5 * (c + d), d)
     return ()  # gaussmf, sigmf, psigmf: analytic everywhere
+
+
+def _features(mf: MembershipFunction) -> tuple[tuple[float, float], ...]:
+    """(centre, scale) of each curved feature of ``mf``: where it changes, and over what width."""
+    p = mf.params
+    if isinstance(mf, GaussMF):
+        return ((p[1], abs(p[0])),)
+    if isinstance(mf, Gauss2MF):
+        return ((p[1], abs(p[0])), (p[3], abs(p[2])))
+    if isinstance(mf, GbellMF):
+        return ((p[2], abs(p[0])),)
+    if isinstance(mf, SigMF):
+        return ((p[1], 1.0 / abs(p[0])),) if p[0] != 0.0 else ()
+    if isinstance(mf, DSigMF | PSigMF):
+        return tuple((c, 1.0 / abs(a)) for a, c in ((p[0], p[1]), (p[2], p[3])) if a != 0.0)
+    return ()  # piecewise polynomial between its kinks: 15 nodes integrate a quadratic exactly
+
+
+def landmarks(mf: MembershipFunction, lo: float, hi: float) -> Array:
+    """Cut points in (lo, hi) at c and c ± s·2^k (k ≥ −1, up to the range) for each curved feature (c, s).
+
+    Between two consecutive cut points a term hides no feature narrower than the interval: it is monotone there
+    (its centre is at least one interval away) or its turning point lies in an interval no wider than its
+    scale, so a 15-point Gauss–Kronrod rule and its 7-point Gauss sub-rule both see it, and their difference
+    is a faithful error estimate (the adaptive bisection continues where it is not yet small). Without the cuts
+    a term 0.05 wide in a kink-free piece 4 wide (psigmf with slopes ±300) fell between all 15 nodes: both
+    rules agreed on the area without it (issue 20, seed 38154: the bisector 0.1 of the range off).
+    """
+    width = hi - lo
+    out = []
+    for c, s in _features(mf):
+        if not (np.isfinite(c) and np.isfinite(s) and s > 0.0):
+            continue
+        n = max(int(np.ceil(np.log2(max(width, abs(c - lo), abs(c - hi)) / s))) + 2, 1)
+        steps = s * 2.0 ** np.arange(-1, min(n, 1100))
+        out.append(np.concatenate(([c], c - steps, c + steps)))
+    x = np.concatenate(out) if out else np.zeros(0)
+    return x[(x > lo) & (x < hi)]
 
 
 def _smf_level(a: float, b: float, h: Array) -> Array:
