@@ -6,18 +6,19 @@ integrals are written here afresh, from the formulas of MATLAB's Fuzzy Logic Too
 
 Integration: the output range is cut into ``CELLS`` cells of 8 intervals. A cell is integrated by Boole's rule
 on its two halves (step h) and accepted when that and Boole's rule on the whole cell (step 2h) agree to
-``FLAG`` × (the row's area × the cell's share of the range + the cell's own area); otherwise it is cut into
-``SUB`` cells of 8 intervals and each is judged again, to convergence: no fixed depth. A cell narrower than
+``FLAG`` × the row's area × the cell's share of the range + ``FLAG_REL`` × the cell's own area; otherwise it is
+cut into ``SUB`` cells of 8 intervals and each is judged again, to convergence: no fixed depth. A cell narrower than
 ``W_FLOOR`` of the range is accepted as it is; a cell still flagged after ``MAX_DEPTH`` levels raises. Why this
 converges to ≈ 1e-14 of the range (the tests assert 1e-12):
 
 - a smooth cell: the two Boole values differ by ≈ 63× the error of the finer one, so the accepted errors add up
-  to ≤ 2·FLAG/63 of the row's area; FLAG = 1e-14 stays above the rounding noise of the memberships (a
-  Gaussian's exp(−u²/2) is good to ≈ u²·1e-16 relative: at FLAG = 1e-15 the noise flagged cells down to the
-  floor and multiplied them by 32 a level);
+  to ≤ (FLAG + FLAG_REL)/63 of the row's area; the tolerances stay above the rounding noise of the
+  memberships (a Gaussian's exp(−u²/2) is good to ≈ u²·1e-16 relative, 1.6e-13 where u ≈ 38, in the tail of a
+  narrow term centred past the range: a tolerance below the noise flags cells down to the floor, 32 more a
+  level);
 - a cell holding a kink (a crossing, a clip point, a vertex): the two values err by the same order, so it is cut
-  until the disagreement is below the tolerance or the cell is W_FLOOR·range wide, where a slope jump J costs
-  ≤ J·w² ≈ 1e-28·J·range²;
+  until the disagreement is below the tolerance (a few such cells, each ≪ the row's area: ≤ 1e-12 of their
+  own) or the cell is W_FLOOR·range wide, where a slope jump J costs ≤ J·w² ≈ 1e-28·J·range²;
 - the tolerance is relative to the row's **area** (a Riemann estimate from the first level), not to its largest
   value times the range: a rule that barely fires (level 1e-9, min implication) keeps its term's full slope J
   at its foot, next to a clip point 1e-10 away. Issue 20's seed 38339 has such a row: a fixed three levels
@@ -37,7 +38,8 @@ import numpy as np
 CELLS = 2048  # cells over the range, 8 intervals each
 SUB = 32  # cells a flagged cell is cut into
 MAX_DEPTH = 12  # levels of refinement before giving up (W_FLOOR is reached after ≈ 8)
-FLAG = 1e-14  # Boole disagreement that flags a cell, relative (rounding alone: ≈ 1e-15 of μ where u ≈ 3 in a gaussmf)
+FLAG = 1e-14  # Boole disagreement that flags a cell, × the row's area × the cell's share of the range
+FLAG_REL = 1e-12  # + this × the cell's own area: above the rounding noise of μ (exp(−u²/2): u²·1e-16 ≤ 2e-13)
 MAX_CELLS = 1 << 16  # flagged cells at one level before giving up (rounding noise above FLAG would explode)
 W_FLOOR = 1e-14  # cells narrower than this fraction of the range are accepted as they are
 
@@ -142,14 +144,12 @@ def _boole(h: np.ndarray, c: list[np.ndarray]) -> np.ndarray:
     return 2 * h / 45 * (7 * c[0] + 32 * c[1] + 12 * c[2] + 32 * c[3] + 7 * c[4])
 
 
-def _cells(f: Aggregate, rows: np.ndarray, a: np.ndarray, b: np.ndarray, n: int, scale: np.ndarray, width: float,
-           level: int, focus: tuple[float, float] | None = None):
-    """Integrate f on cells [a, b] of rows, each cut into n cells of 8 intervals, to convergence.
+def _level(f: Aggregate, rows: np.ndarray, a: np.ndarray, b: np.ndarray, n: int, scale: np.ndarray, width: float,
+           focus: tuple[float, float] | None):
+    """Cells [a, b] of rows, each cut into n cells of 8 intervals: (accepted leaves, flagged cells).
 
-    ``scale`` (batch,) is each row's area estimate, ``width`` the range's: the leaves (rows, a, b, area, moment).
+    Leaves are (rows, a, b, area, moment); flagged cells (rows, a, b), for the next level.
     """
-    if level > MAX_DEPTH or rows.size > MAX_CELLS:
-        raise RuntimeError(f"reference: {rows.size} cells still flagged at level {level}")
     t = np.linspace(0.0, 1.0, 8 * n + 1)
     y = a[:, None] + (b - a)[:, None] * t[None, :]
     v = f(rows, y)
@@ -162,20 +162,35 @@ def _cells(f: Aggregate, rows: np.ndarray, a: np.ndarray, b: np.ndarray, n: int,
     coarse = _boole(2 * h, c[::2])  # one of step 2h: their difference ≈ 63 × the error of the fine one
     moment = _boole(h, g[:5]) + _boole(h, g[4:]) + mid * fine
     w = 8 * h  # this level's cell width
-    allowed = FLAG * (scale[rows][:, None] * w / width + np.abs(fine))
+    allowed = FLAG * scale[rows][:, None] * w / width + FLAG_REL * np.abs(fine)
     flag = (np.abs(fine - coarse) > allowed) & (w > W_FLOOR * width)
     if focus is not None:  # a designed feature narrower than this level's cells: refined whatever the grid shows
         near = (yc[8] >= focus[0] - 2 * w) & (yc[0] <= focus[1] + 2 * w)
         flag |= near & (focus[1] - focus[0] < 16 * w)
     crow = np.repeat(rows, n).reshape(rows.size, n)
     keep = ~flag
-    parts = [(crow[keep], yc[0][keep], yc[8][keep], fine[keep], moment[keep])]
-    i, k = np.nonzero(flag)
-    for s in range(0, i.size, 256):  # bounded memory
-        sl = slice(s, s + 256)
-        parts.append(_cells(f, rows[i[sl]], yc[0][i[sl], k[sl]], yc[8][i[sl], k[sl]], SUB, scale, width, level + 1,
-                            focus))
-    return tuple(np.concatenate(p) for p in zip(*parts, strict=True))
+    leaves = (crow[keep], yc[0][keep], yc[8][keep], fine[keep], moment[keep])
+    return leaves, (crow[flag], yc[0][flag], yc[8][flag])
+
+
+def _cells(f: Aggregate, rows: np.ndarray, a: np.ndarray, b: np.ndarray, scale: np.ndarray, width: float,
+           focus: tuple[float, float] | None = None):
+    """Integrate f on [a, b] of rows to convergence, level by level: the leaves (rows, a, b, area, moment)."""
+    parts = []
+    open_, n = (rows, a, b), CELLS
+    for level in range(1, MAX_DEPTH + 1):
+        nxt = []
+        for s in range(0, open_[0].size, 256 if level > 1 else 8):  # bounded memory
+            leaves, flagged = _level(f, *(x[s : s + 256 if level > 1 else s + 8] for x in open_), n, scale, width,
+                                     focus)
+            parts.append(leaves)
+            nxt.append(flagged)
+        open_, n = tuple(np.concatenate(x) for x in zip(*nxt, strict=True)), SUB
+        if open_[0].size == 0:
+            return tuple(np.concatenate(p) for p in zip(*parts, strict=True))
+        if open_[0].size > MAX_CELLS:
+            break
+    raise RuntimeError(f"reference: {open_[0].size} cells still flagged at level {level}")
 
 
 def reference(
@@ -195,7 +210,7 @@ def reference(
     samples = f(rows, np.broadcast_to(grid, (batch, grid.size)))
     peak = samples.max(axis=1)
     scale = samples.sum(axis=1) * (hi - lo) / (grid.size - 1)  # the row's area, roughly: for the tolerance only
-    leaf = _cells(f, rows, np.full(batch, lo), np.full(batch, hi), CELLS, scale, hi - lo, 1, focus)
+    leaf = _cells(f, rows, np.full(batch, lo), np.full(batch, hi), scale, hi - lo, focus)
     r, a, b, area, moment = leaf
     total = np.bincount(r, weights=area, minlength=batch)
     with np.errstate(invalid="ignore", divide="ignore"):  # NaN where the aggregate is 0 on the whole range
