@@ -85,10 +85,10 @@ def membership(kind: str, p: tuple[float, ...], x: np.ndarray) -> np.ndarray:
             return _sig(p[0], p[1], x) * _sig(p[2], p[3], x)
         if kind == "smf":
             return _smf(p[0], p[1], x)
-        if kind == "zmf":
-            return 1.0 - _smf(p[0], p[1], x)
+        if kind == "zmf":  # zmf(x; a, b) = smf(−x; −b, −a): 2((b − x)/(b − a))² near b, not 1 − (1 − that)
+            return _smf(-p[1], -p[0], -x)
         if kind == "pimf":
-            return _smf(p[0], p[1], x) * (1.0 - _smf(p[2], p[3], x))
+            return _smf(p[0], p[1], x) * _smf(-p[3], -p[2], -x)
     raise ValueError(kind)
 
 
@@ -145,7 +145,7 @@ def _boole(h: np.ndarray, c: list[np.ndarray]) -> np.ndarray:
 
 
 def _level(f: Aggregate, rows: np.ndarray, a: np.ndarray, b: np.ndarray, n: int, scale: np.ndarray, width: float,
-           focus: tuple[float, float] | None):
+           focus: tuple[float, float] | None, peak: np.ndarray):
     """Cells [a, b] of rows, each cut into n cells of 8 intervals: (accepted leaves, flagged cells).
 
     Leaves are (rows, a, b, area, moment); flagged cells (rows, a, b), for the next level.
@@ -163,6 +163,10 @@ def _level(f: Aggregate, rows: np.ndarray, a: np.ndarray, b: np.ndarray, n: int,
     moment = _boole(h, g[:5]) + _boole(h, g[4:]) + mid * fine
     w = 8 * h  # this level's cell width
     allowed = FLAG * scale[rows][:, None] * w / width + FLAG_REL * np.abs(fine)
+    # Rounding: of the abscissae (ε·|y| each, ε·|y|·|μ'| in μ) and of the values (ε·peak): refining below it only
+    # multiplies cells.
+    steps = np.abs(np.diff(v, axis=1)).reshape(rows.size, n, 8).max(axis=2)
+    allowed = allowed + 32 * 2.2e-16 * (np.abs(mid) + w) * steps + 4 * 2.2e-16 * peak[rows][:, None] * w
     flag = (np.abs(fine - coarse) > allowed) & (w > W_FLOOR * width)
     if focus is not None:  # a designed feature narrower than this level's cells: refined whatever the grid shows
         near = (yc[8] >= focus[0] - 2 * w) & (yc[0] <= focus[1] + 2 * w)
@@ -174,7 +178,7 @@ def _level(f: Aggregate, rows: np.ndarray, a: np.ndarray, b: np.ndarray, n: int,
 
 
 def _cells(f: Aggregate, rows: np.ndarray, a: np.ndarray, b: np.ndarray, scale: np.ndarray, width: float,
-           focus: tuple[float, float] | None = None):
+           focus: tuple[float, float] | None, peak: np.ndarray):
     """Integrate f on [a, b] of rows to convergence, level by level: the leaves (rows, a, b, area, moment)."""
     parts = []
     open_, n = (rows, a, b), CELLS
@@ -182,7 +186,7 @@ def _cells(f: Aggregate, rows: np.ndarray, a: np.ndarray, b: np.ndarray, scale: 
         nxt = []
         for s in range(0, open_[0].size, 256 if level > 1 else 8):  # bounded memory
             leaves, flagged = _level(f, *(x[s : s + 256 if level > 1 else s + 8] for x in open_), n, scale, width,
-                                     focus)
+                                     focus, peak)
             parts.append(leaves)
             nxt.append(flagged)
         open_, n = tuple(np.concatenate(x) for x in zip(*nxt, strict=True)), SUB
@@ -210,7 +214,7 @@ def reference(
     samples = f(rows, np.broadcast_to(grid, (batch, grid.size)))
     peak = samples.max(axis=1)
     scale = samples.sum(axis=1) * (hi - lo) / (grid.size - 1)  # the row's area, roughly: for the tolerance only
-    leaf = _cells(f, rows, np.full(batch, lo), np.full(batch, hi), scale, hi - lo, focus)
+    leaf = _cells(f, rows, np.full(batch, lo), np.full(batch, hi), scale, hi - lo, focus, peak)
     r, a, b, area, moment = leaf
     total = np.bincount(r, weights=area, minlength=batch)
     with np.errstate(invalid="ignore", divide="ignore"):  # NaN where the aggregate is 0 on the whole range
