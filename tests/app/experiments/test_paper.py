@@ -167,13 +167,18 @@ def test_hold_claim_compares_settled_plants_only(outputs):
 
 
 def test_report_states_what_a_reviewer_needs(outputs):
-    _, out, _ = outputs
+    result, out, _ = outputs
     text = (out / "report.html").read_text(encoding="utf-8")
     for fragment in ("Figure 2. Sliding mode controller", "Figure 3. Fuzzy sliding mode", "Figure 4. Fuzzy PD",
-                     "Figure 5. Fuzzy PD (dotted)", "OUTSIDE the uncertainty box", "never breaks the steer away",
+                     "Figure 5. Fuzzy PD (dotted)", "OUTSIDE the uncertainty box",
                      "settling time [s]", "5 Hz cut-off", "null = not settled", "proven margins and certified regions",
-                     "steer_friction_rolling", "RMS error [°]"):
+                     "steer_friction_rolling", "RMS error [°]", "friction-free loop"):
         assert fragment in text, fragment
+    # Whether a controller failed to break the steer away (largest |γ| below 5 % of the profile) is said
+    # either way: by name, or that every controller moved it on every plant.
+    amp = np.degrees(abs(result.config.scenario.profile.amplitude))
+    stuck = any(row["max_steer_angle_deg"] < 0.05 * amp for rows in result.runs.values() for row in rows.values())
+    assert ("never breaks the steer away" in text) or (not stuck and "Every controller moved the steer" in text)
     words = re.sub(r'src="data:[^"]*"', "", text)  # the text without the embedded images
     for bad in ("np.float64", "{&#x27;", " nan", "NaN"):
         assert bad not in words, bad
