@@ -3,7 +3,7 @@
 A result is stored under the SHA-256 of *everything it depends on*: a kind label, the pickled inputs (laws,
 plant box, envelope, Ts, effects, method options), and the fingerprint of the code and the numerical libraries
 that computed it (:func:`code_fingerprint`: every source file of this package byte for byte, and the versions of
-numpy, scipy, numba, cvxpy and clarabel). Changing any input, any line of the package or any of those releases
+numpy, scipy, numba and clarabel). Changing any input, any line of the package or any of those releases
 misses the cache. Each entry carries the SHA-256 of its payload; an entry that is truncated, altered or cannot be
 unpickled is recomputed and rewritten, never trusted. Entries are written atomically (a reader never sees half
 of one).
@@ -39,7 +39,7 @@ T = TypeVar("T")
 
 _PACKAGE = Path(__file__).resolve().parent
 #: Libraries whose releases can move a computed bound or an optimiser's end point.
-_LIBRARIES = ("numpy", "scipy", "numba", "cvxpy", "clarabel")
+_LIBRARIES = ("numpy", "scipy", "numba", "clarabel")
 _DIGEST = hashlib.sha256().digest_size * 2  # hex characters of the payload's checksum line
 
 

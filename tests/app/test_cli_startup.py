@@ -7,7 +7,7 @@ from __future__ import annotations
 import subprocess
 import sys
 
-HEAVY = ("numpy", "scipy", "numba", "matplotlib", "pydantic", "cvxpy")
+HEAVY = ("numpy", "scipy", "numba", "matplotlib", "pydantic", "clarabel")
 CODE = """\
 import sys
 from stablefuzzy.app.cli import main

@@ -17,7 +17,7 @@ then V(x) = xᵀPx satisfies V⁺ ≤ a V + (1 − a) for every admissible κ, �
 is invariant, and every trajectory in it enters V ≤ 1 (V − 1 shrinks by a each sample). M_p is convex in κ
 (a PSD quadratic form of an affine function), so the two ends suffice, also for a κ that changes every sample.
 
-A candidate P (common to all plant points) is searched by an SDP (cvxpy, the open Clarabel solver) that
+A candidate P (common to all plant points) is searched by an SDP (the open Clarabel solver, called directly) that
 minimises the extent of V ≤ 1 along the surface, C P⁻¹ Cᵀ, subject to the LMIs with a margin and to
 P ⪰ cⱼᵀcⱼ/bⱼ² (V ≤ 1 inside the constraints |cⱼ x| ≤ bⱼ); a is tried on a grid. **Every claim is then checked
 with NumPy** on the returned P: P ≻ 0 and the largest eigenvalue of each M_p(κ) < 0 (``eigvalsh``), and
@@ -28,8 +28,8 @@ the band V ≤ 1 gives |s̄| ≤ √(C P⁻¹ Cᵀ).
 from __future__ import annotations
 
 import dataclasses
-import warnings
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -123,36 +123,103 @@ def _disturbance(loop: SampledLoop, w_bar: float, nu_bar: float) -> tuple[NDArra
     return disturbance_columns(loop, w_bar, nu_bar), 4 + _SUB
 
 
+def _svec(mats: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Clarabel's PSD-triangle vector of symmetric matrices (..., N, N): the upper triangle by columns, the
+    off-diagonal entries × √2."""
+    n = mats.shape[-1]
+    rows, cols = np.triu_indices(n)  # row ≤ col, by rows: reorder by column, then row
+    order = np.lexsort((rows, cols))
+    r, c = rows[order], cols[order]
+    scale = np.where(r == c, 1.0, np.sqrt(2.0))
+    return mats[..., r, c] * scale
+
+
+def _basis(n: int) -> NDArray[np.float64]:
+    """The symmetric basis E_k (k over i ≤ j) with P = Σ p_k E_k, (n(n+1)/2, n, n)."""
+    i, j = np.triu_indices(n)
+    e = np.zeros((i.size, n, n))
+    e[np.arange(i.size), i, j] = 1.0
+    e[np.arange(i.size), j, i] = 1.0
+    return e
+
+
+def _lmi_block(a_k, dt, contraction, basis, n_mu):
+    """The S-procedure LMI [[diag(aP, μ), Gᵀ P], [P G, P]] ⪰ 0 (G = [A_κ D̃]) as its matrices per variable
+    (P's basis, then μ; t absent), (variables, N, N)."""
+    n, m = a_k.shape[0], dt.shape[1]
+    g = np.hstack((a_k, dt))
+    size = n + m + n
+    nb = basis.shape[0]
+    mats = np.zeros((nb + n_mu, size, size))
+    pg = basis @ g  # E_k G, (nb, n, n + m)
+    mats[:nb, :n, :n] = contraction * basis
+    mats[:nb, n + m:, :n + m] = pg
+    mats[:nb, :n + m, n + m:] = pg.transpose(0, 2, 1)
+    mats[:nb, n + m:, n + m:] = basis
+    idx = np.arange(n_mu)
+    mats[nb + idx, n + idx, n + idx] = 1.0
+    return mats
+
+
 def _solve(loops, kappas, rows, dts, contraction):
-    import cvxpy as cp  # deferred: only the sampled-data certificate needs the SDP solver
+    """The SDP of the module docstring, handed to Clarabel as its conic form (variables p, μ, t).
+
+    Every constraint is a PSD cone M(x) = M₀ + Σ x_v M_v ⪰ 0 (Clarabel: s = b − A x with b = svec M₀,
+    A = −svec M_v) or a sign; minimise t with [[t, C], [Cᵀ, P]] ⪰ 0.
+    """
+    import clarabel  # type: ignore[import-untyped]  # deferred: only the sampled-data certificate needs it
+    from scipy import sparse
 
     n = loops[0].a.shape[0]
-    n_free = dts[0].shape[1]
-    p = cp.Variable((n, n), symmetric=True)
-    mu = cp.Variable(n_free, nonneg=True)
-    t = cp.Variable()
-    cons = [cp.sum(mu) <= 1 - contraction, p >> 1e-9 * np.eye(n)]
+    n_mu = dts[0].shape[1]
+    basis = _basis(n)
+    nb = basis.shape[0]
+    nv = nb + n_mu + 1
+    blocks_a: list[NDArray[np.float64]] = []
+    blocks_b: list[NDArray[np.float64]] = []
+    cones: list[Any] = []
+
+    def psd(m0: NDArray[np.float64], mats: NDArray[np.float64], first: int) -> None:
+        cols = np.zeros((m0.shape[0] * (m0.shape[0] + 1) // 2, nv))
+        cols[:, first:first + mats.shape[0]] = -_svec(mats).T
+        blocks_a.append(cols)
+        blocks_b.append(_svec(m0))
+        cones.append(clarabel.PSDTriangleConeT(m0.shape[0]))
+
+    sign = np.zeros((1 + n_mu, nv))  # Σμ ≤ 1 − a, μ ≥ 0
+    sign[0, nb:nb + n_mu] = 1.0
+    sign[1:, nb:nb + n_mu] = -np.eye(n_mu)
+    blocks_a.append(sign)
+    blocks_b.append(np.r_[1.0 - contraction, np.zeros(n_mu)])
+    cones.append(clarabel.NonnegativeConeT(1 + n_mu))
+    psd(-1e-9 * np.eye(n), basis, 0)
     for loop, dt in zip(loops, dts, strict=True):
         for k in kappas:
-            g = np.hstack((loop.closed(k), dt))
-            m = dt.shape[1]
-            inner = cp.bmat([[contraction * p, np.zeros((n, m))], [np.zeros((m, n)), cp.diag(mu)]])
-            big = cp.bmat([[inner, g.T @ p], [p @ g, p]])
-            cons.append(big >> 1e-9 * np.eye(n + m + n))
+            mats = _lmi_block(loop.closed(k), dt, contraction, basis, n_mu)
+            psd(-1e-9 * np.eye(mats.shape[1]), mats, 0)
     for c, b in rows:
-        cons.append(p - 1.0001 * np.outer(c, c) / b**2 >> 0)
+        psd(-1.0001 * np.outer(c, c) / b**2, basis, 0)
     c_s = loops[0].c
-    cons.append(cp.bmat([[cp.reshape(t, (1, 1), order="C"), c_s[None, :]], [c_s[:, None], p]]) >> 0)
-    prob = cp.Problem(cp.Minimize(t), cons)
-    try:
-        with warnings.catch_warnings():  # "solution may be inaccurate": every claim is re-verified by _verify
-            warnings.simplefilter("ignore", UserWarning)
-            prob.solve(solver=cp.CLARABEL)
-    except cp.error.SolverError:
+    m0 = np.zeros((n + 1, n + 1))
+    m0[0, 1:], m0[1:, 0] = c_s, c_s
+    mats = np.zeros((nb + n_mu + 1, n + 1, n + 1))
+    mats[:nb, 1:, 1:] = basis
+    mats[-1, 0, 0] = 1.0
+    psd(m0, mats, 0)
+    a_mat = sparse.csc_matrix(np.vstack(blocks_a))
+    q = np.zeros(nv)
+    q[-1] = 1.0
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    solver = clarabel.DefaultSolver(sparse.csc_matrix((nv, nv)), q, a_mat, np.concatenate(blocks_b), cones, settings)
+    sol = solver.solve()
+    done = (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved,
+            clarabel.SolverStatus.InsufficientProgress, clarabel.SolverStatus.MaxIterations)
+    if sol.status not in done:  # an iterate short of the tolerances is still worth verifying (_verify)
         return None, None
-    if p.value is None or mu.value is None:
-        return None, None
-    return np.asarray(p.value), np.maximum(np.asarray(mu.value), 0.0)
+    x = np.asarray(sol.x)
+    p = np.tensordot(x[:nb], basis, axes=1)
+    return p, np.maximum(x[nb:nb + n_mu], 0.0)
 
 
 def _verify(loops, kappas, rows, dts, contraction, p, mu) -> Invariance:

@@ -18,7 +18,8 @@ every admissible κ, d, as long as the model holds,
 and limsup |s̄_k| ≤ Δ = η_C / (1 − γ_C δ̄). *Proof:* the convolution sum of the LTI loop bounds the first N
 samples' peak S_N ≤ θφ_C + γ_C δ̄ S_N + η_C for every N (causality), so S_N ≤ S(θ); the same sum bounds every
 row. If every row's bound is ≤ its region bound bⱼ the model holds at step N too: by induction, for all k.
-The sums are taken to K = 3000 samples; the rest is bounded by ‖r‖ ‖·‖ T q / (1 − q) with q = ‖A₀ᴷ‖₂ < 1
+The sums are taken to K = 3000 samples (the powers A₀ᵏ built as (A₀⁵⁰)ʲ A₀ᵇ and summed in one batch); the
+rest is bounded by ‖r‖ ‖·‖ T q / (1 − q) with q = ‖A₀ᴷ‖₂ < 1
 and T = Σ_{t<K} ‖A₀ᵗ‖_F (A₀^{jK+t} = (A₀ᴷ)ʲ A₀ᵗ); a relative allowance of 10⁻⁹ covers the rounding of the sums.
 
 Where the common quadratic Lyapunov function (:mod:`.lmi`, condition S1) must hold one ellipsoid against
@@ -39,6 +40,7 @@ from stablefuzzy.stability.lmi import disturbance_columns
 __all__ = ["PeakBound", "peak_bound"]
 
 _HORIZON = 3000
+_BLOCK = 50  # A₀ᵏ = (A₀ᴮ)ʲ A₀ᵇ: the K powers in two batched stages
 _ROUNDING = 1e-9
 
 
@@ -73,22 +75,33 @@ class PeakBound:
     band_peaks: dict[str, float]
 
 
+def _powers(a0: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """A₀ᵏ for k = 0 … K−1 (K, n, n), as A₀^(jB) A₀^b (B = 50 blocks of B), and A₀ᴷ."""
+    n = a0.shape[0]
+    small = np.empty((_BLOCK, n, n))
+    small[0] = np.eye(n)
+    for b in range(1, _BLOCK):
+        small[b] = small[b - 1] @ a0
+    step = small[-1] @ a0
+    big = np.empty((_HORIZON // _BLOCK, n, n))
+    big[0] = np.eye(n)
+    for j in range(1, big.shape[0]):
+        big[j] = big[j - 1] @ step
+    return np.einsum("jik,bkl->jbil", big, small).reshape(_HORIZON, n, n), big[-1] @ step
+
+
 def _sums(loop: SampledLoop, a0: NDArray[np.float64], rows: NDArray[np.float64], d: NDArray[np.float64],
           half: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...] | None:
     """γ, η, φ per row (module docstring), with the sound tail; None when ‖A₀ᴷ‖ ≥ 1/2."""
-    g = np.zeros(rows.shape[0])
-    eta = np.zeros(rows.shape[0])
-    phi = np.zeros(rows.shape[0])
-    m, power, frob = rows.copy(), np.eye(a0.shape[0]), 0.0
-    for _ in range(_HORIZON):
-        g += np.abs(m @ loop.b)
-        eta += np.abs(m @ d).sum(axis=1)
-        phi = np.maximum(phi, np.abs(m) @ half)
-        frob += float(np.linalg.norm(power))
-        m, power = m @ a0, power @ a0
-    q = float(np.linalg.norm(power, 2))
+    powers, last = _powers(a0)
+    q = float(np.linalg.norm(last, 2))
     if not q < 0.5:
         return None
+    m = np.einsum("ri,kij->krj", rows, powers)  # rows A₀ᵏ, (K, rows, n)
+    g = np.abs(m @ loop.b).sum(axis=0)
+    eta = np.abs(m @ d).sum(axis=(0, 2))
+    phi = (np.abs(m) @ half).max(axis=0)
+    frob = float(np.linalg.norm(powers, axis=(1, 2)).sum())
     tail = frob * q / (1.0 - q)
     r = np.linalg.norm(rows, axis=1)
     g += r * np.linalg.norm(loop.b) * tail

@@ -46,7 +46,14 @@ from stablefuzzy.stability.axis import AxisParams, SampledLoop, axis_params, dis
 from stablefuzzy.stability.certificate import FrozenDict, Verdict
 from stablefuzzy.stability.lmi import Invariance, check, invariance, with_columns
 from stablefuzzy.stability.peak import PeakBound, peak_bound
-from stablefuzzy.stability.slope import LawSector, clipped_sector, law_sector
+from stablefuzzy.stability.slope import (
+    LawSector,
+    clipped_excess_floor,
+    clipped_sector,
+    law_sector,
+    origin_slope,
+    torque_floor,
+)
 
 __all__ = ["SampledCertificate", "axis_vertices", "back_emf_offset", "certify_sampled", "layer_of"]
 
@@ -250,12 +257,19 @@ def certify_sampled(
                         integral_gain=integral, surface_scale=ns)) for _, ax in points]
     layer = layer_of(controller)
     w_bar = _disturbance_bound(uncertainty, env, controller.lambda_, fx, ref_rate)
-    first = law_sector(controller.law, s_max=multiples[0] * layer)
-    radius, witness = _witness(loops, labels, first.slope_at_origin)
+    slope0 = origin_slope(controller.law, s_max=multiples[0] * layer)
+    first_sector: list[LawSector] = []
+
+    def first() -> LawSector:  # the sector on the first interval: a branch and bound, only when needed
+        if not first_sector:
+            first_sector.append(law_sector(controller.law, s_max=multiples[0] * layer))
+        return first_sector[0]
+
+    radius, witness = _witness(loops, labels, slope0)
     base: dict[str, Any] = {"period": controller.control_period, "spectral_radius": radius, "assumptions": _ASSUMPTIONS}
     if witness is not None:
         return SampledCertificate(verdict=Verdict.SMALL_SIGNAL_UNSTABLE, band=float("nan"),
-                                  sector=_sector_dict(first), region={}, witness=witness,
+                                  sector=_sector_dict(first()), region={}, witness=witness,
                                   method="friction-free loop linearised at s̄ = 0 (law's slope there): eigenvalue "
                                          "outside |z| = 1 (small-signal instability, not a witness of the loop "
                                          "with friction)",
@@ -269,16 +283,17 @@ def certify_sampled(
         return min(rate_max - ref_rate, edot_volt - ref_rate)
 
     offset = back_emf_offset(points, ref_rate)
-    for law_model in _models(controller, first, layer, multiples, usable=lambda tau: edot_bound(tau) > 0):
+    assumed = {"steer_rate_max_rad_per_s": rate_max, "reference_rate_max_rad_per_s": ref_rate,
+               "current_limit_a": motor.current_limit, "command_limit_v": motor.command_limit,
+               "disturbance_n_m": w_bar}
+
+    def attempt(law_model: _Model) -> SampledCertificate | None:
         model = dataclasses.replace(law_model, nu_bar=law_model.nu_bar + offset,
                                     described={**law_model.described, "back_emf_offset_n_m": offset})
         edot_limit = edot_bound(model.torque_max)
         if edot_limit <= 0 or model.alpha <= 0:
-            continue
+            return None
         rows = _rows(controller, loops[0], model.s_max, edot_limit, motor.current_limit)
-        assumed = {"steer_rate_max_rad_per_s": rate_max, "reference_rate_max_rad_per_s": ref_rate,
-                   "current_limit_a": motor.current_limit, "command_limit_v": motor.command_limit,
-                   "disturbance_n_m": w_bar}
         inv = _invariance(loops, model.kappas, model.nu_bar, rows, w_bar, _extremes(points))
         if inv is not None:
             return SampledCertificate(verdict=Verdict.HOLDS, band=inv.band, sector=model.described,
@@ -293,7 +308,14 @@ def certify_sampled(
                                                           names=loops[0].names), witness=None,
                                       method=f"{model.kind} + S2: ℓ1 small gain about the sector's centre "
                                              f"(loop gain {peak.loop_gain:.3g}) over the plant vertices", **base)
-    return SampledCertificate(verdict=Verdict.UNDECIDED, band=float("nan"), sector=_sector_dict(first), region={},
+        return None
+
+    for law_model in _models(controller, first, slope0, layer, multiples, usable=lambda tau: edot_bound(tau) > 0,
+                             promising=lambda m: attempt(m) is not None):
+        got = attempt(law_model)
+        if got is not None:
+            return got
+    return SampledCertificate(verdict=Verdict.UNDECIDED, band=float("nan"), sector=_sector_dict(first()), region={},
                               witness=None, method="neither S1 (invariant ellipsoid) nor S2 (ℓ1 small gain) for the "
                                                    "sector intervals tried", **base)
 
@@ -318,14 +340,25 @@ def _extremes(points: list[tuple[dict[str, Any], AxisParams]]) -> list[int]:
 
 def _invariance(loops: list[SampledLoop], kappas: tuple[float, float], nu_bar: float, rows,
                 w_bar: float, extreme_points: list[int]) -> Invariance | None:
-    """Search P on a few extreme plant points, verify on all; retry with all of them if that fails."""
-    few = [loops[i] for i in extreme_points]  # nominal, fastest and slowest (c low, high)
-    inv = invariance(few, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar)
-    if inv is not None:
-        every = check(loops, inv, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar)
-        if every.proven:
-            return every
+    """Search P on a few extreme plant points, verify on all; add the points it fails at and search again.
+
+    A P infeasible on a subset of the plant points is infeasible on all of them: no search on the full set then.
+    """
+    chosen = list(extreme_points)  # nominal, fastest and slowest (c low, high)
+    for _ in range(_CUTS):
+        inv = invariance([loops[i] for i in chosen], kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar)
+        if inv is None:
+            return None
+        failing = [i for i, loop in enumerate(loops) if i not in chosen
+                   and not check([loop], inv, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar).proven]
+        if not failing:
+            return check(loops, inv, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar)
+        chosen += failing
     return invariance(loops, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar)
+
+
+#: Rounds of adding the plant points a P fails at before the search runs on all of them.
+_CUTS = 3
 
 
 @dataclass(frozen=True, slots=True)
@@ -341,21 +374,32 @@ class _Model:
     described: dict[str, Any]
 
 
-def _models(controller: SteerController, first: LawSector, layer: float, multiples: tuple[float, ...], *,
-            usable: Callable[[float], bool]):
-    """The law's sectors on |s̄| ≤ m·layer, then (two-input laws) the clipped sectors of :data:`CLIPPED_SECTORS`
-    — those whose least possible torque bound β·Y is ``usable`` (a clipped sector costs seconds)."""
+def _models(controller: SteerController, first: Callable[[], LawSector], slope0: float, layer: float,
+            multiples: tuple[float, ...], *, usable: Callable[[float], bool],
+            promising: Callable[[_Model], bool]):
+    """The law's sectors on |s̄| ≤ m·layer, then (two-input laws) the clipped sectors of :data:`CLIPPED_SECTORS`.
+
+    A branch and bound costs seconds for a two-input law, so a model is only built where a necessary condition
+    holds: its torque bound (≥ |τ| at a grid of points) is ``usable``, and a clipped sector is ``promising``
+    (S1 or S2 hold) with the least ν̄ it can have, the largest excess at a grid of points (S1 and S2 only get
+    harder as ν̄ grows: the LMI's ν-column and S2's η grow with it, the rate bound shrinks)."""
     for m in multiples:
-        sec = first if m == multiples[0] else law_sector(controller.law, s_max=m * layer)
+        if isinstance(controller.law, FuzzyPDLaw) and not usable(torque_floor(controller.law, m * layer)):
+            continue  # its torque bound β·Y + ν̄ ≥ the floor already leaves no rate margin: no branch and bound
+        sec = first() if m == multiples[0] else law_sector(controller.law, s_max=m * layer)
         yield _Model("sector", (sec.alpha, sec.beta), sec.band_torque, sec.beta * sec.s_max + sec.band_torque,
                      sec.s_max, sec.alpha, _sector_dict(sec))
     law = controller.law
     if not isinstance(law, FuzzyPDLaw):
         return
-    for m, (lo, hi) in CLIPPED_SECTORS:  # ~5 s each
-        if not usable(hi * first.slope_at_origin * m * layer):
+    for m, (lo, hi) in CLIPPED_SECTORS:  # ~3 s each
+        if not usable(hi * slope0 * m * layer):
             continue
-        sec = clipped_sector(law, alpha=lo * first.slope_at_origin, beta=hi * first.slope_at_origin, s_max=m * layer)
+        floor = clipped_excess_floor(law, alpha=lo * slope0, beta=hi * slope0, s_max=m * layer)
+        if not promising(_Model("clipped sector, ν̄ ≥ its floor", (lo * slope0, hi * slope0), floor,
+                                hi * slope0 * m * layer + floor, m * layer, lo * slope0, {})):
+            continue  # fails with the least ν̄ it can have: it fails with the bound the branch and bound gives
+        sec = clipped_sector(law, alpha=lo * slope0, beta=hi * slope0, s_max=m * layer)
         yield _Model("clipped sector (ripple as ν)", (sec.alpha, sec.beta), sec.band_torque,
                      sec.beta * sec.s_max + sec.band_torque, sec.s_max, sec.alpha, _sector_dict(sec))
 

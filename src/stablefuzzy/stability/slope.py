@@ -34,7 +34,7 @@ from stablefuzzy._checks import check_positive
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SteerLaw, SwitchingLaw
 from stablefuzzy.stability.continuous import enclose
 
-__all__ = ["LawSector", "clipped_sector", "law_sector"]
+__all__ = ["LawSector", "clipped_excess_floor", "clipped_sector", "law_sector", "origin_slope", "torque_floor"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -77,7 +77,24 @@ def _switching_sector(law: SwitchingLaw, s_max: float) -> LawSector:
     phi, k1, k2 = law.boundary_layer, law.k1, law.k2
     y_top = float(law.torque(s_max)) / s_max
     return LawSector(alpha=min(k1 / phi, y_top), beta=k1 / phi + k2 * min(phi, s_max), s_max=s_max, band=0.0,
-                     band_torque=0.0, slope_at_origin=k1 / phi, n_boxes=0)
+                     band_torque=0.0, slope_at_origin=origin_slope(law, s_max=s_max), n_boxes=0)
+
+
+def origin_slope(law: SteerLaw, *, s_max: float) -> float:
+    """dτ/ds̄ at 0 [N·m·s/rad] (module docstring): K₁/Φ for the SMC; for a fuzzy law the secant over
+    ±10⁻⁹·Y (along the diagonal x₁ = x₂ of a two-input law), by exact evaluation."""
+    if isinstance(law, SwitchingLaw):
+        return law.k1 / law.boundary_layer
+    if isinstance(law, FuzzyPDLaw):
+        ns = law.surface_scale
+        eps = 1e-9 * s_max / ns
+        t = law.torque(np.array([[eps / 2, eps / 2], [-eps / 2, -eps / 2]]))
+        return float(t[0] - t[1]) / (2 * eps * ns)
+    if isinstance(law, FuzzySMCLaw):
+        eps = 1e-9 * min(s_max, law.input_scale)
+        t = law.torque(np.array([eps, -eps]))
+        return float(t[0] - t[1]) / (2 * eps)
+    raise TypeError(f"origin_slope: no slope for a {type(law).__name__}")
 
 
 def _refine(lo, hi, r_mid, rtol):
@@ -108,10 +125,8 @@ def _sector_1d(law: FuzzySMCLaw, s_max: float, band: float, rtol: float, max_box
         boxes = np.concatenate((np.stack((rest[:, 0], m), 1), np.stack((m, rest[:, 1]), 1)))
     f_lo, f_hi = enclose(law.system, np.array([[-band / n_scale]]), np.array([[band / n_scale]]))
     nu = g * max(abs(float(f_lo[0, 0])), abs(float(f_hi[0, 0]))) + beta * band
-    eps = 1e-9 * s_max
-    t = law.torque(np.array([eps, -eps]))
     return LawSector(alpha=alpha, beta=beta, s_max=s_max, band=band, band_torque=nu,
-                     slope_at_origin=float(t[0] - t[1]) / (2 * eps), n_boxes=n_boxes)
+                     slope_at_origin=origin_slope(law, s_max=s_max), n_boxes=n_boxes)
 
 
 def _sector_2d(law: FuzzyPDLaw, s_max: float, band: float, rtol: float, max_boxes: int) -> LawSector:
@@ -154,11 +169,8 @@ def _sector_2d(law: FuzzyPDLaw, s_max: float, band: float, rtol: float, max_boxe
             nu_abs = max(nu_abs, float(np.maximum(np.abs(f_lo), np.abs(f_hi))[fin_band].max()))
             nu_s = max(nu_s, float(np.maximum(np.abs(s_lo), np.abs(s_hi))[fin_band].max()) * ns)
         boxes = _halves(boxes[split])
-    eps = 1e-9 * s_max / ns
-    x = np.array([[eps / 2, eps / 2], [-eps / 2, -eps / 2]])
-    t = law.torque(x)
     return LawSector(alpha=alpha, beta=beta, s_max=s_max, band=max(band, nu_s), band_torque=nu_abs + beta * nu_s,
-                     slope_at_origin=float(t[0] - t[1]) / (2 * eps * ns), n_boxes=n_boxes)
+                     slope_at_origin=origin_slope(law, s_max=s_max), n_boxes=n_boxes)
 
 
 def law_sector(
@@ -190,7 +202,7 @@ def law_sector(
 
 
 def clipped_sector(law: FuzzyPDLaw, *, alpha: float, beta: float, s_max: float, nu_tol: float = 0.02,
-                   min_width: float = 1e-5, max_boxes: int = 2_000_000) -> LawSector:
+                   nu_rtol: float = 0.02, min_width: float = 1e-5, max_boxes: int = 2_000_000) -> LawSector:
     """A two-input law in a *given* sector: τ = κ s̄ + ν, κ ∈ [α, β], with a sound bound ν̄ of what leaves it.
 
     The sector of :func:`law_sector` is the law's whole secant range, which the ripple of a Table-1 law along
@@ -199,8 +211,10 @@ def clipped_sector(law: FuzzyPDLaw, *, alpha: float, beta: float, s_max: float, 
     s̄ ∈ [a, b] (a > 0) and the enclosure τ ∈ [f_lo, f_hi] (:func:`~stablefuzzy.stability.continuous.enclose`)
     |ν| ≤ max(0, f_hi − β a, α b − f_lo), the negative side by symmetry of the signs; on a box that straddles
     s̄ = 0, |ν| ≤ max|f| + β max|s̄| (κ = β). No origin band: both sides vanish at 0 and the bound shrinks
-    with the box. Boxes of [−1, 1]² ∩ {|s̄| ≤ Y} whose bound exceeds ``nu_tol`` [N·m] are split (longer side)
-    down to ``min_width`` or the budget; ν̄ (``band_torque``) is the largest bound over the final boxes.
+    with the box. Boxes of [−1, 1]² ∩ {|s̄| ≤ Y} whose bound exceeds ``nu_tol`` [N·m], the largest final bound so
+    far and (1 + ``nu_rtol``) × the largest excess at an evaluated midpoint (a lower bound of the true supremum)
+    are split (longer side) down to ``min_width`` or the budget; ν̄ (``band_torque``) is the largest bound over the
+    final boxes — sound, and within ``nu_rtol`` of the supremum where the budget is not reached.
     """
     check_positive("clipped_sector", alpha=alpha, s_max=s_max, nu_tol=nu_tol)
     if not beta >= alpha:
@@ -210,7 +224,7 @@ def clipped_sector(law: FuzzyPDLaw, *, alpha: float, beta: float, s_max: float, 
     grid = np.linspace(-1.0, 1.0, 65)
     g1, g2 = np.meshgrid(np.arange(64), np.arange(64), indexing="ij")
     boxes = np.stack((grid[g1.ravel()], grid[g1.ravel() + 1], grid[g2.ravel()], grid[g2.ravel() + 1]), axis=1)
-    nu, n_boxes = 0.0, 0
+    nu, excess, n_boxes = 0.0, 0.0, 0
     while boxes.size:
         s_lo, s_hi = boxes[:, 0] + boxes[:, 2], boxes[:, 1] + boxes[:, 3]
         keep = (s_lo <= y_hat) & (s_hi >= -y_hat)
@@ -228,13 +242,51 @@ def clipped_sector(law: FuzzyPDLaw, *, alpha: float, beta: float, s_max: float, 
         across = np.maximum(np.abs(f_lo), np.abs(f_hi)) + beta * np.maximum(np.abs(s_lo), np.abs(s_hi))
         viol = np.where(pos | neg, side, across)
         width = np.maximum(boxes[:, 1] - boxes[:, 0], boxes[:, 3] - boxes[:, 2])
-        split = (viol > nu_tol) & (width > min_width) & (n_boxes < max_boxes)
+        # A box whose bound is below what ν̄ will be anyway (the largest final bound so far) or within nu_rtol of
+        # the largest excess at an evaluated midpoint (ν̄ ≥ the true supremum ≥ that) is not split.
+        excess = max(excess, _midpoint_excess(law, boxes, alpha, beta))
+        floor = max(nu_tol, nu, (1.0 + nu_rtol) * excess)
+        split = (viol > floor) & (width > min_width) & (n_boxes < max_boxes)
         nu = max(nu, float(viol[~split].max(initial=0.0)))
         boxes = _halves(boxes[split])
-    eps = 1e-9 * s_max / ns
-    t = law.torque(np.array([[eps / 2, eps / 2], [-eps / 2, -eps / 2]]))
     return LawSector(alpha=float(alpha), beta=float(beta), s_max=float(s_max), band=0.0, band_torque=nu,
-                     slope_at_origin=float(t[0] - t[1]) / (2 * eps * ns), n_boxes=n_boxes)
+                     slope_at_origin=origin_slope(law, s_max=s_max), n_boxes=n_boxes)
+
+
+def _midpoint_excess(law: FuzzyPDLaw, boxes: NDArray[np.float64], alpha: float, beta: float) -> float:
+    """The largest |ν| = dist(τ, [α s̄, β s̄]) at the boxes' midpoints (exact evaluation): a lower bound of ν̄."""
+    return _excess(law, np.stack((boxes[:, [0, 1]].mean(axis=1), boxes[:, [2, 3]].mean(axis=1)), axis=1), alpha, beta)
+
+
+def _excess(law: FuzzyPDLaw, x: NDArray[np.float64], alpha: float, beta: float) -> float:
+    s = x.sum(axis=1) * law.surface_scale
+    tau = law.torque(x)
+    t, a = np.sign(s) * tau, np.abs(s)
+    excess = np.where(s == 0, np.abs(tau), np.maximum(0.0, np.maximum(t - beta * a, alpha * a - t)))
+    return float(excess.max(initial=0.0))
+
+
+def clipped_excess_floor(law: FuzzyPDLaw, *, alpha: float, beta: float, s_max: float, points: int = 129) -> float:
+    """The largest |ν| = dist(τ, [α s̄, β s̄]) at a grid of points of [−1, 1]² ∩ {|s̄| ≤ Y}: a lower bound of the
+    ν̄ of :func:`clipped_sector` (which bounds the supremum)."""
+    g = np.linspace(-1.0, 1.0, points)
+    x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    x = x[np.abs(x.sum(axis=1)) * law.surface_scale <= s_max]
+    return _excess(law, x, alpha, beta)
+
+
+def torque_floor(law: FuzzyPDLaw, s_max: float, *, points: int = 129) -> float:
+    """A lower bound of the torque bound β·Y + ν̄ of :func:`law_sector` on |s̄| ≤ Y = ``s_max`` (default band):
+    the largest |τ| and the largest (τ/s̄)·Y (s̄ outside the band, where τ/s̄ ≤ β) at a grid of points of
+    [−1, 1]² ∩ {|s̄| ≤ Y}, by exact evaluation."""
+    g = np.linspace(-1.0, 1.0, points)
+    x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    s = x.sum(axis=1) * law.surface_scale
+    inside = np.abs(s) <= s_max
+    x, s = x[inside], s[inside]
+    tau = law.torque(x)
+    out = np.abs(s) >= 2e-3 * s_max
+    return float(max(np.abs(tau).max(initial=0.0), (tau[out] / s[out]).max(initial=0.0) * s_max))
 
 
 def _halves(rest: NDArray[np.float64]) -> NDArray[np.float64]:
