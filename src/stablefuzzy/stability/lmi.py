@@ -89,18 +89,14 @@ def _columns(loop: SampledLoop) -> tuple[NDArray[np.float64], NDArray[np.float64
     f, e, ts = loop.continuous, loop.disturbance, loop.period
     h = ts / _SUB
     nf = float(np.linalg.norm(f, 2))
-    d = np.zeros((loop.a.shape[0], _SUB))
-    eps = np.zeros(3)
     cell = h / _GRID
-    step = expm(f * cell)
     grow = np.expm1(nf * cell) * np.linalg.norm(e)
-    for j in range(_SUB):
-        centre = expm(f * (ts - (j + 0.5) * h)) @ e
-        d[:, j] = loop.embed @ (h * centre)
-        phi = expm(f * (ts - (j + 1) * h))  # e^{F(Ts − t)} at the sub-interval's end, t = (j + 1) h
-        for _ in range(_GRID):
-            eps += cell * (np.abs(phi @ e - centre) + np.linalg.norm(phi, axis=1) * grow)
-            phi = phi @ step
+    centres = expm(f[None] * (ts - (np.arange(_SUB) + 0.5) * h)[:, None, None]) @ e  # (m, 3)
+    d = loop.embed @ (h * centres).T
+    # Φ = e^{F(Ts − t)} at the end t = (j + 1) h − i·cell of each grid cell i of each sub-interval j (one batch)
+    ends = ts - (np.arange(_SUB)[:, None] + 1) * h + np.arange(_GRID)[None, :] * cell
+    phi = expm(f[None] * ends.reshape(-1)[:, None, None]).reshape(_SUB, _GRID, 3, 3)
+    eps = cell * (np.abs(phi @ e - centres[:, None, :]) + np.linalg.norm(phi, axis=3) * grow).sum(axis=(0, 1))
     return d, eps
 
 

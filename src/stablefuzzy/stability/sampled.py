@@ -274,42 +274,9 @@ def certify_sampled(
                                          "outside |z| = 1 (small-signal instability, not a witness of the loop "
                                          "with friction)",
                                   **base)
-    g = motor.resistance / (motor.efficiency * motor.gear_ratio * motor.torque_constant)
-    bemf = motor.back_emf_constant * motor.gear_ratio
-
-    def edot_bound(torque_max: float) -> float:
-        # |u| ≤ (g |τ|max + Kb n (ω_ref + |ė|)) / G ≤ u_max, and |ω| ≤ ω_ref + |ė| ≤ ω_max.
-        edot_volt = (motor.amplifier_gain * motor.command_limit - g * torque_max) / bemf
-        return min(rate_max - ref_rate, edot_volt - ref_rate)
-
-    offset = back_emf_offset(points, ref_rate)
-    assumed = {"steer_rate_max_rad_per_s": rate_max, "reference_rate_max_rad_per_s": ref_rate,
-               "current_limit_a": motor.current_limit, "command_limit_v": motor.command_limit,
-               "disturbance_n_m": w_bar}
-
-    def attempt(law_model: _Model) -> SampledCertificate | None:
-        model = dataclasses.replace(law_model, nu_bar=law_model.nu_bar + offset,
-                                    described={**law_model.described, "back_emf_offset_n_m": offset})
-        edot_limit = edot_bound(model.torque_max)
-        if edot_limit <= 0 or model.alpha <= 0:
-            return None
-        rows = _rows(controller, loops[0], model.s_max, edot_limit, motor.current_limit)
-        inv = _invariance(loops, model.kappas, model.nu_bar, rows, w_bar, _extremes(points))
-        if inv is not None:
-            return SampledCertificate(verdict=Verdict.HOLDS, band=inv.band, sector=model.described,
-                                      region=_region(inv, assumed, ref_rate, lam=controller.lambda_,
-                                                     names=loops[0].names), witness=None,
-                                      method=f"{model.kind} + S1: common quadratic invariant ellipsoid (SDP, "
-                                             "verified with numpy) over the plant vertices", **base)
-        peak = _peak(loops, model, rows, w_bar)
-        if peak is not None:
-            return SampledCertificate(verdict=Verdict.HOLDS, band=peak.band, sector=model.described,
-                                      region=_peak_region(peak, assumed, ref_rate, lam=controller.lambda_,
-                                                          names=loops[0].names), witness=None,
-                                      method=f"{model.kind} + S2: ℓ1 small gain about the sector's centre "
-                                             f"(loop gain {peak.loop_gain:.3g}) over the plant vertices", **base)
-        return None
-
+    problem = _Problem(controller=controller, loops=loops, points=points, w_bar=w_bar, rate_max=rate_max,
+                       ref_rate=ref_rate, offset=back_emf_offset(points, ref_rate), base=base)
+    attempt, edot_bound = problem.attempt, problem.edot_bound
     for law_model in _models(controller, first, slope0, layer, multiples, usable=lambda tau: edot_bound(tau) > 0,
                              promising=lambda m: attempt(m) is not None):
         got = attempt(law_model)
@@ -318,6 +285,56 @@ def certify_sampled(
     return SampledCertificate(verdict=Verdict.UNDECIDED, band=float("nan"), sector=_sector_dict(first()), region={},
                               witness=None, method="neither S1 (invariant ellipsoid) nor S2 (ℓ1 small gain) for the "
                                                    "sector intervals tried", **base)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class _Problem:
+    """What :func:`certify_sampled` tries each law model against: the plant points' loops and the limits."""
+
+    controller: SteerController
+    loops: list[SampledLoop]
+    points: list[tuple[dict[str, Any], AxisParams]]
+    w_bar: float  # [N·m]
+    rate_max: float  # ω_max [rad/s]
+    ref_rate: float  # |ω_d| max [rad/s]
+    offset: float  # τ_b [N·m]
+    base: dict[str, Any]
+
+    def edot_bound(self, torque_max: float) -> float:
+        """|ė| allowed [rad/s]: |u| ≤ (g |τ|max + Kb n (ω_ref + |ė|)) / G ≤ u_max, |ω| ≤ ω_ref + |ė| ≤ ω_max."""
+        motor = self.controller.actuator.motor
+        g = motor.resistance / (motor.efficiency * motor.gear_ratio * motor.torque_constant)
+        bemf = motor.back_emf_constant * motor.gear_ratio
+        edot_volt = (motor.amplifier_gain * motor.command_limit - g * torque_max) / bemf
+        return min(self.rate_max - self.ref_rate, edot_volt - self.ref_rate)
+
+    def attempt(self, law_model: _Model) -> SampledCertificate | None:
+        """``holds`` by S1, else by S2, for the law model (τ_b added to its ν̄), or None."""
+        motor, loops, ctl = self.controller.actuator.motor, self.loops, self.controller
+        model = dataclasses.replace(law_model, nu_bar=law_model.nu_bar + self.offset,
+                                    described={**law_model.described, "back_emf_offset_n_m": self.offset})
+        edot_limit = self.edot_bound(model.torque_max)
+        if edot_limit <= 0 or model.alpha <= 0:
+            return None
+        rows = _rows(ctl, loops[0], model.s_max, edot_limit, motor.current_limit)
+        assumed = {"steer_rate_max_rad_per_s": self.rate_max, "reference_rate_max_rad_per_s": self.ref_rate,
+                   "current_limit_a": motor.current_limit, "command_limit_v": motor.command_limit,
+                   "disturbance_n_m": self.w_bar}
+        inv = _invariance(loops, model.kappas, model.nu_bar, rows, self.w_bar, _extremes(self.points))
+        if inv is not None:
+            return SampledCertificate(verdict=Verdict.HOLDS, band=inv.band, sector=model.described,
+                                      region=_region(inv, assumed, self.ref_rate, lam=ctl.lambda_,
+                                                     names=loops[0].names), witness=None,
+                                      method=f"{model.kind} + S1: common quadratic invariant ellipsoid (SDP, "
+                                             "verified with numpy) over the plant vertices", **self.base)
+        peak = _peak(loops, model, rows, self.w_bar)
+        if peak is not None:
+            return SampledCertificate(verdict=Verdict.HOLDS, band=peak.band, sector=model.described,
+                                      region=_peak_region(peak, assumed, self.ref_rate, lam=ctl.lambda_,
+                                                          names=loops[0].names), witness=None,
+                                      method=f"{model.kind} + S2: ℓ1 small gain about the sector's centre "
+                                             f"(loop gain {peak.loop_gain:.3g}) over the plant vertices", **self.base)
+        return None
 
 
 def _peak(loops: list[SampledLoop], model: _Model, rows, w_bar: float) -> PeakBound | None:
