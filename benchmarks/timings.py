@@ -4,9 +4,10 @@ Measured, each as a fresh process (wall time, and CPU time of the process and it
 :func:`resource.getrusage`):
 
 - the numba kernels' first compile (``python -m stablefuzzy._compile`` into an empty ``NUMBA_CACHE_DIR``);
-- ``stablefuzzy run`` with the default configuration and the kernels cached (and its own per-phase times,
-  ``timings_s`` of ``metrics.json``);
-- ``stablefuzzy verify`` (the eq. (12)/(14) and sampled-data certificates of the default design);
+- ``stablefuzzy verify`` (the eq. (12)/(14) and sampled-data certificates of the default design) with an empty
+  result cache (:mod:`stablefuzzy.cache`), so everything computed, and again from that cache;
+- ``stablefuzzy run --no-cache`` with the default configuration and the kernels cached (and its own per-phase
+  times, ``timings_s`` of ``metrics.json``);
 - ``stablefuzzy --version`` (the command line's start-up);
 - 1,000 perturbed plants simulated for 20 s (``benchmarks/simulate.py``'s case, kernels warm).
 
@@ -85,11 +86,15 @@ def measure(keep: Path, skip_compile: bool) -> dict[str, object]:
     _timed([py, "-m", "stablefuzzy._compile"])  # the normal cache is warm for what follows
     wall, cpu, _ = _timed([*cli, "--version"])
     rows["stablefuzzy --version"] = (wall, cpu)
-    wall, cpu, _ = _timed([*cli, "run", "--out", str(keep)])
-    rows["stablefuzzy run (default configuration, kernels cached)"] = (wall, cpu)
-    phases = json.loads((keep / "metrics.json").read_text(encoding="utf-8"))["timings_s"]
-    wall, cpu, _ = _timed([*cli, "verify"])
-    rows["stablefuzzy verify (default configuration)"] = (wall, cpu)
+    with tempfile.TemporaryDirectory() as results:  # an empty result cache: every design and certificate computed
+        cold = {"STABLEFUZZY_CACHE_DIR": results}
+        wall, cpu, _ = _timed([*cli, "verify"], env=cold)
+        rows["stablefuzzy verify (default configuration, empty result cache)"] = (wall, cpu)
+        wall, cpu, _ = _timed([*cli, "run", "--no-cache", "--out", str(keep)], env=cold)
+        rows["stablefuzzy run (default configuration, kernels cached, --no-cache)"] = (wall, cpu)
+        phases = json.loads((keep / "metrics.json").read_text(encoding="utf-8"))["timings_s"]
+        wall, cpu, _ = _timed([*cli, "verify"], env=cold)
+        rows["stablefuzzy verify (again: from the result cache)"] = (wall, cpu)
     wall, cpu, out = _timed([py, "-c", SIMULATE_1000])
     rows["1,000 perturbed plants × 20 s, steer PD (simulate, kernels warm)"] = (float(out.strip()), float("nan"))
     from stablefuzzy import __version__
