@@ -36,6 +36,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
 
 from stablefuzzy.controllers.gains import OperatingEnvelope, smc_gains
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SwitchingLaw
@@ -241,6 +242,23 @@ def certify_sampled(
     multiples : tuple of float
         Y = m·layer tried for the sector, smallest first; the first verified one is kept.
     """
+    # Every matrix here is 3-6 wide: multi-threaded BLAS only loses (its threads spin against the other
+    # processes of a 2-core machine: the disturbance columns' expm took 5-9 s instead of 0.2 s under load).
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _certify_sampled(controller, uncertainty=uncertainty, envelope=envelope, effects=effects, speed=speed,
+                                multiples=multiples)
+
+
+def _certify_sampled(
+    controller: SteerController,
+    *,
+    uncertainty: ParameterUncertainty,
+    envelope: OperatingEnvelope | None = None,
+    effects: Effects | None = None,
+    speed: float = 1.0,
+    multiples: tuple[float, ...] = LAYER_MULTIPLES,
+) -> SampledCertificate:
+    """Body of :func:`certify_sampled`."""
     if not isinstance(controller, SteerController):
         raise TypeError(f"certify_sampled: needs a SteerController (law, λ, Ts and motor inverse), got a "
                         f"{type(controller).__name__}")
