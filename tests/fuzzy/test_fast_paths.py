@@ -87,3 +87,22 @@ def test_every_array_is_read_only():
     for arr in arrays:
         with pytest.raises(ValueError, match="read-only"):
             arr.flat[0] = 1.0
+
+
+@pytest.mark.parametrize("spacing", [1.0, 2.5])
+def test_strong_piece_search_at_breakpoints(spacing):
+    # The kernel finds an input's piece by a lookup table and a step or two; inputs on every breakpoint, one ulp
+    # either side, and on the table's cell edges must land in the piece a plain search finds. The reference is
+    # the independent trapezoid centroid (as above), so a wrong piece (wrong degrees) shows as a wrong output.
+    a, b = dense_partition("a", 9, spacing=spacing), dense_partition("b", 5, spacing=spacing)
+    system = FuzzySystem((a, b), (uniform_partition("u", 9),), rules_from_table(
+        np.clip(np.add.outer(np.arange(9), 2 * np.arange(5)) - 4, 0, 8)))
+    assert system.uses_strong_partitions
+    peaks = np.array([t.mf.params[1] for t in a.terms])
+    e0, e1 = a.terms[0].mf.params[0], a.terms[-1].mf.params[2]  # the outer feet: E spans [e0, e1] in 10 pieces
+    edges = np.linspace(e0, e1, 8 * 10 + 1)  # the table's cell edges (8 cells per piece)
+    edges = edges[(edges >= -1.0) & (edges <= 1.0)]  # (inputs are clipped to the range)
+    xa = np.concatenate((peaks, np.nextafter(peaks, -2.0), np.nextafter(peaks, 2.0), edges))
+    x = np.stack((xa, np.resize(np.linspace(-1.0, 1.0, 7), xa.size)), axis=1)
+    # Slopes ≤ 1/min spacing (≈ 30 for spacing 2.5): the trapezoid on 100,001 points errs by ≲ 1e-8; 1e-7.
+    np.testing.assert_allclose(system.evaluate(x)[:, 0], _reference(system, x), atol=1e-7, rtol=0)

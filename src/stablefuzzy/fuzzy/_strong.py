@@ -6,9 +6,10 @@ are strictly increasing and each term's feet lie at the neighbouring peaks (the 
 right foot of the last). On the piece [E_q, E_{q+1}], with t = (y − E_q)/(E_{q+1} − E_q), exactly two terms can
 be non-zero: the one peaking at E_q falls as 1 − t and the one peaking at E_{q+1} rises as t.
 
-Inputs: one binary search finds the piece holding x, so the (at most two) active terms of each input and their
-degrees are known without evaluating the others; for a complete AND rule grid only the 2^n_in combinations of
-active terms are visited (≤ 4 of the 81 Table-1 rules).
+Inputs: a lookup table over the input's support and a step or two compared with E (:func:`_piece_table`) find
+the piece holding x — the same piece a binary search finds — so the (at most two) active terms of each input and
+their degrees are known without evaluating the others; for a complete AND rule grid only the 2^n_in combinations
+of active terms are visited (≤ 4 of the 81 Table-1 rules).
 
 Outputs, ``max`` aggregation: merging the implied sets of one term by max is exact (max(min(h₁, μ), min(h₂, μ)) =
 min(max(h₁, h₂), μ); the same for prod), so each term carries one level h. On a piece the aggregate is
@@ -18,15 +19,24 @@ f_B and the crossings falling/rising, level/rising, falling/level), respectively
 there and integrating the polyline is exact. ``sum`` aggregation (and eq. (11)'s area-weighted centres) is linear
 in the sets: the sum of each implied triangle's closed-form moments.
 
+Speed (issue 20): the row loop is one function body whose helpers take numbers only — an array passed to a
+helper, even one numba inlines, costs two reference-count calls per row, which were ≈ 40 % of the time; what does
+not depend on the row (each output piece's part inside the range, in t) is computed once by
+:func:`strong_layout`; a piece next to an unfired term integrates its one ramp (the other segments are empty:
+leaving out their +0 changes no bit); the packed arrays are read flat (a reshape costs a call). Every result is
+bit for bit the one of the straightforward form.
+
 Kernels raise :class:`KernelRefused` where the checked path must take over to report the culprit (a non-finite
 input, a wrong shape, nothing fired under ``no_fire="raise"``); the other no-fire policies are applied in the
 kernel. So the fast path costs no Python-side check.
 
 Packed layout (built by :func:`strong_layout`): ``it`` int64 = header (n_in, n_out, max_in, max_out, n_rules,
-aggregation 0 max / 1 sum, and_prod, imp_prod, fill 0/1, n_grid), then in_n (n_in), in_term (n_in, max_in; the
-term at each sorted position), strides (n_in), grid (n_grid), con (n_rules, n_out), out_n (n_out), out_pos
-(n_out, max_out; the sorted position of each term); ``fl`` float64 = in_rng (n_in, 2), in_e (n_in, max_in + 2),
-wt (n_rules), out_rng (n_out, 2), out_e (n_out, max_out + 2), fill (n_out).
+aggregation 0 max / 1 sum, and_prod, imp_prod, fill 0/1, n_grid, n_tab), then in_n (n_in), in_term (n_in, max_in;
+the term at each sorted position), strides (n_in), grid (n_grid), con (n_rules, n_out), out_n (n_out), out_pos
+(n_out, max_out; the sorted position of each term), in_tab (n_in, n_tab; see :func:`_piece_table`); ``fl``
+float64 = in_rng (n_in, 2), in_e (n_in, max_in + 2), wt (n_rules), out_rng (n_out, 2), out_e (n_out,
+max_out + 2), fill (n_out), in_scale (n_in), out_tl, out_th (n_out, max_out + 1; the part [tl, th] of each
+output piece inside the range, in the piece's own coordinate t: computed once here, not per row).
 """
 
 from __future__ import annotations
@@ -46,7 +56,9 @@ if TYPE_CHECKING:
 
 __all__ = ["KernelRefused", "strong_breakpoints", "strong_layout", "strong_one", "strong_parallel", "strong_serial"]
 
-_HEAD = 10
+_HEAD = 11
+#: Cells of the lookup table that starts the search for an input's piece, per piece of the partition.
+_TAB_PER_PIECE = 8
 
 
 class KernelRefused(Exception):
@@ -63,6 +75,36 @@ def strong_breakpoints(var: LinguisticVariable) -> tuple[NDArray[np.float64], ND
     if np.any(np.diff(c) <= 0) or np.any(a[1:] != c[:-1]) or np.any(d[:-1] != c[1:]):
         return None
     return np.concatenate(([a[0]], c, [d[-1]])), order.astype(np.int64)
+
+
+def _piece_table(e: NDArray[np.float64], n_tab: int) -> tuple[NDArray[np.int64], float]:
+    """A lookup table starting the search for the piece s (the largest s ≤ n with e[s] ≤ x) of x ∈ [e₀, e_{n+1}].
+
+    Cell k = ⌊(x − e₀)·scale⌋ covers [e₀ + k/scale, e₀ + (k + 1)/scale); its entry is the piece of the cell's start.
+    The kernel then steps forward while e[s + 1] ≤ x and back while e[s] > x (rounding of the cell index): at most
+    one step when no piece is narrower than a cell (1/``_TAB_PER_PIECE`` of the mean piece), more for a partition
+    packed that densely, and always the piece a binary search finds, since the steps compare with e itself.
+    """
+    n = e.size - 2
+    width = e[-1] - e[0]
+    scale = n_tab / width if width > 0.0 else 0.0
+    start = e[0] + np.arange(n_tab) / scale if scale > 0.0 else np.full(n_tab, e[0])
+    tab = np.searchsorted(e[: n + 1], start, side="right") - 1
+    return np.clip(tab, 0, n).astype(np.int64), float(scale)
+
+
+def _piece_limits(e: NDArray[np.float64], n: int, lo: float, hi: float) -> tuple[NDArray[np.float64], ...]:
+    """For each piece q ∈ 0 … n of an output: tl, th = the part of [E_q, E_{q+1}] inside [lo, hi], in t ∈ [0, 1].
+
+    The same operations as the kernel did per row (max(0, (lo − E_q)/w), min(1, (hi − E_q)/w)); a piece of zero
+    width gets tl = 1, th = 0 (empty).
+    """
+    tl, th = np.ones(n + 1), np.zeros(n + 1)
+    for q in range(n + 1):
+        w = e[q + 1] - e[q]
+        if w > 0.0:
+            tl[q], th[q] = max(0.0, (lo - e[q]) / w), min(1.0, (hi - e[q]) / w)
+    return tl, th
 
 
 def strong_layout(system: FuzzySystem, grid: NDArray[np.int64], strides: NDArray[np.int64]) -> tuple | None:
@@ -90,59 +132,80 @@ def strong_layout(system: FuzzySystem, grid: NDArray[np.int64], strides: NDArray
     for i, (e, order) in enumerate(ins):
         in_e[i, : e.size] = e
         in_term[i, : order.size] = order
+    n_tab = _TAB_PER_PIECE * (max_in + 1)
+    in_tab = np.zeros((n_in, n_tab), dtype=np.int64)
+    in_scale = np.zeros(n_in)
+    for i, (e, _) in enumerate(ins):
+        in_tab[i], in_scale[i] = _piece_table(e, n_tab)
     out_e = np.zeros((n_out, max_out + 2))
     out_pos = np.zeros((n_out, max_out), dtype=np.int64)
+    out_tl, out_th = np.ones((n_out, max_out + 1)), np.zeros((n_out, max_out + 1))
     for o, (e, order) in enumerate(outs):
         out_e[o, : e.size] = e
         out_pos[o, order] = np.arange(order.size)
+        limits = _piece_limits(e, order.size, *system.outputs[o].range)
+        out_tl[o, : order.size + 1], out_th[o, : order.size + 1] = limits
     con = np.array([[-1 if c is None else c for c in r.consequent] for r in system.rules], dtype=np.int64)
     if isinstance(system.no_fire, str):  # "raise" (the checked path raises) or "midpoint"
         fill_on, fill = int(system.no_fire == "midpoint"), np.array([sum(v.range) / 2 for v in system.outputs])
     else:
         fill_on, fill = 1, np.full(n_out, float(system.no_fire))
     head = [n_in, n_out, max_in, max_out, n_rules, agg, int(system.and_method == "prod"),
-            int(system.implication == "prod"), fill_on, grid.size]
+            int(system.implication == "prod"), fill_on, grid.size, n_tab]
     it = np.concatenate([np.asarray(head, dtype=np.int64), [v.n_terms for v in system.inputs], in_term.ravel(),
-                         strides, grid, con.ravel(), [v.n_terms for v in system.outputs], out_pos.ravel()])
+                         strides, grid, con.ravel(), [v.n_terms for v in system.outputs], out_pos.ravel(),
+                         in_tab.ravel()])
     fl = np.concatenate([np.ravel([v.range for v in system.inputs]), in_e.ravel(),
                          [r.weight for r in system.rules], np.ravel([v.range for v in system.outputs]),
-                         out_e.ravel(), fill])
+                         out_e.ravel(), fill, in_scale, out_tl.ravel(), out_th.ravel()])
     return np.ascontiguousarray(fl, dtype=np.float64), np.ascontiguousarray(it, dtype=np.int64)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _unpack(fl, it):
-    n_in, n_out, max_in, max_out, n_rules, n_grid = it[0], it[1], it[2], it[3], it[4], it[9]
+    """Views of the packed arrays, all flat: a reshape costs a call (≈ 70 ns, which a single evaluation feels);
+    row r of a (rows, width) table starts at r·width (widths: in_term max_in, con n_out, out_pos max_out,
+    in_rng / out_rng 2, in_e max_in + 2, out_e max_out + 2, in_tab n_tab, out_tl / out_th max_out + 1)."""
+    n_in, n_out, max_in, max_out, n_rules, n_grid, n_tab = it[0], it[1], it[2], it[3], it[4], it[9], it[10]
     j = _HEAD
     in_n = it[j : j + n_in]
     j += n_in
-    in_term = it[j : j + n_in * max_in].reshape((n_in, max_in))
+    in_term = it[j : j + n_in * max_in]
     j += n_in * max_in
     strides = it[j : j + n_in]
     j += n_in
     grid = it[j : j + n_grid]
     j += n_grid
-    con = it[j : j + n_rules * n_out].reshape((n_rules, n_out))
+    con = it[j : j + n_rules * n_out]
     j += n_rules * n_out
     out_n = it[j : j + n_out]
     j += n_out
-    out_pos = it[j : j + n_out * max_out].reshape((n_out, max_out))
+    out_pos = it[j : j + n_out * max_out]
+    j += n_out * max_out
+    in_tab = it[j : j + n_in * n_tab]
     k = 0
-    in_rng = fl[k : k + 2 * n_in].reshape((n_in, 2))
+    in_rng = fl[k : k + 2 * n_in]
     k += 2 * n_in
-    in_e = fl[k : k + n_in * (max_in + 2)].reshape((n_in, max_in + 2))
+    in_e = fl[k : k + n_in * (max_in + 2)]
     k += n_in * (max_in + 2)
     wt = fl[k : k + n_rules]
     k += n_rules
-    out_rng = fl[k : k + 2 * n_out].reshape((n_out, 2))
+    out_rng = fl[k : k + 2 * n_out]
     k += 2 * n_out
-    out_e = fl[k : k + n_out * (max_out + 2)].reshape((n_out, max_out + 2))
+    out_e = fl[k : k + n_out * (max_out + 2)]
     k += n_out * (max_out + 2)
     fill = fl[k : k + n_out]
-    return in_n, in_term, strides, grid, con, out_n, out_pos, in_rng, in_e, wt, out_rng, out_e, fill
+    k += n_out
+    in_scale = fl[k : k + n_in]
+    k += n_in
+    out_tl = fl[k : k + n_out * (max_out + 1)]
+    k += n_out * (max_out + 1)
+    out_th = fl[k : k + n_out * (max_out + 1)]
+    return (in_n, in_term, strides, grid, con, out_n, out_pos, in_tab, in_rng, in_e, wt, out_rng, out_e, fill,
+            in_scale, out_tl, out_th)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _g(t, ha, hb, imp_prod):
     """The aggregate max(f_A, f_B) on a piece, at t ∈ [0, 1]."""
     if imp_prod:
@@ -154,58 +217,73 @@ def _g(t, ha, hb, imp_prod):
     return max(fa, fb)
 
 
-@nb.njit(cache=True, inline="always")
-def _seg(t0, t1, ha, hb, imp_prod):
-    """∫g dt and ∫t·g dt over [t0, t1], where g is linear."""
-    g0 = _g(t0, ha, hb, imp_prod)
-    g1 = _g(t1, ha, hb, imp_prod)
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _seg(t0, g0, t1, g1):
+    """∫g dt and ∫t·g dt over [t0, t1] of the line through (t0, g0), (t1, g1)."""
     dt = t1 - t0
     return 0.5 * dt * (g0 + g1), dt / 6.0 * (t0 * (2.0 * g0 + g1) + t1 * (g0 + 2.0 * g1))
 
 
-@nb.njit(cache=True, inline="always")
-def _piece(e0, e1, ha, hb, imp_prod, lo, hi):
-    """∫g and ∫y·g over [e0, e1] ∩ [lo, hi] of the max-aggregate of two neighbouring terms (exact).
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _piece(e0, w, tl, th, ha, hb, imp_prod):
+    """∫g and ∫y·g over the part [tl, th] (in t) inside the range of the piece [e0, e0 + w] (exact).
 
     f_A falls and f_B rises, so g = f_A before their crossing t* and f_B after it. ``min`` implication:
-    t* = h_A if h_A ≤ min(h_B, ½), 1 − h_B if h_B ≤ min(h_A, ½), else ½; f_A has its kink at 1 − h_A and f_B
-    at h_B, so g is linear between tl ≤ min(1 − h_A, t*) ≤ t* ≤ max(h_B, t*) ≤ th (each clamped to [tl, th],
-    the part of the piece inside the range) — sorted by construction, no branch on the data. ``prod``:
-    t* = h_A/(h_A + h_B), g linear on both sides.
+    t* = h_A if h_A ≤ min(h_B, ½), 1 − h_B if h_B ≤ min(h_A, ½), else ½ — that is min(h_A, ½) if h_A ≤ h_B, else
+    max(1 − h_B, ½), one select; f_A has its kink at 1 − h_A and f_B at h_B, so g is linear between
+    tl ≤ min(1 − h_A, t*) ≤ t* ≤ max(h_B, t*) ≤ th (each clamped to [tl, th]) — sorted by construction, no branch
+    on the data. ``prod``: t* = h_A/(h_A + h_B), g linear on both sides. g is evaluated once at each of these
+    points.
     """
-    w = e1 - e0
-    if w <= 0.0 or (ha <= 0.0 and hb <= 0.0):
+    if th <= tl or (ha <= 0.0 and hb <= 0.0):
         return 0.0, 0.0
-    tl = max(0.0, (lo - e0) / w)
-    th = min(1.0, (hi - e0) / w)
-    if th <= tl:
-        return 0.0, 0.0
-    if imp_prod:
+    gl = _g(tl, ha, hb, imp_prod)
+    gh = _g(th, ha, hb, imp_prod)
+    if hb <= 0.0:  # a falling ramp alone: the segments after t* (= 1 ≥ th) are empty; their +0 is left out
+        if imp_prod:
+            area, mom = _seg(tl, gl, th, gh)
+        else:
+            p1 = min(max(1.0 - ha, tl), th)
+            g1 = _g(p1, ha, hb, imp_prod)
+            a1, m1 = _seg(tl, gl, p1, g1)
+            a2, m2 = _seg(p1, g1, th, gh)
+            area = a1 + a2
+            mom = m1 + m2
+    elif ha <= 0.0:  # a rising ramp alone: the segments before t* (= 0 ≤ tl) are empty
+        if imp_prod:
+            area, mom = _seg(tl, gl, th, gh)
+        else:
+            p3 = min(max(hb, tl), th)
+            g3 = _g(p3, ha, hb, imp_prod)
+            a3, m3 = _seg(tl, gl, p3, g3)
+            a4, m4 = _seg(p3, g3, th, gh)
+            area = a3 + a4
+            mom = m3 + m4
+    elif imp_prod:
         ts = min(max(ha / (ha + hb), tl), th)
-        a1, m1 = _seg(tl, ts, ha, hb, imp_prod)
-        a2, m2 = _seg(ts, th, ha, hb, imp_prod)
+        gs = _g(ts, ha, hb, imp_prod)
+        a1, m1 = _seg(tl, gl, ts, gs)
+        a2, m2 = _seg(ts, gs, th, gh)
         area = a1 + a2
         mom = m1 + m2
     else:
-        if ha <= min(hb, 0.5):
-            tc = ha
-        elif hb <= min(ha, 0.5):
-            tc = 1.0 - hb
-        else:
-            tc = 0.5
+        tc = min(ha, 0.5) if ha <= hb else max(1.0 - hb, 0.5)
         p2 = min(max(tc, tl), th)
         p1 = min(max(min(1.0 - ha, tc), tl), th)
         p3 = min(max(max(hb, tc), tl), th)
-        a1, m1 = _seg(tl, p1, ha, hb, imp_prod)
-        a2, m2 = _seg(p1, p2, ha, hb, imp_prod)
-        a3, m3 = _seg(p2, p3, ha, hb, imp_prod)
-        a4, m4 = _seg(p3, th, ha, hb, imp_prod)
+        g1 = _g(p1, ha, hb, imp_prod)
+        g2 = _g(p2, ha, hb, imp_prod)
+        g3 = _g(p3, ha, hb, imp_prod)
+        a1, m1 = _seg(tl, gl, p1, g1)
+        a2, m2 = _seg(p1, g1, p2, g2)
+        a3, m3 = _seg(p2, g2, p3, g3)
+        a4, m4 = _seg(p3, g3, th, gh)
         area = a1 + a2 + a3 + a4
         mom = m1 + m2 + m3 + m4
     return w * area, w * (e0 * area + w * mom)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _triangle_moments(a, b, c, h, imp_prod, lo, hi):
     """∫ and ∫y over [lo, hi] of the triangle (a, b, c) implied at level h."""
     if imp_prod or h >= 1.0:
@@ -220,45 +298,27 @@ def _triangle_moments(a, b, c, h, imp_prod, lo, hi):
     return a1 + a2 + a3, m1 + m2 + m3
 
 
-@nb.njit(cache=True, inline="always")
-def _active(x, e, i, n):
-    """The piece s of input i holding x (E[s] ≤ x ≤ E[s+1]) and the degrees there of the terms at sorted
-    positions s − 1 (falling) and s (rising); s = −1 when x lies outside the terms' support."""
-    if x < e[i, 0] or x > e[i, n + 1]:
-        return -1, 0.0, 0.0
-    s = 0  # the largest s ≤ n with e[s] ≤ x: branch-free binary search
-    step = 1
-    while step * 2 <= n:
-        step *= 2
-    while step > 0:
-        mid = s + step
-        s = mid if (mid <= n and e[i, mid] <= x) else s
-        step >>= 1
-    w = e[i, s + 1] - e[i, s]
-    if w > 0.0:
-        return s, (e[i, s + 1] - x) / w, (x - e[i, s]) / w
-    return s, 1.0, 1.0
-
-
-@nb.njit(cache=True)
-def _scratch(it):
-    n_in, n_out, max_out = it[0], it[1], it[3]
-    return (np.empty((n_in, 2)), np.empty((n_in, 2), dtype=np.int64), np.empty(n_in, dtype=np.int64),
-            np.zeros((n_out, max_out + 2)), np.empty((n_out, 2)), np.empty(n_out, dtype=np.int64),
-            np.empty(n_out, dtype=np.int64))
-
-
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _rows(x, out, start, stop, fl, it):
     """Evaluate rows start … stop − 1 of x into out; returns 0, or 1 where the checked path must take over.
 
-    One function body for the whole loop (no arrays passed per row: that would cost reference counting).
-    ``lev[o, 1 + p]`` is the level of sorted output position p and is zero between rows; lev[o, 0] and
-    lev[o, 1 + n] stay 0 (the positions beyond the ends).
+    One function body for the whole loop: arrays passed to a helper, even an inlined one, cost two
+    reference-count calls each per row (≈ 40 % of the kernel's time), so the helpers take numbers only. Per
+    input i, ``deg[2i]``, ``tix[2i]`` are the degree and term of the falling term of x's piece and ``deg[2i + 1]``,
+    ``tix[2i + 1]`` of the rising one (degree 0 where there is none: such a combination never fires). The rules
+    fired (``fh`` their levels, ``fr`` their indices, in combination order) are then merged per output.
+    ``lev[o·(max_out + 2) + 1 + p]`` is the level of sorted output position p, zero between rows; the positions
+    beyond the ends (0 and 1 + n) stay 0.
     """
-    in_n, in_term, strides, grid, con, out_n, out_pos, in_rng, in_e, wt, out_rng, out_e, fill = _unpack(fl, it)
-    deg, tix, nact, lev, sacc, pmin, pmax = _scratch(it)
-    n_in, n_out, agg, and_prod, imp_prod, fill_on = it[0], it[1], it[5], it[6] != 0, it[7] != 0, it[8] != 0
+    (in_n, in_term, strides, grid, con, out_n, out_pos, in_tab, in_rng, in_e, wt, out_rng, out_e, fill, in_scale,
+     out_tl, out_th) = _unpack(fl, it)
+    n_in, n_out, max_in, max_out, agg = it[0], it[1], it[2], it[3], it[5]
+    and_prod, imp_prod, fill_on, n_tab = it[6] != 0, it[7] != 0, it[8] != 0, it[10]
+    ne, me, n_combo = max_in + 2, max_out + 2, 1 << n_in
+    scratch = np.zeros(2 * n_in + n_combo + n_out * me)  # one allocation each for floats and integers
+    deg, fh, lev = scratch[: 2 * n_in], scratch[2 * n_in : 2 * n_in + n_combo], scratch[2 * n_in + n_combo :]
+    iscratch = np.zeros(2 * n_in + n_combo, dtype=np.int64)
+    tix, fr = iscratch[: 2 * n_in], iscratch[2 * n_in :]
     status = 0
     for b in range(start, stop):
         bad = False
@@ -266,69 +326,86 @@ def _rows(x, out, start, stop, fl, it):
             x0 = x[b, i]
             if not x0 - x0 == 0.0:  # nan or ±inf
                 bad = True
-            xi = min(max(x0, in_rng[i, 0]), in_rng[i, 1])
-            s, fall, rise = _active(xi, in_e, i, in_n[i])
-            m = 0
-            if s >= 1 and fall > 0.0:
-                deg[i, m] = fall
-                tix[i, m] = in_term[i, s - 1]
-                m += 1
-            if 0 <= s < in_n[i] and rise > 0.0:
-                deg[i, m] = rise
-                tix[i, m] = in_term[i, s]
-                m += 1
-            nact[i] = m
+                break
+            xi = min(max(x0, in_rng[2 * i]), in_rng[2 * i + 1])
+            # The piece s holding xi: the largest s ≤ n with E[s] ≤ xi (s = −1 outside the terms' support). The
+            # lookup table (:func:`_piece_table`) gives a start; the steps after it compare with E, so s is
+            # exactly a binary search's.
+            n = in_n[i]
+            e = i * ne  # E of input i: in_e[e], …, in_e[e + n + 1]
+            s = -1
+            fall = 0.0
+            rise = 0.0
+            if in_e[e] <= xi <= in_e[e + n + 1]:
+                s = in_tab[i * n_tab + min(int((xi - in_e[e]) * in_scale[i]), n_tab - 1)]
+                while s < n and in_e[e + s + 1] <= xi:
+                    s += 1
+                while s > 0 and in_e[e + s] > xi:
+                    s -= 1
+                w = in_e[e + s + 1] - in_e[e + s]
+                if w > 0.0:  # the degrees of the terms at sorted positions s − 1 (falling) and s (rising)
+                    fall = (in_e[e + s + 1] - xi) / w
+                    rise = (xi - in_e[e + s]) / w
+                else:
+                    fall = 1.0
+                    rise = 1.0
+            has_fall = s >= 1
+            has_rise = 0 <= s < n
+            deg[2 * i] = fall if has_fall else 0.0
+            tix[2 * i] = in_term[i * max_in + s - 1] if has_fall else 0
+            deg[2 * i + 1] = rise if has_rise else 0.0
+            tix[2 * i + 1] = in_term[i * max_in + s] if has_rise else 0
         if bad:
             status = 1
             continue
-        for o in range(n_out):
-            sacc[o, 0] = 0.0
-            sacc[o, 1] = 0.0
-            pmin[o] = out_n[o]
-            pmax[o] = -1
-        for combo in range(1 << n_in):  # ≤ 2 active terms per input: one bit each
+        nf = 0
+        for combo in range(n_combo):  # ≤ 2 active terms per input: one bit each
             idx = 0
             h = 1.0
             for i in range(n_in):
-                k = (combo >> i) & 1
-                if k >= nact[i]:
-                    h = -1.0
-                    break
-                idx += tix[i, k] * strides[i]
-                v = deg[i, k]
+                k = 2 * i + ((combo >> i) & 1)
+                idx += tix[k] * strides[i]
+                v = deg[k]
                 h = h * v if and_prod else min(h, v)
-            if h < 0.0 or grid[idx] < 0:
-                continue
             r = grid[idx]
-            h *= wt[r]
-            if h <= 0.0:
-                continue
-            for o in range(n_out):
-                t = con[r, o]
+            if h > 0.0 and r >= 0:
+                h *= wt[r]
+                if h > 0.0:
+                    fh[nf] = h
+                    fr[nf] = r
+                    nf += 1
+        for o in range(n_out):
+            area = 0.0
+            mom = 0.0
+            pmin = out_n[o]
+            pmax = -1
+            rlo, rhi = out_rng[2 * o], out_rng[2 * o + 1]
+            oe, ol = o * me, o * me + 1  # E of output o at out_e[oe …]; its levels at lev[ol + p]
+            for f in range(nf):
+                t = con[fr[f] * n_out + o]
                 if t < 0:
                     continue
-                p = out_pos[o, t]
+                p = out_pos[o * max_out + t]
                 if agg == 1:
-                    a, mm = _triangle_moments(out_e[o, p], out_e[o, p + 1], out_e[o, p + 2], h, imp_prod,
-                                              out_rng[o, 0], out_rng[o, 1])
-                    sacc[o, 0] += a
-                    sacc[o, 1] += mm
+                    a, mm = _triangle_moments(out_e[oe + p], out_e[oe + p + 1], out_e[oe + p + 2], fh[f], imp_prod,
+                                              rlo, rhi)
+                    area += a
+                    mom += mm
                 else:
-                    lev[o, 1 + p] = max(lev[o, 1 + p], h)
-                    pmin[o] = min(pmin[o], p)
-                    pmax[o] = max(pmax[o], p)
-        for o in range(n_out):
-            area = sacc[o, 0]
-            mom = sacc[o, 1]
+                    lev[ol + p] = max(lev[ol + p], fh[f])
+                    pmin = min(pmin, p)
+                    pmax = max(pmax, p)
             # max: piece q lies between E[q] and E[q+1] (the terms at positions q − 1 and q); only the pieces
             # next to a touched position can be non-zero.
-            for q in range(pmin[o], pmax[o] + 2):
-                a, mm = _piece(out_e[o, q], out_e[o, q + 1], lev[o, q], lev[o, 1 + q], imp_prod,
-                               out_rng[o, 0], out_rng[o, 1])
+            for q in range(pmin, pmax + 2):
+                e0 = out_e[oe + q]
+                pq = o * (max_out + 1) + q
+                a, mm = _piece(e0, out_e[oe + q + 1] - e0, out_tl[pq], out_th[pq], lev[ol + q - 1], lev[ol + q],
+                               imp_prod)
                 area += a
                 mom += mm
-            for p in range(pmin[o], pmax[o] + 1):
-                lev[o, 1 + p] = 0.0
+            for p in range(pmin, pmax + 1):
+                lev[ol + p] = 0.0
             if area > 0.0:
                 out[b, o] = mom / area
             elif fill_on:
@@ -338,7 +415,7 @@ def _rows(x, out, start, stop, fl, it):
     return status
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def strong_one(x, fl, it):
     """One evaluation: x (n_in,) → (n_out,)."""
     if x.shape[0] != it[0]:
@@ -349,7 +426,7 @@ def strong_one(x, fl, it):
     return out[0]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def strong_serial(x, fl, it):
     """A batch on one thread: x (batch, n_in) → (batch, n_out)."""
     if x.shape[1] != it[0]:
@@ -360,7 +437,7 @@ def strong_serial(x, fl, it):
     return out
 
 
-@nb.njit(cache=True, parallel=True)
+@nb.njit(cache=True, parallel=True, error_model="numpy")
 def strong_parallel(x, fl, it, n_chunks):
     """As :func:`strong_serial`, the batch split into ``n_chunks`` chunks run on the available threads."""
     if x.shape[1] != it[0]:
