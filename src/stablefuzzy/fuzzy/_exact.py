@@ -23,10 +23,8 @@ A row that has not converged after the last round raises :class:`~stablefuzzy.fu
 
 From the converged pieces: **centroid** ∫yμ/∫μ; **bisector** the smallest y with ∫_lo^y μ = ½∫μ (Newton's
 method with bisection safeguard inside the piece where the half is reached, ∫ on it by Gauss–Kronrod);
-**mom / som / lom** from the maximum of the aggregate: pieces where it is constant at the maximum (clipped flat
-tops, plateaus) count with their extent, isolated maxima are located as sign changes of the analytic derivative,
-bisected to machine precision; mom is the mean of the maximisers (measure-weighted when a plateau exists), som /
-lom the maximiser smallest / largest in magnitude, as MATLAB.
+**mom / som / lom** from the smooth pieces directly (no integral): every maximiser, in closed form where the
+family has one and by a complete search bounded by the curvature otherwise (:mod:`stablefuzzy.fuzzy._maxima`).
 """
 
 from __future__ import annotations
@@ -37,7 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stablefuzzy.fuzzy import _shapes
-from stablefuzzy.fuzzy._roots import bisect as _bisect
+from stablefuzzy.fuzzy._maxima import maximisers
 from stablefuzzy.fuzzy._roots import isolate
 from stablefuzzy.fuzzy.defuzzify import QuadratureError, gauss_kronrod_15
 from stablefuzzy.fuzzy.membership import MembershipFunction
@@ -48,7 +46,6 @@ if TYPE_CHECKING:
 __all__ = ["exact_defuzzify"]
 
 Array = NDArray[np.float64]
-_SAMPLES = 24  # samples per piece when locating isolated maxima (mom / som / lom)
 #: Undecided intervals narrower than this fraction of the range count as tangencies (see _roots): the slope jump
 #: of the aggregate there is ≤ (M_j + M_k)·w, so the quadrature error of a piece of width w about it is
 #: ≈ (M_j + M_k)·w³ ≤ 1e-33·M·range³: nothing.
@@ -127,14 +124,6 @@ class _Sets:
                 others = np.where(one > 0.0, total / one, 0.0)
             return (dv * others).sum(axis=1)
         return np.take_along_axis(dv, np.argmax(v, axis=1)[:, None], axis=1)[:, 0]
-
-
-def _sample(rows: NDArray[np.int64], a: Array, b: Array) -> tuple[NDArray[np.int64], Array]:
-    """_SAMPLES + 1 points per piece (ends included): rows and abscissae, shape (n, _SAMPLES + 1)."""
-    t = np.linspace(0.0, 1.0, _SAMPLES + 1)
-    y = a[:, None] + (b - a)[:, None] * t[None, :]
-    y[:, -1] = b
-    return np.repeat(rows[:, None], t.size, axis=1), y
 
 
 def _pieces(rows: NDArray[np.int64], x: Array, lo: float, hi: float, batch: int) -> tuple:
@@ -286,41 +275,6 @@ def _bisector(sets: _Sets, acc: tuple, batch: int) -> Array:
     return out
 
 
-def _maximisers(sets: _Sets, acc: tuple, batch: int, method: str) -> Array:
-    """mom / som / lom from the pieces: flat tops with their extent, isolated maxima at zero slopes."""
-    rows, a, b, _, _ = acc
-    srow, y = _sample(rows, a, b)
-    g = sets.aggregate(srow.ravel(), y.ravel()).reshape(y.shape)
-    # Flat: every interior sample equal (a clipped top is exactly its level there; at the ends, which are
-    # computed clip points, μ may round just below it). Its value is an interior sample's.
-    flat = np.all(g[:, 1:-1] == g[:, 1:2], axis=1)
-    g[flat] = g[flat, 1:2]
-    # Isolated maxima inside non-flat intervals: the slope changes from + to − between samples.
-    d = sets.slope(srow.ravel(), y.ravel()).reshape(y.shape)
-    i, s = np.nonzero((d[:, :-1] > 0.0) & (d[:, 1:] < 0.0) & ~flat[:, None])
-    rr = srow[i, s]
-    peaks = _bisect(lambda z: sets.slope(rr, z), y[i, s], y[i, s + 1]) if i.size else np.zeros(0)
-    cand_rows = np.concatenate((srow[~flat].ravel(), rr))
-    cand_y = np.concatenate((y[~flat].ravel(), peaks))
-    cand_g = np.concatenate((g[~flat].ravel(), sets.aggregate(rr, peaks)))
-    top = np.full(batch, -np.inf)
-    np.maximum.at(top, cand_rows, cand_g)
-    np.maximum.at(top, rows[flat], g[flat, 0])
-    out = np.full(batch, np.nan)
-    for row in np.flatnonzero(top > 0.0):
-        fr = flat & (rows == row) & (g[:, 0] == top[row])
-        pr = (cand_rows == row) & (cand_g == top[row])
-        lo_, hi_, pts = a[fr], b[fr], cand_y[pr]
-        if method == "mom":
-            length = (hi_ - lo_).sum()
-            out[row] = (0.5 * (hi_**2 - lo_**2)).sum() / length if length > 0.0 else pts.mean()
-        else:
-            xs = np.concatenate((lo_, hi_, np.clip(0.0, lo_, hi_), pts))  # a flat top may hold 0 inside
-            pick = np.argmin(np.abs(xs)) if method == "som" else np.argmax(np.abs(xs))
-            out[row] = xs[pick]
-    return out
-
-
 def exact_defuzzify(system: FuzzySystem, firing: Array, output: int, method: str, quad_tol: float) -> Array:
     """Exact centroid / area-weighted / bisector / mom / som / lom of one Mamdani output, per batch row.
 
@@ -333,12 +287,12 @@ def exact_defuzzify(system: FuzzySystem, firing: Array, output: int, method: str
         return np.full(batch, np.nan)
     lo, hi = system.outputs[output].range
     pieces = _split(sets, lo, hi)
+    if method in ("mom", "som", "lom"):  # from the smooth pieces themselves: no integral needed
+        return maximisers(sets, pieces, lo, hi, method)
     acc = _integrate(sets, pieces, lo, hi, quad_tol)
     if method in ("centroid", "area_weighted"):
         area = np.bincount(acc[0], weights=acc[3], minlength=batch)
         moment = np.bincount(acc[0], weights=acc[4], minlength=batch)
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.where(area > 0.0, 0.5 * (lo + hi) + moment / area, np.nan)
-    if method == "bisector":
-        return _bisector(sets, acc, batch)
-    return _maximisers(sets, acc, batch, method)
+    return _bisector(sets, acc, batch)

@@ -10,7 +10,9 @@ aggregate may not be smooth. For each family this module gives
   slopes and psigmf with opposite slopes (a quadratic in e^(−a(x − c₁))), smf/zmf (square roots), pimf (b ≤ c).
   ``None`` where the family has no closed form for these parameters: the caller then brackets the roots
   numerically;
-- :func:`derivative` — dμ/dx where μ is smooth (used to locate isolated maxima);
+- :func:`derivative` — dμ/dx where μ is smooth;
+- :func:`peaks` — the maxima of μ between its kinks, in closed form (``None`` where the family has none for
+  these parameters: the caller then searches with :func:`curvature_bound`);
 - :func:`landmarks` — where to cut the axis so that no quadrature interval is much wider than a curved term's
   own scale near it (a feature narrower than the spacing of 15 Gauss–Kronrod nodes is invisible to them).
 """
@@ -36,7 +38,7 @@ from stablefuzzy.fuzzy.membership import (
     sigmoid_q,
 )
 
-__all__ = ["curvature_bound", "derivative", "kinks", "landmarks", "level_points"]
+__all__ = ["curvature_bound", "derivative", "kinks", "landmarks", "level_points", "peaks"]
 
 Array = NDArray[np.float64]
 
@@ -57,6 +59,33 @@ def kinks(mf: MembershipFunction) -> tuple[float, ...]:
         a, b, c, d = p
         return (a, 0.5 * (a + b), b, c, 0.5 * (c + d), d)
     return ()  # gaussmf, sigmf, psigmf: analytic everywhere
+
+
+def peaks(mf: MembershipFunction) -> tuple[float, ...] | None:
+    """Every point where μ has a local maximum between its kinks (a stationary point, not a plateau), or None.
+
+    Between consecutive kinks (:func:`kinks`) each family is monotone, constant, or has these maxima: gaussmf
+    its centre c; gauss2mf with c₁ > c₂ the peak of the product of its two halves on (c₂, c₁), at
+    (c₁σ₂² + c₂σ₁²)/(σ₁² + σ₂²); dsigmf with equal slopes (c₁ + c₂)/2 (μ' = a(q₁ − q₂) vanishes only where
+    a(x − c₁) = −a(x − c₂)); psigmf with opposite slopes (c₁ + c₂)/2 (the same argument for (log μ)'). trimf,
+    trapmf, gbellmf (monotone on each side of its centre, a kink), sigmf, smf, zmf and pimf with b ≤ c have none.
+    None — no closed form — for dsigmf with unequal slopes, psigmf with other slopes and pimf with b > c.
+    """
+    p = mf.params
+    if isinstance(mf, GaussMF):
+        return (p[1],)
+    if isinstance(mf, Gauss2MF):
+        s1, c1, s2, c2 = p
+        return ((c1 * s2 * s2 + c2 * s1 * s1) / (s1 * s1 + s2 * s2),) if c1 > c2 else ()
+    if isinstance(mf, DSigMF):
+        return (0.5 * (p[1] + p[3]),) if p[0] == p[2] and p[0] != 0.0 else (() if p[0] == p[2] else None)
+    if isinstance(mf, PSigMF):
+        return (0.5 * (p[1] + p[3]),) if p[2] == -p[0] and p[0] != 0.0 else (() if p[0] == p[2] == 0.0 else None)
+    if isinstance(mf, PiMF):
+        return () if p[1] <= p[2] else None
+    if isinstance(mf, TriMF | TrapMF | GbellMF | SigMF | SMF | ZMF):
+        return ()
+    return None
 
 
 def _features(mf: MembershipFunction) -> tuple[tuple[float, float], ...]:
