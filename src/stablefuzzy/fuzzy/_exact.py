@@ -18,8 +18,11 @@ Each piece is then analytic and is integrated by adaptive Gauss–Kronrod (7–1
 ∫(y − m)μ is below ``quad_tol`` times (the row's area × the piece's share of the range + the piece's own area)
 (times the range for the moment): the errors add up to ≤ 2·quad_tol·area, the centroid is good to ≈ 4·quad_tol
 of the range (the estimate |K15 − G7| is pessimistic for analytic integrands; the Kronrod value is far better).
-A row that has not converged after the last round raises :class:`~stablefuzzy.fuzzy.defuzzify.QuadratureError`
-— never a silent unconverged value.
+An interval ending at a bell's cusp (gbellmf with |b| < 1, :func:`~stablefuzzy.fuzzy._shapes.cusps`), whose
+error shrinks only as L^(1 + 2b), gets a fixed share of the budget instead, and intervals within 1e-9 of the
+range of a cusp a share in proportion to their width in that zone (together ≤ ¾·quad_tol × the row's area).
+A row that has not converged after the last round raises
+:class:`~stablefuzzy.fuzzy.defuzzify.QuadratureError` — never a silent unconverged value.
 
 From the converged pieces: **centroid** ∫yμ/∫μ; **bisector** the smallest y with ∫_lo^y μ = ½∫μ (Newton's
 method with bisection safeguard inside the piece where the half is reached, ∫ on it by Gauss–Kronrod);
@@ -55,6 +58,10 @@ _W_MIN = 1e-11
 _FLOOR = 1e-25
 _ONE_PAIR = (np.array([0], dtype=np.intp), np.array([1], dtype=np.intp))
 _MAX_ROUNDS = 60  # Gauss–Kronrod bisection rounds
+#: Half-width (a fraction of the range) of the zone about a bell's cusp where the error budget is spread over the
+#: zone instead of the range: so close to the cusp the bell is so steep (μ' ∝ |y − c|^(2b − 1)) that the rounding of
+#: the nodes' positions alone keeps |K15 − G7| above an error budget in proportion to the interval's width.
+_CUSP_ZONE = 1e-9
 _MAX_OPEN = 1 << 18  # open intervals at once (a tolerance that cannot be met must not exhaust memory)
 
 
@@ -206,6 +213,14 @@ def _integrate(sets: _Sets, pieces: tuple, lo: float, hi: float, quad_tol: float
     rows, a, b = pieces
     batch = sets.levels.shape[0]
     width, mid = hi - lo, 0.5 * (lo + hi)
+    cusps = _shapes.cusps([sets.var.terms[t].mf for t in np.unique(sets.terms)])
+    cusps = cusps[(cusps > lo) & (cusps < hi)]
+    # Budgets at a cusp (see the module docstring), each a part of quad_tol × the row's area: an interval ending
+    # at one, ¼ split among the cusps (one such interval is accepted per side: ≤ ½ in all); an interval in the
+    # zone of ±_CUSP_ZONE·width about one, in proportion to its overlap with the zone (≤ ¼ in all). So the errors
+    # add up to ≤ 2.75·quad_tol·area.
+    n_cusps = max(cusps.size, 1)
+    zone = _CUSP_ZONE * width
     done: list[tuple] = []
     accepted = np.zeros(batch)
     scale = np.zeros(batch)
@@ -217,6 +232,12 @@ def _integrate(sets: _Sets, pieces: tuple, lo: float, hi: float, quad_tol: float
         # ≤ 2·quad_tol·area, and an interval holding most of the area in a sliver of the range (a narrow term)
         # is not asked for more than its own rounding allows.
         allowed = quad_tol * (scale[rows] * (b - a) / width + np.abs(ka))
+        if cusps.size:
+            ends = np.isin(a, cusps) | np.isin(b, cusps)
+            inside = np.clip(np.minimum(b[:, None], cusps + zone) - np.maximum(a[:, None], cusps - zone), 0.0, None)
+            cusp_allowed = quad_tol * scale[rows] * np.where(ends, 0.25 / n_cusps, 0.0) + quad_tol * scale[rows] * (
+                inside.sum(axis=1) / (8.0 * n_cusps * zone))
+            allowed = np.maximum(allowed, cusp_allowed)
         ok = (np.abs(ka - ga) <= allowed) & (np.abs(km - gm) <= allowed * width)
         done.append((rows[ok], a[ok], b[ok], ka[ok], km[ok]))
         accepted += np.bincount(rows[ok], weights=ka[ok], minlength=batch)

@@ -38,7 +38,7 @@ from stablefuzzy.fuzzy.membership import (
     sigmoid_q,
 )
 
-__all__ = ["curvature_bound", "derivative", "kinks", "landmarks", "level_points", "peaks"]
+__all__ = ["curvature_bound", "cusps", "derivative", "kinks", "landmarks", "level_points", "peaks"]
 
 Array = NDArray[np.float64]
 
@@ -86,6 +86,20 @@ def peaks(mf: MembershipFunction) -> tuple[float, ...] | None:
     if isinstance(mf, TriMF | TrapMF | GbellMF | SigMF | SMF | ZMF):
         return ()
     return None
+
+
+def cusps(mfs: list[MembershipFunction]) -> Array:
+    """Centres of the bells among ``mfs`` whose |u|^(2b) is not smooth enough for Gauss–Kronrod: 0 < |b| < 1.
+
+    Near its centre a bell is 1 − |u|^(2b) + … (b > 0; |u|^(2|b|) − … for b < 0): on an interval [c, c + L]
+    the 15-point rule and its 7-point sub-rule both err by ∝ L^(1 + 2|b|), so the error estimate is faithful
+    but shrinks only as fast as L^(1 + 2|b|) — slower than the L-proportional budget of the adaptive bisection
+    when 2|b| < 1 (the cusp, b < ½, where μ' is unbounded); it meets a fixed budget once L ≲ (1e-13)^(1/(1 + 2|b|)),
+    ≥ 1e-13 of the range for every b > 0. (2|b| = 1 is analytic on each side; 1 < 2|b| < 2 converges by
+    itself, listed for safety; b ≥ 1 is smooth enough.)
+    """
+    out = [mf.params[2] for mf in mfs if isinstance(mf, GbellMF) and 0.0 < abs(mf.params[1]) < 1.0]
+    return np.unique(np.array(out, dtype=np.float64))
 
 
 def _features(mf: MembershipFunction) -> tuple[tuple[float, float], ...]:
