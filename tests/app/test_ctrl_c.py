@@ -21,10 +21,11 @@ import sys
 from stablefuzzy.app import cli
 from stablefuzzy.app.config import Config
 
-config = Config.model_validate({"design": {"n_terms": 5}})
+config = Config.model_validate({})
 real_design, real_sampled = cli.design_controllers, cli.sampled_certificates
 cli.load_config = lambda path: config
-cli.design_controllers = lambda *a, **k: real_design(*a, **{**k, "only": ("smc", "fsmc")})
+# the two-input laws: their certificates are the longest (seconds each, after the workers' imports)
+cli.design_controllers = lambda *a, **k: real_design(*a, **{**k, "only": ("smc", "fpd", "fpid")})
 
 def announced(*args, **kwargs):
     print("certifying", flush=True)
@@ -36,7 +37,7 @@ sys.exit(cli.main(["verify", "--no-cache"]))  # computed, not read: the phase la
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("after", [0.5, 4.0])  # [s] while the workers import, and while they certify
+@pytest.mark.parametrize("after", [0.5, 3.0])  # [s] while the workers import, and while they certify
 def test_ctrl_c_in_the_certificate_phase_is_one_line_and_130(after: float) -> None:
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
     child = subprocess.Popen([sys.executable, "-c", SCRIPT], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
