@@ -30,10 +30,11 @@ for the P(I+D), the integral clamp inactive (checked on the region); the referen
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ParamSpec, TypeVar
 
 import numpy as np
 from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
@@ -55,6 +56,9 @@ from stablefuzzy.stability.slope import (
     origin_slope,
     torque_floor,
 )
+
+_P = ParamSpec("_P")
+_R = TypeVar("_R")
 
 __all__ = ["SampledCertificate", "axis_vertices", "back_emf_offset", "certify_sampled", "layer_of"]
 
@@ -216,6 +220,17 @@ def _witness(loops, labels, slope: float) -> tuple[float, dict[str, Any] | None]
     return radius, witness
 
 
+def _one_blas_thread(fn: Callable[_P, _R]) -> Callable[_P, _R]:
+    """Run ``fn`` under one BLAS thread: every matrix here is 3-6 wide, so threads only lose (they spin against
+    the other processes of a 2-core machine: the disturbance columns' expm took 5-9 s instead of 0.2 s)."""
+    @functools.wraps(fn)
+    def wrapped(*args: _P.args, **kwargs: _P.kwargs) -> _R:
+        with threadpool_limits(limits=1, user_api="blas"):
+            return fn(*args, **kwargs)
+    return wrapped
+
+
+@_one_blas_thread
 def certify_sampled(
     controller: SteerController,
     *,
@@ -242,23 +257,6 @@ def certify_sampled(
     multiples : tuple of float
         Y = m·layer tried for the sector, smallest first; the first verified one is kept.
     """
-    # Every matrix here is 3-6 wide: multi-threaded BLAS only loses (its threads spin against the other
-    # processes of a 2-core machine: the disturbance columns' expm took 5-9 s instead of 0.2 s under load).
-    with threadpool_limits(limits=1, user_api="blas"):
-        return _certify_sampled(controller, uncertainty=uncertainty, envelope=envelope, effects=effects, speed=speed,
-                                multiples=multiples)
-
-
-def _certify_sampled(
-    controller: SteerController,
-    *,
-    uncertainty: ParameterUncertainty,
-    envelope: OperatingEnvelope | None = None,
-    effects: Effects | None = None,
-    speed: float = 1.0,
-    multiples: tuple[float, ...] = LAYER_MULTIPLES,
-) -> SampledCertificate:
-    """Body of :func:`certify_sampled`."""
     if not isinstance(controller, SteerController):
         raise TypeError(f"certify_sampled: needs a SteerController (law, λ, Ts and motor inverse), got a "
                         f"{type(controller).__name__}")
