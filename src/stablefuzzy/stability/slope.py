@@ -266,24 +266,25 @@ def _excess(law: FuzzyPDLaw, x: NDArray[np.float64], alpha: float, beta: float) 
     return float(excess.max(initial=0.0))
 
 
+def _region_grid(law: FuzzyPDLaw, s_max: float, points: int) -> NDArray[np.float64]:
+    """The points of a ``points``² grid of [−1, 1]² with |s̄| = N_s |x₁ + x₂| ≤ ``s_max``."""
+    g = np.linspace(-1.0, 1.0, points)
+    x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    return x[np.abs(x.sum(axis=1)) * law.surface_scale <= s_max]
+
+
 def clipped_excess_floor(law: FuzzyPDLaw, *, alpha: float, beta: float, s_max: float, points: int = 129) -> float:
     """The largest |ν| = dist(τ, [α s̄, β s̄]) at a grid of points of [−1, 1]² ∩ {|s̄| ≤ Y}: a lower bound of the
     ν̄ of :func:`clipped_sector` (which bounds the supremum)."""
-    g = np.linspace(-1.0, 1.0, points)
-    x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
-    x = x[np.abs(x.sum(axis=1)) * law.surface_scale <= s_max]
-    return _excess(law, x, alpha, beta)
+    return _excess(law, _region_grid(law, s_max, points), alpha, beta)
 
 
 def torque_floor(law: FuzzyPDLaw, s_max: float, *, points: int = 129) -> float:
     """A lower bound of the torque bound β·Y + ν̄ of :func:`law_sector` on |s̄| ≤ Y = ``s_max`` (default band):
     the largest |τ| and the largest (τ/s̄)·Y (s̄ outside the band, where τ/s̄ ≤ β) at a grid of points of
     [−1, 1]² ∩ {|s̄| ≤ Y}, by exact evaluation."""
-    g = np.linspace(-1.0, 1.0, points)
-    x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    x = _region_grid(law, s_max, points)
     s = x.sum(axis=1) * law.surface_scale
-    inside = np.abs(s) <= s_max
-    x, s = x[inside], s[inside]
     tau = law.torque(x)
     out = np.abs(s) >= 2e-3 * s_max
     return float(max(np.abs(tau).max(initial=0.0), (tau[out] / s[out]).max(initial=0.0) * s_max))
