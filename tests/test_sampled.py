@@ -122,9 +122,9 @@ def test_verdict_moves_with_the_sample_rate(ts: float) -> None:
 def test_default_design_holds_and_does_not_chatter(name: str, suite, sampled) -> None:
     ctrl, cert = suite.controllers[name], sampled[name]
     assert cert.holds and cert.region["e_max_rad"] > 0 and cert.to_dict()["verdict"] == "holds"
-    # What "holds" covers is stated with it (issue 21): not the friction, not between samples or vertices.
+    # What "holds" covers is stated with it (issue 21): not the friction, not between vertices; every instant.
     coverage = cert.to_dict()["coverage"]
-    assert coverage["friction"].startswith("not included") and coverage["time"].startswith("the sampling instants")
+    assert coverage["friction"].startswith("not included") and coverage["time"].startswith("continuous")
     for plant in (NOM, _fast_vertex()):
         assert _hf(ctrl, plant, 0.01) < 0.3
 

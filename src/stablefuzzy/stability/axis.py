@@ -127,6 +127,10 @@ class SampledLoop:
         State names.
     columns : tuple or None
         The disturbance's sub-interval columns and error bounds (:func:`stablefuzzy.stability.lmi.with_columns`).
+    augmented : ndarray (5, 5) or None
+        Continuous matrix of y = (e, ė, i, τ_h, ė_h) between two samples (the held pair constant).
+    lift, lift_b : ndarray (5, n), (5,) or None
+        y at the start of a period from the sample: y = lift x_k + lift_b τ_k.
     """
 
     a: NDArray[np.float64]
@@ -138,6 +142,9 @@ class SampledLoop:
     period: float
     names: tuple[str, ...]
     columns: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+    augmented: NDArray[np.float64] | None = None
+    lift: NDArray[np.float64] | None = None
+    lift_b: NDArray[np.float64] | None = None
 
     def closed(self, kappa: float) -> NDArray[np.float64]:
         """A + κ B C: the loop with the law replaced by the gain κ [N·m·s/rad]."""
@@ -218,5 +225,11 @@ def discretise(
     embed[:3, :3] = np.eye(3)
     w = np.zeros(3)
     w[EDOT] = 1.0 / ax.inertia
+    lift, lift_b = np.zeros((5, n)), np.zeros(5)
+    lift[:3, :3] = np.eye(3)
+    if delay:
+        lift[3, names.index("tau_prev")] = lift[4, names.index("edot_prev")] = 1.0
+    else:
+        lift[4, EDOT], lift_b[3] = 1.0, 1.0
     return SampledLoop(a=a, b=b, c=c, continuous=f[:3, :3].copy(), disturbance=w, embed=embed, period=float(period),
-                       names=tuple(names))
+                       names=tuple(names), augmented=f, lift=lift, lift_b=lift_b)

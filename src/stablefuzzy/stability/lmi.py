@@ -28,6 +28,7 @@ the band V ≤ 1 gives |s̄| ≤ √(C P⁻¹ Cᵀ).
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -218,7 +219,7 @@ def _solve(loops, kappas, rows, dts, contraction):
     return p, np.maximum(x[nb:nb + n_mu], 0.0)
 
 
-def _verify(loops, kappas, rows, dts, contraction, p, mu) -> Invariance:
+def _verify(loops, kappas, rows, dts, contraction, p, mu, more_rows=()) -> Invariance:
     p = 0.5 * (p + p.T)
     worst = -np.inf
     if np.linalg.eigvalsh(p).min() > 0 and mu.sum() <= 1 - contraction:
@@ -229,6 +230,10 @@ def _verify(loops, kappas, rows, dts, contraction, p, mu) -> Invariance:
         worst = np.inf
     p_inv = np.linalg.inv(p)
     c_max = min(b**2 / float(c @ p_inv @ c) for c, b in rows)
+    if len(more_rows):
+        cs = np.array([c for c, _ in more_rows])
+        bs = np.array([b for _, b in more_rows])
+        c_max = min(c_max, float(np.min(np.where(bs > 0, bs, 0.0) ** 2 / np.einsum("ri,ij,rj->r", cs, p_inv, cs))))
     loop = loops[0]
     s_ext = np.sqrt(float(loop.c @ p_inv @ loop.c))
 
@@ -245,15 +250,18 @@ def _verify(loops, kappas, rows, dts, contraction, p, mu) -> Invariance:
 def check(
     loops: list[SampledLoop], inv: Invariance, *, kappas: tuple[float, float],
     rows: list[tuple[NDArray[np.float64], float]], w_bar: float, nu_bar: float,
+    more_rows: Sequence[tuple[NDArray[np.float64], float]] = (),
 ) -> Invariance:
-    """Verify with NumPy the P and μ of ``inv`` on (other) plant points ``loops`` (module docstring)."""
+    """Verify with NumPy the P and μ of ``inv`` on (other) plant points ``loops`` (module docstring); ``more_rows``
+    enter c_max only (the rows between samples, :mod:`.between`)."""
     dts = [_disturbance(loop, w_bar, nu_bar)[0] for loop in loops]
-    return _verify(loops, kappas, rows, dts, inv.contraction, inv.p, inv.mu)
+    return _verify(loops, kappas, rows, dts, inv.contraction, inv.p, inv.mu, more_rows)
 
 
 def invariance(
     loops: list[SampledLoop], *, kappas: tuple[float, float], rows: list[tuple[NDArray[np.float64], float]],
     w_bar: float, nu_bar: float, rates: tuple[float, ...] = RATES,
+    more_rows: Sequence[tuple[NDArray[np.float64], float]] = (),
 ) -> Invariance | None:
     """The verified invariant ellipsoid common to the plant points ``loops`` with the smallest band, or None.
 
@@ -269,6 +277,8 @@ def invariance(
         Bounds of the continuous disturbance w [N·m] and of the band torque ν [N·m].
     rates : tuple of float
         σ [1/s] tried, a = exp(−2σ Ts).
+    more_rows : list of (row, bound)
+        Constraints that enter c_max only, not the SDP (the rows between samples, :mod:`.between`).
     """
     dts = [_disturbance(loop, w_bar, nu_bar)[0] for loop in loops]
     best: Invariance | None = None
@@ -277,7 +287,7 @@ def invariance(
         p, mu = _solve(loops, kappas, rows, dts, a)
         if p is None:
             continue
-        got = _verify(loops, kappas, rows, dts, a, p, mu)
+        got = _verify(loops, kappas, rows, dts, a, p, mu, more_rows)
         if got.proven and (best is None or got.band < best.band):
             best = got
     return best

@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 from stablefuzzy.stability.axis import SampledLoop
 from stablefuzzy.stability.lmi import disturbance_columns
 
-__all__ = ["PeakBound", "peak_bound"]
+__all__ = ["PeakBound", "PointRows", "peak_bound"]
 
 _HORIZON = 3000
 _BLOCK = 50  # A₀ᵏ = (A₀ᴮ)ʲ A₀ᵇ: the K powers in two batched stages
@@ -97,10 +97,14 @@ def _sums(loop: SampledLoop, a0: NDArray[np.float64], rows: NDArray[np.float64],
     q = float(np.linalg.norm(last, 2))
     if not q < 0.5:
         return None
-    m = np.einsum("ri,kij->krj", rows, powers)  # rows A₀ᵏ, (K, rows, n)
-    g = np.abs(m @ loop.b).sum(axis=0)
-    eta = np.abs(m @ d).sum(axis=(0, 2))
-    phi = (np.abs(m) @ half).max(axis=0)
+    n, nr = a0.shape[0], len(rows)
+
+    def by_rows(cols: NDArray[np.float64]) -> NDArray[np.float64]:  # rows A₀ᵏ cols for every k: one product
+        return rows @ (powers @ cols).transpose(1, 0, 2).reshape(n, -1)
+
+    g = np.abs(by_rows(loop.b[:, None])).sum(axis=1)
+    eta = np.abs(by_rows(d)).sum(axis=1)
+    phi = (np.abs(rows @ powers.transpose(1, 0, 2).reshape(n, -1)).reshape(nr, -1, n) @ half).max(axis=1)
     frob = float(np.linalg.norm(powers, axis=(1, 2)).sum())
     tail = frob * q / (1.0 - q)
     r = np.linalg.norm(rows, axis=1)
@@ -113,6 +117,7 @@ def _sums(loop: SampledLoop, a0: NDArray[np.float64], rows: NDArray[np.float64],
 def peak_bound(
     loops: list[SampledLoop], *, kappas: tuple[float, float], rows: list[tuple[NDArray[np.float64], float]],
     w_bar: float, nu_bar: float, half_widths: NDArray[np.float64],
+    point_rows: list[PointRows] | None = None,
 ) -> PeakBound:
     """Condition S2 over the plant points ``loops`` (module docstring).
 
@@ -128,34 +133,40 @@ def peak_bound(
         Bounds of w and of the band torque ν [N·m].
     half_widths : ndarray (n,)
         The initial box's half-widths at θ = 1, per state [state units].
+    point_rows : list of PointRows, optional
+        Per plant point, more rows |row·x_k| + feed·|q_k| ≤ bound (q = (κ − κ₀) s̄, |q| ≤ δ̄ |s̄|): the rows between
+        samples (:mod:`.between`), whose value also depends on the torque τ_k = κ₀ s̄_k + q_k + ν_k of the sample.
     """
     alpha, beta = kappas
     centre, spread = 0.5 * (alpha + beta), 0.5 * (beta - alpha)
     n = loops[0].a.shape[0]
-    out = np.vstack([loops[0].c, *(r for r, _ in rows), np.eye(n)])
-    bounds = np.array([b for _, b in rows])
-    nr = len(rows)
     theta, gain = 1.0, 0.0
     per_point = []
-    for loop in loops:
+    for j, loop in enumerate(loops):
+        extra = point_rows[j] if point_rows is not None else PointRows(np.zeros((0, n)), np.zeros(0), np.zeros(0))
+        out = np.vstack([loop.c, *(r for r, _ in rows), extra.rows, np.eye(n)])
+        bounds = np.concatenate([[b for _, b in rows], extra.bounds])
+        feed = np.concatenate([np.zeros(len(rows)), extra.feed])
+        nr = bounds.size
         sums = _sums(loop, loop.closed(centre), out, disturbance_columns(loop, w_bar, nu_bar), half_widths)
         if sums is None or sums[0][0] * spread >= 1.0:
             return _failed(centre, loops[0].names)
         g, eta, phi = sums
         gain = max(gain, g[0] * spread)
         amp = 1.0 / (1.0 - g[0] * spread)
-        fixed = g[1:nr + 1] * spread * eta[0] * amp + eta[1:nr + 1]  # row bounds at θ = 0
-        slope = phi[1:nr + 1] + g[1:nr + 1] * spread * phi[0] * amp
+        coupling = (g[1:nr + 1] + feed) * spread * amp  # per unit of the s̄ peak's θ = 1 and θ = 0 parts
+        fixed = coupling * eta[0] + eta[1:nr + 1]  # row bounds at θ = 0
+        slope = phi[1:nr + 1] + coupling * phi[0]
         room = bounds - fixed
         if np.any(room <= 0):
             return _failed(centre, loops[0].names)
         theta = min(theta, float(np.min(room / np.maximum(slope, 1e-300))))
-        per_point.append((g, eta, phi, amp))
+        per_point.append((g, eta, phi, amp, nr))
     names = (*loops[0].names, "s_bar")
 
     def state_bounds(th: float) -> dict[str, float]:
         worst = np.zeros(n + 1)
-        for g, eta, phi, amp in per_point:
+        for g, eta, phi, amp, nr in per_point:
             s = (th * phi[0] + eta[0]) * amp
             states = th * phi[nr + 1:] + g[nr + 1:] * spread * s + eta[nr + 1:]
             worst = np.maximum(worst, np.append(states, s))
@@ -165,6 +176,15 @@ def peak_bound(
     return PeakBound(proven=theta > 0, band=ult["s_bar"], loop_gain=gain, centre=centre, scale=theta,
                      initial_box={k: float(theta * h) for k, h in zip(loops[0].names, half_widths, strict=True)},
                      peaks=state_bounds(theta), band_peaks=ult)
+
+
+@dataclass(frozen=True, slots=True)
+class PointRows:
+    """Rows of one plant point: |rows·x| + feed·|q| ≤ bounds (:func:`peak_bound`)."""
+
+    rows: NDArray[np.float64]
+    bounds: NDArray[np.float64]
+    feed: NDArray[np.float64]
 
 
 def _failed(centre: float, names: tuple[str, ...]) -> PeakBound:

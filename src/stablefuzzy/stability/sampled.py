@@ -22,7 +22,8 @@ runs) — or ``undecided`` (neither S1 nor S2 for any of the sector candidates: 
 Assumptions stated in the certificate: dry friction is not in w — so what is proven is the friction-free loop:
 on the ramps the plant's friction is a bias of up to τsf (22.5 N·m on the default box), 3.5× w̄, which as a
 bounded input S1 and S2 cannot carry at the default design (issue 21, open); the rate governor and the
-current limiter inactive (|ω| ≤ ω_max and |i| ≤ I_max on the region: checked), the command unsaturated and,
+current limiter inactive at every instant, also between samples (|ω| ≤ ω_max, |i| ≤ I_max and the limiter's
+own condition, :mod:`.between`: checked), the command unsaturated and,
 for the P(I+D), the integral clamp inactive (checked on the region); the reference with γ̈_d = 0 and
 |ω_d| ≤ the envelope's ω_max − |ė|max.
 """
@@ -45,9 +46,10 @@ from stablefuzzy.controllers.steer import SteerController
 from stablefuzzy.plant.effects import Effects
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
 from stablefuzzy.stability.axis import AxisParams, SampledLoop, axis_params, discretise
+from stablefuzzy.stability.between import BetweenRows, between_rows, sample_bounds
 from stablefuzzy.stability.certificate import FrozenDict, Verdict
 from stablefuzzy.stability.lmi import Invariance, check, invariance, with_columns
-from stablefuzzy.stability.peak import PeakBound, peak_bound
+from stablefuzzy.stability.peak import PeakBound, PointRows, peak_bound
 from stablefuzzy.stability.slope import (
     LawSector,
     clipped_excess_floor,
@@ -290,8 +292,10 @@ def certify_sampled(
                                          "outside |z| = 1 (small-signal instability, not a witness of the loop "
                                          "with friction)",
                                   **base)
+    kc = motor.current_loop_bandwidth
     problem = _Problem(controller=controller, loops=loops, points=points, w_bar=w_bar, rate_max=rate_max,
-                       ref_rate=ref_rate, offset=back_emf_offset(points, ref_rate), base=base)
+                       ref_rate=ref_rate, offset=back_emf_offset(points, ref_rate), base=base,
+                       between=[between_rows(loop, current_loop_bandwidth=kc) for loop in loops])
     attempt, edot_bound = problem.attempt, problem.edot_bound
     for law_model in _models(controller, first, slope0, layer, multiples, usable=lambda tau: edot_bound(tau) > 0,
                              promising=lambda m: attempt(m) is not None):
@@ -315,6 +319,7 @@ class _Problem:
     ref_rate: float  # |ω_d| max [rad/s]
     offset: float  # τ_b [N·m]
     base: dict[str, Any]
+    between: list[BetweenRows]  # the rows between samples of each plant point (:mod:`.between`)
 
     def edot_bound(self, torque_max: float) -> float:
         """|ė| allowed [rad/s]: |u| ≤ (g |τ|max + Kb n (ω_ref + |ė|)) / G ≤ u_max, |ω| ≤ ω_ref + |ė| ≤ ω_max."""
@@ -336,14 +341,22 @@ class _Problem:
         assumed = {"steer_rate_max_rad_per_s": self.rate_max, "reference_rate_max_rad_per_s": self.ref_rate,
                    "current_limit_a": motor.current_limit, "command_limit_v": motor.command_limit,
                    "disturbance_n_m": self.w_bar}
-        inv = _invariance(loops, model.kappas, model.nu_bar, rows, self.w_bar, _extremes(self.points))
+        limits = {"edot": self.rate_max - self.ref_rate, "i": motor.current_limit, "limiter": motor.current_limit}
+        torque = model.torque_max + self.offset
+        more = sample_bounds(self.between, limits, kappas=model.kappas, c=loops[0].c, nu_bar=model.nu_bar,
+                             torque_max=torque, w_bar=self.w_bar)
+        inv = _invariance(loops, model.kappas, model.nu_bar, rows, self.w_bar, _extremes(self.points), more)
         if inv is not None:
             return SampledCertificate(verdict=Verdict.HOLDS, band=inv.band, sector=model.described,
                                       region=_region(inv, assumed, self.ref_rate, lam=ctl.lambda_,
                                                      names=loops[0].names), witness=None,
                                       method=f"{model.kind} + S1: common quadratic invariant ellipsoid (SDP, "
                                              "verified with numpy) over the plant vertices", **self.base)
-        peak = _peak(loops, model, rows, self.w_bar)
+        centre = 0.5 * sum(model.kappas)
+        point_rows = [PointRows(r.x + centre * np.outer(r.b, loops[0].c),
+                                r.reduced(limits, torque_max=torque, w_bar=self.w_bar) - np.abs(r.b) * model.nu_bar,
+                                np.abs(r.b)) for r in self.between]
+        peak = _peak(loops, model, rows, self.w_bar, point_rows)
         if peak is not None:
             return SampledCertificate(verdict=Verdict.HOLDS, band=peak.band, sector=model.described,
                                       region=_peak_region(peak, assumed, self.ref_rate, lam=ctl.lambda_,
@@ -353,14 +366,15 @@ class _Problem:
         return None
 
 
-def _peak(loops: list[SampledLoop], model: _Model, rows, w_bar: float) -> PeakBound | None:
+def _peak(loops: list[SampledLoop], model: _Model, rows, w_bar: float, point_rows: list[PointRows]) -> PeakBound | None:
     """Condition S2, its initial box shaped like the ultimate bounds (a first pass gives them)."""
     first = peak_bound(loops, kappas=model.kappas, rows=rows, w_bar=w_bar, nu_bar=model.nu_bar,
-                       half_widths=np.ones(len(loops[0].names)))
+                       half_widths=np.ones(len(loops[0].names)), point_rows=point_rows)
     if not first.proven:
         return None
     shape = np.array([first.band_peaks[n] for n in loops[0].names])
-    got = peak_bound(loops, kappas=model.kappas, rows=rows, w_bar=w_bar, nu_bar=model.nu_bar, half_widths=shape)
+    got = peak_bound(loops, kappas=model.kappas, rows=rows, w_bar=w_bar, nu_bar=model.nu_bar, half_widths=shape,
+                     point_rows=point_rows)
     return got if got.proven else first
 
 
@@ -372,22 +386,23 @@ def _extremes(points: list[tuple[dict[str, Any], AxisParams]]) -> list[int]:
 
 
 def _invariance(loops: list[SampledLoop], kappas: tuple[float, float], nu_bar: float, rows,
-                w_bar: float, extreme_points: list[int]) -> Invariance | None:
+                w_bar: float, extreme_points: list[int], more_rows) -> Invariance | None:
     """Search P on a few extreme plant points, verify on all; add the points it fails at and search again.
 
     A P infeasible on a subset of the plant points is infeasible on all of them: no search on the full set then.
     """
     chosen = list(extreme_points)  # nominal, fastest and slowest (c low, high)
     for _ in range(_CUTS):
-        inv = invariance([loops[i] for i in chosen], kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar)
+        inv = invariance([loops[i] for i in chosen], kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar,
+                         more_rows=more_rows)
         if inv is None:
             return None
         failing = [i for i, loop in enumerate(loops) if i not in chosen
                    and not check([loop], inv, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar).proven]
         if not failing:
-            return check(loops, inv, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar)
+            return check(loops, inv, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar, more_rows=more_rows)
         chosen += failing
-    return invariance(loops, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar)
+    return invariance(loops, kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar, more_rows=more_rows)
 
 
 #: Rounds of adding the plant points a P fails at before the search runs on all of them.
@@ -478,7 +493,9 @@ def _peak_region(peak: PeakBound, assumed: dict[str, float], ref_rate: float, *,
 COVERAGE = {
     "plant_box": "the nominal point and the 32 vertices of (Mω, η, Kt, R, Cs2·v), Kb moving with Kt; not the "
                  "points between the vertices",
-    "time": "the sampling instants (the rate and current between two samples are not bounded)",
+    "time": "continuous: at and between the sampling instants the rate governor and the current limiter stay "
+            "inactive (|ė| ≤ ω_max − |ω_d|, |i| ≤ I_max and the limiter's own condition |i + i'/k_c| ≤ I_max, on a "
+            "grid of 40 per period with a sound allowance between its points, stability.between)",
     "friction": "not included: the friction-free loop (on the ramps the plant's dry friction is a bias of up to "
                 "the box's largest level)",
     "inputs": "any disturbance waveform with |w| ≤ w̄ (region.assumed.disturbance_n_m) and the reference with "
@@ -494,6 +511,6 @@ _ASSUMPTIONS = (
     "plant box checked at the vertices of (Mω, η, Kt, R, Cs2·v) — the plant's Kb moving with Kt, the reference "
     "rate's back-EMF the inverse misses carried as a bounded held torque — and at the nominal point",
     "the P(I+D)'s integral clamp and its input clipping inactive on the region — checked",
-    "the region's bounds are checked at the sampling instants: the rate and the current between two samples are "
-    "not bounded",
+    "the rate, the current and the current limiter's condition |i + i'/k_c| ≤ I_max checked at every instant "
+    "(Lemma B, stability.between); the fuzzy inputs and the sector only at the samples, where the law is evaluated",
 )
