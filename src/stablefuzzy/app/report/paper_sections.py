@@ -242,8 +242,10 @@ def _certificates(result: PaperResult, pngs: Mapping[str, bytes]) -> Section:
                   "plant vertices of the declared box: holds (with the ultimate band of |s̄| and the certified "
                   "region), small-signal unstable (a vertex where the friction-free loop linearised at s̄ = 0 has an "
                   "eigenvalue outside the unit circle: a small cycle, which dry friction may quench) or undecided "
-                  "(nothing proven either way). Dry friction is not in the theorem: it proves the friction-free "
-                  "loop. The last columns give the share of this run's samples inside each certified region "
+                  "(nothing proven either way). It covers every instant, between the samples too (the servo's rate "
+                  "governor and current limiter inactive), but not the points between the vertices, and dry "
+                  "friction is not in the theorem: it proves the friction-free loop. The last columns give the "
+                  "share of this run's samples inside each certified region "
                   "(nominal / perturbed plant; for the P(I+D) the continuous region's integral input is not "
                   "recorded, so its share is an upper bound)."),
         Table(_sampled_rows(result), caption=f"Sampled-data certificates at Ts = "
