@@ -3,8 +3,8 @@
 The claim is about the loop without dry friction (the certificate says so); here the full simulated plant — the
 coupled drive, the rate governor, the current limiter, RK4 at 1 ms — with friction set to zero, at every vertex
 of the box (and, as evidence beyond the claim, at interior points), from initial states on the boundary of the
-certified region aimed at its largest |ė|, |i|, |s̄| and limiter row, under a sinusoidal steer disturbance at
-the loop's sensitive frequencies within the w̄ the certificate assumes. The law is held for 10 ms as in the loop
+certified region aimed at its largest |ė|, |i|, |s̄| and limiter row, under a bang-bang steer disturbance
+(a square wave) at several frequencies within the w̄ the certificate assumes. The law is held for 10 ms as in the loop
 that runs, and the state is read at every 1 ms: the region at the samples, the linear region of the servo at
 every instant (|ω| ≤ ω_max, |i| ≤ I_max, the limiter's |i + i'/k_c| ≤ I_max) and the band at the end.
 """
@@ -108,29 +108,30 @@ def _run(controller, plants: list[sf.PlantParams], starts: np.ndarray, speed: fl
     x0[:, I_STEER] = tiled[:, 2]
     x0[:, 6], x0[:, 7] = x0[:, GAMMA], x0[:, OMEGA]  # the motor side equals the road wheels (no backlash)
     ref = ReferenceTrajectory(drive=ConstantVelocity(speed), steer=Step(amplitude=0.0))
-    fx = Effects(disturbance=Disturbance(amplitude=(0.0, amplitude), frequency=freq))
+    fx = Effects(disturbance=Disturbance(amplitude=(0.0, amplitude), frequency=freq, square=True))
     held = _Held(controller, every=10)
     return sf.simulate(batch, held, ref, t_final=t_final, control_period=0.001, effects=fx, initial_state=x0)
 
 
-def _admissible_amplitude(controller) -> float:
-    """The steer disturbance d(t) the certificate's w̄ admits on a hold at constant speed: its d̄ and drive
-    coupling terms (v̇ ≈ 0 here, so that share is free for d) — not the Cs1 ω² it must also absorb."""
+def _admissible_amplitude(controller, w_bar: float) -> float:
+    """The steer disturbance d(t) the certificate's w̄ admits on a hold at constant speed: w̄ less the Cs1 ω² it
+    must also absorb and a tenth of the drive coupling N v̇ (the speed loop keeps v̇ small here); the c ω_d share
+    is free on a hold (ω_d = 0)."""
     terms = smc_gains(UNC, ENV, lambda_=controller.lambda_, computed_torque=False, effects=Effects()).terms
-    return float(terms["coupling N·v̇"] + terms["disturbance d̄"])
+    return float(w_bar - terms["Cs1·ω²"] - 0.1 * terms["coupling N·v̇"])
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["smc", "fsmc", "fpd"])
 def test_no_trajectory_leaves_the_proven_bounds_on_the_full_plant(name: str, suite, sampled) -> None:
     """At the 32 vertices (c = Cs2·v at both ends of the speed range) and 16 interior points, from the region's
-    boundary, under d(t) at 2, 6 and 15 Hz: V ≤ c_max (S1) or the peaks (S2) at every sample; |ω| ≤ ω_max,
+    boundary, under a bang-bang d(t) at 2, 6 and 15 Hz: V ≤ c_max (S1) or the peaks (S2) at every sample; |ω| ≤ ω_max,
     |i| ≤ I_max and the limiter inactive at every millisecond; |s̄| within the band over the last second."""
     cert, controller = sampled[name], suite.controllers[name]
     assert cert.holds
     lam, reg = controller.lambda_, cert.region
     starts = _starts(cert, lam, count=4)
-    amp = _admissible_amplitude(controller)
+    amp = _admissible_amplitude(controller, reg["assumed"]["disturbance_n_m"])
     g = MOTOR.amplifier_gain
     worst: dict[str, float] = {}
     cases = [(_vertices(0), 0.5), (_vertices(1), 1.5), (_interior(16, seed=21), 1.0)]

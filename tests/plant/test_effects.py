@@ -163,6 +163,21 @@ def test_disturbance_torques_enter_eq1() -> None:
     np.testing.assert_allclose(d.bound(), [7.0, 3.0])
 
 
+@pytest.mark.parametrize("t", [0.1, 0.4, 0.6, 0.9, 1.05])
+def test_a_square_disturbance_is_the_sign_of_its_sinusoid(t: float) -> None:
+    """square=True: amplitude · sgn sin(2π f t + φ), the bang-bang input of the same bound."""
+    s = cruise_state(PLANT, 1.0)
+    s[0, OMEGA] = s[0, OMEGA_MOTOR] = 0.3
+    u = [[DRIVE_U, 1.0]]
+    m_inv = np.linalg.inv(inertia_matrix(s, PLANT)[0])
+    base = state_derivative(s, u, PLANT, effects=Effects.none())[0, [V, OMEGA]]
+    d = Disturbance(amplitude=(0.0, 6.0), frequency=1.25, phase=0.3, square=True)
+    got = state_derivative(s, u, PLANT, t=t, effects=Effects(rate_limit=None, disturbance=d))[0, [V, OMEGA]]
+    total = [0.0, 6.0 * math.copysign(1.0, math.sin(2 * math.pi * 1.25 * t + 0.3))]
+    np.testing.assert_allclose(got - base, -m_inv @ total, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(d.bound(), [0.0, 6.0])
+
+
 def test_road_grade_is_seeded_per_member_and_enters_drive() -> None:
     g = RoadGrade(rms=0.03)
     mass, radius = np.array([500.0, 600.0]), np.array([0.23, 0.23])

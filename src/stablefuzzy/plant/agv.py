@@ -45,6 +45,7 @@ from stablefuzzy.plant.effects import (
     D_SINE_PHASE,
     D_SINE_S,
     D_SINE_W,
+    D_SQUARE,
     D_STEP_D,
     D_STEP_S,
     D_STEP_T,
@@ -274,6 +275,8 @@ def _disturbance(t, x, dist, grade):  # pragma: no cover - compiled
         d_s += dist[D_STEP_S]
     if dist[D_SINE_D] != 0.0 or dist[D_SINE_S] != 0.0:
         sn = math.sin(dist[D_SINE_W] * t + dist[D_SINE_PHASE])
+        if dist[D_SQUARE] != 0.0:
+            sn = 1.0 if sn >= 0.0 else -1.0
         d_d += dist[D_SINE_D] * sn
         d_s += dist[D_SINE_S] * sn
     if dist[D_GRADE_GAIN] != 0.0:

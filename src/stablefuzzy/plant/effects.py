@@ -51,10 +51,15 @@ GRAVITY = 9.80665  # [m/s²]
 _NOISE_STREAM, _GRADE_STREAM = 0, 1
 
 
-def _check(obj: object, positive: tuple[str, ...] = (), nonnegative: tuple[str, ...] = ()) -> None:
+def _check(obj: object, positive: tuple[str, ...] = (), nonnegative: tuple[str, ...] = (),
+           flags: tuple[str, ...] = ()) -> None:
     name = type(obj).__name__
     for f in dataclasses.fields(obj):  # type: ignore[arg-type]
         value = getattr(obj, f.name)
+        if f.name in flags:
+            if not isinstance(value, bool):
+                raise ParameterError(f"{name}.{f.name} = {value!r}: must be a bool")
+            continue
         values = value if isinstance(value, tuple) else (value,)
         for x in values:
             if isinstance(x, bool) or not isinstance(x, int | float) or not math.isfinite(x):
@@ -175,7 +180,8 @@ class MeasurementNoise:
 class Disturbance:
     """Disturbance torques d(t) of eq. (1), per channel (drive [N·m] at the axle, steer [N·m]).
 
-    d(t) = constant + step · [t ≥ step_time] + amplitude · sin(2π frequency t + phase).
+    d(t) = constant + step · [t ≥ step_time] + amplitude · w(2π frequency t + phase), w = sin, or with
+    ``square`` its sign (a bang-bang input of the same amplitude: the adversary of the sampled-data certificate).
 
     Attributes
     ----------
@@ -191,6 +197,8 @@ class Disturbance:
         Sinusoid frequency [Hz].
     phase : float
         Sinusoid phase [rad].
+    square : bool
+        The square wave sgn sin(·) instead of the sinusoid.
     """
 
     constant: tuple[float, float] = (0.0, 0.0)
@@ -199,9 +207,10 @@ class Disturbance:
     amplitude: tuple[float, float] = (0.0, 0.0)
     frequency: float = 1.0
     phase: float = 0.0
+    square: bool = False
 
     def __post_init__(self) -> None:
-        _check(self, nonnegative=("step_time", "frequency"))
+        _check(self, nonnegative=("step_time", "frequency"), flags=("square",))
 
     def bound(self) -> NDArray[np.float64]:
         """max_t |d(t)| per channel (drive, steer) [N·m]: max(|c|, |c + s|) + |A|."""
@@ -311,8 +320,8 @@ FX_RATE_GAIN = 9  # 0 = governor off
 N_FX = 10
 
 D_CONST_D, D_CONST_S, D_STEP_T, D_STEP_D, D_STEP_S = 0, 1, 2, 3, 4
-D_SINE_D, D_SINE_S, D_SINE_W, D_SINE_PHASE, D_GRADE_GAIN = 5, 6, 7, 8, 9
-N_DIST = 10
+D_SINE_D, D_SINE_S, D_SINE_W, D_SINE_PHASE, D_GRADE_GAIN, D_SQUARE = 5, 6, 7, 8, 9, 10
+N_DIST = 11
 G_AMP, G_WAVENUMBER, G_PHASE = 0, 1, 2
 
 
@@ -346,6 +355,7 @@ def plant_arrays(
         dist[:, [D_SINE_D, D_SINE_S]] = d.amplitude
         dist[:, D_SINE_W] = 2.0 * math.pi * d.frequency
         dist[:, D_SINE_PHASE] = d.phase
+        dist[:, D_SQUARE] = float(d.square)
     g = effects.road_grade
     if g is None or g.rms == 0.0:
         grade = np.zeros((batch, 1, 3))
