@@ -220,8 +220,7 @@ def _inertia(s, p):  # pragma: no cover - compiled
 def _accelerations(s, tau_d, tau_s, detached, d_d, d_s, p):  # pragma: no cover - compiled
     """θ̈ = (v̇, ω̇) from eq. (1) with stick/slip friction; ``detached`` [kg·m²] is steer inertia not moved by τs
     (the motor side when the backlash effect is on)."""
-    v = s[V]
-    w = s[OMEGA]
+    v, w = s[V], s[OMEGA]
     m11, m12, m21, m22 = _inertia(s, p)
     m22 -= detached
     qd, qs = _q_smooth(v, w, p)
@@ -275,8 +274,7 @@ def _disturbance(t, x, dist, grade):  # pragma: no cover - compiled
         d_s += dist[D_STEP_S]
     if dist[D_SINE_D] != 0.0 or dist[D_SINE_S] != 0.0:
         sn = math.sin(dist[D_SINE_W] * t + dist[D_SINE_PHASE])
-        if dist[D_SQUARE] != 0.0:
-            sn = 1.0 if sn >= 0.0 else -1.0
+        sn = (1.0 if sn >= 0.0 else -1.0) if dist[D_SQUARE] != 0.0 else sn  # the square wave: its sign
         d_d += dist[D_SINE_D] * sn
         d_s += dist[D_SINE_S] * sn
     if dist[D_GRADE_GAIN] != 0.0:
