@@ -57,14 +57,24 @@ def runs_table(doc: dict[str, Any]) -> str:
 
 
 def claims_table(doc: dict[str, Any]) -> str:
-    """The claims with verdict, statistic, interval, band and plants."""
-    rows = ["| claim | verdict | statistic [95 % interval] | band | plants |", "|---|---|---|---|---|"]
-    for c in doc["claims"]:
+    """The claims with verdict, statistic, interval, band and plants; a trend's effect size (the ratio of its
+    metric between the sweep's ends) with its interval and threshold beside ρ."""
+    rows = ["| claim | verdict | statistic [95 % interval] | band | effect [95 % interval] | effect band | plants |",
+            "|---|---|---|---|---|---|---|"]
+
+    def stat(c: dict[str, Any]) -> str:
         lo, hi = c["ci"]
         ci = "no interval" if lo is None or hi is None else f"[{_sig(lo)}, {_sig(hi)}]"
-        band = f"[{_sig(c['band'][0])}, {'∞' if c['band'][1] is None else _sig(c['band'][1])}]"
-        rows.append(f"| {c['claim']} | **{c['verdict']}** | {_sig(c['statistic'])} {ci} | {band} | "
-                    f"{c['n_plants']} |")
+        return f"{_sig(c['statistic'])} {ci}"
+
+    def band(b: list[Any]) -> str:
+        return f"[{_sig(b[0])}, {'∞' if b[1] is None else _sig(b[1])}]"
+
+    for c in doc["claims"]:
+        e = c.get("effect")
+        effect = (stat(e), band(e["band"])) if e else ("—", "—")
+        rows.append(f"| {c['claim']} | **{c['verdict']}** | {stat(c)} | {band(c['band'])} | {effect[0]} | "
+                    f"{effect[1]} | {c['n_plants']} |")
     return "\n".join(rows)
 
 

@@ -53,6 +53,7 @@ __all__ = [
     "Recipe",
     "TightestDesign",
     "actuator_region",
+    "certify_controllers",
     "design_controllers",
     "sampled_certificates",
     "tightest_design",
@@ -348,18 +349,26 @@ def sampled_certificates(suite: ControllerSuite, *, uncertainty: ParameterUncert
     certificates are deterministic: the same as in one process). With a ``cache``, a certificate already
     computed from the same inputs by the same code is read instead (:mod:`stablefuzzy.cache`).
     """
-    spec = suite.spec
     names = [n for n in SAMPLED_LAWS if n in suite.controllers]
-    jobs = {n: dict(controller=suite.controllers[n], uncertainty=uncertainty, envelope=spec.envelope,
-                    effects=effects, speed=spec.speed) for n in names}
+    return certify_controllers({n: suite.controllers[n] for n in names}, spec=suite.spec, uncertainty=uncertainty,
+                               effects=effects, workers=workers, cache=cache)
+
+
+def certify_controllers(controllers: Mapping[str, Any], *, spec: DesignSpec, uncertainty: ParameterUncertainty,
+                        effects: Effects | None = None, workers: int = 1,
+                        cache: ResultCache | None = None) -> dict[str, SampledCertificate]:
+    """:func:`sampled_certificates` for any named steer controllers (a sweep's variants, say) at ``spec``'s
+    envelope and drive speed."""
+    jobs = {n: dict(controller=c, uncertainty=uncertainty, envelope=spec.envelope, effects=effects,
+                    speed=spec.speed) for n, c in controllers.items()}
     if cache is None:
         return _certify_jobs(jobs, workers)
     with cache.locked([(_SAMPLED, job) for job in jobs.values()]):  # another process computing them: wait
-        done = {n: c for n in names if (c := cache.lookup(_SAMPLED, jobs[n])) is not None}
+        done = {n: c for n in jobs if (c := cache.lookup(_SAMPLED, jobs[n])) is not None}
         fresh = _certify_jobs({n: j for n, j in jobs.items() if n not in done}, workers)
         for n, cert in fresh.items():
             cache.store(_SAMPLED, jobs[n], cert)
-    return {n: done.get(n) or fresh[n] for n in names}
+    return {n: done.get(n) or fresh[n] for n in jobs}
 
 
 def _certify_jobs(jobs: dict[str, dict[str, Any]], workers: int) -> dict[str, SampledCertificate]:

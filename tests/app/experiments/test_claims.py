@@ -96,3 +96,45 @@ def test_rank_correlation_equals_scipy_and_trend_of_a_monotone_sweep() -> None:
     flat = rng.normal(size=(30, 6))  # no trend: the interval straddles 0
     rho, (lo, hi) = trend(values, flat, seed=2)
     assert lo < 0 < hi
+
+
+@pytest.mark.parametrize(("verdicts", "expected"), [
+    ((HOLDS, HOLDS), HOLDS), ((HOLDS, INCONCLUSIVE), INCONCLUSIVE), ((INCONCLUSIVE, DOES_NOT_HOLD), DOES_NOT_HOLD),
+    ((DOES_NOT_HOLD, HOLDS), DOES_NOT_HOLD), ((INCONCLUSIVE, INCONCLUSIVE), INCONCLUSIVE)])
+def test_a_claim_with_an_effect_size_needs_both(verdicts, expected) -> None:
+    """ρ's interval and the effect's interval are placed in their bands; the claim is the conjunction."""
+    where = {HOLDS: (0.9, 0.95), INCONCLUSIVE: (0.7, 0.9), DOES_NOT_HOLD: (0.1, 0.5)}
+    rho_ci, eff_ci = where[verdicts[0]], tuple(1.25 * x / 0.8 for x in where[verdicts[1]])
+    rec = claim_record("c", statistic=sum(rho_ci) / 2, ci=rho_ci, band=(0.8, 1.0), n_plants=20, evidence="",
+                       effect={"statistic": sum(eff_ci) / 2, "ci": eff_ci, "band": (1.25, math.inf)})
+    assert rec["effect"]["verdict"] == verdicts[1]
+    assert rec["verdict"] == expected
+    assert rec["holds"] == {HOLDS: True, DOES_NOT_HOLD: False}.get(expected)
+
+
+def test_the_chatter_trend_is_judged_on_the_points_that_hold_and_names_the_others() -> None:
+    """A sweep whose last point chatters (its TV jumps, as the spacing-2.0 fuzzy SMC's did): the chatter trend's ρ
+    and end-to-end ratio come from the five holding points alone (recomputed here from the arrays), the error
+    trend keeps all six, and both evidence lines name the excluded point with its verdict."""
+    from stablefuzzy.app.config import Config
+    from stablefuzzy.app.experiments.paper_claims import _trend
+    from stablefuzzy.app.experiments.sweeps import Sweep
+
+    rng = np.random.default_rng(5)
+    values = (1.0, 1.2, 1.4, 1.6, 1.8, 2.0)
+    base = np.linspace(1.0, 1.2, 6)
+    tv = base[None, :] * rng.uniform(0.9, 1.1, (20, 1))
+    tv[:, -1] *= 10.0  # the chattering point
+    rms = (2.0 - 0.3 * base)[None, :] * rng.uniform(0.9, 1.1, (20, 1))
+    sweep = Sweep("input_spacing", "fsmc", values, {"voltage_tv_per_s": tv, "rms_error_deg": rms},
+                  (True,) * 6, ("holds",) * 5 + ("violated",))
+    config = Config()
+    chatter = _trend(config, sweep, "voltage_tv_per_s", +1, "more chatter", 7)
+    assert chatter["statistic"] == pytest.approx(1.0)  # five strictly increasing means
+    assert chatter["effect"]["statistic"] == pytest.approx(float(np.mean(tv[:, 4] / tv[:, 0])), rel=1e-12)
+    assert chatter["effect"]["statistic"] < 1.25  # the jump at 2.0 is not counted: the effect is too small
+    assert chatter["verdict"] != HOLDS
+    assert "2 (violated)" in chatter["evidence"] and "judged on the points where it holds" in chatter["evidence"]
+    error = _trend(config, sweep, "rms_error_deg", -1, "smaller error", 6)
+    assert error["effect"]["statistic"] == pytest.approx(float(np.mean(rms[:, 5] / rms[:, 0])), rel=1e-12)
+    assert "these points are included" in error["evidence"]

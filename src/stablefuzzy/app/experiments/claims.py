@@ -23,8 +23,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.stats import rankdata
 
-__all__ = ["DOES_NOT_HOLD", "HOLDS", "INCONCLUSIVE", "MIN_PLANTS", "bootstrap", "claim_record", "mean_ratio",
-           "rank_correlation", "trend", "verdict"]
+__all__ = ["DOES_NOT_HOLD", "HOLDS", "INCONCLUSIVE", "MIN_PLANTS", "bootstrap", "claim_record", "combined",
+           "mean_ratio", "rank_correlation", "trend", "verdict"]
 
 HOLDS = "holds"
 DOES_NOT_HOLD = "does not hold"
@@ -134,11 +134,27 @@ def trend(values: ArrayLike, metric: ArrayLike, *, seed: int, n_boot: int = 2000
     return bootstrap([m], rho, seed=seed, n_boot=n_boot, level=level)
 
 
+def combined(*verdicts: str) -> str:
+    """All of several verdicts: holds if every one holds, does not hold if any does not, else inconclusive."""
+    if DOES_NOT_HOLD in verdicts:
+        return DOES_NOT_HOLD
+    return HOLDS if all(v == HOLDS for v in verdicts) else INCONCLUSIVE
+
+
 def claim_record(claim: str, *, statistic: float, ci: Sequence[float], band: Sequence[float], n_plants: int,
-                 evidence: str) -> dict[str, Any]:
-    """The ``metrics.json`` entry of a claim, its verdict computed from ``ci`` and ``band`` (module notes)."""
+                 evidence: str, effect: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The ``metrics.json`` entry of a claim, its verdict computed from ``ci`` and ``band`` (module notes); with an
+    ``effect`` ({"statistic", "ci", "band"}: an effect size and its practical threshold as a band) the claim needs
+    both (:func:`combined`), and the entry carries the effect with its own verdict."""
     v = verdict(ci, band)
-    return {
+    extra: dict[str, Any] = {}
+    if effect is not None:
+        ev = verdict(effect["ci"], effect["band"])
+        extra["effect"] = {"statistic": float(effect["statistic"]), "ci": [float(x) for x in effect["ci"]],
+                           "band": [float(x) for x in effect["band"]], "verdict": ev,
+                           "what": str(effect.get("what", ""))}
+        v = combined(v, ev)
+    return {**extra,
         "claim": claim,
         "verdict": v,
         "holds": {HOLDS: True, DOES_NOT_HOLD: False}.get(v),

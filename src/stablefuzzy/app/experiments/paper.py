@@ -259,7 +259,8 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None,
     lap("simulations")
     note("sweeping boundary layer and membership density for the trend claims")
     few = PlantBatch(box.values[: config.claims.sweep_plants])
-    sweeps = run_sweeps(config, suite, few, cache=cache)
+    sweeps = run_sweeps(config, suite, few, uncertainty=config.uncertainty(), effects=config.effects.build(),
+                        workers=CERTIFY_WORKERS, cache=cache)
     lap("sweeps")
     note(f"fpd and fp(i+d) on {few.size} plants with {config.claims.settle_hold:g}-s holds (the hold-error claim)")
     settle, _ = simulate_sets(config.settle_scenario(), suite, {"settle": few}, controllers=("fpd", "fpid"),

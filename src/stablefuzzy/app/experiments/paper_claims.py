@@ -8,7 +8,10 @@ Every claim is a statistic of paired per-plant measurements with a bootstrap int
 4.–7. **a narrower boundary layer / denser membership functions near zero give a smaller error and more
       chatter** (section 6): Spearman's ρ between the swept value and the mean RMS error (resp. voltage total
       variation per second) over the sweep plants, band [0.8, 1] or [−1, −0.8] by the claimed direction
-      (ρ = 0.8 allows about three adjacent swaps among six points);
+      (ρ = 0.8 allows about three adjacent swaps among six points) — and, as the effect size, the mean per-plant
+      ratio of the metric between the sweep's ends beyond :data:`EFFECT_THRESHOLD` in the claimed direction
+      (a rank correlation says nothing of how large the change is); the chatter trends only over the points whose
+      sampled-data certificate holds (a chattering design would make the trend), the evidence naming the others;
 8.    **P(I+D) lowers the hold error of the FPD** ("Integral action", Fig. 5): a steady-state claim, so it is
       judged where the loop comes to rest: on the ``settle`` plants (the first ``claims.sweep_plants`` of the
       box) in the same scenario with both holds lengthened to ``claims.settle_hold`` — the default 3–4 s holds
@@ -36,10 +39,13 @@ from stablefuzzy.app.experiments.claims import bootstrap, claim_record, mean_rat
 from stablefuzzy.app.experiments.population import Population
 from stablefuzzy.app.experiments.sweeps import Sweep
 
-__all__ = ["TREND_BAND", "paper_claims", "stuck_fraction"]
+__all__ = ["EFFECT_THRESHOLD", "TREND_BAND", "paper_claims", "stuck_fraction"]
 
 #: |ρ| a trend claim needs (module notes).
 TREND_BAND = 0.8
+#: Practical threshold of a trend's effect size: the metric changes by at least this factor between the sweep's
+#: ends (25 %, well above the ±0.01–0.03 widths of the run's intervals), in the claimed direction.
+EFFECT_THRESHOLD = 1.25
 #: A steer whose largest |γ| stays below this fraction of the profile's amplitude never broke away.
 _STUCK_FRACTION = 0.05
 
@@ -81,20 +87,49 @@ _TRENDS = (
 
 
 def _trend(config: Config, sweep: Sweep, key: str, sign: int, claim: str, k: int) -> dict[str, Any]:
-    m = sweep.metrics[key]
-    ok = np.all(np.isfinite(m), axis=1)
-    rho, ci = trend(sweep.values, m[ok], **_kw(config, k))
+    """ρ over the sweep (the chatter trends on the points whose sampled-data certificate holds) and, as the
+    effect size, the mean per-plant ratio of the metric at the largest to the smallest setting used, against the
+    practical threshold :data:`EFFECT_THRESHOLD` in the claimed direction (issue 22)."""
+    use = sweep.holding() if key == "voltage_tv_per_s" else np.ones(len(sweep.values), dtype=bool)
+    values = np.asarray(sweep.values, dtype=np.float64)[use]
+    m = sweep.metrics[key][:, use]
+    ok = np.all(np.isfinite(m), axis=1) & (m[:, 0] > 0 if m.shape[1] else False)
+    if m.shape[1] >= 3:
+        rho, ci = trend(values, m[ok], **_kw(config, k))
+        ratio, rci = mean_ratio(m[ok, -1], m[ok, 0], **_kw(config, k + 100))
+    else:
+        rho, ci, ratio, rci = math.nan, (math.nan, math.nan), math.nan, (math.nan, math.nan)
     band = (TREND_BAND, 1.0) if sign > 0 else (-1.0, -TREND_BAND)
-    means = np.mean(m[ok], axis=0) if ok.any() else np.full(len(sweep.values), math.nan)
+    effect_band = (EFFECT_THRESHOLD, math.inf) if sign > 0 else (0.0, 1.0 / EFFECT_THRESHOLD)
+    means = np.mean(m[ok], axis=0) if ok.any() else np.full(values.size, math.nan)
     unit = "°" if key.endswith("_deg") else " V/s"
-    pts = ", ".join(f"{v:g}: {x:.3g}{unit}" for v, x in zip(sweep.values, means, strict=True))
+    pts = ", ".join(f"{v:g}: {x:.3g}{unit}" for v, x in zip(values, means, strict=True))
     what = "RMS error" if key == "rms_error_deg" else "voltage total variation per second"
     name = "Φ [rad/s]" if sweep.parameter == "boundary_layer" else "density exponent"
-    ev = (f"Spearman ρ({name}, mean {what}) = {_ci_text(rho, ci)} over {len(sweep.values)} points × {ok.sum()} "
-          f"plants of the design box; means {pts}")
-    if sweep.parameter == "input_spacing":
-        ev += f"; every variant certified (eq. 12): {'yes' if all(sweep.certified) else 'no'}"
-    return claim_record(claim, statistic=rho, ci=ci, band=band, n_plants=int(ok.sum()), evidence=ev)
+    ends = f"{what} at {name} = {values[-1]:g} over {values[0]:g}" if values.size else what
+    ev = (f"Spearman ρ({name}, mean {what}) = {_ci_text(rho, ci)} over {values.size} points × {ok.sum()} plants of "
+          f"the design box; effect: mean per-plant ratio of the {ends} {_ci_text(ratio, rci)}, the claim asks "
+          f"{'≥' if sign > 0 else '≤'} {effect_band[0] if sign > 0 else effect_band[1]:.3g}; means {pts}")
+    ev += "; " + _certified_text(sweep, name, judged_on_holding=key == "voltage_tv_per_s")
+    return claim_record(claim, statistic=rho, ci=ci, band=band, n_plants=int(ok.sum()), evidence=ev,
+                        effect={"statistic": ratio, "ci": rci, "band": effect_band,
+                                "what": f"mean per-plant ratio of the {ends}"})
+
+
+def _certified_text(sweep: Sweep, name: str, *, judged_on_holding: bool) -> str:
+    """What the sweep's points are proven to be: eq. (12) (density sweep) and Theorem S, naming the points that
+    do not hold."""
+    out = []
+    if any(c is not None for c in sweep.certified):
+        out.append(f"eq. (12) holds at every point: {'yes' if all(sweep.certified) else 'no'}")
+    bad = [f"{v:g} ({s})" for v, s in zip(sweep.values, sweep.sampled, strict=True) if s != "holds"]
+    if not bad:
+        out.append("the sampled-data certificate (Theorem S) holds at every point")
+    else:
+        out.append(f"the sampled-data certificate (Theorem S) does not hold at {name} = {', '.join(bad)}"
+                   + ("; judged on the points where it holds" if judged_on_holding else
+                      "; these points are included"))
+    return "; ".join(out)
 
 
 def _hold(config: Config, box: Population, settle: Population, k: int) -> dict[str, Any]:

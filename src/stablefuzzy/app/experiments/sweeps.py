@@ -10,6 +10,10 @@ one batched simulation: a :class:`StackedLaw` gives block k of the batch the law
   ``claims.spacings``, the ``study mf-density`` values) and its synthesised output terms *kept* — the paper's
   variable is the spacing of the terms around the origin; each variant is certified again (eq. (12)). The
   ``mf-density`` study differs: it re-synthesises the whole law at each spacing.
+
+Every point of both sweeps carries its sampled-data verdict (Theorem S of the controller that is simulated, with
+the adversarial search where it proves nothing, :func:`~stablefuzzy.suite.certify_controllers`): the chatter
+trends are judged on the points that hold, and the evidence names the others (issue 22).
 """
 
 from __future__ import annotations
@@ -27,9 +31,11 @@ from stablefuzzy.app.experiments.population import measure, run_scenario
 from stablefuzzy.cache import ResultCache
 from stablefuzzy.controllers.laws import FuzzySMCLaw, SwitchingLaw
 from stablefuzzy.controllers.steer import SteerController
+from stablefuzzy.plant.effects import Effects
 from stablefuzzy.plant.params import PlantBatch
+from stablefuzzy.plant.uncertainty import ParameterUncertainty
 from stablefuzzy.stability import certify_fsmc
-from stablefuzzy.suite import ControllerSuite
+from stablefuzzy.suite import ControllerSuite, certify_controllers
 from stablefuzzy.synthesis import fsmc_law, output_centres
 
 __all__ = ["SWEEP_KEYS", "StackedLaw", "Sweep", "run_sweeps"]
@@ -69,6 +75,9 @@ class Sweep:
         key of :data:`SWEEP_KEYS` → (n_plants, n_points).
     certified : tuple
         Per point: the eq. (12) verdict of the swept law (``None`` where there is nothing to certify).
+    sampled : tuple of str
+        Per point: the sampled-data verdict of the swept controller (``holds``, ``violated``,
+        ``small_signal_unstable`` or ``undecided``).
     """
 
     parameter: str
@@ -76,6 +85,11 @@ class Sweep:
     values: tuple[float, ...]
     metrics: dict[str, NDArray[np.float64]]
     certified: tuple[bool | None, ...]
+    sampled: tuple[str, ...]
+
+    def holding(self) -> NDArray[np.bool_]:
+        """Per point: does its sampled-data certificate hold?"""
+        return np.array([v == "holds" for v in self.sampled], dtype=bool)
 
     def rows(self) -> list[dict[str, Any]]:
         """Per point: the mean over the plants of each metric (settled hold: over the settled plants)."""
@@ -90,6 +104,7 @@ class Sweep:
             row["plants"] = int(self.metrics["rms_error_deg"].shape[0])
             if self.certified[j] is not None:
                 row["certified"] = self.certified[j]
+            row["sampled"] = self.sampled[j]
             rows.append(row)
         return rows
 
@@ -103,17 +118,16 @@ def _run_stacked(config: Config, plants: PlantBatch, base: SteerController, laws
     return {k: m[k].reshape(len(laws), n).T for k in SWEEP_KEYS}
 
 
-def run_sweeps(config: Config, suite: ControllerSuite, plants: PlantBatch, *,
-               cache: ResultCache | None = None) -> dict[str, Sweep]:
+def run_sweeps(config: Config, suite: ControllerSuite, plants: PlantBatch, *, uncertainty: ParameterUncertainty,
+               effects: Effects | None = None, workers: int = 1, cache: ResultCache | None = None) -> dict[str, Sweep]:
     """The two sweeps of the module notes on ``plants`` (the eq. (12) certificates of the density sweep's laws
-    read from ``cache`` where the same code certified the same law before)."""
+    and every point's sampled-data certificate over ``uncertainty``'s box read from ``cache`` where the same code
+    certified the same controller before; ``workers`` processes certify the rest)."""
     smc, fsmc = suite.controllers["smc"], suite.controllers["fsmc"]
     assert isinstance(smc, SteerController) and isinstance(smc.law, SwitchingLaw)
     assert isinstance(fsmc, SteerController) and isinstance(fsmc.law, FuzzySMCLaw)
     widths = tuple(config.claims.boundary_layers)
     laws_bl = [dataclasses.replace(smc.law, boundary_layer=phi) for phi in widths]
-    bl = Sweep("boundary_layer", "smc", widths, _run_stacked(config, plants, smc, laws_bl, suite.spec.boundary_layer),
-               (None,) * len(widths))
     spacings = tuple(config.claims.spacings)
     base = fsmc.law
     laws_mf = [fsmc_law(output_centres(base), spacing=sp, input_scale=base.input_scale,
@@ -126,7 +140,15 @@ def run_sweeps(config: Config, suite: ControllerSuite, plants: PlantBatch, *,
 
         return compute() if cache is None else bool(cache.get_or_compute("eq12-holds", (smc_law, law), compute))
 
+    variants = {**{f"bl{j}": dataclasses.replace(smc, law=law) for j, law in enumerate(laws_bl)},
+                **{f"mf{j}": dataclasses.replace(fsmc, law=law) for j, law in enumerate(laws_mf)}}
+    certs = certify_controllers(variants, spec=suite.spec, uncertainty=uncertainty, effects=effects,
+                                workers=workers, cache=cache)
+    sampled = {k: c.verdict.value for k, c in certs.items()}
+    bl = Sweep("boundary_layer", "smc", widths, _run_stacked(config, plants, smc, laws_bl, suite.spec.boundary_layer),
+               (None,) * len(widths), tuple(sampled[f"bl{j}"] for j in range(len(widths))))
     certified = tuple(verdict(law) for law in laws_mf)
     mf = Sweep("input_spacing", "fsmc", spacings,
-               _run_stacked(config, plants, fsmc, laws_mf, suite.spec.boundary_layer), certified)
+               _run_stacked(config, plants, fsmc, laws_mf, suite.spec.boundary_layer), certified,
+               tuple(sampled[f"mf{j}"] for j in range(len(spacings))))
     return {"boundary_layer": bl, "input_spacing": mf}

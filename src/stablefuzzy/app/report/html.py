@@ -29,7 +29,7 @@ import os
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Union
+from typing import TYPE_CHECKING, Any, Union
 
 import numpy as np
 
@@ -167,6 +167,8 @@ class Claim:
         Where the statistic must lie for the claim to hold (±∞ or None for an open end).
     n_plants : int, optional
         Plants behind the statistic.
+    effect : Mapping, optional
+        An effect size the claim also needs: ``statistic``, ``ci``, ``band`` (and ``verdict``, ``what``).
     """
 
     claim: str
@@ -177,6 +179,7 @@ class Claim:
     ci: tuple[float | None, float | None] | None = None
     band: tuple[float | None, float | None] | None = None
     n_plants: int | None = None
+    effect: Mapping[str, Any] | None = None
 
     def __post_init__(self) -> None:
         if self.holds is not None and not isinstance(self.holds, bool | np.bool_):
@@ -337,7 +340,7 @@ def _render_table(table: Table, count: _Counter) -> str:
     return "\n".join(out)
 
 
-_CLAIM_KEYS = {"claim", "holds", "evidence", "verdict", "statistic", "ci", "band", "n_plants"}
+_CLAIM_KEYS = {"claim", "holds", "evidence", "verdict", "statistic", "ci", "band", "n_plants", "effect"}
 
 
 def _claim(item: Claim | Mapping[str, object], index: int) -> Claim:
@@ -345,7 +348,7 @@ def _claim(item: Claim | Mapping[str, object], index: int) -> Claim:
         return item
     if not isinstance(item, Mapping) or not {"claim", "holds", "evidence"} <= set(item) <= _CLAIM_KEYS:
         raise ValueError(f"claims[{index}] must be a Claim or a mapping with keys claim, holds, evidence (and "
-                         f"optionally verdict, statistic, ci, band, n_plants): {item!r}")
+                         f"optionally verdict, statistic, ci, band, n_plants, effect): {item!r}")
     return Claim(**{k: (tuple(v) if k in ("ci", "band") and v is not None else v)  # type: ignore[arg-type]
                     for k, v in item.items()})
 
@@ -373,6 +376,12 @@ def _render_claims(block: ClaimsTable, count: _Counter) -> str:
                 isinstance(x, float) and math.isnan(x) for x in c.ci):
             stat += f" [{format_number(c.ci[0], digits=3)}, {format_number(c.ci[1], digits=3)}]"
         band = "—" if c.band is None else f"[{_bound(c.band[0], low=True)}, {_bound(c.band[1], low=False)}]"
+        if c.effect is not None:
+            e, (lo, hi), (b_lo, b_hi) = c.effect["statistic"], c.effect["ci"], c.effect["band"]
+            if not math.isnan(e):
+                stat += (f"; effect {format_number(e, digits=3)} [{format_number(lo, digits=3)}, "
+                         f"{format_number(hi, digits=3)}]")
+            band += f"; effect [{_bound(b_lo, low=True)}, {_bound(b_hi, low=False)}]"
         plants = "—" if c.n_plants is None else str(c.n_plants)
         out.append(f'<tr><td>{_esc(c.claim)}</td><td class="{cls}">{text}</td><td class="num">{_esc(stat)}</td>'
                    f'<td class="num">{_esc(band)}</td><td class="num">{plants}</td>'
