@@ -138,3 +138,18 @@ def test_the_chatter_trend_is_judged_on_the_points_that_hold_and_names_the_other
     error = _trend(config, sweep, "rms_error_deg", -1, "smaller error", 6)
     assert error["effect"]["statistic"] == pytest.approx(float(np.mean(rms[:, 5] / rms[:, 0])), rel=1e-12)
     assert "these points are included" in error["evidence"]
+
+
+def test_a_chatter_trend_with_fewer_than_three_proven_points_is_inconclusive() -> None:
+    """Theorem S holds at one point only (the density sweep's case): no ρ, no effect, inconclusive, said so."""
+    from stablefuzzy.app.config import Config
+    from stablefuzzy.app.experiments.paper_claims import _trend
+    from stablefuzzy.app.experiments.sweeps import Sweep
+
+    tv = np.tile(np.linspace(1.0, 3.0, 6), (20, 1))
+    sweep = Sweep("input_spacing", "fsmc", (1.0, 1.2, 1.4, 1.6, 1.8, 2.0), {"voltage_tv_per_s": tv}, (True,) * 6,
+                  ("holds", "undecided", "undecided", "violated", "violated", "violated"))
+    got = _trend(Config(), sweep, "voltage_tv_per_s", +1, "more chatter", 7)
+    assert got["verdict"] == INCONCLUSIVE and got["holds"] is None
+    assert got["evidence"].startswith("only 1 sweep point(s)")
+    assert "1.2 (undecided)" in got["evidence"] and "2 (violated)" in got["evidence"]

@@ -110,6 +110,9 @@ def _trend(config: Config, sweep: Sweep, key: str, sign: int, claim: str, k: int
     ev = (f"Spearman ρ({name}, mean {what}) = {_ci_text(rho, ci)} over {values.size} points × {ok.sum()} plants of "
           f"the design box; effect: mean per-plant ratio of the {ends} {_ci_text(ratio, rci)}, the claim asks "
           f"{'≥' if sign > 0 else '≤'} {effect_band[0] if sign > 0 else effect_band[1]:.3g}; means {pts}")
+    if values.size < 3:
+        ev = (f"only {values.size} sweep point(s) where the sampled-data certificate holds: too few to judge a "
+              f"trend; {ev}")
     ev += "; " + _certified_text(sweep, name, judged_on_holding=key == "voltage_tv_per_s")
     return claim_record(claim, statistic=rho, ci=ci, band=band, n_plants=int(ok.sum()), evidence=ev,
                         effect={"statistic": ratio, "ci": rci, "band": effect_band,
