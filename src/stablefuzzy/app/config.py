@@ -283,7 +283,8 @@ class ClaimsSection(_Model):
     outside_plants: Annotated[int, Field(ge=10, le=5000, strict=True)] = 100
     outside_spread: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False, strict=True)] = 0.1
     sweep_plants: Annotated[int, Field(ge=5, le=1000, strict=True)] = 20
-    settle_hold: Annotated[float, Field(gt=0, le=600, allow_inf_nan=False, strict=True)] = 10.0
+    settle_hold: Annotated[float, Field(gt=0, le=600, allow_inf_nan=False, strict=True)] = 60.0
+    hold_readouts: list[Positive] = Field(default_factory=lambda: [10.0, 30.0])
     seed: Seed = 1
     bootstrap: Annotated[int, Field(ge=100, le=100_000, strict=True)] = 2000
     level: Annotated[float, Field(gt=0, lt=1, strict=True)] = 0.95
@@ -300,6 +301,18 @@ class ClaimsSection(_Model):
     @classmethod
     def _spacings(cls, v: list[float]) -> list[float]:
         return _sweep_values(v, "claims.spacings")
+
+    @model_validator(mode="after")
+    def _readouts(self) -> ClaimsSection:
+        r = self.hold_readouts
+        if any(b <= a for a, b in itertools.pairwise(r)) or (r and r[-1] >= self.settle_hold):
+            raise ValueError(f"claims.hold_readouts = {r}: must increase and stay below claims.settle_hold = "
+                             f"{self.settle_hold:g} s (the hold simulated, read out last)")
+        return self
+
+    def hold_lengths(self) -> list[float]:
+        """The hold lengths at which the hold-error claim is read [s]: the read-outs, then ``settle_hold``."""
+        return [*self.hold_readouts, self.settle_hold]
 
 
 class Config(_Model):
@@ -527,7 +540,8 @@ plants = 200                 # plants drawn uniformly in the uncertainty box (th
 outside_plants = 100         # plants outside the box, around the [perturbed] plant (robustness claim)
 outside_spread = 0.1         # ± relative spread of the [perturbed] parameters around their perturbed values
 sweep_plants = 20            # plants of the box (the first ones drawn) for each point of the trend sweeps
-settle_hold = 10.0           # [s] both holds of the steady-state scenario of the hold-error claim (same plants)
+settle_hold = 60.0           # [s] both holds of the steady-state scenario of the hold-error claim (same plants)
+hold_readouts = [10.0, 30.0] # [s] the claim is also read this far into each hold (a loop at rest stays so)
 seed = 1                     # seed of the draws and of the bootstrap
 bootstrap = 2000             # bootstrap resamples of every interval
 level = 0.95                 # coverage of the intervals

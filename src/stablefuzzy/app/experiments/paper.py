@@ -32,6 +32,7 @@ from stablefuzzy.app.experiments.population import (
     Population,
     box_plants,
     box_position,
+    hold_readouts,
     measure,
     outside_fraction,
     outside_plants,
@@ -263,12 +264,15 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None,
                         workers=CERTIFY_WORKERS, cache=cache)
     lap("sweeps")
     note(f"fpd and fp(i+d) on {few.size} plants with {config.claims.settle_hold:g}-s holds (the hold-error claim)")
-    settle, _ = simulate_sets(config.settle_scenario(), suite, {"settle": few}, controllers=("fpd", "fpid"),
-                              keep="settle")
+    settle_config = config.settle_scenario()
+    settle, settle_runs = simulate_sets(settle_config, suite, {"settle": few}, controllers=("fpd", "fpid"),
+                                        keep="settle")
     populations["settle"] = Population("settle", np.asarray(few.values, dtype=np.float64), settle["settle"])
+    readouts = hold_readouts(settle_config, settle_runs, lengths=config.claims.hold_lengths(),
+                             boundary_layer=suite.spec.boundary_layer)
     lap("long holds")
     claims = paper_claims(config, box=populations["box"], outside=populations["outside"], nominal=runs["nominal"],
-                          sweeps=sweeps, settle=populations["settle"])
+                          sweeps=sweeps, settle=populations["settle"], readouts=readouts)
     lap("claims")
     certs = suite.certificates
     inside = {n: _inside(results[n], certs.get(n), sampled.get(n)) for n in CONTROLLER_NAMES

@@ -18,7 +18,9 @@ Every claim is a statistic of paired per-plant measurements with a bootstrap int
       end while the FP(I+D)'s integral still winds the command through the stiction (the evidence counts how
       many ``box`` plants settled there). Statistic: the mean, over the plants on which *both* holds of *both*
       controllers settled (:mod:`stablefuzzy.metrics.hold`), of the ratio of the settled hold errors
-      FP(I+D)/FPD, band [0, 1];
+      FP(I+D)/FPD, band [0, 1]. Judged at every hold length of ``claims.hold_lengths()`` (default 10, 30 and
+      60 s: the same simulation read that far into each hold), each with the plants that settled then but slip
+      again by the last read-out (a snapshot of one hold length is not a property of the controller);
 9.    **conventional control performs poorly under significant parametric uncertainty; PID suffers most**
       (section 1): on the ``outside`` plants, each controller's degradation d = RMS(plant) / RMS(nominal plant);
       the statistic is the PID's mean d over the largest mean d of the other controllers (all of the suite),
@@ -38,6 +40,7 @@ from stablefuzzy.app.config import Config
 from stablefuzzy.app.experiments.claims import bootstrap, claim_record, mean_ratio, trend
 from stablefuzzy.app.experiments.population import Population
 from stablefuzzy.app.experiments.sweeps import Sweep
+from stablefuzzy.metrics.hold import ERROR_DRIFT_TOL
 
 __all__ = ["EFFECT_THRESHOLD", "TREND_BAND", "paper_claims", "stuck_fraction"]
 
@@ -46,6 +49,8 @@ TREND_BAND = 0.8
 #: Practical threshold of a trend's effect size: the metric changes by at least this factor between the sweep's
 #: ends (25 %, well above the ±0.01–0.03 widths of the run's intervals), in the claimed direction.
 EFFECT_THRESHOLD = 1.25
+#: The error drift bound of a settled hold, in degrees (the settled hold errors are).
+ERROR_DRIFT_TOL_DEG = math.degrees(ERROR_DRIFT_TOL)
 #: A steer whose largest |γ| stays below this fraction of the profile's amplitude never broke away.
 _STUCK_FRACTION = 0.05
 
@@ -135,22 +140,50 @@ def _certified_text(sweep: Sweep, name: str, *, judged_on_holding: bool) -> str:
     return "; ".join(out)
 
 
-def _hold(config: Config, box: Population, settle: Population, k: int) -> dict[str, Any]:
-    fpd, fpid = settle.metrics["fpd"], settle.metrics["fpid"]
-    a, b = fpid["settled_hold_error_deg"], fpd["settled_hold_error_deg"]
-    ok = np.isfinite(a) & np.isfinite(b) & (b > 0)
-    stat, ci = mean_ratio(a[ok], b[ok], **_kw(config, k))
-    n, hold = settle.size, config.claims.settle_hold
-    short = {c: int(box.metrics[c]["hold_settled"].sum()) for c in ("fpd", "fpid")}
-    med = {c: np.median(v[ok]) if ok.any() else math.nan for c, v in (("fpid", a), ("fpd", b))}
-    ev = (f"with {hold:g}-s holds, both controllers settled on {ok.sum()} of {n} plants of the design box: settled "
-          f"hold error FP(I+D)/FPD {_ci_text(stat, ci)} (medians {med['fpid']:.3g}° vs {med['fpd']:.3g}°); hunting on "
-          f"{int(fpid['hunting'].sum())}/{n}. In the default scenario's short holds FPD settled on "
-          f"{short['fpd']}/{box.size} plants, FP(I+D) on {short['fpid']}/{box.size} (median command drift "
-          f"{np.median(box.metrics['fpid']['hold_command_drift_v']):.2f} V over a hold's last second: its integral "
-          "still winds through the steer stiction), so the short-hold read-outs are not compared")
-    return claim_record(f"P(I+D) lowers the hold error of the FPD (settled hold error, {hold:g}-s holds; integral "
-                        "action, Fig. 5)", statistic=stat, ci=ci, band=(0.0, 1.0), n_plants=int(ok.sum()), evidence=ev)
+def _hold(config: Config, box: Population, settle: Population,
+          readouts: Mapping[float, Mapping[str, Mapping[str, NDArray[np.float64]]]], k: int) -> list[dict[str, Any]]:
+    """The hold-error claim read at every hold length of ``readouts`` (:meth:`ClaimsSection.hold_lengths`), each
+    with the slips that come after it: plants settled at that length that no longer are, or whose settled error
+    moved by more than the drift bound, at a later one."""
+    lengths = sorted(readouts)
+    out = []
+    for j, hold in enumerate(lengths):
+        fpd, fpid = readouts[hold]["fpd"], readouts[hold]["fpid"]
+        a, b = fpid["settled_hold_error_deg"], fpd["settled_hold_error_deg"]
+        ok = np.isfinite(a) & np.isfinite(b) & (b > 0)
+        stat, ci = mean_ratio(a[ok], b[ok], **_kw(config, k + 10 * j))
+        n = settle.size
+        med = {c: np.median(v[ok]) if ok.any() else math.nan for c, v in (("fpid", a), ("fpd", b))}
+        ev = (f"read {hold:g} s into each hold: both controllers settled on {ok.sum()} of {n} plants of the design "
+              f"box; settled hold error FP(I+D)/FPD {_ci_text(stat, ci)} (medians {med['fpid']:.3g}° vs "
+              f"{med['fpd']:.3g}°); hunting on {int(np.nansum(fpid['hunting']))}/{n}")
+        later = lengths[j + 1:]
+        if later:
+            ev += "; " + ", ".join(f"{c}: {_slips(readouts, c, hold, later)} of these settled plants slip again by "
+                                   f"{later[-1]:g} s" for c in ("fpid", "fpd"))
+        if j == 0:
+            short = {c: int(box.metrics[c]["hold_settled"].sum()) for c in ("fpd", "fpid")}
+            ev += (f". In the default scenario's short holds FPD settled on {short['fpd']}/{box.size} plants, "
+                   f"FP(I+D) on {short['fpid']}/{box.size} (median command drift "
+                   f"{np.median(box.metrics['fpid']['hold_command_drift_v']):.2f} V over a hold's last second: its "
+                   "integral still winds through the steer stiction), so the short-hold read-outs are not compared")
+        out.append(claim_record(f"P(I+D) lowers the hold error of the FPD (settled hold error read {hold:g} s into "
+                                "the holds; integral action, Fig. 5)", statistic=stat, ci=ci, band=(0.0, 1.0),
+                                n_plants=int(ok.sum()), evidence=ev))
+    return out
+
+
+def _slips(readouts: Mapping[float, Mapping[str, Mapping[str, NDArray[np.float64]]]], name: str, hold: float,
+           later: Sequence[float]) -> int:
+    """Plants on which ``name`` settled ``hold`` s into the holds but, at a later read-out, has not or its settled
+    error moved by more than the error drift bound (a slip after settling)."""
+    first = readouts[hold][name]["settled_hold_error_deg"]
+    slipped = np.zeros(first.shape, dtype=bool)
+    for t in later:
+        err = readouts[t][name]["settled_hold_error_deg"]
+        with np.errstate(invalid="ignore"):
+            slipped |= np.isfinite(first) & ~(np.abs(err - first) <= ERROR_DRIFT_TOL_DEG)
+    return int(slipped.sum())
 
 
 def stuck_fraction(population: Population, name: str, amplitude_deg: float) -> float:
@@ -188,9 +221,11 @@ def _robustness(config: Config, outside: Population, nominal: Mapping[str, Mappi
 
 
 def paper_claims(config: Config, *, box: Population, outside: Population, settle: Population,
-                 nominal: Mapping[str, Mapping[str, float]], sweeps: Mapping[str, Sweep]) -> list[dict[str, Any]]:
+                 nominal: Mapping[str, Mapping[str, float]], sweeps: Mapping[str, Sweep],
+                 readouts: Mapping[float, Mapping[str, Mapping[str, NDArray[np.float64]]]]) -> list[dict[str, Any]]:
     """The claims of the module notes, in order. ``nominal``: controller → metrics on the nominal plant;
-    ``settle``: the FPD and FP(I+D) with lengthened holds."""
+    ``settle``: the FPD and FP(I+D) with lengthened holds; ``readouts``: their metrics read at each hold length
+    (:func:`~stablefuzzy.app.experiments.population.hold_readouts`)."""
     out = [
         _similar(config, box, "fsmc", "smc", 1, "section 6"),
         _similar(config, box, "fpd", "fsmc", 2, "section 6"),
@@ -198,7 +233,7 @@ def paper_claims(config: Config, *, box: Population, outside: Population, settle
     ]
     for k, (param, key, sign, claim) in enumerate(_TRENDS, start=4):
         out.append(_trend(config, sweeps[param], key, sign, claim, k))
-    out.append(_hold(config, box, settle, 8))
+    out += _hold(config, box, settle, readouts, 8)
     amplitude_deg = math.degrees(abs(config.scenario.profile.amplitude))
     out.append(_robustness(config, outside, nominal, 9, amplitude_deg))
     return out

@@ -95,8 +95,10 @@ def run_scenario(config: Config, plants: PlantBatch, controller: Any, *, record:
                     record=record, on_divergence=on_divergence)  # type: ignore[arg-type]  # checked by simulate
 
 
-def measure(config: Config, result: SimulationResult, *, boundary_layer: float) -> dict[str, NDArray[np.float64]]:
-    """Every metric of every batch member of a run: key → (batch,) float array.
+def measure(config: Config, result: SimulationResult, *, boundary_layer: float,
+            holds: Sequence[tuple[float, float]] | None = None) -> dict[str, NDArray[np.float64]]:
+    """Every metric of every batch member of a run: key → (batch,) float array (the holds: the scenario's, or
+    ``holds`` — the same holds read earlier, say, each ending where the loop would be read after a shorter hold).
 
     The keys of :func:`~stablefuzzy.metrics.steering_metrics` (with ``hold_settled`` and ``hunting`` as 1.0 /
     0.0), ``vdot_positive_fraction`` (the share of samples outside the boundary layer where V̇ > 0) and
@@ -109,8 +111,9 @@ def measure(config: Config, result: SimulationResult, *, boundary_layer: float) 
         raise ParameterError("measure needs recorded trajectories (record='full' or 'metrics')")
     ref = np.broadcast_to(result.reference.position[..., STEER], result.error.shape[:2])
     angle = ref - result.error[:, :, STEER]
-    m = metrics.steering_metrics(result.t, ref, angle, result.voltage[:, :, STEER], holds=sc.holds,
-                                 ramps_end=sc.ramps_end, amplitude=abs(sc.profile.amplitude),
+    m = metrics.steering_metrics(result.t, ref, angle, result.voltage[:, :, STEER],
+                                 holds=sc.holds if holds is None else list(holds), ramps_end=sc.ramps_end,
+                                 amplitude=abs(sc.profile.amplitude),
                                  voltage_limit=config.nominal_plant().steer_motor.command_limit)
     out = {k: np.atleast_1d(np.asarray(v, dtype=np.float64)) for k, v in m.items()}
     s_bar, v = result.sliding[:, :, STEER], result.lyapunov
@@ -119,6 +122,22 @@ def measure(config: Config, result: SimulationResult, *, boundary_layer: float) 
     out["vdot_samples_outside_layer"] = np.asarray(
         samples_outside_layer(result.t, s_bar, v, boundary_layer=boundary_layer), dtype=np.float64)
     out["max_steer_angle_deg"] = _DEG * np.max(np.abs(angle), axis=-1)
+    return out
+
+
+def hold_readouts(config: Config, results: Mapping[str, SimulationResult], *, lengths: Sequence[float],
+                  boundary_layer: float) -> dict[float, dict[str, dict[str, NDArray[np.float64]]]]:
+    """Length → controller → :func:`measure`'s metrics with each hold of ``config``'s scenario read ``length``
+    seconds after it starts (the loop as it would be read after a hold that long: up to then the run is the same);
+    NaN for a member that diverged."""
+    out: dict[float, dict[str, dict[str, NDArray[np.float64]]]] = {}
+    for length in lengths:
+        cut = [(a, min(b, a + length)) for a, b in config.scenario.holds]
+        out[length] = {}
+        for c, res in results.items():
+            with np.errstate(all="ignore"):
+                m = measure(config, res, boundary_layer=boundary_layer, holds=cut)
+            out[length][c] = {k: np.where(res.success, v, np.nan) for k, v in m.items()}
     return out
 
 

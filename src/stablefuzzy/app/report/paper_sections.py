@@ -332,7 +332,9 @@ def _hold(result: PaperResult) -> Section:
                   "on the hold's length and is reported as not settled, with its drift. Integral controllers "
                   "(PI, PID, FP(I+D)) typically end a 3–4 s hold with the command still ramping through the steer "
                   "stiction; the hold-error claim is therefore judged on the same plants with holds of "
-                  f"{result.config.claims.settle_hold:g} s (population 'settle')."),
+                  f"{result.config.claims.settle_hold:g} s (population 'settle'), read "
+                  + ", ".join(f"{h:g}" for h in result.config.claims.hold_lengths())
+                  + " s into each hold, with the plants that settle and then slip again counted."),
         Table(rows, caption="Hold error, drift and hunting (— = not settled / no hunting)"),
     ])
 
