@@ -110,9 +110,16 @@ def syntheses_table(doc: dict[str, Any]) -> str:
     return "\n".join(rows)
 
 
+def history_table(doc: dict[str, Any]) -> str:
+    """The design history the run carries (``data/design_history.toml``, :mod:`stablefuzzy.app.history`)."""
+    from stablefuzzy.app.history import history_table as render_history
+
+    return render_history(doc["design_history"])
+
+
 TABLES: dict[str, Callable[[dict[str, Any]], str]] = {"runs": runs_table, "claims": claims_table,
                                                       "certificates": certificates_table,
-                                                      "syntheses": syntheses_table}
+                                                      "syntheses": syntheses_table, "history": history_table}
 
 
 def render(text: str, doc: dict[str, Any]) -> str:

@@ -39,6 +39,7 @@ from stablefuzzy.app.experiments.population import (
     simulate_sets,
 )
 from stablefuzzy.app.experiments.sweeps import Sweep, run_sweeps
+from stablefuzzy.app.history import design_history
 from stablefuzzy.cache import ResultCache
 from stablefuzzy.io._atomic import atomic_write
 from stablefuzzy.metrics.hold import HOLD_KEYS
@@ -137,6 +138,7 @@ class PaperResult:
             "populations": self.population_document(),
             "perturbed_vs_design_box": box_position(self.config),
             "timings_s": self.timings,
+            "design_history": design_history(),
         }
 
     def certificate_document(self) -> dict[str, Any]:
