@@ -282,7 +282,7 @@ class ClaimsSection(_Model):
     plants: Annotated[int, Field(ge=10, le=5000, strict=True)] = 200
     outside_plants: Annotated[int, Field(ge=10, le=5000, strict=True)] = 100
     outside_spread: Annotated[float, Field(ge=0, lt=1, allow_inf_nan=False, strict=True)] = 0.1
-    sweep_plants: Annotated[int, Field(ge=5, le=1000, strict=True)] = 20
+    sweep_plants: Annotated[int, Field(ge=5, le=1000, strict=True)] = 100
     settle_hold: Annotated[float, Field(gt=0, le=600, allow_inf_nan=False, strict=True)] = 60.0
     hold_readouts: list[Positive] = Field(default_factory=lambda: [10.0, 30.0])
     seed: Seed = 1
@@ -539,7 +539,7 @@ steer_rate_ref_max = 0.3     # [rad/s] |ω_d| of the reference (the profile's ra
 plants = 200                 # plants drawn uniformly in the uncertainty box (the design box of the SMC gains)
 outside_plants = 100         # plants outside the box, around the [perturbed] plant (robustness claim)
 outside_spread = 0.1         # ± relative spread of the [perturbed] parameters around their perturbed values
-sweep_plants = 20            # plants of the box (the first ones drawn) for each point of the trend sweeps
+sweep_plants = 100           # plants of the box (the first ones drawn) for each point of the trend sweeps
 settle_hold = 60.0           # [s] both holds of the steady-state scenario of the hold-error claim (same plants)
 hold_readouts = [10.0, 30.0] # [s] the claim is also read this far into each hold (a loop at rest stays so)
 seed = 1                     # seed of the draws and of the bootstrap
