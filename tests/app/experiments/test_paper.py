@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from stablefuzzy.app.config import Config
 from stablefuzzy.app.experiments.paper import RUN_CONTROLLERS
 from stablefuzzy.app.report.paper_report import write_outputs
 
@@ -125,10 +126,18 @@ def test_metrics_json_shape_and_values(outputs):
 def test_claims_follow_the_schema_and_each_verdict_agrees_with_its_interval(outputs):
     _, out, _ = outputs
     claims = json.loads((out / "metrics.json").read_text())["claims"]
-    assert len(claims) == 9
+    assert len(claims) == 11  # 3 similarities, 4 trends, the hold claim at 3 read-outs, robustness
+    base = {"claim", "verdict", "holds", "statistic", "ci", "band", "n_plants", "evidence"}
     for c in claims:
-        assert set(c) == {"claim", "verdict", "holds", "statistic", "ci", "band", "n_plants", "evidence"}
-        assert c["verdict"] == _verdict(c["ci"], c["band"]), c["claim"]
+        trend = " give" in c["claim"]
+        assert set(c) == (base | {"effect"} if trend else base), c["claim"]
+        expected = _verdict(c["ci"], c["band"])
+        if trend:  # the trend needs its effect size too: both must hold, either failing fails it
+            eff = _verdict(c["effect"]["ci"], c["effect"]["band"])
+            assert c["effect"]["verdict"] == eff
+            expected = ("does not hold" if "does not hold" in (expected, eff) else
+                        "holds" if expected == eff == "holds" else "inconclusive")
+        assert c["verdict"] == expected, c["claim"]
         assert c["holds"] is {"holds": True, "does not hold": False, "inconclusive": None}[c["verdict"]]
         assert c["evidence"] and isinstance(c["n_plants"], int)
     robust = next(c for c in claims if "PID suffers most" in c["claim"])
@@ -143,7 +152,15 @@ def test_trend_sweeps_have_six_points_or_more(outputs):
     for key in ("boundary_layer", "input_spacing"):
         assert len(doc["sweeps"][key]) >= 6
     trends = [c for c in doc["claims"] if " give" in c["claim"]]
-    assert len(trends) == 4 and all(c["n_plants"] == 20 for c in trends)
+    assert len(trends) == 4 and all(c["n_plants"] == Config().claims.sweep_plants for c in trends)
+    for key in ("boundary_layer", "input_spacing"):  # every point says what Theorem S proves of it
+        assert all(row["sampled"] in ("holds", "violated", "small_signal_unstable", "undecided")
+                   for row in doc["sweeps"][key])
+    chatter = [c for c in trends if "chatter" in c["claim"]]
+    for c, key in zip(chatter, ("boundary_layer", "input_spacing"), strict=True):
+        for row in doc["sweeps"][key]:
+            if row["sampled"] != "holds":  # the points left out of the chatter trend are named
+                assert f"{row['value']:g} ({row['sampled']})" in c["evidence"]
 
 
 def test_hold_claim_compares_settled_plants_only(outputs):
@@ -151,7 +168,11 @@ def test_hold_claim_compares_settled_plants_only(outputs):
     counted from monte_carlo.npz; in the default scenario's short holds the FP(I+D) does not settle."""
     _, out, _ = outputs
     claims = json.loads((out / "metrics.json").read_text())["claims"]
-    hold = next(c for c in claims if c["claim"].startswith("P(I+D)"))
+    holds = [c for c in claims if c["claim"].startswith("P(I+D)")]
+    lengths = Config().claims.hold_lengths()
+    assert len(holds) == len(lengths)
+    assert all(f"read {h:g} s" in c["claim"] for h, c in zip(lengths, holds, strict=True))
+    first, hold = holds[0], holds[-1]  # the last read-out is the simulated hold, the one monte_carlo.npz holds
     with np.load(out / "monte_carlo.npz") as z:
         both = (z["settle/fpd/hold_settled"] == 1) & (z["settle/fpid/hold_settled"] == 1)
         fpid_settled = z["settle/fpid/hold_settled"] == 1
@@ -163,7 +184,7 @@ def test_hold_claim_compares_settled_plants_only(outputs):
     assert np.array_equal(np.isfinite(settled_fpid), fpid_settled) and np.isfinite(raw_fpid).all()
     if hold["n_plants"] < 5:
         assert hold["verdict"] == "inconclusive"
-    assert f"FP(I+D) on {int(short_settled.sum())}/200" in hold["evidence"]
+    assert f"FP(I+D) on {int(short_settled.sum())}/200" in first["evidence"]
 
 
 def test_report_states_what_a_reviewer_needs(outputs):
