@@ -73,8 +73,30 @@ def claims_table(doc: dict[str, Any]) -> str:
     for c in doc["claims"]:
         e = c.get("effect")
         effect = (stat(e), band(e["band"])) if e else ("—", "—")
-        rows.append(f"| {c['claim']} | **{c['verdict']}** | {stat(c)} | {band(c['band'])} | {effect[0]} | "
+        at = c.get("verdict_at_design")
+        verdict = f"**{c['verdict']}**" + (f" (at the run's design: {at})" if at and at != c["verdict"] else "")
+        rows.append(f"| {c['claim']} | {verdict} | {stat(c)} | {band(c['band'])} | {effect[0]} | "
                     f"{effect[1]} | {c['n_plants']} |")
+    return "\n".join(rows)
+
+
+def grid_table(doc: dict[str, Any]) -> str:
+    """The similarity claims at every design of the design grid (``claims.design_grid``): the ratio, its
+    interval and the verdict there."""
+    judged = [c for c in doc["claims"] if c.get("design_grid")]
+    if not judged:
+        return "(no design grid in this run)"
+    names = [c["claim"].split(" (")[0] for c in judged]
+    rows = ["| design | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+    for j, point in enumerate(judged[0]["design_grid"]):
+        cells = []
+        for c in judged:
+            p = c["design_grid"][j]
+            cells.append("not designed" if p["verdict"] is None else
+                         f"{_sig(p['statistic'])} [{_sig(p['ci'][0])}, {_sig(p['ci'][1])}] {p['verdict']}")
+        label = point["design"] + (" (the run's)" if point["default"] else "")
+        rows.append(f"| {label} | " + " | ".join(cells) + " |")
+    rows.append("| **over the grid** | " + " | ".join(f"**{c['verdict']}**" for c in judged) + " |")
     return "\n".join(rows)
 
 
@@ -117,7 +139,7 @@ def history_table(doc: dict[str, Any]) -> str:
     return render_history(doc["design_history"])
 
 
-TABLES: dict[str, Callable[[dict[str, Any]], str]] = {"runs": runs_table, "claims": claims_table,
+TABLES: dict[str, Callable[[dict[str, Any]], str]] = {"runs": runs_table, "claims": claims_table, "grid": grid_table,
                                                       "certificates": certificates_table,
                                                       "syntheses": syntheses_table, "history": history_table}
 

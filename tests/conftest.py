@@ -98,11 +98,13 @@ def paper_run(result_cache: ResultCache):
 #: fast tier's sibling of the full paper run). (Five-term laws would be cheaper to synthesise, but the fuzzy SMC's
 #: sampled loop is small-signal unstable at five terms, and ``synth`` refuses to write such a design.) The ramps
 #: are 0.1 rad in 0.5 s: within the reference rate the certificates assume (design.envelope.steer_rate_ref_max).
+#: The design grid is the design and margin 0.1 (two more syntheses).
 TINY = {
     "scenario": {"t_final": 3.2, "profile": {"start": 0.2, "ramp_time": 0.5, "amplitude": 0.1, "hold": 1.0,
                                              "return_time": 0.5,
                                              "final_hold": 1.0}},
-    "claims": {"plants": 10, "outside_plants": 10, "sweep_plants": 5, "bootstrap": 200},
+    "claims": {"plants": 10, "outside_plants": 10, "sweep_plants": 5, "bootstrap": 200,
+               "design_grid": {"margins": [0.05, 0.1], "first_targets": [0.1], "boundary_layers": [], "spacings": []}},
 }
 
 

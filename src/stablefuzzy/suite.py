@@ -40,7 +40,7 @@ from stablefuzzy.plant.effects import Effects
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
 from stablefuzzy.regions import actuator_region, certified_region
 from stablefuzzy.stability import Certificate, Condition, SampledCertificate, certify, certify_sampled
-from stablefuzzy.synthesis import SynthesisResult, synthesize_fpd, synthesize_fsmc
+from stablefuzzy.synthesis import FIRST_TARGET, SynthesisResult, synthesize_fpd, synthesize_fsmc
 from stablefuzzy.witness import with_search
 
 __all__ = [
@@ -55,6 +55,7 @@ __all__ = [
     "actuator_region",
     "certify_controllers",
     "design_controllers",
+    "quiet_pool",
     "sampled_certificates",
     "tightest_design",
 ]
@@ -78,6 +79,9 @@ class DesignSpec:
         Membership density exponent near zero (1 = uniform) [-].
     margin : float
         Stability margin requested of the fuzzy laws (eq. (12), (14)) [-].
+    first_target : float
+        Where the fuzzy SMC's synthesis aims its first design: the least ratio at 1 + first_target·margin, in
+        (0, 1] [-] (:func:`~stablefuzzy.synthesis.synthesize_fsmc`).
     integral_gain : float
         kᵢ of the fuzzy P(I+D) [1/s].
     pid_bandwidth : float
@@ -96,6 +100,7 @@ class DesignSpec:
     n_terms: int = 9
     spacing: float = 1.0
     margin: float = 0.05
+    first_target: float = FIRST_TARGET
     integral_gain: float = 1.0
     pid_bandwidth: float = 8.0
     speed: float = 1.0
@@ -117,6 +122,8 @@ class DesignSpec:
         if not (isinstance(self.n_terms, int) and self.n_terms >= 3 and self.n_terms % 2 == 1):
             raise ParameterError(f"DesignSpec.n_terms = {self.n_terms!r}: must be an odd integer ≥ 3")
         check_nonnegative("DesignSpec", margin=self.margin)
+        if not 0.0 < self.first_target <= 1.0:
+            raise ParameterError(f"DesignSpec.first_target = {self.first_target!r}: must be in (0, 1]")
 
 
 @dataclass(frozen=True, slots=True)
@@ -206,7 +213,8 @@ class _Design:
             return SynthesisResult(law, certify(law, against=smc), law.design_margin, nan, nan, nan, 0)
         if name == "fsmc":
             return synthesize_fsmc(smc, domain=spec.envelope.s_bar_max(spec.lambda_), n_terms=spec.n_terms,
-                                   spacing=spec.spacing, margin=spec.margin, torque_limit=self.torque_limit)
+                                   spacing=spec.spacing, margin=spec.margin, torque_limit=self.torque_limit,
+                                   first_target=spec.first_target)
         names = ("e", "edot_plus_integral") if name == "fpid" else ("edot", "e")
         return synthesize_fpd(smc, n_terms=spec.n_terms, spacing=spec.spacing, margin=spec.margin, names=names,
                               torque_limit=self.torque_limit)
@@ -378,7 +386,7 @@ def _certify_jobs(jobs: dict[str, dict[str, Any]], workers: int) -> dict[str, Sa
     order = sorted(jobs, key=lambda n: n != "fpid")  # the P(I+D) first: the longest job starts at once
     # The workers ignore SIGINT: a Ctrl-C reaches this process only, whose KeyboardInterrupt leaves the `with`,
     # which terminates the pool (no worker tracebacks).
-    with _quiet_pool(workers) as pool:
+    with quiet_pool(workers) as pool:
         done = dict(zip(order, pool.map(_certify_job, [jobs[n] for n in order], chunksize=1), strict=True))
     return {n: done[n] for n in jobs}
 
@@ -387,7 +395,7 @@ def _certify_jobs(jobs: dict[str, dict[str, Any]], workers: int) -> dict[str, Sa
 _SAMPLED = "sampled-certificate"
 
 
-def _quiet_pool(workers: int) -> Any:
+def quiet_pool(workers: int) -> Any:
     """A pool of ``workers`` spawned processes that ignore SIGINT from their very start.
 
     The processes are started with SIGINT ignored in this (main) thread: an ignored signal stays ignored across

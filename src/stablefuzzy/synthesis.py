@@ -154,10 +154,13 @@ def _initial_theta(targets: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.log(np.maximum(inc, floor))
 
 
-#: The first fuzzy SMC aims the grid's least ratio at 1 + a tenth of the margin; the proof lifts the rest. (The fuzzy
-#: PD aims at the whole margin: its ratio dips next to the origin band, and a lower first target leaves the
-#: certificate of r ≥ 0 undecided within its box budget.)
-_FIRST_TARGET = 0.1
+#: The first fuzzy SMC aims the grid's least ratio at 1 + a tenth of the margin (``first_target``: a design knob,
+#: :class:`~stablefuzzy.suite.DesignSpec`); the proof lifts the rest. (The fuzzy PD aims at the whole margin, and at
+#: least at :data:`FPD_FIRST_FLOOR`: its ratio dips next to the origin band, and a lower first target leaves the
+#: certificate of r ≥ 0 undecided within its box budget — at margin 0.02 it did.)
+FIRST_TARGET = 0.1
+#: The least relative margin the fuzzy PD's first design aims at [-].
+FPD_FIRST_FLOOR = 0.05
 #: Designs tried before :func:`_prove` gives up.
 _PROVE_ATTEMPTS = 4
 _LIFT = 1.0 + 1e-9  # each lift overshoots by 1e-9: the scaled bounds are then ≥ the margin despite rounding
@@ -240,6 +243,7 @@ def synthesize_fsmc(
     samples: int = 2049,
     max_evaluations: int = 600,
     torque_limit: float | None = None,
+    first_target: float = FIRST_TARGET,
 ) -> SynthesisResult:
     """Fuzzy SMC that satisfies eq. (12) with ``margin`` on |s̄| ≤ ``domain``.
 
@@ -260,7 +264,13 @@ def synthesize_fsmc(
     torque_limit : float, optional
         The actuator's torque capacity [N·m]: a margin it cannot deliver is refused before any work
         (:func:`check_margin`; :func:`~stablefuzzy.suite.design_controllers` passes the nominal motor's).
+    first_target : float
+        The first design's output scale puts the grid's least ratio at 1 + first_target·margin [-], in (0, 1]:
+        the proof (:func:`_prove`) lifts the law to the margin from there, so a lower first target ends nearer
+        the margin (a design knob; the claims are judged across it, issue 22).
     """
+    if not 0.0 < first_target <= 1.0:
+        raise ParameterError(f"synthesize_fsmc: first_target = {first_target!r}: must be in (0, 1]")
     if n_terms < 3 or n_terms % 2 == 0:
         raise ParameterError(f"synthesize_fsmc: n_terms must be odd and ≥ 3, got {n_terms}")
     check_margin(smc, margin, torque_limit, "synthesize_fsmc")
@@ -287,7 +297,7 @@ def synthesize_fsmc(
     r_min, _ = ratio_of(c_pos)
     law, cert = _prove(lambda scale: law_for(c_pos, scale),
                        lambda law, m: certify_fsmc(smc, law, domain=domain, margin=m),
-                       (1.0 + _FIRST_TARGET * margin) / r_min, margin, "synthesize_fsmc")
+                       (1.0 + first_target * margin) / r_min, margin, "synthesize_fsmc")
     r = law.torque(s) / tau
     max_ratio = float(r[outer].max())
     return SynthesisResult(law, cert, margin, max_ratio, max_ratio - (1 + margin), tight_from, n_eval)
@@ -359,7 +369,7 @@ def synthesize_fpd(
     r_min, _ = ratio_of(c_pos)
     law, cert = _prove(lambda scale: law_for(c_pos, scale),
                        lambda law, m: certify_fpd(smc, law, condition=condition, margin=m),
-                       (1.0 + margin) / r_min, margin, "synthesize_fpd")
+                       (1.0 + max(margin, FPD_FIRST_FLOOR)) / r_min, margin, "synthesize_fpd")
     r = law.torque(x) / tau
     max_ratio = float(r[outer].max())
     return SynthesisResult(law, cert, margin, max_ratio, max_ratio - (1 + margin), tight_from, n_eval)

@@ -82,6 +82,11 @@ def test_defaults_are_the_core_dataclasses_defaults() -> None:
         ("[scenario]\nplant_dt = 0.003\n", r"scenario.plant_dt = 0.003 s must divide scenario.control_period = 0.01"),
         ("[scenario]\nt_final = 200000.0\n", r"200000000 plant steps exceeds 10000000"),
         ("[claims]\nspacings = [1.0, 1.5, 2.0]\n", r"claims.spacings needs at least 6 distinct values"),
+        ("[claims]\nplants = 20\n[claims.design_grid]\nplants = 30\n",
+         r"claims.design_grid.plants = 30: .* at most claims.plants = 20"),
+        ("[claims.design_grid]\nmargins = [0.05, 0.05]\n", r"claims.design_grid.margins = \[0.05, 0.05\]: .*distinct"),
+        ("[claims.design_grid]\nfirst_targets = [0.0]\n", r"first_targets"),
+        ("[design]\nfirst_target = 1.5\n", r"design.first_target = 1.5"),
     ],
 )
 def test_scenario_arithmetic_and_sweeps_are_checked_at_load(tmp_path, text, match):

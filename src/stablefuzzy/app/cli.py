@@ -509,7 +509,7 @@ def synth(config_path: Path | None, out: Path, tightest: bool, rtol: float, laws
     config = load_config(config_path)
     check_writable(out, directory=False)
     spec, fx = config.design_spec(), config.effects.build()
-    doc = config.model_dump(by_alias=True, exclude={"controllers"})
+    doc = config.model_dump(by_alias=True, exclude={"controllers"}, exclude_none=True)
     if tightest:
         with _console().status("bisecting the boundary layer with the sampled-data certificate"):
             found = tightest_design(config.uncertainty(), spec, names=laws, effects=fx, rtol=rtol,

@@ -220,6 +220,8 @@ class DesignSection(_Model):
     n_terms: Annotated[int, Field(ge=3, le=15, strict=True)] = _default(DesignSpec, "n_terms")
     spacing: Positive = _default(DesignSpec, "spacing")
     margin: NonNegative = _default(DesignSpec, "margin")
+    first_target: Annotated[float, Field(gt=0, le=1, allow_inf_nan=False, strict=True)] = _default(
+        DesignSpec, "first_target")
     integral_gain: Positive = _default(DesignSpec, "integral_gain")
     pid_bandwidth: Positive = _default(DesignSpec, "pid_bandwidth")
     envelope: EnvelopeSection = Field(default_factory=EnvelopeSection)
@@ -276,6 +278,30 @@ def _sweep_values(values: list[float], what: str) -> list[float]:
     return sorted(values)
 
 
+def _distinct(values: list[float], what: str) -> list[float]:
+    if len(set(values)) != len(values):
+        raise ValueError(f"{what} = {values}: the values must be distinct")
+    return sorted(values)
+
+
+class DesignGridSection(_Model):
+    """``[claims.design_grid]``: the designs the similarity claims are judged at besides the run's own (issue 22):
+    every (margin, first target) pair at the design's Φ and spacing, then each Φ and each spacing alone."""
+
+    #: The first plants of the box the grid is simulated on; None: min(50, claims.plants).
+    plants: Annotated[int, Field(ge=5, le=1000, strict=True)] | None = None
+    margins: list[NonNegative] = Field(default_factory=lambda: [0.02, 0.05, 0.1])
+    first_targets: list[Annotated[float, Field(gt=0, le=1, allow_inf_nan=False, strict=True)]] = Field(
+        default_factory=lambda: [0.1, 0.5, 1.0])
+    boundary_layers: list[Positive] = Field(default_factory=lambda: [0.3, 0.5])
+    spacings: list[Positive] = Field(default_factory=lambda: [0.8, 1.25])
+
+    @field_validator("margins", "first_targets", "boundary_layers", "spacings")
+    @classmethod
+    def _unique(cls, v: list[float], info: Any) -> list[float]:
+        return _distinct(v, f"claims.design_grid.{info.field_name}")
+
+
 class ClaimsSection(_Model):
     """``[claims]``: the Monte Carlo behind the verdicts on the paper's claims (``stablefuzzy run``)."""
 
@@ -291,6 +317,7 @@ class ClaimsSection(_Model):
     similar: Annotated[float, Field(gt=0, lt=1, strict=True)] = 0.3
     boundary_layers: list[Positive] = Field(default_factory=lambda: list(BOUNDARY_LAYER_WIDTHS))
     spacings: list[Positive] = Field(default_factory=lambda: list(MF_SPACINGS))
+    design_grid: DesignGridSection = Field(default_factory=DesignGridSection)
 
     @field_validator("boundary_layers")
     @classmethod
@@ -308,7 +335,15 @@ class ClaimsSection(_Model):
         if any(b <= a for a, b in itertools.pairwise(r)) or (r and r[-1] >= self.settle_hold):
             raise ValueError(f"claims.hold_readouts = {r}: must increase and stay below claims.settle_hold = "
                              f"{self.settle_hold:g} s (the hold simulated, read out last)")
+        if self.design_grid.plants is not None and self.design_grid.plants > self.plants:
+            raise ValueError(f"claims.design_grid.plants = {self.design_grid.plants}: the grid's plants are the "
+                             f"first of the box, at most claims.plants = {self.plants}")
         return self
+
+    def grid_plants(self) -> int:
+        """The plants the design grid is simulated on (the first of the box): ``design_grid.plants``, by default
+        min(50, ``plants``)."""
+        return self.design_grid.plants if self.design_grid.plants is not None else min(50, self.plants)
 
     def hold_lengths(self) -> list[float]:
         """The hold lengths at which the hold-error claim is read [s]: the read-outs, then ``settle_hold``."""
@@ -522,6 +557,7 @@ delta = 2.0                  # δ of eq. (8) [N·m]
 n_terms = 9                  # terms per fuzzy variable (NVL … PVL)
 spacing = 1.0                # membership density near zero (1 = uniform, > 1 denser)
 margin = 0.05                # stability margin of the fuzzy laws (eq. 12, 14)
+first_target = 0.1           # the fuzzy SMC's first design aims at 1 + first_target·margin (synthesis)
 integral_gain = 1.0          # kᵢ of the fuzzy P(I+D) [1/s]
 pid_bandwidth = 8.0          # PID pole placement ω_c [rad/s]
 
@@ -548,4 +584,11 @@ level = 0.95                 # coverage of the intervals
 similar = 0.3                # "A ≈ B" holds when the RMS ratio's interval lies in [1 − similar, 1 + similar]
 boundary_layers = [0.1, 0.2, 0.3, 0.4, 0.6, 0.8, 1.6]   # Φ [rad/s] of the boundary-layer trend (≥ 6 values)
 spacings = [1.0, 1.2, 1.4, 1.6, 1.8, 2.0]                # membership-density exponents of the density trend
+
+[claims.design_grid]         # the similarity claims judged at each of these designs too (holds only if at every one)
+# plants = 50                # the first plants of the box it runs on (default: min(50, claims.plants))
+margins = [0.02, 0.05, 0.1]  # × first_targets, every pair, at the design's Φ and spacing
+first_targets = [0.1, 0.5, 1.0]
+boundary_layers = [0.3, 0.5] # Φ [rad/s], one at a time at the design's other knobs
+spacings = [0.8, 1.25]       # membership density, one at a time
 """

@@ -9,7 +9,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from stablefuzzy.metrics.hold import HOLD_KEYS, hold_analysis, hold_summary
+from stablefuzzy.metrics.hold import COMMAND_DRIFT_TOL, ERROR_DRIFT_TOL, HOLD_KEYS, hold_analysis, hold_summary
 from stablefuzzy.metrics.signals import (
     Scalars,
     _edge_eps,
@@ -114,6 +114,8 @@ def steering_metrics(
     band: float | None = None,
     cutoff: float = 5.0,
     window: float = 1.0,
+    error_drift_tol: float = ERROR_DRIFT_TOL,
+    command_drift_tol: float = COMMAND_DRIFT_TOL,
 ) -> Mapping[str, Scalars]:
     """The report's per-run metrics of the steer channel (keys :data:`STEERING_KEYS`).
 
@@ -143,6 +145,8 @@ def steering_metrics(
         Cut-off for ``voltage_hf_fraction`` [Hz].
     window : float
         Averaging window of ``hold_error_deg`` [s].
+    error_drift_tol, command_drift_tol : float
+        The drift bounds of a settled hold [rad], [V] (:func:`~.hold.hold_analysis`).
 
     Returns
     -------
@@ -191,6 +195,7 @@ def steering_metrics(
         "hold_error_deg": _DEG * hold_error(e, t, holds=holds, window=window),
         "overshoot_deg": _DEG * over,
         "settling_time_s": settle,
-        **hold_summary(hold_analysis(e, v2, t, holds=holds, window=window)),
+        **hold_summary(hold_analysis(e, v2, t, holds=holds, window=window, error_drift_tol=error_drift_tol,
+                                     command_drift_tol=command_drift_tol)),
     }
     return {key: _out(np.asarray(values[key], dtype=np.float64), one_d) for key in STEERING_KEYS}

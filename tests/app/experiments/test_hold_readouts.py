@@ -50,3 +50,40 @@ def test_a_long_hold_read_early_is_the_short_hold(suite) -> None:
 def test_read_outs_must_increase_below_the_simulated_hold(readouts) -> None:
     with pytest.raises(ValueError, match=r"claims\.hold_readouts"):
         Config.model_validate({"claims": {"settle_hold": 60.0, "hold_readouts": readouts}})
+
+
+def test_the_drift_bounds_come_from_the_encoder_and_the_law(suite) -> None:
+    """Closed forms: the SMC's command bound is the inverse motor at rest of K₁·sat(λq/Φ), i.e.
+    R·τ/(η n Kt)/A; the FPD has no integral part; the FP(I+D)'s integral part equals its error part (kᵢ·1 s = 1
+    makes ∫ê over the window equal ê, and Table 1 is symmetric in its two inputs); every error bound is q."""
+    from stablefuzzy.app.experiments.population import STEER_ENCODER_RESOLUTION, drift_tolerances
+
+    q = STEER_ENCODER_RESOLUTION
+    assert q == pytest.approx(2 * np.pi / 4096, rel=1e-15)
+    smc = suite.controllers["smc"]
+    m, law = smc.actuator.motor, smc.law
+    tau = law.k1 * min(1.0, smc.lambda_ * q / law.boundary_layer)
+    e_tol, u_tol = drift_tolerances(smc)
+    assert e_tol == q
+    assert u_tol == pytest.approx(m.resistance * tau / (m.efficiency * m.gear_ratio * m.torque_constant)
+                                  / m.amplifier_gain, rel=1e-12)
+    fpd, fpid = drift_tolerances(suite.controllers["fpd"]), drift_tolerances(suite.controllers["fpid"])
+    one_count = drift_tolerances(suite.controllers["fpid"], window=0.0)[1]  # no wind: the error part alone
+    assert suite.controllers["fpid"].integral_gain == 1.0
+    assert fpid[1] == pytest.approx(2.0 * one_count, rel=1e-12)
+    assert fpd[1] > 0 and fpd[0] == fpid[0] == q
+
+
+def test_looser_drift_bounds_settle_at_least_the_same_holds(suite) -> None:
+    """hold_readouts with the controller's own bounds: a hold settled under the fixed bounds is settled under
+    looser ones (settling is monotone in the bounds), and under zero bounds none is."""
+    cfg = Config.model_validate({"claims": {"settle_hold": 10.0, "hold_readouts": []}}).settle_scenario()
+    plants = PlantBatch(cfg.uncertainty().sample(4, seed=3).values)
+    run = run_scenario(cfg, plants, suite.controllers["fpid"])
+    fixed = hold_readouts(cfg, {"fpid": run}, lengths=[10.0], boundary_layer=0.4)[10.0]["fpid"]["hold_settled"]
+    loose = hold_readouts(cfg, {"fpid": run}, lengths=[10.0], boundary_layer=0.4,
+                          drift={"fpid": (1.0, 100.0)})[10.0]["fpid"]["hold_settled"]
+    assert np.all(loose >= fixed)
+    none = hold_readouts(cfg, {"fpid": run}, lengths=[10.0], boundary_layer=0.4,
+                         drift={"fpid": (0.0, 0.0)})[10.0]["fpid"]["hold_settled"]
+    assert not none.any()  # the bounds reach the analysis: a fitted drift is never exactly zero

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from stablefuzzy.app.config import Config
+from stablefuzzy.app.experiments.design_grid import grid_specs
 from stablefuzzy.app.experiments.paper import RUN_CONTROLLERS
 from stablefuzzy.app.report.paper_report import write_outputs
 
@@ -128,17 +129,29 @@ def test_claims_follow_the_schema_and_each_verdict_agrees_with_its_interval(outp
     claims = json.loads((out / "metrics.json").read_text())["claims"]
     assert len(claims) == 11  # 3 similarities, 4 trends, the hold claim at 3 read-outs, robustness
     base = {"claim", "verdict", "holds", "statistic", "ci", "band", "n_plants", "evidence"}
+    grid_size = len(grid_specs(Config()))
     for c in claims:
         trend = " give" in c["claim"]
-        assert set(c) == (base | {"effect"} if trend else base), c["claim"]
+        similar = " ≈ " in c["claim"]
+        assert set(c) == (base | {"effect"} if trend else base | {"design_grid", "verdict_at_design"} if similar
+                          else base), c["claim"]
         expected = _verdict(c["ci"], c["band"])
         if trend:  # the trend needs its effect size too: both must hold, either failing fails it
             eff = _verdict(c["effect"]["ci"], c["effect"]["band"])
             assert c["effect"]["verdict"] == eff
             expected = ("does not hold" if "does not hold" in (expected, eff) else
                         "holds" if expected == eff == "holds" else "inconclusive")
+        if similar:  # judged at every design of the grid too: holds at all, at none, or depends on the design
+            assert c["verdict_at_design"] == expected and len(c["design_grid"]) == grid_size
+            seen = {expected}
+            for row in c["design_grid"]:
+                if row["verdict"] is not None:
+                    assert row["verdict"] == _verdict(row["ci"], c["band"]), row["design"]
+                    seen.add(row["verdict"])
+            expected = (seen.pop() if len(seen) == 1 else "depends on the design"
+                        if {"holds", "does not hold"} <= seen else "inconclusive")
         assert c["verdict"] == expected, c["claim"]
-        assert c["holds"] is {"holds": True, "does not hold": False, "inconclusive": None}[c["verdict"]]
+        assert c["holds"] is {"holds": True, "does not hold": False}.get(c["verdict"])
         assert c["evidence"] and isinstance(c["n_plants"], int)
     robust = next(c for c in claims if "PID suffers most" in c["claim"])
     for name in RUN_CONTROLLERS:  # every controller of the suite is compared

@@ -26,12 +26,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stablefuzzy.app.config import Config
+from stablefuzzy.app.experiments.design_grid import run_design_grid
 from stablefuzzy.app.experiments.paper_claims import paper_claims
 from stablefuzzy.app.experiments.population import (
     POPULATION_LABELS,
     Population,
     box_plants,
     box_position,
+    drift_tolerances,
     hold_readouts,
     measure,
     outside_fraction,
@@ -57,7 +59,7 @@ PLANTS = ("nominal", "perturbed")
 #: Processes that certify the sampled loops (:func:`~stablefuzzy.suite.sampled_certificates`).
 CERTIFY_WORKERS = min(2, os.cpu_count() or 1)
 #: The phases of :func:`run_paper`, in order (the keys of ``PaperResult.timings`` and of its ``steps`` callback).
-PHASES = ("design", "sampled certificates", "simulations", "sweeps", "long holds", "claims")
+PHASES = ("design", "sampled certificates", "simulations", "design grid", "sweeps", "long holds", "claims")
 
 
 #: Metrics kept in ``metrics.json`` as booleans (``steering_metrics`` gives them as 1.0 / 0.0).
@@ -260,6 +262,8 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None,
     populations = {n: Population(n, np.asarray(sets[n].values, dtype=np.float64), measured[n])
                    for n in ("box", "outside")}
     lap("simulations")
+    grid = run_design_grid(config, suite, populations["box"], workers=CERTIFY_WORKERS, cache=cache, progress=note)
+    lap("design grid")
     note("sweeping boundary layer and membership density for the trend claims")
     few = PlantBatch(box.values[: config.claims.sweep_plants])
     sweeps = run_sweeps(config, suite, few, uncertainty=config.uncertainty(), effects=config.effects.build(),
@@ -267,14 +271,18 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None,
     lap("sweeps")
     note(f"fpd and fp(i+d) on {few.size} plants with {config.claims.settle_hold:g}-s holds (the hold-error claim)")
     settle_config = config.settle_scenario()
-    settle, settle_runs = simulate_sets(settle_config, suite, {"settle": few}, controllers=("fpd", "fpid"),
-                                        keep="settle")
-    populations["settle"] = Population("settle", np.asarray(few.values, dtype=np.float64), settle["settle"])
+    _, settle_runs = simulate_sets(settle_config, suite, {"settle": few}, controllers=("fpd", "fpid"),
+                                   keep="settle")
+    drift = {c: drift_tolerances(suite.controllers[c]) for c in ("fpd", "fpid")}
     readouts = hold_readouts(settle_config, settle_runs, lengths=config.claims.hold_lengths(),
-                             boundary_layer=suite.spec.boundary_layer)
+                             boundary_layer=suite.spec.boundary_layer, drift=drift)
+    # the settle population's metrics: the whole long holds, judged with the controllers' own drift bounds
+    populations["settle"] = Population("settle", np.asarray(few.values, dtype=np.float64),
+                                       readouts[config.claims.settle_hold])
     lap("long holds")
     claims = paper_claims(config, box=populations["box"], outside=populations["outside"], nominal=runs["nominal"],
-                          sweeps=sweeps, settle=populations["settle"], readouts=readouts)
+                          sweeps=sweeps, settle=populations["settle"], readouts=readouts, grid=grid,
+                          drift=drift)
     lap("claims")
     certs = suite.certificates
     inside = {n: _inside(results[n], certs.get(n), sampled.get(n)) for n in CONTROLLER_NAMES

@@ -4,7 +4,9 @@ Every claim is a statistic of paired per-plant measurements with a bootstrap int
 (:mod:`.claims`); the verdict is the interval's position in the band. The claims, with their source:
 
 1.–3. **FSMC ≈ SMC, FPD ≈ FSMC, FPD ≈ SMC** (section 6: "very similar … in terms of tracking accuracy"): the
-      mean over the ``box`` plants of the per-plant RMS-error ratio, band [1 − similar, 1 + similar];
+      mean over the ``box`` plants of the per-plant RMS-error ratio, band [1 − similar, 1 + similar] — and judged
+      again at every design of ``[claims.design_grid]`` (:mod:`.design_grid`): the verdict is the grid's (holds
+      only if it holds at every design), the run's own design's is ``verdict_at_design``;
 4.–7. **a narrower boundary layer / denser membership functions near zero give a smaller error and more
       chatter** (section 6): Spearman's ρ between the swept value and the mean RMS error (resp. voltage total
       variation per second) over the sweep plants, band [0.8, 1] or [−1, −0.8] by the claimed direction
@@ -17,10 +19,12 @@ Every claim is a statistic of paired per-plant measurements with a bootstrap int
       box) in the same scenario with both holds lengthened to ``claims.settle_hold`` — the default 3–4 s holds
       end while the FP(I+D)'s integral still winds the command through the stiction (the evidence counts how
       many ``box`` plants settled there). Statistic: the mean, over the plants on which *both* holds of *both*
-      controllers settled (:mod:`stablefuzzy.metrics.hold`), of the ratio of the settled hold errors
-      FP(I+D)/FPD, band [0, 1]. Judged at every hold length of ``claims.hold_lengths()`` (default 10, 30 and
-      60 s: the same simulation read that far into each hold), each with the plants that settled then but slip
-      again by the last read-out (a snapshot of one hold length is not a property of the controller);
+      controllers settled (:mod:`stablefuzzy.metrics.hold`, with each controller's drift bounds derived from the
+      steer encoder's resolution and its own law and integral rate, :func:`~.population.drift_tolerances`), of
+      the ratio of the settled hold errors FP(I+D)/FPD, band [0, 1]. Judged at every hold length of
+      ``claims.hold_lengths()`` (default 10, 30 and 60 s: the same simulation read that far into each hold),
+      each with the plants that settled then but slip again by the last read-out (a snapshot of one hold
+      length is not a property of the controller);
 9.    **conventional control performs poorly under significant parametric uncertainty; PID suffers most**
       (section 1): on the ``outside`` plants, each controller's degradation d = RMS(plant) / RMS(nominal plant);
       the statistic is the PID's mean d over the largest mean d of the other controllers (all of the suite),
@@ -37,10 +41,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stablefuzzy.app.config import Config
-from stablefuzzy.app.experiments.claims import bootstrap, claim_record, mean_ratio, trend
+from stablefuzzy.app.experiments.claims import DOES_NOT_HOLD, HOLDS, bootstrap, claim_record, mean_ratio, trend, verdict
+from stablefuzzy.app.experiments.design_grid import GridPoint, grid_rows, grid_verdict
 from stablefuzzy.app.experiments.population import Population
 from stablefuzzy.app.experiments.sweeps import Sweep
-from stablefuzzy.metrics.hold import ERROR_DRIFT_TOL
+from stablefuzzy.metrics.hold import COMMAND_DRIFT_TOL, ERROR_DRIFT_TOL
 
 __all__ = ["EFFECT_THRESHOLD", "TREND_BAND", "paper_claims", "stuck_fraction"]
 
@@ -49,8 +54,6 @@ TREND_BAND = 0.8
 #: Practical threshold of a trend's effect size: the metric changes by at least this factor between the sweep's
 #: ends (25 %, well above the ±0.01–0.03 widths of the run's intervals), in the claimed direction.
 EFFECT_THRESHOLD = 1.25
-#: The error drift bound of a settled hold, in degrees (the settled hold errors are).
-ERROR_DRIFT_TOL_DEG = math.degrees(ERROR_DRIFT_TOL)
 #: A steer whose largest |γ| stays below this fraction of the profile's amplitude never broke away.
 _STUCK_FRACTION = 0.05
 
@@ -68,7 +71,8 @@ def _ci_text(stat: float, ci: Sequence[float], digits: int = 3) -> str:
     return f"{stat:.{digits}g} [{ci[0]:.{digits}g}, {ci[1]:.{digits}g}]"
 
 
-def _similar(config: Config, box: Population, a: str, b: str, k: int, source: str) -> dict[str, Any]:
+def _similar(config: Config, box: Population, a: str, b: str, k: int, source: str,
+             grid: Sequence[GridPoint] = ()) -> dict[str, Any]:
     ra, rb = box.metrics[a]["rms_error_deg"], box.metrics[b]["rms_error_deg"]
     ok = np.isfinite(ra) & np.isfinite(rb) & (rb > 0)
     stat, ci = mean_ratio(ra[ok], rb[ok], **_kw(config, k))
@@ -77,8 +81,39 @@ def _similar(config: Config, box: Population, a: str, b: str, k: int, source: st
     ev = (f"per-plant RMS ratio {a}/{b}: mean {_ci_text(stat, ci)} ({level} bootstrap interval) over {ok.sum()} "
           f"plants {'inside the design box'}; median RMS {a} {np.median(ra[ok]):.3f}°, {b} {np.median(rb[ok]):.3f}°; "
           f"the claim asks [{1 - s:.2f}, {1 + s:.2f}]")
-    return claim_record(f"{a.upper()} ≈ {b.upper()} (tracking accuracy within ±{s:.0%}; {source})", statistic=stat,
-                        ci=ci, band=(1 - s, 1 + s), n_plants=int(ok.sum()), evidence=ev)
+    record = claim_record(f"{a.upper()} ≈ {b.upper()} (tracking accuracy within ±{s:.0%}; {source})",
+                          statistic=stat, ci=ci, band=(1 - s, 1 + s), n_plants=int(ok.sum()), evidence=ev)
+    return _across(config, record, grid, a, b, k) if len(grid) > 1 else record
+
+
+def _across(config: Config, record: dict[str, Any], grid: Sequence[GridPoint], a: str, b: str,
+            k: int) -> dict[str, Any]:
+    """The similarity claim ``record`` judged at every design of the grid too (:mod:`.design_grid`): its verdict
+    becomes the grid's, the run's own design's is kept as ``verdict_at_design``."""
+    band = tuple(record["band"])
+
+    def judge(p: GridPoint) -> dict[str, Any]:
+        ra, rb = p.rms[a], p.rms[b]
+        ok = np.isfinite(ra) & np.isfinite(rb) & (rb > 0)
+        stat, ci = mean_ratio(ra[ok], rb[ok], **_kw(config, k))
+        return {"statistic": stat, "ci": list(ci), "verdict": verdict(ci, band), "n_plants": int(ok.sum())}
+
+    rows = grid_rows(grid, judge, (a, b))
+    final = grid_verdict([record["verdict"], *(r["verdict"] for r in rows)])
+    designed = [r for r in rows if r["verdict"] is not None]
+    count = {v: sum(r["verdict"] == v for r in designed) for v in dict.fromkeys(r["verdict"] for r in designed)}
+    text = (f"; across the design grid ({len(designed)} designs, {designed[0]['n_plants'] if designed else 0} "
+            f"plants each): " + ", ".join(f"{v} at {n}" for v, n in count.items()))
+    if len(designed) > 1:
+        lo = min(designed, key=lambda r: r["statistic"])
+        hi = max(designed, key=lambda r: r["statistic"])
+        text += (f"; the ratio runs from {lo['statistic']:.3g} ({lo['design']}) to {hi['statistic']:.3g} "
+                 f"({hi['design']})")
+    missing = [r["design"] for r in rows if r["verdict"] is None]
+    if missing:
+        text += f"; not designed (no proof of the margin): {'; '.join(missing)}"
+    return {**record, "verdict": final, "holds": {HOLDS: True, DOES_NOT_HOLD: False}.get(final),
+            "verdict_at_design": record["verdict"], "design_grid": rows, "evidence": record["evidence"] + text}
 
 
 _TRENDS = (
@@ -141,11 +176,16 @@ def _certified_text(sweep: Sweep, name: str, *, judged_on_holding: bool) -> str:
 
 
 def _hold(config: Config, box: Population, settle: Population,
-          readouts: Mapping[float, Mapping[str, Mapping[str, NDArray[np.float64]]]], k: int) -> list[dict[str, Any]]:
+          readouts: Mapping[float, Mapping[str, Mapping[str, NDArray[np.float64]]]], k: int,
+          drift: Mapping[str, tuple[float, float]] | None = None) -> list[dict[str, Any]]:
     """The hold-error claim read at every hold length of ``readouts`` (:meth:`ClaimsSection.hold_lengths`), each
     with the slips that come after it: plants settled at that length that no longer are, or whose settled error
-    moved by more than the drift bound, at a later one."""
+    moved by more than the error drift bound, at a later one. ``drift``: controller → the (error [rad], command
+    [V]) drift bounds its settled holds were judged with (:func:`~.population.drift_tolerances`; default the
+    metrics' fixed ones)."""
     lengths = sorted(readouts)
+    tol = {c: (ERROR_DRIFT_TOL, COMMAND_DRIFT_TOL) if drift is None or c not in drift else drift[c]
+           for c in ("fpid", "fpd")}
     out = []
     for j, hold in enumerate(lengths):
         fpd, fpid = readouts[hold]["fpd"], readouts[hold]["fpid"]
@@ -159,9 +199,13 @@ def _hold(config: Config, box: Population, settle: Population,
               f"{med['fpd']:.3g}°); hunting on {int(np.nansum(fpid['hunting']))}/{n}")
         later = lengths[j + 1:]
         if later:
-            ev += "; " + ", ".join(f"{c}: {_slips(readouts, c, hold, later)} of these settled plants slip again by "
-                                   f"{later[-1]:g} s" for c in ("fpid", "fpd"))
+            ev += "; " + ", ".join(f"{c}: {_slips(readouts, c, hold, later, tol[c][0])} of these settled plants "
+                                   f"slip again by {later[-1]:g} s" for c in ("fpid", "fpd"))
         if j == 0:
+            ev += ("; settled = over the hold's last second the error moves by less than one count of the steer "
+                   f"encoder ({math.degrees(tol['fpd'][0]):.3g}°) and the command by less than the law makes of "
+                   f"one count (FPD {tol['fpd'][1]:.3g} V; FP(I+D) {tol['fpid'][1]:.3g} V with its integral's "
+                   "wind from one count over that second)")
             short = {c: int(box.metrics[c]["hold_settled"].sum()) for c in ("fpd", "fpid")}
             ev += (f". In the default scenario's short holds FPD settled on {short['fpd']}/{box.size} plants, "
                    f"FP(I+D) on {short['fpid']}/{box.size} (median command drift "
@@ -174,15 +218,15 @@ def _hold(config: Config, box: Population, settle: Population,
 
 
 def _slips(readouts: Mapping[float, Mapping[str, Mapping[str, NDArray[np.float64]]]], name: str, hold: float,
-           later: Sequence[float]) -> int:
+           later: Sequence[float], error_tol: float = ERROR_DRIFT_TOL) -> int:
     """Plants on which ``name`` settled ``hold`` s into the holds but, at a later read-out, has not or its settled
-    error moved by more than the error drift bound (a slip after settling)."""
+    error moved by more than ``error_tol`` [rad] (a slip after settling)."""
     first = readouts[hold][name]["settled_hold_error_deg"]
     slipped = np.zeros(first.shape, dtype=bool)
     for t in later:
         err = readouts[t][name]["settled_hold_error_deg"]
         with np.errstate(invalid="ignore"):
-            slipped |= np.isfinite(first) & ~(np.abs(err - first) <= ERROR_DRIFT_TOL_DEG)
+            slipped |= np.isfinite(first) & ~(np.abs(err - first) <= math.degrees(error_tol))
     return int(slipped.sum())
 
 
@@ -222,18 +266,23 @@ def _robustness(config: Config, outside: Population, nominal: Mapping[str, Mappi
 
 def paper_claims(config: Config, *, box: Population, outside: Population, settle: Population,
                  nominal: Mapping[str, Mapping[str, float]], sweeps: Mapping[str, Sweep],
-                 readouts: Mapping[float, Mapping[str, Mapping[str, NDArray[np.float64]]]]) -> list[dict[str, Any]]:
+                 readouts: Mapping[float, Mapping[str, Mapping[str, NDArray[np.float64]]]],
+                 grid: Sequence[GridPoint] = (),
+                 drift: Mapping[str, tuple[float, float]] | None = None) -> list[dict[str, Any]]:
     """The claims of the module notes, in order. ``nominal``: controller → metrics on the nominal plant;
     ``settle``: the FPD and FP(I+D) with lengthened holds; ``readouts``: their metrics read at each hold length
-    (:func:`~stablefuzzy.app.experiments.population.hold_readouts`)."""
+    (:func:`~stablefuzzy.app.experiments.population.hold_readouts`); ``grid``: the design grid's points
+    (:func:`~stablefuzzy.app.experiments.design_grid.run_design_grid`; empty: the similarity claims are judged at
+    the run's design only); ``drift``: the FPD's and FP(I+D)'s settled-hold drift bounds
+    (:func:`~stablefuzzy.app.experiments.population.drift_tolerances`)."""
     out = [
-        _similar(config, box, "fsmc", "smc", 1, "section 6"),
-        _similar(config, box, "fpd", "fsmc", 2, "section 6"),
-        _similar(config, box, "fpd", "smc", 3, "section 6"),
+        _similar(config, box, "fsmc", "smc", 1, "section 6", grid),
+        _similar(config, box, "fpd", "fsmc", 2, "section 6", grid),
+        _similar(config, box, "fpd", "smc", 3, "section 6", grid),
     ]
     for k, (param, key, sign, claim) in enumerate(_TRENDS, start=4):
         out.append(_trend(config, sweeps[param], key, sign, claim, k))
-    out += _hold(config, box, settle, readouts, 8)
+    out += _hold(config, box, settle, readouts, 8, drift)
     amplitude_deg = math.degrees(abs(config.scenario.profile.amplitude))
     out.append(_robustness(config, outside, nominal, 9, amplitude_deg))
     return out

@@ -29,12 +29,14 @@ from stablefuzzy import metrics
 from stablefuzzy.app.config import Config
 from stablefuzzy.errors import ParameterError
 from stablefuzzy.plant.agv import STEER
+from stablefuzzy.plant.effects import Quantisation
 from stablefuzzy.plant.params import PARAMETER_NAMES, PlantBatch
 from stablefuzzy.simulate import SimulationResult, simulate
 from stablefuzzy.stability import lyapunov_rate_positive_fraction, samples_outside_layer
 from stablefuzzy.suite import ControllerSuite
 
-__all__ = ["POPULATION_LABELS", "Population", "box_plants", "box_position", "measure", "outside_plants",
+__all__ = ["POPULATION_LABELS", "STEER_ENCODER_RESOLUTION", "Population", "box_plants", "box_position",
+           "drift_tolerances", "measure", "outside_plants",
            "run_scenario", "select_members", "simulate_sets"]
 
 #: Name → description of the two populations (module notes).
@@ -44,6 +46,8 @@ POPULATION_LABELS = {
     "settle": "inside the design box (the first ones drawn), with holds lengthened to claims.settle_hold",
 }
 _INDEX = {name: i for i, name in enumerate(PARAMETER_NAMES)}
+#: The steer angle sensor's resolution [rad]: the kingpin encoder the quantisation effect models (12 bit).
+STEER_ENCODER_RESOLUTION = Quantisation().position[1]
 _DEG = 180.0 / np.pi
 
 
@@ -96,9 +100,12 @@ def run_scenario(config: Config, plants: PlantBatch, controller: Any, *, record:
 
 
 def measure(config: Config, result: SimulationResult, *, boundary_layer: float,
-            holds: Sequence[tuple[float, float]] | None = None) -> dict[str, NDArray[np.float64]]:
+            holds: Sequence[tuple[float, float]] | None = None,
+            drift: tuple[float, float] | None = None) -> dict[str, NDArray[np.float64]]:
     """Every metric of every batch member of a run: key → (batch,) float array (the holds: the scenario's, or
-    ``holds`` — the same holds read earlier, say, each ending where the loop would be read after a shorter hold).
+    ``holds`` — the same holds read earlier, say, each ending where the loop would be read after a shorter hold;
+    ``drift``: the (error [rad], command [V]) drift bounds of a settled hold, default the metrics' fixed ones —
+    :func:`drift_tolerances` derives a controller's own).
 
     The keys of :func:`~stablefuzzy.metrics.steering_metrics` (with ``hold_settled`` and ``hunting`` as 1.0 /
     0.0), ``vdot_positive_fraction`` (the share of samples outside the boundary layer where V̇ > 0) and
@@ -114,7 +121,9 @@ def measure(config: Config, result: SimulationResult, *, boundary_layer: float,
     m = metrics.steering_metrics(result.t, ref, angle, result.voltage[:, :, STEER],
                                  holds=sc.holds if holds is None else list(holds), ramps_end=sc.ramps_end,
                                  amplitude=abs(sc.profile.amplitude),
-                                 voltage_limit=config.nominal_plant().steer_motor.command_limit)
+                                 voltage_limit=config.nominal_plant().steer_motor.command_limit,
+                                 **({} if drift is None else {"error_drift_tol": drift[0],
+                                                              "command_drift_tol": drift[1]}))
     out = {k: np.atleast_1d(np.asarray(v, dtype=np.float64)) for k, v in m.items()}
     s_bar, v = result.sliding[:, :, STEER], result.lyapunov
     out["vdot_positive_fraction"] = np.asarray(  # NaN where no sample was outside the layer (then the count is 0)
@@ -126,19 +135,50 @@ def measure(config: Config, result: SimulationResult, *, boundary_layer: float,
 
 
 def hold_readouts(config: Config, results: Mapping[str, SimulationResult], *, lengths: Sequence[float],
-                  boundary_layer: float) -> dict[float, dict[str, dict[str, NDArray[np.float64]]]]:
+                  boundary_layer: float, drift: Mapping[str, tuple[float, float]] | None = None,
+                  ) -> dict[float, dict[str, dict[str, NDArray[np.float64]]]]:
     """Length → controller → :func:`measure`'s metrics with each hold of ``config``'s scenario read ``length``
     seconds after it starts (the loop as it would be read after a hold that long: up to then the run is the same);
-    NaN for a member that diverged."""
+    NaN for a member that diverged. ``drift``: controller → its drift bounds (:func:`drift_tolerances`)."""
     out: dict[float, dict[str, dict[str, NDArray[np.float64]]]] = {}
     for length in lengths:
         cut = [(a, min(b, a + length)) for a, b in config.scenario.holds]
         out[length] = {}
         for c, res in results.items():
             with np.errstate(all="ignore"):
-                m = measure(config, res, boundary_layer=boundary_layer, holds=cut)
+                m = measure(config, res, boundary_layer=boundary_layer, holds=cut,
+                            drift=None if drift is None else drift.get(c))
             out[length][c] = {k: np.where(res.success, v, np.nan) for k, v in m.items()}
     return out
+
+
+def drift_tolerances(controller: Any, *, window: float = 1.0,
+                     resolution: float = STEER_ENCODER_RESOLUTION) -> tuple[float, float]:
+    """The drift bounds (error [rad], command [V]) of a settled hold of ``controller``, from the steer sensor's
+    resolution q and the controller's own law (issue 22).
+
+    A loop is at rest when what changes over the settled window is below what the vehicle could resolve:
+
+    * the error by less than one count, |Δe| ≤ q;
+    * the command by less than the law makes of one count: |u(e = q) − u(0)| (the law through the inverse motor
+      at rest, ω = 0), plus, with an integral, its wind over the window from a one-count error,
+      |u(∫ê = λq·window/N_s) − u(0)| (the P(I+D)'s integral rate at the sensor's resolution).
+
+    ``resolution``: q [rad], default the kingpin encoder of :class:`~stablefuzzy.plant.effects.Quantisation`.
+    Needs a :class:`~stablefuzzy.controllers.steer.SteerController`.
+    """
+    z = np.zeros(1)
+
+    def u(e: float, integral: float) -> float:
+        tau = controller.law.torque(controller.law_inputs(np.array([e]), z, np.array([integral])))
+        return float(controller.actuator.voltage(tau, z)[0])
+
+    at_rest = u(0.0, 0.0)
+    du = abs(u(resolution, 0.0) - at_rest)
+    if controller.integral_gain > 0:
+        ns = float(controller.law.surface_scale)
+        du += abs(u(0.0, controller.lambda_ * resolution * window / ns) - at_rest)
+    return resolution, du
 
 
 def box_plants(config: Config) -> PlantBatch:

@@ -141,8 +141,9 @@ class Image:
     dpi: int = 120
 
 
-VERDICTS = ("holds", "does not hold", "inconclusive")
-"""The three verdicts of a claim judged on an interval (``stablefuzzy.app.experiments.claims``)."""
+VERDICTS = ("holds", "does not hold", "inconclusive", "depends on the design")
+"""The three verdicts of a claim judged on an interval (``stablefuzzy.app.experiments.claims``), and the fourth of a
+claim judged across a design grid that holds at some designs and not at others (``…experiments.design_grid``)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -154,7 +155,7 @@ class Claim:
     claim : str
         What the paper says.
     holds : bool or None
-        True, False, or None (inconclusive).
+        True, False, or None (inconclusive, or depends on the design).
     evidence : str
         The numbers behind the verdict, in words.
     verdict : str
@@ -169,6 +170,10 @@ class Claim:
         Plants behind the statistic.
     effect : Mapping, optional
         An effect size the claim also needs: ``statistic``, ``ci``, ``band`` (and ``verdict``, ``what``).
+    design_grid : sequence of Mapping, optional
+        The claim's verdict at each design of a grid (shown in a table of its own, not in this one).
+    verdict_at_design : str, optional
+        The verdict at the run's own design, where ``verdict`` is the grid's.
     """
 
     claim: str
@@ -180,6 +185,8 @@ class Claim:
     band: tuple[float | None, float | None] | None = None
     n_plants: int | None = None
     effect: Mapping[str, Any] | None = None
+    design_grid: Sequence[Mapping[str, Any]] | None = None
+    verdict_at_design: str | None = None
 
     def __post_init__(self) -> None:
         if self.holds is not None and not isinstance(self.holds, bool | np.bool_):
@@ -188,7 +195,8 @@ class Claim:
                                                                                  else bool(self.holds)]
         if not self.verdict:
             object.__setattr__(self, "verdict", implied)
-        elif self.verdict not in VERDICTS or self.verdict != implied:
+        elif self.verdict not in VERDICTS or (self.verdict != implied and not (
+                self.holds is None and self.verdict == "depends on the design")):
             raise ValueError(f"Claim {self.claim!r}: verdict {self.verdict!r} disagrees with holds = {self.holds!r}")
 
 
@@ -340,7 +348,8 @@ def _render_table(table: Table, count: _Counter) -> str:
     return "\n".join(out)
 
 
-_CLAIM_KEYS = {"claim", "holds", "evidence", "verdict", "statistic", "ci", "band", "n_plants", "effect"}
+_CLAIM_KEYS = {"claim", "holds", "evidence", "verdict", "statistic", "ci", "band", "n_plants", "effect",
+               "design_grid", "verdict_at_design"}
 
 
 def _claim(item: Claim | Mapping[str, object], index: int) -> Claim:
@@ -348,7 +357,8 @@ def _claim(item: Claim | Mapping[str, object], index: int) -> Claim:
         return item
     if not isinstance(item, Mapping) or not {"claim", "holds", "evidence"} <= set(item) <= _CLAIM_KEYS:
         raise ValueError(f"claims[{index}] must be a Claim or a mapping with keys claim, holds, evidence (and "
-                         f"optionally verdict, statistic, ci, band, n_plants, effect): {item!r}")
+                         f"optionally verdict, statistic, ci, band, n_plants, effect, design_grid, "
+                         f"verdict_at_design): {item!r}")
     return Claim(**{k: (tuple(v) if k in ("ci", "band") and v is not None else v)  # type: ignore[arg-type]
                     for k, v in item.items()})
 
@@ -368,7 +378,8 @@ def _render_claims(block: ClaimsTable, count: _Counter) -> str:
     out.append("<thead><tr><th>Claim</th><th>Verdict</th><th>Statistic [interval]</th><th>Band</th>"
                "<th>Plants</th><th>Evidence</th></tr></thead><tbody>")
     marks = {"holds": ("holds", "✔ holds"), "does not hold": ("fails", "✘ does not hold"),
-             "inconclusive": ("unsure", "? inconclusive")}
+             "inconclusive": ("unsure", "? inconclusive"),
+             "depends on the design": ("unsure", "⇄ depends on the design")}
     for c in claims:
         cls, text = marks[c.verdict]
         stat = "—" if c.statistic is None or math.isnan(c.statistic) else format_number(c.statistic, digits=3)

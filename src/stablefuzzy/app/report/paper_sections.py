@@ -90,12 +90,14 @@ def _cell(key: str, value: Any) -> Any:
 
 
 def _summary(result: PaperResult) -> Section:
-    counts = {v: sum(c["verdict"] == v for c in result.claims) for v in ("holds", "does not hold", "inconclusive")}
+    counts = {v: sum(c["verdict"] == v for c in result.claims)
+              for v in ("holds", "does not hold", "inconclusive", "depends on the design")}
     blocks: list[Any] = [
         Paragraph(f"{len(result.claims)} claims of the paper, each judged on a statistic of paired per-plant "
                   f"measurements with a {result.config.claims.level:.0%} bootstrap interval: {counts['holds']} hold, "
                   f"{counts['does not hold']} do not hold, {counts['inconclusive']} inconclusive (the interval "
-                  "straddles the claim's band). Run time "
+                  f"straddles the claim's band), {counts['depends on the design']} depend on the design (they hold "
+                  "at some designs of the design grid and not at others). Run time "
                   + ", ".join(f"{k} {v:.1f} s" for k, v in result.timings.items()) + "."),
         ClaimsTable(result.claims, caption="The paper's claims (details in section Claims)"),
         Paragraph(" ".join(_failures(result)) or "Every controller moved the steer on every plant."),
@@ -346,6 +348,7 @@ def _claims(result: PaperResult, pngs: Mapping[str, bytes]) -> Section:
                   "sweep (bootstrap over the sweep plants), the robustness claim every controller of the suite on "
                   "plants outside the design box."),
         ClaimsTable(result.claims, caption="Claims with their statistics"),
+        *_grid_blocks(result),
         Table(result.sweeps["boundary_layer"].rows(), caption="Boundary-layer sweep (SMC), means "
               "over the sweep plants"),
         Table(result.sweeps["input_spacing"].rows(), caption="Membership-density sweep (fuzzy SMC, "
@@ -353,6 +356,33 @@ def _claims(result: PaperResult, pngs: Mapping[str, bytes]) -> Section:
         Image(pngs["sweep_boundary_layer.png"], caption="Boundary-layer sweep", number="S6"),
         Image(pngs["sweep_input_spacing.png"], caption="Membership-density sweep", number="S7"),
     ])
+
+
+def _grid_blocks(result: PaperResult) -> list[Any]:
+    """The similarity claims at every design of the design grid: one row per design, one column per claim (the
+    ratio, its interval and the verdict there)."""
+    judged = [c for c in result.claims if c.get("design_grid")]
+    if not judged:
+        return []
+    rows = []
+    for j, point in enumerate(judged[0]["design_grid"]):
+        row: dict[str, Any] = {"design": point["design"] + (" (the run's)" if point["default"] else "")}
+        for c in judged:
+            p = c["design_grid"][j]
+            name = c["claim"].split(" (")[0]
+            if p["verdict"] is None:
+                row[name] = "not designed"
+                continue
+            lo, hi = p["ci"]
+            row[name] = f"{p['statistic']:.3f} [{lo:.3f}, {hi:.3f}] {p['verdict']}"
+        rows.append(row)
+    n = result.config.claims.grid_plants()
+    return [Paragraph(f"The similarity claims are judged at every design of the grid (claims.design_grid: every "
+                      f"synthesis margin × first target, then each Φ and each spacing alone), on the first {n} "
+                      "plants of the box: a claim holds only where it holds at every design, and depends on the "
+                      "design where it holds at some and not at others."),
+            Table(rows, caption="The similarity claims across the design grid: mean per-plant RMS ratio [95 % "
+                  "interval] and the verdict at each design")]
 
 
 def _definitions() -> Section:

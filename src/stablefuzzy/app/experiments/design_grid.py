@@ -1,0 +1,186 @@
+"""Verdicts across a design grid (issue 22): the similarity claims judged at every design a designer might choose.
+
+A claim such as "FSMC ≈ SMC" is about the method, not about one setting of its knobs: at synthesis margin 0.10 the
+default comparison's 0.735 became 0.693 (outside the band). So the run also designs the suite at each point of
+``[claims.design_grid]`` — every (synthesis margin, first target) pair at the design's Φ and spacing, then each
+boundary layer Φ and each membership spacing alone at the design's other knobs — simulates the SMC, the fuzzy SMC
+and the fuzzy PD of each on the grid's plants (the first ``claims.grid_plants()`` of the ``box``
+population, so the run's own design is read off the ``box`` simulations) and judges each similarity claim at each
+point with its own bootstrap interval (:func:`~.claims.mean_ratio`).
+
+A claim then **holds** only where it holds at every point that could be designed, **does not hold** where it holds
+at none, and otherwise **depends on the design** (:data:`DEPENDS`), with the grid shown. A point whose synthesis
+cannot prove its margin (or that the actuator cannot deliver) is named as not designed; it does not count.
+
+Only the similarity claims are judged on the grid: the trends are sweeps of Φ and of the spacing themselves, and
+the hold and robustness claims would need the long holds and every controller at every point (several minutes);
+their entries say they are judged at the run's design only.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from stablefuzzy.app.config import Config
+from stablefuzzy.app.experiments.claims import DOES_NOT_HOLD, HOLDS, INCONCLUSIVE
+from stablefuzzy.app.experiments.population import Population, measure, run_scenario
+from stablefuzzy.cache import ResultCache
+from stablefuzzy.errors import ParameterError, SynthesisError
+from stablefuzzy.plant.effects import Effects
+from stablefuzzy.plant.params import PlantBatch
+from stablefuzzy.plant.uncertainty import ParameterUncertainty
+from stablefuzzy.suite import ControllerSuite, DesignSpec, design_controllers, quiet_pool
+
+__all__ = ["DEPENDS", "GRID_CONTROLLERS", "KNOBS", "GridPoint", "grid_rows", "grid_specs", "grid_verdict",
+           "run_design_grid"]
+
+#: The knobs of the grid, in the order the report shows them (DesignSpec fields).
+KNOBS = ("margin", "first_target", "boundary_layer", "spacing")
+#: The controllers the similarity claims compare.
+GRID_CONTROLLERS = ("smc", "fsmc", "fpd")
+#: The verdict of a claim that holds at some designs of the grid and not at others.
+DEPENDS = "depends on the design"
+
+
+@dataclass(frozen=True, slots=True)
+class GridPoint:
+    """One design of the grid and its controllers' RMS errors.
+
+    Attributes
+    ----------
+    knobs : Mapping
+        :data:`KNOBS` → the value at this point.
+    default : bool
+        The run's own design.
+    rms : Mapping
+        controller of :data:`GRID_CONTROLLERS` → (n_plants,) RMS error [deg] (NaN where a run diverged); a
+        controller that could not be designed is absent.
+    failure : str or None
+        Why some controller has no design (the synthesis's or the actuator check's message, per controller).
+    """
+
+    knobs: Mapping[str, float]
+    default: bool
+    rms: Mapping[str, NDArray[np.float64]]
+    failure: str | None = None
+
+    def label(self) -> str:
+        """The knobs that differ from the run's design, e.g. ``margin 0.1, first target 0.5`` (``design``)."""
+        return ", ".join(f"{k.replace('_', ' ')} {v:g}" for k, v in self.knobs.items()) or "design"
+
+
+def grid_specs(config: Config) -> list[tuple[dict[str, float], DesignSpec]]:
+    """Every design of ``[claims.design_grid]`` (module notes) as (knobs that differ, spec); the run's own first."""
+    base = config.design_spec()
+    g = config.claims.design_grid
+    changes: list[dict[str, float]] = [{"margin": m, "first_target": f}
+                                       for m, f in itertools.product(g.margins, g.first_targets)]
+    changes += [{"boundary_layer": phi} for phi in g.boundary_layers]
+    changes += [{"spacing": sp} for sp in g.spacings]
+    out: list[tuple[dict[str, float], DesignSpec]] = [({}, base)]
+    for change in changes:
+        spec = dataclasses.replace(base, **change)  # type: ignore[arg-type]  # DesignSpec's float fields
+        if all(spec != s for _, s in out):
+            out.append(({k: v for k, v in change.items() if getattr(base, k) != v}, spec))
+    return out
+
+
+#: What each controller's design depends on among :data:`KNOBS` (the others are set to the run's design, so that
+#: points differing only there share one design and one simulation).
+_DEPENDS_ON = {"smc": ("boundary_layer",), "fsmc": KNOBS, "fpd": ("margin", "boundary_layer", "spacing")}
+Job = tuple[str, ParameterUncertainty, DesignSpec, Effects | None, ResultCache | None]
+
+
+def _design(job: Job) -> Any:
+    """One controller of the grid at one spec, or the reason it cannot be designed (run in a worker process)."""
+    name, uncertainty, spec, effects, cache = job
+    try:
+        suite = design_controllers(uncertainty, spec, effects=effects, only=(name,), cache=cache)
+    except (SynthesisError, ParameterError) as err:
+        return str(err)
+    return suite.controllers[name]
+
+
+def _designs(jobs: list[Job], workers: int) -> list[Any]:
+    if workers <= 1 or len(jobs) <= 1:
+        return [_design(job) for job in jobs]
+    with quiet_pool(workers) as pool:  # spawned, ignoring SIGINT (a Ctrl-C stops the run, not the workers)
+        return list(pool.map(_design, jobs, chunksize=1))
+
+
+def run_design_grid(config: Config, suite: ControllerSuite, box: Population, *, workers: int = 1,
+                    cache: ResultCache | None = None,
+                    progress: Callable[[str], None] | None = None) -> list[GridPoint]:
+    """The grid of the module notes: each design's SMC, fuzzy SMC and fuzzy PD on the grid's plants.
+
+    The run's own design (``suite``, already simulated on ``box``) is read off ``box``'s metrics. Every other
+    controller is designed once per distinct value of the knobs it depends on (:data:`_DEPENDS_ON`: the SMC on Φ
+    only, the fuzzy PD not on the fuzzy SMC's first target), in ``workers`` processes (syntheses read from
+    ``cache`` where computed before), and simulated once on the grid's plants.
+    """
+    n = config.claims.grid_plants()
+    plants = PlantBatch(np.asarray(box.values[:n]))
+    base = suite.spec
+    specs = grid_specs(config)
+
+    def key(name: str, spec: DesignSpec) -> DesignSpec:
+        return dataclasses.replace(spec, **{k: getattr(base, k) for k in KNOBS if k not in _DEPENDS_ON[name]})
+
+    rms: dict[tuple[str, DesignSpec], NDArray[np.float64] | str] = {
+        (c, base): np.asarray(box.metrics[c]["rms_error_deg"][:n]) for c in GRID_CONTROLLERS}
+    todo = [job for job in dict.fromkeys((c, key(c, spec)) for _, spec in specs for c in GRID_CONTROLLERS)
+            if job not in rms]
+    todo.sort(key=lambda job: job[0] != "fpd")  # the fuzzy PDs first: their proofs are the longest jobs
+    if progress is not None and todo:
+        progress(f"designing {len(todo)} controllers for the {len(specs) - 1} more designs of the design grid")
+    built = _designs([(c, config.uncertainty(), spec, config.effects.build(), cache) for c, spec in todo], workers)
+    for (c, spec), controller in zip(todo, built, strict=True):
+        rms[(c, spec)] = controller if isinstance(controller, str) else _rms(config, plants, controller, spec)
+    points = []
+    for knobs, spec in specs:
+        got = {c: rms[(c, key(c, spec))] for c in GRID_CONTROLLERS}
+        failed = "; ".join(f"{c}: {v}" for c, v in got.items() if isinstance(v, str))
+        points.append(GridPoint(knobs, not knobs, {c: v for c, v in got.items() if not isinstance(v, str)},
+                                failed or None))
+    return points
+
+
+def _rms(config: Config, plants: PlantBatch, controller: Any, spec: DesignSpec) -> NDArray[np.float64]:
+    res = run_scenario(config, plants, controller, record="metrics", on_divergence="stop")
+    with np.errstate(all="ignore"):
+        m = measure(config, res, boundary_layer=spec.boundary_layer)
+    return np.asarray(np.where(res.success, m["rms_error_deg"], np.nan), dtype=np.float64)
+
+
+def grid_verdict(verdicts: Sequence[str | None]) -> str:
+    """A claim's verdict over the grid from its verdict at each point (None: not designed, left out): holds at
+    every point → holds; does not hold at every point → does not hold; inconclusive at every point (or no point)
+    → inconclusive; otherwise :data:`DEPENDS`."""
+    seen = {v for v in verdicts if v is not None}
+    if not seen:
+        return INCONCLUSIVE
+    if len(seen) == 1:
+        return seen.pop()
+    if seen <= {HOLDS, INCONCLUSIVE} or seen <= {DOES_NOT_HOLD, INCONCLUSIVE}:
+        return INCONCLUSIVE  # holds (or fails) where it is decided, undecided elsewhere: not known to flip
+    return DEPENDS
+
+
+def grid_rows(points: Sequence[GridPoint], judge: Callable[[GridPoint], dict[str, Any]],
+              needs: Sequence[str]) -> list[dict[str, Any]]:
+    """Per point: its knobs, whether it is the run's design, and ``judge(point)`` — or, where a controller of
+    ``needs`` could not be designed, ``verdict`` None and why."""
+    rows = []
+    for p in points:
+        row: dict[str, Any] = {"design": p.label(), "knobs": dict(p.knobs), "default": p.default}
+        judged = judge(p) if all(c in p.rms for c in needs) else None
+        row.update(judged if judged is not None else {"verdict": None, "not_designed": p.failure})
+        rows.append(row)
+    return rows
