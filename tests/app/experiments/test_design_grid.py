@@ -124,5 +124,7 @@ def test_a_run_judges_its_similarity_claims_on_its_grid_and_reports_it(tiny_run,
         ratio = box[a]["rms_error_deg"][:n] / box[b]["rms_error_deg"][:n]
         assert rows[0]["statistic"] == pytest.approx(float(np.mean(ratio)), rel=1e-12)
         assert rows[1]["verdict"] is not None and rows[1]["n_plants"] == n
+    others = [c for c in tiny_run.claims if " ≈ " not in c["claim"]]
+    assert others and all("judged at the run's design only" in c["evidence"] for c in others)
     html = write_outputs(tiny_run, tmp_path / "out").read_text(encoding="utf-8")
     assert "across the design grid" in html and "margin 0.1" in html

@@ -285,4 +285,7 @@ def paper_claims(config: Config, *, box: Population, outside: Population, settle
     out += _hold(config, box, settle, readouts, 8, drift)
     amplitude_deg = math.degrees(abs(config.scenario.profile.amplitude))
     out.append(_robustness(config, outside, nominal, 9, amplitude_deg))
+    if len(grid) > 1:  # say which claims the grid does not judge
+        for rec in out[3:]:
+            rec["evidence"] += "; judged at the run's design only (the design grid judges the similarity claims)"
     return out
