@@ -43,6 +43,10 @@ def test_certify_accepts_the_controller_or_its_law_and_refuses_the_rest() -> Non
         sf.certify(smc, against=smc)
     with pytest.raises(TypeError, match="against"):
         sf.certify(ctrl, against=ctrl)  # type: ignore[arg-type]
+    # the condition is the law's: asking another would label one proof with another equation (issue 24)
+    with pytest.raises(sf.ParameterError, match="condition = eq14 for a FuzzySMCLaw, whose condition is eq12"):
+        sf.certify(fsmc.law, against=smc, condition=sf.Condition.EQ14)
+    assert sf.certify(fsmc.law, against=smc, condition="eq12") == a
     # Immutable: no field can be set, the domain is read-only; the certificate survives a pickle round trip.
     with pytest.raises(dataclasses.FrozenInstanceError):
         a.verdict = sf.Verdict.VIOLATED  # type: ignore[misc]

@@ -30,8 +30,8 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from stablefuzzy._atomic import atomic_write
 from stablefuzzy._version import __version__
-from stablefuzzy.io._atomic import atomic_write
 
 __all__ = ["ResultCache", "Unhashable", "code_fingerprint", "content_hash"]
 

@@ -7,16 +7,19 @@ print it as one line and exit with code 2.
 from __future__ import annotations
 
 __all__ = [
+    "ClusterError",
     "ConfigError",
     "DuplicateNameWarning",
     "ExportError",
     "FisFormatError",
     "FllFormatError",
+    "InputRowError",
     "NoRuleFiredError",
     "ParameterError",
     "QuadratureError",
     "SimulationDiverged",
     "StableFuzzyError",
+    "StudyResumeError",
     "SynthesisError",
 ]
 
@@ -75,6 +78,28 @@ class SimulationDiverged(StableFuzzyError, RuntimeError):
 
 class QuadratureError(StableFuzzyError, ArithmeticError):
     """The adaptive quadrature of a curved-term output did not converge to its tolerance (never returned silently)."""
+
+
+class ClusterError(StableFuzzyError, RuntimeError):
+    """The cluster cannot be used (dask missing, scheduler unreachable, no worker, conflicting options).
+
+    Attributes
+    ----------
+    option : str
+        The study option at fault: ``"scheduler"`` or ``"workers"``.
+    """
+
+    def __init__(self, message: str, *, option: str) -> None:
+        super().__init__(message)
+        self.option = option
+
+
+class InputRowError(StableFuzzyError, ValueError):
+    """A row of ``fis eval`` input is malformed (the message names the source, line and value)."""
+
+
+class StudyResumeError(StableFuzzyError, ValueError):
+    """A study directory cannot be resumed (another study, configuration, seed or size); names the culprit."""
 
 
 class SynthesisError(StableFuzzyError, RuntimeError):

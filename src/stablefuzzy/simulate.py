@@ -30,10 +30,10 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stablefuzzy._atomic import atomic_write
 from stablefuzzy._jit import notice_first_compilation
 from stablefuzzy.controllers.base import DEFAULT_SLIDING_LAMBDA, Controller, Measurement
 from stablefuzzy.errors import ParameterError, SimulationDiverged
-from stablefuzzy.io._atomic import atomic_write
 from stablefuzzy.metrics.running import RunningSummary, SimulationSummary
 from stablefuzzy.metrics.steering import tracking_metrics
 from stablefuzzy.plant.agv import (

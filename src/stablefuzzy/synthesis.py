@@ -31,7 +31,7 @@ from stablefuzzy.errors import ParameterError, SynthesisError
 from stablefuzzy.fuzzy.partitions import STANDARD_TERM_NAMES, dense_partition, partition_from_centres
 from stablefuzzy.fuzzy.rules import Rule, diagonal_rule_table, rules_from_table
 from stablefuzzy.fuzzy.system import FuzzySystem
-from stablefuzzy.stability import Certificate, Condition, Verdict, certify_fpd, certify_fsmc
+from stablefuzzy.stability import Certificate, Verdict, certify_fpd, certify_fsmc
 
 __all__ = ["SynthesisResult", "check_margin", "fpd_law", "fsmc_law", "output_centres", "synthesize_fpd",
            "synthesize_fsmc"]
@@ -312,7 +312,6 @@ def synthesize_fpd(
     surface_scale: float | None = None,
     grid: int = 121,
     max_evaluations: int = 400,
-    condition: Condition = Condition.EQ14,
     names: tuple[str, str] = ("edot", "e"),
     torque_limit: float | None = None,
 ) -> SynthesisResult:
@@ -368,7 +367,7 @@ def synthesize_fpd(
     c_pos = _shape(theta)
     r_min, _ = ratio_of(c_pos)
     law, cert = _prove(lambda scale: law_for(c_pos, scale),
-                       lambda law, m: certify_fpd(smc, law, condition=condition, margin=m),
+                       lambda law, m: certify_fpd(smc, law, margin=m),
                        (1.0 + max(margin, FPD_FIRST_FLOOR)) / r_min, margin, "synthesize_fpd")
     r = law.torque(x) / tau
     max_ratio = float(r[outer].max())

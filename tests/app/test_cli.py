@@ -241,3 +241,30 @@ def test_synth_laws_names_the_unknown_law_before_any_work(tmp_path: Path) -> Non
     code, out, err = cli("synth", "--out", tmp_path / "x.toml", "--tightest", "--laws", "smc,fpdd")
     assert_one_line_error(code, out, err, "--laws", "'fpdd'", "fpid")
     assert not (tmp_path / "x.toml").exists()
+
+
+def test_an_input_error_is_exit_2_and_a_bug_is_a_bug(monkeypatch, tmp_path: Path) -> None:
+    """Only the named errors (bad input, each naming its culprit) and OS errors are the user's: one line and
+    exit 2. Anything else — a bare ValueError deep in a computation, say — is a bug of stablefuzzy: a traceback,
+    a line saying so, exit 1 (issue 24)."""
+    import stablefuzzy.app.cli as cli_module
+    from stablefuzzy.errors import ParameterError
+
+    def fails(exc: Exception):
+        def load(*_a, **_k):
+            raise exc
+        return load
+
+    cli("fis", "show", TIPPER)  # loads the command's modules, so that load_fis is bound where it is patched
+    monkeypatch.setattr(cli_module, "load_fis", fails(ParameterError("TriMF: params = (3, 2, 1) must increase")))
+    assert_one_line_error(*cli("fis", "show", TIPPER), "TriMF: params")
+    monkeypatch.setattr(cli_module, "load_fis", fails(ValueError("operands could not be broadcast")))
+    code, _out, err = cli("fis", "show", TIPPER)
+    assert code == 1 and "Traceback" in err and "ValueError: operands could not be broadcast" in err
+    assert err.rstrip().splitlines()[-1].startswith("stablefuzzy: internal error: this is a bug of stablefuzzy")
+
+
+def test_plot_refuses_an_unknown_image_format_before_any_work(tmp_path: Path) -> None:
+    out = tmp_path / "surface.xyz"
+    assert_one_line_error(*cli("fis", "plot", TIPPER, "--out", out), "format 'xyz'", "png")
+    assert not out.exists()

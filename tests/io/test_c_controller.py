@@ -23,6 +23,7 @@ from stablefuzzy.controllers.base import SteerPD
 from stablefuzzy.errors import ExportError
 from stablefuzzy.io.c_controller import command_range, export_controller_c, python_voltages, random_runs
 from stablefuzzy.io.c_export import CExport, compile_program, find_compiler, format_rows, parse_rows, run_program
+from stablefuzzy.provenance import header_texts
 from stablefuzzy.synthesis import fpd_law, fsmc_law
 
 pytestmark = pytest.mark.skipif(find_compiler() is None, reason="no C compiler (cc or $CC) on this machine")
@@ -151,7 +152,8 @@ def test_cli_resets_between_runs_and_rejects_bad_rows(built: dict, runs: dict) -
 
 def test_header_documents_the_certificate_and_the_columns(tmp_path: Path) -> None:
     cert = sf.certify(FSMC_LAW, against=SUITE.smc_law)
-    done = export_controller_c(CONTROLLERS["fsmc"], tmp_path, name="fsmc", certificate=cert, spec=SUITE.spec)
+    done = export_controller_c(CONTROLLERS["fsmc"], tmp_path, name="fsmc",
+                               **header_texts(certificate=cert, spec=SUITE.spec))
     header = done.header.read_text()
     assert f"verdict {cert.verdict.value.upper()}" in header
     assert f"proven margin (certified lower bound over every box) {cert.certified_lower_bound!r}" in header

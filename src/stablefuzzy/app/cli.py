@@ -24,14 +24,22 @@ from rich.table import Table
 from stablefuzzy._constants import CHATTER_HF_FRACTION, CONTROLLER_NAMES, SAMPLED_LAWS
 from stablefuzzy._version import __version__
 from stablefuzzy.app.cli_study import study
-from stablefuzzy.app.cli_support import NO_CACHE, check_writable, phase_progress, previous_timings, result_cache
-from stablefuzzy.errors import DuplicateNameWarning, NoRuleFiredError, StableFuzzyError
+from stablefuzzy.app.cli_support import (
+    NO_CACHE,
+    check_writable,
+    phase_progress,
+    previous_timings,
+    result_cache,
+    witness_text,
+)
+from stablefuzzy.errors import DuplicateNameWarning, InputRowError, NoRuleFiredError, StableFuzzyError
 
 if TYPE_CHECKING:
     import numpy as np
     from matplotlib.figure import Figure
     from numpy.typing import NDArray
 
+    from stablefuzzy._atomic import atomic_directory, atomic_write
     from stablefuzzy.app.config import DEFAULT_CONFIG_TOML, law_section, load_config
     from stablefuzzy.app.experiments.paper import CERTIFY_WORKERS, PaperResult, run_paper, write_json_atomic
     from stablefuzzy.app.report.fuzzy_figures import plot_curve, plot_surface, plot_terms
@@ -39,8 +47,6 @@ if TYPE_CHECKING:
     from stablefuzzy.app.report.paper_sections import METRIC_DEFINITIONS
     from stablefuzzy.fuzzy import FuzzySystem, LinguisticVariable
     from stablefuzzy.io import load_fis
-    from stablefuzzy.io._atomic import atomic_directory, atomic_write
-    from stablefuzzy.stability import SampledCertificate
     from stablefuzzy.suite import design_controllers, sampled_certificates, tightest_design
 
 #: What the commands use, imported by :func:`_load` when a command runs — not at import: ``stablefuzzy
@@ -61,8 +67,8 @@ _DEFERRED = {
     "write_outputs": ("stablefuzzy.app.report.paper_report", "write_outputs"),
     "METRIC_DEFINITIONS": ("stablefuzzy.app.report.paper_sections", "METRIC_DEFINITIONS"),
     "load_fis": ("stablefuzzy.io", "load_fis"),
-    "atomic_directory": ("stablefuzzy.io._atomic", "atomic_directory"),
-    "atomic_write": ("stablefuzzy.io._atomic", "atomic_write"),
+    "atomic_directory": ("stablefuzzy._atomic", "atomic_directory"),
+    "atomic_write": ("stablefuzzy._atomic", "atomic_write"),
     "design_controllers": ("stablefuzzy.suite", "design_controllers"),
     "sampled_certificates": ("stablefuzzy.suite", "sampled_certificates"),
     "tightest_design": ("stablefuzzy.suite", "tightest_design"),
@@ -88,10 +94,6 @@ def __getattr__(name: str) -> Any:
 
 _NUMBER_RE = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _FIELD_SEP_RE = re.compile(r"\s*,\s*|\s+")
-
-
-class InputRowError(StableFuzzyError):
-    """A row of ``fis eval`` input is malformed (the message names the source, line and value)."""
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]}, no_args_is_help=False)
@@ -271,6 +273,11 @@ def fis_plot(file: Path, out: Path, output_name: str | None) -> None:
     """Plot FILE.fis: the control surface of a two-input system, the input→output curve of a one-input system,
     otherwise the terms of every input."""
     _load()  # the modules this command needs (not loaded for --help / --version)
+    fmt = out.suffix[1:].lower() or "png"
+    known = Figure().canvas.get_supported_filetypes()
+    if fmt not in known:
+        raise click.BadParameter(f"{out}: format {fmt!r} is not one matplotlib writes ({', '.join(sorted(known))})",
+                                 param_hint="'--out'")
     system = load_fis(file, no_fire="midpoint")  # a plot shows MATLAB's value where no rule fires
     _save_figure(_figure(system, _output_index(system, output_name) or 0), out)
 
@@ -318,6 +325,7 @@ def export_c_command(file: Path | None, controller: str | None, config_path: Pat
 def _export_controller(name: str, config_path: Path | None, out: Path, precision: str) -> None:
     """Design the suite's controller ``name`` from the configuration and write its C (``export c --controller``)."""
     from stablefuzzy.io.c_controller import export_controller_c
+    from stablefuzzy.provenance import header_texts
     from stablefuzzy.suite import RECIPES
 
     config = load_config(config_path)
@@ -328,8 +336,9 @@ def _export_controller(name: str, config_path: Path | None, out: Path, precision
                                    effects=config.effects.build()).get(name)
     again = (f"`stablefuzzy export c --controller {name}{f' --config {config_path}' if config_path else ''} "
              f"--out DIR{' --precision single' if precision == 'single' else ''}`")
-    done = export_controller_c(suite.controllers[name], out, name=name, precision=precision, certificate=cert,
-                               spec=suite.spec, title=RECIPES[name].title, source=again, sampled=sampled)
+    done = export_controller_c(suite.controllers[name], out, name=name, precision=precision,
+                               title=RECIPES[name].title, source=again,
+                               **header_texts(certificate=cert, sampled=sampled, spec=suite.spec))
     click.echo(f"wrote {done.header}, {done.source}, {done.cli}")
     if cert is not None:
         click.echo(f"certificate {cert.condition.value}: {cert.verdict.value}, proven margin "
@@ -456,7 +465,7 @@ def verify(config_path: Path | None, out: Path | None, no_cache: bool) -> int:
             cert.condition, cert.verdict, f"{cert.certified_lower_bound:.3g}", f"{cert.min_margin:.4g}",
             escape(cert.region["text"]) if cert.region is not None else escape(str(dict(cert.domain))))
         table.add_row(name, *cols, samp.verdict, f"{samp.band:.3g}",
-                      escape(samp.region.get("text", _witness_text(samp))))
+                      escape(samp.region.get("text", witness_text(samp))))
     console.print(table)
     if out is not None:
         doc = {k: {**(certs[k].to_dict() if k in certs else {}), "sampled": sampled[k].to_dict()} for k in sampled}
@@ -473,19 +482,6 @@ def _laws(value: str) -> tuple[str, ...]:
         raise click.BadParameter(f"{bad[0] if bad else value!r}: not one of {', '.join(SAMPLED_LAWS)}",
                                  param_hint="--laws")
     return names
-
-
-def _witness_text(samp: SampledCertificate) -> str:
-    if samp.witness is None:
-        return samp.method if samp.search is None else (
-            f"{samp.method}; simulated: no chatter (HF fraction ≤ {samp.search['hf_fraction']:.2f}, TV ≤ "
-            f"{samp.search['tv_v_per_s']:.3g} V/s on {samp.search['plants']} plants)")
-    plant = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}"
-                      for k, v in samp.witness["plant"].items())
-    if "modulus" in samp.witness:
-        return f"small-signal witness |z| = {samp.witness['modulus']:.4g} at {plant}"
-    return (f"chatter in simulation of the full plant: HF fraction {samp.witness['hf_fraction']:.2f}, TV "
-            f"{samp.witness['tv_v_per_s']:.3g} V/s at {plant}")
 
 
 @app.command("synth")
@@ -538,7 +534,7 @@ def synth(config_path: Path | None, out: Path, tightest: bool, rtol: float, laws
                    f"design (not in --laws {','.join(laws)}; add it to keep it holding)", err=True)
     if bad:
         click.echo(f"stablefuzzy: refused: the sampled loop of {', '.join(bad)} is {sampled[bad[0]].verdict} "
-                   f"({_witness_text(sampled[bad[0]])}); widen design.boundary_layer or lower the spacing",
+                   f"({witness_text(sampled[bad[0]])}); widen design.boundary_layer or lower the spacing",
                    err=True)
         return 1
     with atomic_write(out) as fh:
@@ -586,9 +582,16 @@ def _main(argv: list[str] | None) -> int:
     except (click.exceptions.Abort, KeyboardInterrupt) as exc:  # click turns a Ctrl-C into Abort
         click.echo(f"stablefuzzy: {_one_line(str(exc)) or 'interrupted'}", err=True)
         return 130
-    except (StableFuzzyError, OSError, ValueError) as exc:
+    except (StableFuzzyError, OSError) as exc:  # bad input (every named error names its culprit) or the system's
         click.echo(f"stablefuzzy: error: {_one_line(str(exc))}", err=True)
         return 2
+    except Exception:  # anything else is a bug of stablefuzzy, not the user's mistake: say so, with the traceback
+        import traceback
+
+        traceback.print_exc()
+        click.echo("stablefuzzy: internal error: this is a bug of stablefuzzy, not of your input (exit 1); please "
+                   "report it with the traceback above", err=True)
+        return 1
     return int(rv) if isinstance(rv, int) else 0
 
 

@@ -17,8 +17,9 @@ from rich.markup import escape
 
 if TYPE_CHECKING:
     from stablefuzzy.cache import ResultCache
+    from stablefuzzy.stability import SampledCertificate
 
-__all__ = ["NO_CACHE", "check_writable", "phase_progress", "previous_timings", "result_cache"]
+__all__ = ["NO_CACHE", "check_writable", "phase_progress", "previous_timings", "result_cache", "witness_text"]
 
 
 NO_CACHE = click.option(
@@ -95,3 +96,17 @@ def phase_progress(previous: dict[str, float]) -> Any:
             bar.update(tasks[phase], completed=done, total=total)
 
         yield steps
+
+
+def witness_text(samp: SampledCertificate) -> str:
+    """What a sampled-data certificate that does not hold found: the search, or its witness, in one line."""
+    if samp.witness is None:
+        return samp.method if samp.search is None else (
+            f"{samp.method}; simulated: no chatter (HF fraction ≤ {samp.search['hf_fraction']:.2f}, TV ≤ "
+            f"{samp.search['tv_v_per_s']:.3g} V/s on {samp.search['plants']} plants)")
+    plant = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}"
+                      for k, v in samp.witness["plant"].items())
+    if "modulus" in samp.witness:
+        return f"small-signal witness |z| = {samp.witness['modulus']:.4g} at {plant}"
+    return (f"chatter in simulation of the full plant: HF fraction {samp.witness['hf_fraction']:.2f}, TV "
+            f"{samp.witness['tv_v_per_s']:.3g} V/s at {plant}")

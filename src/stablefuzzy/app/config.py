@@ -11,10 +11,11 @@ import dataclasses
 import itertools
 import math
 import tomllib
+from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator, model_validator
 
 from stablefuzzy.app._defaults import BOUNDARY_LAYER_WIDTHS, MF_SPACINGS
 from stablefuzzy.controllers.gains import OperatingEnvelope
@@ -358,6 +359,8 @@ class Config(_Model):
     effects: EffectsSection = Field(default_factory=EffectsSection)
     scenario: ScenarioSection = Field(default_factory=ScenarioSection)
     design: DesignSection = Field(default_factory=lambda: DesignSection.model_validate({}))
+    #: What is read from the parameter file, once (:meth:`uncertainty`).
+    _resolved: dict[str, Any] = PrivateAttr(default_factory=dict)
     controllers: ControllersSection = Field(default_factory=ControllersSection)
     claims: ClaimsSection = Field(default_factory=ClaimsSection)
 
@@ -412,7 +415,13 @@ class Config(_Model):
         return laws
 
     def uncertainty(self) -> ParameterUncertainty:
-        """Nominal plant (with overrides) and its uncertainty box, from the parameter file."""
+        """Nominal plant (with overrides) and its uncertainty box, from the parameter file — read and validated
+        once per configuration (a run asks for it many times; ``settle_scenario`` shares it: same plant)."""
+        if "uncertainty" not in self._resolved:
+            self._resolved["uncertainty"] = self._read_uncertainty()
+        return self._resolved["uncertainty"]
+
+    def _read_uncertainty(self) -> ParameterUncertainty:
         unc = ParameterUncertainty.load(self.plant.parameters or None)
         if self.plant.overrides:
             for name, value in self.plant.overrides.items():
@@ -513,82 +522,5 @@ def load_config(path: str | Path | None = None) -> Config:
     return config
 
 
-DEFAULT_CONFIG_TOML = """\
-# stablefuzzy configuration: every key with its default. Units: SI (m, s, rad, N·m, V).
-# The plant parameters are engineering estimates (not the identified Carryall): see docs/plant.md.
-
-[plant]
-parameters = ""              # parameter TOML file ("" = the packaged estimates, with their [uncertainty] box)
-overrides = {}               # e.g. { "vehicle.steer_inertia" = 5.5 }: names as in the parameter file
-
-[perturbed]                  # the perturbed plant of the comparison (notes sec. 3 robustness variant)
-factors = { "vehicle.steer_inertia" = 1.5, "vehicle.mass" = 1.3, "vehicle.drive_mass" = 1.3 }
-values = { "vehicle.steer_friction_rolling" = 40.0 }   # N·m, raised toward the standstill value (50)
-
-[effects]                    # true switches an effect on, with its documented default parameters
-rate_limit = true            # steer-rate governor, 1 rad/s
-backlash = false             # 0.01 rad gear play
-steer_stops = false          # ±0.5 rad
-quantisation = false         # 12-bit steer encoder
-noise = false                # Gaussian measurement noise (seeded)
-delay = false                # one-sample computation delay
-road_grade = false           # random road grade (seeded)
-steer_disturbance = 0.0      # constant steer disturbance torque [N·m]
-seed = 0                     # seed of every random effect
-
-[scenario]
-speed = 1.0                  # drive speed [m/s]
-t_final = 12.0               # duration [s]
-control_period = 0.01        # Ts [s]
-plant_dt = 0.001             # RK4 step [s], divides Ts
-
-[scenario.profile]           # trapezoidal steer-angle profile [s, rad]
-start = 1.0
-ramp_time = 2.0
-amplitude = 0.35             # 20 degrees
-hold = 4.0
-return_time = 2.0
-final_hold = 3.0
-
-[design]
-lambda = 5.0                 # λ of s = ė + λe [1/s]
-boundary_layer = 0.4         # Φ [rad/s]
-delta = 2.0                  # δ of eq. (8) [N·m]
-n_terms = 9                  # terms per fuzzy variable (NVL … PVL)
-spacing = 1.0                # membership density near zero (1 = uniform, > 1 denser)
-margin = 0.05                # stability margin of the fuzzy laws (eq. 12, 14)
-first_target = 0.1           # the fuzzy SMC's first design aims at 1 + first_target·margin (synthesis)
-integral_gain = 1.0          # kᵢ of the fuzzy P(I+D) [1/s]
-pid_bandwidth = 8.0          # PID pole placement ω_c [rad/s]
-
-[design.envelope]            # where the SMC gains bound the regressor (eq. 8)
-speed_min = 0.5              # [m/s]
-speed_max = 1.5              # [m/s]
-drive_accel_max = 1.0        # [m/s²]
-steer_rate_max = 1.0         # [rad/s]
-steer_rate_error_max = 0.4   # [rad/s] (0.5 would put the P(I+D)'s K₁ with the margin above the actuator's)
-steer_accel_ref_max = 0.5    # [rad/s²]
-steer_angle_error_max = 0.1  # [rad]
-steer_rate_ref_max = 0.3     # [rad/s] |ω_d| of the reference (the profile's ramps must stay within it)
-
-[claims]                     # the Monte Carlo behind the verdicts on the paper's claims (stablefuzzy run)
-plants = 200                 # plants drawn uniformly in the uncertainty box (the design box of the SMC gains)
-outside_plants = 100         # plants outside the box, around the [perturbed] plant (robustness claim)
-outside_spread = 0.1         # ± relative spread of the [perturbed] parameters around their perturbed values
-sweep_plants = 100           # plants of the box (the first ones drawn) for each point of the trend sweeps
-settle_hold = 60.0           # [s] both holds of the steady-state scenario of the hold-error claim (same plants)
-hold_readouts = [10.0, 30.0] # [s] the claim is also read this far into each hold (a loop at rest stays so)
-seed = 1                     # seed of the draws and of the bootstrap
-bootstrap = 2000             # bootstrap resamples of every interval
-level = 0.95                 # coverage of the intervals
-similar = 0.3                # "A ≈ B" holds when the RMS ratio's interval lies in [1 − similar, 1 + similar]
-boundary_layers = [0.1, 0.2, 0.3, 0.4, 0.6, 0.8, 1.6]   # Φ [rad/s] of the boundary-layer trend (≥ 6 values)
-spacings = [1.0, 1.2, 1.4, 1.6, 1.8, 2.0]                # membership-density exponents of the density trend
-
-[claims.design_grid]         # the similarity claims judged at each of these designs too (holds only if at every one)
-# plants = 50                # the first plants of the box it runs on (default: min(50, claims.plants))
-margins = [0.02, 0.05, 0.1]  # × first_targets, every pair, at the design's Φ and spacing
-first_targets = [0.1, 0.5, 1.0]
-boundary_layers = [0.3, 0.5] # Φ [rad/s], one at a time at the design's other knobs
-spacings = [0.8, 1.25]       # membership density, one at a time
-"""
+#: The complete default configuration, commented (``stablefuzzy init-config``; ``data/default_config.toml``).
+DEFAULT_CONFIG_TOML = resources.files("stablefuzzy").joinpath("data/default_config.toml").read_text(encoding="utf-8")

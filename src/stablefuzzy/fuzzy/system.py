@@ -310,13 +310,13 @@ class FuzzySystem:
         if single:
             arr = arr.reshape(1, -1)
         if arr.ndim != 2 or arr.shape[1] != len(self.inputs):
-            raise ValueError(
+            raise ParameterError(
                 f"system {self.name!r}: inputs must have shape ({len(self.inputs)},) or (batch, "
                 f"{len(self.inputs)}), got {np.shape(x)}"
             )
         if not np.isfinite(arr).all():
             bad = np.argwhere(~np.isfinite(arr))[0]
-            raise ValueError(
+            raise ParameterError(
                 f"system {self.name!r}: input {self.inputs[bad[1]].name!r} is not finite "
                 f"({arr[bad[0], bad[1]]!r} at batch index {bad[0]})"
             )
@@ -376,7 +376,7 @@ class FuzzySystem:
         if self.kind == "sugeno":
             return inference.sugeno_outputs(self, xc, w)
         if resolution is not None and (not isinstance(resolution, int | np.integer) or resolution < 2):
-            raise ValueError(f"system {self.name!r}: resolution must be an integer ≥ 2, got {resolution!r}")
+            raise ParameterError(f"system {self.name!r}: resolution must be an integer ≥ 2, got {resolution!r}")
         out = np.empty((arr.shape[0], len(self.outputs)))
         for o, var in enumerate(self.outputs):
             if resolution is None:
@@ -420,10 +420,10 @@ class FuzzySystem:
             centroid is (M₋ + M₊)/(A₋ + A₊). Exact (closed form); only for :attr:`is_exact` Mamdani systems.
         """
         if not self.compiled.exact:
-            raise ValueError(f"system {self.name!r}: split moments need piecewise-linear output terms")
+            raise ParameterError(f"system {self.name!r}: split moments need piecewise-linear output terms")
         w = np.ascontiguousarray(np.atleast_2d(np.asarray(firing, dtype=np.float64)))
         if w.shape[1] != len(self.rules):
-            raise ValueError(f"system {self.name!r}: firing must have {len(self.rules)} columns, got {w.shape}")
+            raise ParameterError(f"system {self.name!r}: firing must have {len(self.rules)} columns, got {w.shape}")
         return mamdani_split_moments(w, self.compiled.packed_f, self.compiled.packed_i)
 
     # ------------------------------------------------------------------ introspection
@@ -438,7 +438,7 @@ class FuzzySystem:
     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The aggregated output set sampled for plotting: ``(y, mu)`` with mu (n_y,) or (batch, n_y)."""
         if self.kind != "mamdani":
-            raise ValueError(f"system {self.name!r}: a Sugeno system has no aggregated output set")
+            raise ParameterError(f"system {self.name!r}: a Sugeno system has no aggregated output set")
         arr, single = self._prepare(x)
         w = inference.firing_strengths(self, self.clip_inputs(arr))
         lo, hi = self.outputs[output].range

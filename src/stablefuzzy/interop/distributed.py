@@ -30,7 +30,7 @@ import uuid
 from collections.abc import Callable, Hashable, Iterable, Iterator
 from typing import Any, Protocol, TypeVar
 
-from stablefuzzy.errors import StableFuzzyError
+from stablefuzzy.errors import ClusterError
 
 __all__ = ["ChunkExecutor", "ClusterError", "DaskExecutor", "SerialExecutor", "open_executor"]
 
@@ -42,20 +42,6 @@ _ADDRESS_RE = re.compile(r"(?P<scheme>tcp|tls)://(?P<host>\[[0-9a-fA-F:]+\]|[^:/
 _EXTRA = "pip install 'stablefuzzy[dask]'"
 #: Tasks kept submitted per worker thread: enough to keep every thread busy while results travel back.
 TASKS_PER_THREAD = 2
-
-
-class ClusterError(StableFuzzyError, RuntimeError):
-    """The cluster cannot be used (dask missing, scheduler unreachable, no worker, conflicting options).
-
-    Attributes
-    ----------
-    option : str
-        The study option at fault: ``"scheduler"`` or ``"workers"``.
-    """
-
-    def __init__(self, message: str, *, option: str) -> None:
-        super().__init__(message)
-        self.option = option
 
 
 class ChunkExecutor(Protocol):

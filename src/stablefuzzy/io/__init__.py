@@ -16,7 +16,7 @@ _LAZY = {"load_fis": "stablefuzzy.io.fis", "save_fis": "stablefuzzy.io.fis", "sa
 
 
 def __getattr__(name: str) -> Any:
-    """Load a format's module on first use (``stablefuzzy.io._atomic`` alone stays light for the command line)."""
+    """Load a format's module on first use (``stablefuzzy._atomic`` alone stays light for the command line)."""
     if name in _LAZY:
         return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -21,7 +21,6 @@ See ``docs/deploy.md``.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
 from collections.abc import Mapping
@@ -52,8 +51,6 @@ from stablefuzzy.io.c_export import (
     write_files,
 )
 from stablefuzzy.references import Reference
-from stablefuzzy.stability import Certificate, SampledCertificate
-from stablefuzzy.suite import DesignSpec
 
 __all__ = ["BOUND_DOMAIN", "ExportableController", "command_range", "export_controller_c", "python_voltages",
            "random_runs"]
@@ -228,43 +225,10 @@ def _pid_parts(c: SteerPID) -> tuple[dict[str, Any], str]:
     return {"integral_block": integral, "values": values}, doc
 
 
-def _certificate_doc(cert: Certificate | None) -> str:
-    if cert is None:
-        return " *   none: this controller's law has no fuzzy stability condition (or none was given) to certify."
-    region = cert.actuator_region
-    domain = "; ".join(f"{k} {v}" for k, v in cert.domain.items())
-    lines = [f"condition {cert.condition.value}, verdict {cert.verdict.value.upper()}",
-             f"proven margin (certified lower bound over every box) {cert.certified_lower_bound!r}",
-             f"smallest margin at exactly evaluated points {cert.min_margin!r}",
-             f"domain: {domain}", f"method: {cert.method} ({cert.n_boxes} boxes)"]
-    if region is not None:
-        lines.append(f"actuator region: {region['region']} (torque capacity {region['torque_capacity_nm']!r} N m)")
-    return "\n".join(f" *   {line}" for line in lines)
-
-
-def _sampled_doc(cert: SampledCertificate | None) -> str:
-    """The sampled-data verdict (Theorem S) of the loop this code runs, for the header."""
-    if cert is None:
-        return " *   sampled-data certificate (Theorem S): not given (certify_sampled; stablefuzzy export c adds it)."
-    band = f", ultimate band |s_bar| <= {cert.band!r} rad/s" if cert.holds else ""
-    where = cert.region.get("text") or cert.method
-    return (f" *   sampled-data certificate (Theorem S) at Ts = {cert.period!r} s: verdict {cert.verdict.value.upper()}"
-            f"{band}\n *   ({where})")
-
-
-def _spec_doc(spec: DesignSpec | None) -> str:
-    if spec is None:
-        return "not given (exported from the object)."
-    parts = [f"{f.name}={getattr(spec, f.name)!r}" for f in dataclasses.fields(spec) if f.name != "envelope"]
-    env = ", ".join(f"{f.name}={getattr(spec.envelope, f.name)!r}" for f in dataclasses.fields(spec.envelope))
-    text = "DesignSpec(" + ", ".join(parts) + f"), envelope ({env})."
-    words, lines, line = text.split(" "), [], ""
-    for w in words:
-        if len(line) + len(w) > 104:
-            lines.append(line.rstrip())
-            line = ""
-        line += w + " "
-    return "\n *   ".join([*lines, line.rstrip()])
+#: The header's lines where no certificate or design is given.
+_NO_CERTIFICATE = (" *   none given (stablefuzzy.provenance.header_texts writes what is proven of it; "
+                   "stablefuzzy export c --controller does).")
+_NO_DESIGN = "not given (exported from the object)."
 
 
 def _texts(c: ExportableController, ident: str, prec: Precision, info: dict[str, Any],
@@ -300,8 +264,7 @@ def _texts(c: ExportableController, ident: str, prec: Precision, info: dict[str,
         ff_only=" (read by the computed torque only)" if getattr(c, "feedforward", None) is not None
         else " (unused by this law)",
         drive_limit=repr(c.drive.voltage_limit), steer_limit=repr(float(command_range(c)[1] / 2)),
-        certificate_doc=_certificate_doc(info["certificate"]) + "\n" + _sampled_doc(info.get("sampled")),
-        spec_doc=_spec_doc(info["spec"]),
+        certificate_doc=info["certificate"] or _NO_CERTIFICATE, spec_doc=info["design"] or _NO_DESIGN,
         precision_doc=_precision_doc(prec, upper, bound), bound_macro=_bound_macro(upper, bound), guard=f"{upper}_H",
         state_fields=Template(state).substitute(real=prec.ctype))
     cli = cli_source("controller_cli.c", **common)
@@ -342,12 +305,11 @@ def export_controller_c(
     *,
     name: str,
     precision: str = "double",
-    certificate: Certificate | None = None,
-    spec: DesignSpec | None = None,
+    certificate_text: str | None = None,
+    design_text: str | None = None,
     title: str | None = None,
     source: str | None = None,
     cc: str | None = None,
-    sampled: SampledCertificate | None = None,
 ) -> CExport:
     """Write ``NAME.h``, ``NAME.c`` and ``NAME_cli.c`` of ``controller`` into ``out_dir`` (module docstring).
 
@@ -362,18 +324,18 @@ def export_controller_c(
         C prefix and file stem (the suite's name of the controller), made a C identifier.
     precision : {"double", "single"}
         The C type. ``"single"`` compiles and measures its error bound (needs a C compiler).
-    certificate : Certificate, optional
-        The certificate of its law, documented in the header (verdict, proven margin, domain, actuator region).
-    spec : DesignSpec, optional
-        What it was designed for, documented in the header.
+    certificate_text : str, optional
+        What is proven of it, as the header's comment lines (`` *   …``):
+        :func:`stablefuzzy.provenance.header_texts` writes them from its certificates (eq. (12)/(14) and
+        Theorem S); this module only prints them, it does not read certificates.
+    design_text : str, optional
+        What it was designed for, one comment paragraph (:func:`stablefuzzy.provenance.header_texts`).
     title : str, optional
         What the header calls it (default: ``name``).
     source : str, optional
         How to regenerate the files, for the header (default: this function).
     cc : str, optional
         C compiler for the single-precision measurement (default ``$CC`` or ``cc``).
-    sampled : SampledCertificate, optional
-        The sampled-data certificate (Theorem S) of ``controller``, documented in the header (verdict, band).
 
     Raises
     ------
@@ -388,7 +350,7 @@ def export_controller_c(
     prec = PRECISIONS[precision]
     ident = c_identifier(name)
     flag = "" if prec.name == "double" else f", precision {prec.name!r}"
-    info = {"title": title or name, "certificate": certificate, "spec": spec, "sampled": sampled,
+    info = {"title": title or name, "certificate": certificate_text, "design": design_text,
             "source": source or f"stablefuzzy.io.c_controller.export_controller_c (name {name!r}{flag})"}
     texts = _texts(controller, ident, prec, info, None)
     measured = stated = None

@@ -31,9 +31,9 @@ from string import Template
 import numpy as np
 from numpy.typing import NDArray
 
+from stablefuzzy._atomic import atomic_write
 from stablefuzzy.errors import ExportError
 from stablefuzzy.fuzzy.system import FuzzySystem
-from stablefuzzy.io._atomic import atomic_write
 from stablefuzzy.io._c_fuzzy import PRECISIONS, Precision, c_identifier, engine_source, system_tables, template
 
 __all__ = ["STRICT_FLAGS", "CExport", "cli_source", "compile_program", "export_c", "find_compiler", "format_rows",

@@ -68,12 +68,12 @@ import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from stablefuzzy._atomic import atomic_write
 from stablefuzzy.errors import DuplicateNameWarning, FisFormatError, ParameterError
 from stablefuzzy.fuzzy.membership import MEMBERSHIP_TYPES, MembershipFunction, membership_from_matlab
 from stablefuzzy.fuzzy.partitions import MAX_MAGNITUDE, LinguisticVariable, Term, unique_names
 from stablefuzzy.fuzzy.rules import Rule
 from stablefuzzy.fuzzy.system import FuzzySystem
-from stablefuzzy.io._atomic import atomic_write
 
 __all__ = ["load_fis", "save_fis"]
 

@@ -67,11 +67,11 @@ import re
 import warnings
 from collections.abc import Callable, Iterable
 
+from stablefuzzy._atomic import atomic_write
 from stablefuzzy.errors import DuplicateNameWarning, ParameterError
 from stablefuzzy.fuzzy.partitions import LinguisticVariable, unique_names
 from stablefuzzy.fuzzy.rules import Rule
 from stablefuzzy.fuzzy.system import FuzzySystem
-from stablefuzzy.io._atomic import atomic_write
 
 __all__ = ["save_fll"]
 

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stablefuzzy.errors import ParameterError
 from stablefuzzy.metrics.signals import _edge_eps, _finite_number, _signal, _time
 
 __all__ = ["COMMAND_DRIFT_TOL", "ERROR_DRIFT_TOL", "HOLD_KEYS", "MIN_HUNTING_REVERSALS", "HoldAnalysis",
@@ -105,10 +106,10 @@ def hunting(e: ArrayLike, t: ArrayLike, *, hysteresis: float) -> tuple[bool, flo
     t = _time(t)
     x = np.asarray(e, dtype=np.float64)
     if x.shape != t.shape:
-        raise ValueError(f"e has shape {x.shape}, t has {t.shape}")
+        raise ParameterError(f"e has shape {x.shape}, t has {t.shape}")
     hysteresis = _finite_number("hysteresis", hysteresis)
     if hysteresis <= 0:
-        raise ValueError(f"hysteresis must be > 0, got {hysteresis}")
+        raise ParameterError(f"hysteresis must be > 0, got {hysteresis}")
     side = np.where(x > hysteresis, 1, np.where(x < -hysteresis, -1, 0))
     idx = np.flatnonzero(side)
     if idx.size == 0:
@@ -166,16 +167,16 @@ def hold_analysis(
     e2, _ = _signal(e, "e", t.size)
     u2, _ = _signal(command, "command", t.size)
     if u2.shape != e2.shape:
-        raise ValueError(f"command {u2.shape} and e {e2.shape} must have the same shape")
+        raise ParameterError(f"command {u2.shape} and e {e2.shape} must have the same shape")
     window = _finite_number("window", window)
     if window <= 0:
-        raise ValueError(f"window must be > 0, got {window}")
+        raise ParameterError(f"window must be > 0, got {window}")
     for name, tol in (("error_drift_tol", error_drift_tol), ("command_drift_tol", command_drift_tol)):
         if not (math.isfinite(tol) and tol >= 0):
-            raise ValueError(f"{name} must be finite and ≥ 0, got {tol}")
+            raise ParameterError(f"{name} must be finite and ≥ 0, got {tol}")
     level = hysteresis if hysteresis is not None else (error_drift_tol or ERROR_DRIFT_TOL)
     if len(holds) == 0:
-        raise ValueError("holds must contain at least one (start, end) interval")
+        raise ParameterError("holds must contain at least one (start, end) interval")
     eps = _edge_eps(t)
     shape = (e2.shape[0], len(holds))
     err, de, du = np.empty(shape), np.empty(shape), np.empty(shape)
@@ -184,12 +185,12 @@ def hold_analysis(
     for i, hold in enumerate(holds):
         start, end = (_finite_number(f"holds[{i}]", v) for v in hold)
         if not start < end or start < t[0] - eps or end > t[-1] + eps:
-            raise ValueError(f"holds[{i}] = {tuple(hold)} must satisfy t[0] ≤ start < end ≤ t[-1] = {t[-1]}")
+            raise ParameterError(f"holds[{i}] = {tuple(hold)} must satisfy t[0] ≤ start < end ≤ t[-1] = {t[-1]}")
         last = end >= t[-1] - eps
         upper = (t <= end + eps) if last else (t < end - eps)
         mask = (t >= max(start, end - window) - eps) & upper
         if mask.sum() < 2:
-            raise ValueError(f"holds[{i}] = {tuple(hold)}: fewer than 2 samples in its settled window")
+            raise ParameterError(f"holds[{i}] = {tuple(hold)}: fewer than 2 samples in its settled window")
         err[:, i] = np.mean(np.abs(e2[:, mask]), axis=-1)
         de[:, i] = window_drift(e2[:, mask], t[mask])
         du[:, i] = window_drift(u2[:, mask], t[mask])

@@ -24,6 +24,8 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stablefuzzy.errors import ParameterError
+
 __all__ = [
     "SATURATION_TOL",
     "energy",
@@ -59,11 +61,11 @@ _UNIFORM_RTOL = 1e-6  # largest relative deviation of a sample period accepted a
 def _time(t: ArrayLike, *, min_len: int = 1) -> NDArray[np.float64]:
     t = np.asarray(t, dtype=np.float64)
     if t.ndim != 1 or t.size < min_len:
-        raise ValueError(f"t must be 1-D with at least {min_len} samples, got shape {t.shape}")
+        raise ParameterError(f"t must be 1-D with at least {min_len} samples, got shape {t.shape}")
     if not np.all(np.isfinite(t)):
-        raise ValueError("t must be finite")
+        raise ParameterError("t must be finite")
     if t.size > 1 and not np.all(np.diff(t) > 0):
-        raise ValueError("t must be strictly increasing")
+        raise ParameterError("t must be strictly increasing")
     return t
 
 
@@ -71,9 +73,9 @@ def _signal(x: ArrayLike, name: str, n_time: int | None = None) -> tuple[NDArray
     """(batch, n_time) view of ``x`` and whether it was 1-D."""
     x = np.asarray(x, dtype=np.float64)
     if x.ndim not in (1, 2) or x.shape[-1] == 0:
-        raise ValueError(f"{name} must be (n_time,) or (batch, n_time) with n_time ≥ 1, got shape {x.shape}")
+        raise ParameterError(f"{name} must be (n_time,) or (batch, n_time) with n_time ≥ 1, got shape {x.shape}")
     if n_time is not None and x.shape[-1] != n_time:
-        raise ValueError(f"{name} has {x.shape[-1]} samples, t has {n_time}")
+        raise ParameterError(f"{name} has {x.shape[-1]} samples, t has {n_time}")
     return np.atleast_2d(x), x.ndim == 1
 
 
@@ -85,9 +87,9 @@ def _out(values: NDArray[np.float64], one_d: bool) -> Scalars:
 
 def _finite_number(name: str, value: float) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.floating | np.integer):
-        raise ValueError(f"{name} must be a real number, got {value!r}")
+        raise ParameterError(f"{name} must be a real number, got {value!r}")
     if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value!r}")
+        raise ParameterError(f"{name} must be finite, got {value!r}")
     return float(value)
 
 
@@ -196,19 +198,19 @@ def hold_error_per_hold(
     e2, one_d = _signal(e, "e", t.size)
     window = _finite_number("window", window)
     if window <= 0:
-        raise ValueError(f"window must be > 0, got {window}")
+        raise ParameterError(f"window must be > 0, got {window}")
     if len(holds) == 0:
-        raise ValueError("holds must contain at least one (start, end) interval")
+        raise ParameterError("holds must contain at least one (start, end) interval")
     eps = _edge_eps(t)
     out = np.empty((e2.shape[0], len(holds)))
     for i, hold in enumerate(holds):
         start, end = (_finite_number(f"holds[{i}]", v) for v in hold)
         if not start < end or start < t[0] - eps or end > t[-1] + eps:
-            raise ValueError(f"holds[{i}] = {hold!r} must satisfy t[0] ≤ start < end ≤ t[-1] = {t[-1]}")
+            raise ParameterError(f"holds[{i}] = {hold!r} must satisfy t[0] ≤ start < end ≤ t[-1] = {t[-1]}")
         lo = max(start, end - window)
         mask = (t >= lo - eps) & (t <= end + eps)
         if not mask.any():
-            raise ValueError(f"holds[{i}] = {hold!r}: no sample in its last {window} s")
+            raise ParameterError(f"holds[{i}] = {hold!r}: no sample in its last {window} s")
         out[:, i] = np.mean(np.abs(e2[:, mask]), axis=-1)
     return out[0] if one_d else out
 
@@ -230,7 +232,7 @@ def _window_mask(t: NDArray[np.float64], start: float, end: float | None) -> NDA
     eps = _edge_eps(t)
     mask = (t >= start - eps) & (t <= stop + eps)
     if not stop > start or not mask.any():
-        raise ValueError(f"window [start={start}, end={stop}] holds no sample of t in [{t[0]}, {t[-1]}]")
+        raise ParameterError(f"window [start={start}, end={stop}] holds no sample of t in [{t[0]}, {t[-1]}]")
     return mask
 
 
@@ -239,7 +241,7 @@ def _target(target: ArrayLike, shape: tuple[int, int]) -> NDArray[np.float64]:
     try:
         return np.broadcast_to(target, shape)
     except ValueError:
-        raise ValueError(f"target of shape {target.shape} does not broadcast to the signal's {shape}") from None
+        raise ParameterError(f"target of shape {target.shape} does not broadcast to the signal's {shape}") from None
 
 
 def overshoot(
@@ -273,7 +275,7 @@ def overshoot(
     t = _time(t)
     y2, one_d = _signal(y, "y", t.size)
     if isinstance(direction, bool) or direction not in (1, -1):
-        raise ValueError(f"direction must be 1 or -1, got {direction!r}")
+        raise ParameterError(f"direction must be 1 or -1, got {direction!r}")
     mask = _window_mask(t, start, end)
     beyond = direction * (y2 - _target(target, y2.shape))[:, mask]
     return _out(np.maximum(np.max(beyond, axis=-1), 0.0), one_d)
@@ -312,7 +314,7 @@ def settling_time(
     y2, one_d = _signal(y, "y", t.size)
     band = _finite_number("band", band)
     if band <= 0:
-        raise ValueError(f"band must be > 0, got {band}")
+        raise ParameterError(f"band must be > 0, got {band}")
     mask = _window_mask(t, start, end)
     tw = t[mask]
     outside = ~(np.abs(y2 - _target(target, y2.shape))[:, mask] <= band)  # NaN counts as outside
@@ -381,11 +383,11 @@ def hf_fraction(u: ArrayLike, t: ArrayLike, *, cutoff: float = 5.0) -> Scalars:
     u2, one_d = _signal(u, "u", t.size)
     cutoff = _finite_number("cutoff", cutoff)
     if cutoff < 0:
-        raise ValueError(f"cutoff must be ≥ 0 [Hz], got {cutoff}")
+        raise ParameterError(f"cutoff must be ≥ 0 [Hz], got {cutoff}")
     dt = np.diff(t)
     period = float(np.mean(dt))
     if np.max(np.abs(dt - period)) > _UNIFORM_RTOL * period:
-        raise ValueError("hf_fraction needs a uniform time grid")
+        raise ParameterError("hf_fraction needs a uniform time grid")
     n = t.size
     v = u2 - u2.mean(axis=-1, keepdims=True)
     power = np.abs(np.fft.rfft(v, axis=-1)) ** 2
@@ -424,7 +426,7 @@ def sign_changes(du: ArrayLike, *, tol: float = 0.0) -> Scalars:
     d2, one_d = _signal(du, "du")
     tol = _finite_number("tol", tol)
     if tol < 0:
-        raise ValueError(f"tol must be ≥ 0, got {tol}")
+        raise ParameterError(f"tol must be ≥ 0, got {tol}")
     s = np.where(np.abs(d2) > tol, np.sign(d2), 0.0)
     idx = np.where(s != 0, np.arange(s.shape[-1]), 0)
     filled = np.take_along_axis(s, np.maximum.accumulate(idx, axis=-1), axis=-1)  # carry the last nonzero sign
@@ -463,5 +465,5 @@ def saturated_fraction(u: ArrayLike, *, limit: float, tol: float = SATURATION_TO
     u2, one_d = _signal(u, "u")
     limit, tol = _finite_number("limit", limit), _finite_number("tol", tol)
     if limit <= 0 or tol < 0:
-        raise ValueError(f"need limit > 0 and tol ≥ 0, got limit={limit}, tol={tol}")
+        raise ParameterError(f"need limit > 0 and tol ≥ 0, got limit={limit}, tol={tol}")
     return _out(np.mean(np.abs(u2) >= limit - tol, axis=-1), one_d)

@@ -9,6 +9,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stablefuzzy.errors import ParameterError
 from stablefuzzy.metrics.hold import COMMAND_DRIFT_TOL, ERROR_DRIFT_TOL, HOLD_KEYS, hold_analysis, hold_summary
 from stablefuzzy.metrics.signals import (
     Scalars,
@@ -62,12 +63,12 @@ def phase_masks(t: ArrayLike, *, segments: Sequence[tuple[str, float, float]]) -
     masks: dict[str, NDArray[np.bool_]] = {}
     for i, segment in enumerate(segments):
         if len(segment) != 3 or not isinstance(segment[0], str):
-            raise ValueError(f"segments[{i}] = {segment!r} must be (name, start, end)")
+            raise ParameterError(f"segments[{i}] = {segment!r} must be (name, start, end)")
         name, start, end = segment
         if name in masks:
-            raise ValueError(f"segments[{i}]: duplicate phase name {name!r}")
+            raise ParameterError(f"segments[{i}]: duplicate phase name {name!r}")
         if isinstance(start, bool) or isinstance(end, bool) or math.isnan(start) or math.isnan(end) or start >= end:
-            raise ValueError(f"segments[{i}] = {segment!r} must have start < end")
+            raise ParameterError(f"segments[{i}] = {segment!r} must have start < end")
         masks[name] = (t >= start - eps) & (t < end - eps)
     return masks
 
@@ -163,14 +164,14 @@ def steering_metrics(
     y2, one_d = _signal(angle, "angle", t.size)
     v2, _ = _signal(voltage, "voltage", t.size)
     if v2.shape != y2.shape:
-        raise ValueError(f"voltage {np.shape(voltage)} and angle {np.shape(angle)} must have the same shape")
+        raise ParameterError(f"voltage {np.shape(voltage)} and angle {np.shape(angle)} must have the same shape")
     ref = _target(reference, y2.shape)
     amplitude = _finite_number("amplitude", amplitude)
     if amplitude <= 0:
-        raise ValueError(f"amplitude must be > 0 [rad], got {amplitude}")
+        raise ParameterError(f"amplitude must be > 0 [rad], got {amplitude}")
     band = max(math.radians(0.5), 0.02 * amplitude) if band is None else band
     if len(ramps_end) == 0:
-        raise ValueError("ramps_end must contain at least one time")
+        raise ParameterError("ramps_end must contain at least one time")
     e = ref - y2
     eps = _edge_eps(t)
     over = np.zeros(y2.shape[0])
@@ -180,10 +181,10 @@ def steering_metrics(
         tau = _finite_number(f"ramps_end[{i}]", tau)
         ends = [h[1] for h in holds if h[0] - eps <= tau < h[1] - eps]
         if not ends:
-            raise ValueError(f"ramps_end[{i}] = {tau} lies in none of the holds {list(holds)!r}")
+            raise ParameterError(f"ramps_end[{i}] = {tau} lies in none of the holds {list(holds)!r}")
         change = np.interp(tau, t, ref[0]) - np.interp(previous, t, ref[0])
         if change == 0:
-            raise ValueError(f"ramps_end[{i}] = {tau}: the reference does not change before it")
+            raise ParameterError(f"ramps_end[{i}] = {tau}: the reference does not change before it")
         direction = 1 if change > 0 else -1
         over = np.maximum(over, np.atleast_1d(overshoot(y2, t, direction=direction, target=ref, start=tau,
                                                         end=ends[0])))

@@ -38,6 +38,9 @@ __all__ = [
     "as_batch",
     "load_params",
     "load_provenance",
+    "plant_of",
+    "provenance_of",
+    "read_parameter_file",
 ]
 
 _FINITE, _NONNEGATIVE, _POSITIVE, _FRACTION = "finite", "nonnegative", "positive", "fraction"
@@ -489,7 +492,11 @@ def load_provenance(path: str | Path | None = None) -> dict[str, ParameterRecord
     Raises :class:`ParameterError` naming the key for unknown or missing groups, fields and entry keys, a unit
     that differs from the dataclass's SI unit, or an unknown confidence label.
     """
-    where, doc = read_parameter_file(path)
+    return provenance_of(*read_parameter_file(path))
+
+
+def provenance_of(where: str, doc: dict[str, Any]) -> dict[str, ParameterRecord]:
+    """:func:`load_provenance` of a parameter file already read (``where``: its name, for the messages)."""
     records: dict[str, ParameterRecord] = {}
     for group, cls in _GROUPS.items():
         table = doc.get(group)
@@ -527,6 +534,11 @@ def load_provenance(path: str | Path | None = None) -> dict[str, ParameterRecord
 
 def load_params(path: str | Path | None = None) -> PlantParams:
     """The plant of a parameter file; ``path=None`` loads the packaged default set (estimates, see docs)."""
-    records = load_provenance(path)
+    return plant_of(*read_parameter_file(path))
+
+
+def plant_of(where: str, doc: dict[str, Any]) -> PlantParams:
+    """:func:`load_params` of a parameter file already read (``where``: its name, for the messages)."""
+    records = provenance_of(where, doc)
     kwargs = {g: {f.name: records[f"{g}.{f.name}"].value for f in dataclasses.fields(c)} for g, c in _GROUPS.items()}
     return PlantParams(**{g: _GROUPS[g](**kw) for g, kw in kwargs.items()})

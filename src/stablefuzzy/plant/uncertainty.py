@@ -46,7 +46,7 @@ from stablefuzzy.plant.params import (
     PARAMETER_NAMES,
     PlantBatch,
     PlantParams,
-    load_params,
+    plant_of,
     read_parameter_file,
 )
 
@@ -146,8 +146,8 @@ class ParameterUncertainty:
         Each entry ``[uncertainty.group.field]`` has ``kind`` (``"fraction"`` or ``"interval"``), ``low``,
         ``high`` and ``reason``; unknown keys are errors naming the key.
         """
-        where, doc = read_parameter_file(path)
-        nominal = load_params(path)
+        where, doc = read_parameter_file(path)  # read once: the plant and its box from the same text
+        nominal = plant_of(where, doc)
         base = nominal.to_array()
         bounds: dict[str, ParameterBound] = {}
         for group, table in doc.get("uncertainty", {}).items():

@@ -10,6 +10,7 @@ from typing import Any
 
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SteerLaw, SwitchingLaw
 from stablefuzzy.controllers.steer import SteerController
+from stablefuzzy.errors import ParameterError
 from stablefuzzy.stability.certificate import Certificate, Condition, FrozenDict, Verdict
 from stablefuzzy.stability.continuous import certify_fpd, certify_fsmc, enclose, margin_1d, margin_2d
 from stablefuzzy.stability.sampled import SampledCertificate, certify_sampled
@@ -73,6 +74,12 @@ def certify(obj: SteerController | SteerLaw, *, against: SwitchingLaw, **options
         raise TypeError(f"certify: against= must be a SwitchingLaw, got {type(against).__name__}")
     law = _law(obj)
     condition = condition_of(law)
+    if "condition" in options:  # the condition follows from the law; a different one would mislabel the proof
+        asked = options.pop("condition")
+        if Condition(asked) is not condition:
+            raise ParameterError(f"certify: condition = {Condition(asked).value} for a {type(law).__name__}, whose "
+                                 f"condition is {condition.value if condition else 'none'} (eq. 12: one input, "
+                                 "eq. 14: two inputs); the proof is of the law's own condition")
     if condition is not None:
         options.setdefault("margin", law.design_margin)  # type: ignore[union-attr]
     if condition is Condition.EQ12:

@@ -34,6 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import expm
 
+from stablefuzzy.errors import ParameterError
 from stablefuzzy.stability.axis import CUR, EDOT, SampledLoop
 
 __all__ = ["GRID", "BetweenRows", "between_rows", "sample_bounds"]
@@ -95,7 +96,7 @@ def _kernel_integral(f: NDArray[np.float64], e: NDArray[np.float64], rows: NDArr
 def between_rows(loop: SampledLoop, *, current_loop_bandwidth: float, grid: int = GRID) -> BetweenRows:
     """The rows of Lemma B on the grid t_q = q Ts/Q, q = 0 … Q, for the plant point of ``loop``."""
     if loop.augmented is None or loop.lift is None or loop.lift_b is None:
-        raise ValueError("between_rows: the loop has no augmented matrix (build it with axis.discretise)")
+        raise ParameterError("between_rows: the loop has no augmented matrix (build it with axis.discretise)")
     f, ts = loop.augmented, loop.period
     delta = ts / grid
     fam = _family_rows(f, current_loop_bandwidth)

@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 
 from stablefuzzy._jit import notice_first_compilation
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SwitchingLaw
+from stablefuzzy.errors import ParameterError
 from stablefuzzy.fuzzy._pl_bounds import mamdani_enclose
 from stablefuzzy.fuzzy.system import FuzzySystem
 from stablefuzzy.stability.certificate import Certificate, Condition, Verdict
@@ -63,7 +64,7 @@ def enclose(
         Lower and upper bounds of the centroid over each box (the output range where nothing may fire).
     """
     if not (system.is_exact and system.compiled.inputs_pl):
-        raise ValueError(f"system {system.name!r}: certificates need piecewise-linear input and output terms")
+        raise ParameterError(f"system {system.name!r}: certificates need piecewise-linear input and output terms")
     notice_first_compilation()
     c = system.compiled
     box = mamdani_enclose(
@@ -165,9 +166,9 @@ def certify_fsmc(
     origin_tol = 1e-6 * phi if origin_tol is None else float(origin_tol)
     box_tol = 1e-9 * domain if box_tol is None else float(box_tol)
     if not (0 < origin_tol < domain):
-        raise ValueError(f"certify_fsmc: need 0 < origin_tol < domain, got {origin_tol}, {domain}")
+        raise ParameterError(f"certify_fsmc: need 0 < origin_tol < domain, got {origin_tol}, {domain}")
     if not margin >= 0:
-        raise ValueError(f"certify_fsmc: margin must be ≥ 0, got {margin}")
+        raise ParameterError(f"certify_fsmc: margin must be ≥ 0, got {margin}")
     system: FuzzySystem = fsmc.system
     n_scale = float(fsmc.input_scale)
     g = float(fsmc.output_scale)
@@ -247,7 +248,6 @@ def certify_fpd(
     origin_tol: float | None = None,
     box_tol: float | None = None,
     max_boxes: int = 2_000_000,
-    condition: Condition = Condition.EQ14,
     margin: float = 0.0,
 ) -> Certificate:
     """Certify eq. (14) for a two-input fuzzy PD (or P(I+D)) over a box of its normalised inputs.
@@ -271,7 +271,7 @@ def certify_fpd(
         The relative margin to prove, r ≥ ``margin`` ≥ 0 [-] (see :func:`certify_fsmc`).
     """
     if not margin >= 0:
-        raise ValueError(f"certify_fpd: margin must be ≥ 0, got {margin}")
+        raise ParameterError(f"certify_fpd: margin must be ≥ 0, got {margin}")
     fpd = getattr(fpd, "law", fpd)  # a SteerController: its law
     system: FuzzySystem = fpd.system
     ns = float(fpd.surface_scale)
@@ -304,7 +304,7 @@ def certify_fpd(
         "origin": f"|x1 + x2| < {origin_tol:.3g} excluded (both sides vanish on the anti-diagonal)",
     }
     return _branch_and_bound_2d(boxes, fuzzy, law, system, g=g, origin_tol=origin_tol, box_tol=box_tol,
-                                max_boxes=max_boxes, condition=condition, dom=dom, margin=float(margin))
+                                max_boxes=max_boxes, condition=Condition.EQ14, dom=dom, margin=float(margin))
 
 
 def _branch_and_bound_2d(boxes, fuzzy, law, system, *, g, origin_tol, box_tol, max_boxes, condition, dom, margin):

@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from stablefuzzy._checks import check_positive
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SteerLaw, SwitchingLaw
+from stablefuzzy.errors import ParameterError
 from stablefuzzy.stability.continuous import enclose
 
 __all__ = ["LawSector", "clipped_excess_floor", "clipped_sector", "law_sector", "origin_slope", "torque_floor"]
@@ -218,7 +219,7 @@ def clipped_sector(law: FuzzyPDLaw, *, alpha: float, beta: float, s_max: float, 
     """
     check_positive("clipped_sector", alpha=alpha, s_max=s_max, nu_tol=nu_tol)
     if not beta >= alpha:
-        raise ValueError(f"clipped_sector: need beta ≥ alpha, got {alpha}, {beta}")
+        raise ParameterError(f"clipped_sector: need beta ≥ alpha, got {alpha}, {beta}")
     ns, g = law.surface_scale, law.output_scale
     y_hat = s_max / ns
     grid = np.linspace(-1.0, 1.0, 65)

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from stablefuzzy.errors import ParameterError
 from stablefuzzy.plant.agv import STEER
 
 if TYPE_CHECKING:
@@ -74,16 +75,17 @@ def _counts(t, s, V, boundary_layer) -> tuple[NDArray[np.int64], NDArray[np.int6
     s = np.asarray(s, dtype=np.float64)
     v = np.asarray(V, dtype=np.float64)
     if t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)) or not np.all(np.diff(t) > 0):
-        raise ValueError(f"lyapunov_rate_positive_fraction: t must be finite, strictly increasing, ≥ 2 samples, "
+        raise ParameterError(f"lyapunov_rate_positive_fraction: t must be finite, strictly increasing, ≥ 2 samples, "
                          f"got shape {t.shape}")
     if v.ndim != 2 or v.shape[1] != t.size:
-        raise ValueError(f"lyapunov_rate_positive_fraction: V must be (batch, {t.size}), got {v.shape}")
+        raise ParameterError(f"lyapunov_rate_positive_fraction: V must be (batch, {t.size}), got {v.shape}")
     if s.shape[:2] != v.shape or s.ndim not in (2, 3):
-        raise ValueError(f"lyapunov_rate_positive_fraction: s must be {v.shape} or {v.shape} + (n_s,), got {s.shape}")
+        raise ParameterError(f"lyapunov_rate_positive_fraction: s must be {v.shape} or {v.shape} + (n_s,), "
+                             f"got {s.shape}")
     phi = np.asarray(boundary_layer, dtype=np.float64)
     n_s = 1 if s.ndim == 2 else s.shape[2]
     if phi.ndim > 1 or (phi.ndim == 1 and phi.size != n_s) or not np.all(np.isfinite(phi)) or not np.all(phi > 0):
-        raise ValueError(f"lyapunov_rate_positive_fraction: boundary_layer must be > 0, scalar or ({n_s},), "
+        raise ParameterError(f"lyapunov_rate_positive_fraction: boundary_layer must be > 0, scalar or ({n_s},), "
                          f"got {boundary_layer!r}")
     s3 = s.reshape(*v.shape, n_s)[:, :-1]
     outside = (np.abs(s3) > phi).any(axis=2)
@@ -131,11 +133,11 @@ def region_fraction(result: SimulationResult, certificate: SampledCertificate | 
         The certificate does not hold or has no region, or the result lacks the recorded signals.
     """
     if not certificate.holds:
-        raise ValueError(f"region_fraction: the certificate is {certificate.verdict.value}: it has no region")
+        raise ParameterError(f"region_fraction: the certificate is {certificate.verdict.value}: it has no region")
     if certificate.region is None:
-        raise ValueError("region_fraction: the certificate carries no region (design it with the suite)")
+        raise ParameterError("region_fraction: the certificate carries no region (design it with the suite)")
     if result.error is None or result.sliding is None or result.current is None:
-        raise ValueError("region_fraction: the result must record error, sliding and current")
+        raise ParameterError("region_fraction: the result must record error, sliding and current")
     region = certificate.region
     lam = float(region["lambda_per_s"])
     e = result.error[:, :, STEER]

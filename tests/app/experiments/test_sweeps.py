@@ -26,10 +26,13 @@ def test_stacked_law_gives_each_block_its_own_law() -> None:
                                   np.concatenate([laws[0].torque(s[:2]), laws[1].torque(s[2:])]))
     plants = config.uncertainty().sample(3, seed=4)
     stacked = _run_stacked(config, plants, smc, laws, 0.4)
-    for j, law in enumerate(laws):
+    for j, law in enumerate(laws):  # each point measured with its own Φ (the V̇ > 0 share is outside *its* layer)
         alone = measure(config, run_scenario(config, PlantBatch(plants.values), dataclasses.replace(smc, law=law),
-                                             record="metrics"), boundary_layer=0.4)
+                                             record="metrics"), boundary_layer=law.boundary_layer)
         for key in SWEEP_KEYS:
             # The same arithmetic per member in a larger batch; the metrics' reductions may differ in order.
             np.testing.assert_allclose(stacked[key][:, j], alone[key], rtol=1e-12, atol=0, err_msg=key)
     assert stacked["rms_error_deg"][0, 0] < stacked["rms_error_deg"][0, 1]  # the points really differ
+    wrong = measure(config, run_scenario(config, PlantBatch(plants.values), dataclasses.replace(smc, law=laws[0]),
+                                         record="metrics"), boundary_layer=0.4)  # the design's Φ, not the point's
+    assert not np.array_equal(wrong["vdot_positive_fraction"], stacked["vdot_positive_fraction"][:, 0], equal_nan=True)

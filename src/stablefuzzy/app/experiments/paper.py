@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from stablefuzzy._atomic import atomic_write
 from stablefuzzy.app.config import Config
 from stablefuzzy.app.experiments.design_grid import run_design_grid
 from stablefuzzy.app.experiments.paper_claims import paper_claims
@@ -43,7 +44,6 @@ from stablefuzzy.app.experiments.population import (
 from stablefuzzy.app.experiments.sweeps import Sweep, run_sweeps
 from stablefuzzy.app.history import design_history
 from stablefuzzy.cache import ResultCache
-from stablefuzzy.io._atomic import atomic_write
 from stablefuzzy.metrics.hold import HOLD_KEYS
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.simulate import SimulationResult

@@ -25,9 +25,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from stablefuzzy import metrics
 from stablefuzzy.app.config import Config
 from stablefuzzy.errors import ParameterError
+from stablefuzzy.metrics import steering_metrics
 from stablefuzzy.plant.agv import STEER
 from stablefuzzy.plant.effects import Quantisation
 from stablefuzzy.plant.params import PARAMETER_NAMES, PlantBatch
@@ -118,12 +118,11 @@ def measure(config: Config, result: SimulationResult, *, boundary_layer: float,
         raise ParameterError("measure needs recorded trajectories (record='full' or 'metrics')")
     ref = np.broadcast_to(result.reference.position[..., STEER], result.error.shape[:2])
     angle = ref - result.error[:, :, STEER]
-    m = metrics.steering_metrics(result.t, ref, angle, result.voltage[:, :, STEER],
-                                 holds=sc.holds if holds is None else list(holds), ramps_end=sc.ramps_end,
-                                 amplitude=abs(sc.profile.amplitude),
-                                 voltage_limit=config.nominal_plant().steer_motor.command_limit,
-                                 **({} if drift is None else {"error_drift_tol": drift[0],
-                                                              "command_drift_tol": drift[1]}))
+    m = steering_metrics(result.t, ref, angle, result.voltage[:, :, STEER],
+                         holds=sc.holds if holds is None else list(holds), ramps_end=sc.ramps_end,
+                         amplitude=abs(sc.profile.amplitude),
+                         voltage_limit=config.nominal_plant().steer_motor.command_limit,
+                         **({} if drift is None else {"error_drift_tol": drift[0], "command_drift_tol": drift[1]}))
     out = {k: np.atleast_1d(np.asarray(v, dtype=np.float64)) for k, v in m.items()}
     s_bar, v = result.sliding[:, :, STEER], result.lyapunov
     out["vdot_positive_fraction"] = np.asarray(  # NaN where no sample was outside the layer (then the count is 0)

@@ -1,6 +1,6 @@
 """The directory of a study: its manifest, its finished units (sweep points, Monte Carlo chunks), its design.
 
-Every file is written atomically (:func:`~stablefuzzy.io._atomic.atomic_write`: a temporary file in the same
+Every file is written atomically (:func:`~stablefuzzy._atomic.atomic_write`: a temporary file in the same
 directory, then :func:`os.replace`), by the process that runs the study — also when the units are computed on
 a cluster — as soon as the unit is finished. ``manifest.json`` records what the directory holds (study,
 layout version, configuration hash, seed, sizes, package version); resuming checks it. A unit that is missing
@@ -23,18 +23,14 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
-from stablefuzzy import __version__
+from stablefuzzy._atomic import atomic_write
+from stablefuzzy._version import __version__
 from stablefuzzy.app.experiments.paper import write_json_atomic
-from stablefuzzy.errors import StableFuzzyError
-from stablefuzzy.io._atomic import atomic_write
+from stablefuzzy.errors import StudyResumeError
 
 __all__ = ["StudyResumeError", "load_chunk", "load_point", "open_store", "save_chunk", "stored_design"]
 
 T = TypeVar("T")
-
-
-class StudyResumeError(StableFuzzyError, ValueError):
-    """A study directory cannot be resumed (another study, configuration, seed or size); names the culprit."""
 
 
 def open_store(out_dir: Path, manifest: dict[str, Any], *, parts: str, resume: bool, units: Sequence[str]) -> Path:

@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from stablefuzzy._atomic import atomic_write
 from stablefuzzy.app._defaults import BOUNDARY_LAYER_WIDTHS, MF_SPACINGS, ROBUSTNESS_CONTROLLERS
 from stablefuzzy.app.config import Config
 from stablefuzzy.app.experiments.monte_carlo import Chunk, compute_chunks
@@ -52,7 +53,6 @@ from stablefuzzy.controllers.laws import FuzzyPDLaw, three_input_law
 from stablefuzzy.controllers.steer import SteerController
 from stablefuzzy.errors import ParameterError, SynthesisError
 from stablefuzzy.interop.distributed import ChunkExecutor, open_executor
-from stablefuzzy.io._atomic import atomic_write
 from stablefuzzy.metrics import STEERING_KEYS
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.simulate import SimulationResult, simulate

@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from stablefuzzy.app.config import Config
-from stablefuzzy.app.experiments.population import measure, run_scenario
+from stablefuzzy.app.experiments.population import measure, run_scenario, select_members
 from stablefuzzy.cache import ResultCache
 from stablefuzzy.controllers.laws import FuzzySMCLaw, SwitchingLaw
 from stablefuzzy.controllers.steer import SteerController
@@ -41,7 +41,8 @@ from stablefuzzy.synthesis import fsmc_law, output_centres
 __all__ = ["SWEEP_KEYS", "StackedLaw", "Sweep", "run_sweeps"]
 
 #: Metrics kept per plant and point.
-SWEEP_KEYS = ("rms_error_deg", "hold_error_deg", "settled_hold_error_deg", "voltage_tv_per_s")
+SWEEP_KEYS = ("rms_error_deg", "hold_error_deg", "settled_hold_error_deg", "voltage_tv_per_s",
+              "vdot_positive_fraction")
 
 
 @dataclass(frozen=True, slots=True)
@@ -111,11 +112,15 @@ class Sweep:
 
 def _run_stacked(config: Config, plants: PlantBatch, base: SteerController, laws: Sequence[Any],
                  boundary_layer: float) -> dict[str, NDArray[np.float64]]:
+    """Every law on ``plants`` in one batch; each block measured with its own law's Φ (an SMC point's swept
+    layer; a fuzzy SMC has none of its own: ``boundary_layer``, the design's)."""
     n = plants.size
     stacked = PlantBatch(np.tile(plants.values, (len(laws), 1)))
     ctrl = dataclasses.replace(base, law=StackedLaw(tuple(laws), n))  # type: ignore[arg-type]  # duck-typed law
-    m = measure(config, run_scenario(config, stacked, ctrl, record="metrics"), boundary_layer=boundary_layer)
-    return {k: m[k].reshape(len(laws), n).T for k in SWEEP_KEYS}
+    res = run_scenario(config, stacked, ctrl, record="metrics")
+    blocks = [measure(config, select_members(res, slice(k * n, (k + 1) * n)),
+                      boundary_layer=getattr(law, "boundary_layer", boundary_layer)) for k, law in enumerate(laws)]
+    return {key: np.stack([m[key] for m in blocks], axis=1) for key in SWEEP_KEYS}
 
 
 def run_sweeps(config: Config, suite: ControllerSuite, plants: PlantBatch, *, uncertainty: ParameterUncertainty,

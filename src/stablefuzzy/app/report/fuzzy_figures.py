@@ -11,6 +11,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from stablefuzzy.app.report._axes import figure_and_axes
+from stablefuzzy.errors import ParameterError
 from stablefuzzy.fuzzy.partitions import LinguisticVariable
 from stablefuzzy.fuzzy.system import FuzzySystem
 
@@ -44,7 +45,7 @@ def plot_terms(variable: LinguisticVariable, *, ax: Axes | None = None) -> Figur
     """
     kinds = {t.mf.matlab_name for t in variable.terms}
     if kinds & {"constant", "linear"}:
-        raise ValueError(f"variable {variable.name!r}: Sugeno output functions have no membership to plot")
+        raise ParameterError(f"variable {variable.name!r}: Sugeno output functions have no membership to plot")
     fig, ax = figure_and_axes(ax, figsize=(6.4, 4.0))
     lo, hi = variable.range
     base = np.linspace(lo, hi, _SAMPLES)
@@ -65,13 +66,13 @@ def plot_terms(variable: LinguisticVariable, *, ax: Axes | None = None) -> Figur
 
 def _check_output(system: FuzzySystem, output: int, resolution: int, n_inputs: int, what: str) -> None:
     if system.n_inputs != n_inputs:
-        raise ValueError(
+        raise ParameterError(
             f"system {system.name!r}: {what} needs {n_inputs} input{'s' * (n_inputs > 1)}, it has {system.n_inputs}"
         )
     if not 0 <= output < system.n_outputs:
-        raise ValueError(f"system {system.name!r}: output {output} out of range (it has {system.n_outputs})")
+        raise ParameterError(f"system {system.name!r}: output {output} out of range (it has {system.n_outputs})")
     if isinstance(resolution, bool) or not isinstance(resolution, int | np.integer) or resolution < 2:
-        raise ValueError(f"{what}: resolution must be an integer ≥ 2, got {resolution!r}")
+        raise ParameterError(f"{what}: resolution must be an integer ≥ 2, got {resolution!r}")
 
 
 def _colour_limits(system: FuzzySystem, output: int, z: np.ndarray) -> tuple[float, float]:

@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any, Union
 
 import numpy as np
 
-from stablefuzzy.io._atomic import atomic_write
+from stablefuzzy._atomic import atomic_write
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure

@@ -1,7 +1,7 @@
 """Write the outputs of the paper's experiment: metrics.json, figures, trajectories, Monte Carlo, report.html.
 
 Files in the output directory (each written atomically: temporary file, then rename; the CLI builds the whole
-set in a sibling directory and swaps it into place, :func:`stablefuzzy.io._atomic.atomic_directory`):
+set in a sibling directory and swaps it into place, :func:`stablefuzzy._atomic.atomic_directory`):
 
 ``metrics.json``                 scenario, design, runs (nominal/perturbed × controller), certificates, claims,
                                  sweeps, populations (summaries), the perturbed plant against the design box
@@ -24,13 +24,13 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from stablefuzzy._atomic import atomic_write
 from stablefuzzy.app.experiments.paper import PLANTS, RUN_CONTROLLERS, PaperResult, write_json_atomic
 from stablefuzzy.app.report.figures import plot_overlay, plot_response, plot_study, plot_two_responses
 from stablefuzzy.app.report.fuzzy_figures import plot_surface
 from stablefuzzy.app.report.html import write_report
 from stablefuzzy.app.report.paper_sections import METRIC_COLUMNS, sections
 from stablefuzzy.app.report.stability_figures import plot_fpd_margin, plot_fsmc_margin
-from stablefuzzy.io._atomic import atomic_write
 from stablefuzzy.plant.params import PARAMETER_NAMES
 
 __all__ = ["METRIC_COLUMNS", "figures", "metric_rows", "write_outputs"]

@@ -13,9 +13,9 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
+from stablefuzzy._atomic import atomic_write
 from stablefuzzy.app.experiments.studies import METRIC_KEYS
 from stablefuzzy.app.report.figures import plot_study
-from stablefuzzy.io._atomic import atomic_write
 
 __all__ = ["plot_complexity", "plot_robustness", "write_study_figure"]
 
