@@ -23,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from stablefuzzy._checks import check_finite, check_positive
+from stablefuzzy.errors import ParameterError
 from stablefuzzy.plant.agv import DRIVE, STEER, cruise_command
 from stablefuzzy.plant.params import DcMotorParams, PlantParams
 from stablefuzzy.references import Reference
@@ -30,7 +31,8 @@ from stablefuzzy.references import Reference
 if TYPE_CHECKING:
     from stablefuzzy.controllers.base import Measurement
 
-__all__ = ["DRIVE", "STEER", "SpeedLoop", "SpeedState", "SteerMotorInverse", "steer_and_drive", "steer_errors"]
+__all__ = ["DRIVE", "STEER", "SpeedLoop", "SpeedState", "SteerMotorInverse", "check_one_period", "steer_and_drive",
+           "steer_errors"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -144,3 +146,13 @@ def steer_errors(y: Measurement, r: Reference) -> tuple[NDArray[np.float64], NDA
     """e = γ_d − γ [rad] and ė = ω_d − ω [rad/s], (batch,) each."""
     de = r.velocity[..., STEER] - y.velocity[:, STEER]
     return np.broadcast_to(r.position[..., STEER] - y.position[:, STEER], de.shape), de
+
+
+def check_one_period(who: str, control_period: float, drive: SpeedLoop) -> None:
+    """Refuse a steer controller whose drive loop runs at another Ts: one controller samples at one period (the
+    simulation, the certificates and the C export read the controller's), ParameterError naming both."""
+    if drive.control_period != control_period:
+        raise ParameterError(f"{who}: control_period = {control_period!r} s, but its drive loop runs at "
+                             f"{drive.control_period!r} s; one controller has one Ts (build the drive with "
+                             "SpeedLoop.from_plant(…, control_period=the same))")
+

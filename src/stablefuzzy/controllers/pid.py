@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stablefuzzy._checks import check_finite, check_positive
-from stablefuzzy.controllers.actuation import SpeedLoop, SpeedState
+from stablefuzzy.controllers.actuation import SpeedLoop, SpeedState, check_one_period
 from stablefuzzy.controllers.base import Measurement
 from stablefuzzy.errors import ParameterError
 from stablefuzzy.plant.agv import DRIVE, STEER
@@ -91,6 +91,7 @@ class SteerPID:
             tracking_time=self.tracking_time,
             voltage_limit=self.voltage_limit,
         )
+        check_one_period("SteerPID", self.control_period, self.drive)
         if (self.kind == "PD" and self.ki != 0) or (self.kind == "PI" and self.kd != 0):
             raise ParameterError(f"SteerPID: a {self.kind} controller must have the other gain 0, got {self}")
 

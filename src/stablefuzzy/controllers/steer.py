@@ -32,7 +32,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stablefuzzy._checks import check_nonnegative, check_positive
-from stablefuzzy.controllers.actuation import SpeedLoop, SpeedState, SteerMotorInverse, steer_and_drive, steer_errors
+from stablefuzzy.controllers.actuation import (
+    SpeedLoop,
+    SpeedState,
+    SteerMotorInverse,
+    check_one_period,
+    steer_and_drive,
+    steer_errors,
+)
 from stablefuzzy.controllers.base import DEFAULT_SLIDING_LAMBDA, FRICTION_ESTIMATE_BAND, Measurement
 from stablefuzzy.controllers.laws import FuzzyPDLaw, SteerLaw
 from stablefuzzy.errors import ParameterError
@@ -102,6 +109,7 @@ class SteerController:
 
     def __post_init__(self) -> None:
         check_positive("SteerController", lambda_=self.lambda_, control_period=self.control_period)
+        check_one_period("SteerController", self.control_period, self.drive)
         check_nonnegative("SteerController", integral_gain=self.integral_gain)
         n = self.law.n_inputs
         if self.integral_gain > 0 and not isinstance(self.law, FuzzyPDLaw):
