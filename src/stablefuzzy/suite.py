@@ -156,7 +156,7 @@ class ControllerSuite:
 
     def smc_for(self, name: str) -> SwitchingLaw:
         """The SMC law a controller's law is certified against: the integral surface's for ``fpid``."""
-        g = self.gains["fpid" if name == "fpid" else "smc"]
+        g = self.gains[RECIPES[name].against]
         return SwitchingLaw(k1=g.k1, k2=g.k2, boundary_layer=self.spec.boundary_layer)
 
     @property
@@ -198,7 +198,7 @@ class _Design:
     def synthesis(self, name: str) -> SynthesisResult:
         """The certified fuzzy law ``fsmc``, ``fpd`` or ``fpid``: the given one (certified) or a new synthesis."""
         if name not in self.syntheses:
-            smc = self.switching("fpid" if name == "fpid" else "smc")
+            smc = self.switching(RECIPES[name].against)
             inputs = (name, smc, self.laws.get(name), self.spec, self.torque_limit)
             self.syntheses[name] = (self._synthesise(name, smc) if self.cache is None else
                                     self.cache.get_or_compute("synthesis", inputs, lambda: self._synthesise(name, smc)))
@@ -211,11 +211,12 @@ class _Design:
             nan = float("nan")
             # proven to the margin the law was designed for (its design_margin; issue 21)
             return SynthesisResult(law, certify(law, against=smc), law.design_margin, nan, nan, nan, 0)
-        if name == "fsmc":
+        recipe = RECIPES[name]
+        if recipe.condition is Condition.EQ12:
             return synthesize_fsmc(smc, domain=spec.envelope.s_bar_max(spec.lambda_), n_terms=spec.n_terms,
                                    spacing=spec.spacing, margin=spec.margin, torque_limit=self.torque_limit,
                                    first_target=spec.first_target)
-        names = ("e", "edot_plus_integral") if name == "fpid" else ("edot", "e")
+        names = ("e", "edot_plus_integral") if recipe.integral else ("edot", "e")
         return synthesize_fpd(smc, n_terms=spec.n_terms, spacing=spec.spacing, margin=spec.margin, names=names,
                               torque_limit=self.torque_limit)
 
@@ -247,9 +248,14 @@ class Recipe:
     condition : Condition or None
         The paper's stability condition certified for its law (None: not a fuzzy law).
     synthesis : str or None
-        Which certified law it uses (``fsmc`` / ``fpd``).
+        Which certified law it uses (its own name: ``fsmc`` / ``fpd`` / ``fpid``).
     build : callable
         ``build(design) -> controller``.
+    against : str
+        The gains (``gains`` key) of the SMC law its law is synthesised from and certified against: ``smc``, or
+        ``fpid`` for the P(I+D)'s own integral-surface SMC.
+    integral : bool
+        Fed the integral of the error (the P(I+D): inputs ê and ê̇ + kᵢ∫ê, integral gain kᵢ).
     """
 
     name: str
@@ -257,6 +263,8 @@ class Recipe:
     condition: Condition | None
     synthesis: str | None
     build: Callable[[_Design], Controller]
+    against: str = "smc"
+    integral: bool = False
 
 
 #: The one registry of the suite, in report order.
@@ -270,8 +278,10 @@ RECIPES: Mapping[str, Recipe] = MappingProxyType({r.name: r for r in (
     Recipe("fsmc", "fuzzy SMC", Condition.EQ12, "fsmc",
            lambda d: d.steer(d.synthesis("fsmc").law)),
     Recipe("fpd", "fuzzy PD (Table 1)", Condition.EQ14, "fpd", lambda d: d.steer(d.synthesis("fpd").law)),
-    Recipe("fpid", "fuzzy P(I+D)", Condition.EQ14, "fpid", _fpid),
+    Recipe("fpid", "fuzzy P(I+D)", Condition.EQ14, "fpid", _fpid, against="fpid", integral=True),
 )})
+if any(r.synthesis not in (None, r.name) for r in RECIPES.values()):  # a synthesis is keyed by its recipe's name
+    raise ImportError("suite.RECIPES: a recipe's synthesis must be its own name")
 if tuple(RECIPES) != CONTROLLER_NAMES:  # the light copy the command line reads (stablefuzzy._constants)
     raise ImportError(f"stablefuzzy._constants.CONTROLLER_NAMES {CONTROLLER_NAMES} != the recipes {tuple(RECIPES)}")
 
@@ -322,7 +332,7 @@ def design_controllers(
     )
     want = CONTROLLER_NAMES if only is None else tuple(n for n in CONTROLLER_NAMES if n in only)
     synthesised = {r for n in want if (r := RECIPES[n].synthesis) is not None} - set(design.laws)
-    _check_deliverable(spec, {n: design.switching("fpid" if n == "fpid" else "smc") for n in synthesised},
+    _check_deliverable(spec, {n: design.switching(RECIPES[n].against) for n in synthesised},
                        design.actuator)
     controllers = {name: RECIPES[name].build(design) for name in want}
     syntheses = {k: dataclasses.replace(v, certificate=_with_regions(design, k, v))
@@ -332,8 +342,8 @@ def design_controllers(
 
 def _with_regions(design: _Design, name: str, synthesis: SynthesisResult) -> Certificate:
     """The synthesis's certificate with its actuator region and certified region (against its own SMC)."""
-    spec, smc = design.spec, design.switching("fpid" if name == "fpid" else "smc")
-    ki = spec.integral_gain if name == "fpid" else 0.0
+    spec, smc = design.spec, design.switching(RECIPES[name].against)
+    ki = spec.integral_gain if RECIPES[name].integral else 0.0
     act = actuator_region(smc, design.actuator, envelope=spec.envelope, lambda_=spec.lambda_, margin=spec.margin)
     region = certified_region(synthesis.certificate, synthesis.law, actuator_limits=act, actuator=design.actuator,
                               envelope=spec.envelope, lambda_=spec.lambda_, integral_gain=ki,
