@@ -261,6 +261,8 @@ def synthesize_fsmc(
         Requested relative margin ≥ 0 [-].
     samples : int
         Grid of s̄ in (0, N] for the shape optimisation (geometric near 0, uniform beyond).
+    max_evaluations : int
+        Budget of the shape optimisation (Nelder–Mead function evaluations).
     torque_limit : float, optional
         The actuator's torque capacity [N·m]: a margin it cannot deliver is refused before any work
         (:func:`check_margin`; :func:`~stablefuzzy.suite.design_controllers` passes the nominal motor's).
@@ -332,6 +334,8 @@ def synthesize_fpd(
         SMC's boundary layer.
     grid : int
         Points per axis of the dense grid of the shape optimisation.
+    max_evaluations : int
+        Budget of the shape optimisation (Nelder–Mead function evaluations).
     names : (str, str)
         Input names (``("edot", "e")`` for the fuzzy PD, ``("e", "edot_plus_integral")`` for the P(I+D)).
     torque_limit : float, optional

@@ -141,6 +141,8 @@ def tune_pid(
         ω_c [rad/s] (PD, PID); the PI's pole is fixed by the plant.
     damping : float
         ζ of the PD [-].
+    control_period : float
+        Ts of the discrete controller [s].
     """
     check_positive("tune_pid", bandwidth=bandwidth, damping=damping)
     mw = plant.vehicle.steer_inertia

@@ -218,6 +218,17 @@ def uniform_partition(
     """``n`` evenly spaced triangles over ``range`` (peaks at both ends), a strong partition.
 
     With n = 9 on [−1, 1] this is the paper's NVL … PVL partition: centres −1 + 0.25 k, half-width 0.25.
+
+    Parameters
+    ----------
+    name : str
+        The variable's name.
+    n : int
+        Number of terms, ≥ 2.
+    range : (float, float)
+        The universe [lo, hi].
+    names : tuple of str, optional
+        The terms' names (default: generated).
     """
     if n < 2:
         raise ParameterError(f"variable {name!r}: need at least 2 terms, got n={n}")

@@ -556,6 +556,13 @@ def save_fis(system: FuzzySystem, path: str | os.PathLike[str]) -> None:
     Floats are written with ``repr`` precision, so :func:`load_fis` gives back an equal system (given the same
     ``no_fire`` and ``quad_tol``, which the format does not hold).
 
+    Parameters
+    ----------
+    system : FuzzySystem
+        The system to write.
+    path : path
+        The ``.fis`` file (replaced whole or not at all).
+
     Raises
     ------
     FisFormatError

@@ -267,6 +267,8 @@ def certify_fpd(
         band runs the whole length of the domain: a band of 1e-6·Φ as for the fuzzy SMC would need ~10⁸ boxes.)
     box_tol : float, optional
         Smallest box side before a box is reported undecided [-]; default 1e-3·origin_tol.
+    max_boxes : int
+        Budget of boxes; when exhausted the remaining boxes make the verdict undecided.
     margin : float
         The relative margin to prove, r ≥ ``margin`` ≥ 0 [-] (see :func:`certify_fsmc`).
     """
