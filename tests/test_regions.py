@@ -73,3 +73,36 @@ def test_region_fraction_refuses_what_has_no_region(suite) -> None:
     fake = SimpleNamespace(error=np.zeros((1, 2, 2)), sliding=np.zeros((1, 2, 2)), current=np.zeros((1, 2, 2)))
     with pytest.raises(ValueError, match="no region"):
         region_fraction(fake, bare)
+
+
+def test_typed_regions_are_the_certificates_own_and_judge_like_their_dicts(suite, sampled) -> None:
+    """Each certificate builds its own kind of region (eq. (12)/(14): a polytope; Theorem S: S1's ellipsoid or
+    S2's box, as its method says), whose dict is the certificate's unchanged; and on random states the
+    polytope's membership is recomputed here from the constraints, the ellipsoid's from P and c_max."""
+    import numpy as np
+
+    from stablefuzzy.stability.region import BoxRegion, EllipsoidRegion, PolytopeRegion
+
+    rng = np.random.default_rng(3)
+    e, edot, cur = (rng.uniform(-a, a, (2, 400)) for a in (0.2, 1.0, 30.0))
+    for name, cert in suite.certificates.items():
+        region = cert.typed_region()
+        assert isinstance(region, PolytopeRegion) and region.to_dict() == dict(cert.region), name
+        expected = np.ones(e.shape, dtype=bool)
+        for row in cert.region["constraints"]:
+            c = row["coefficients"]
+            if not c.get("integral_e"):
+                expected &= np.abs(c.get("e", 0.0) * e + c.get("edot", 0.0) * edot) <= row["bound"]
+        np.testing.assert_array_equal(region.contains(e, edot, cur), expected)
+    for name, cert in sampled.items():
+        region = cert.typed_region()
+        kind = EllipsoidRegion if cert.region["condition"] == "S1" else BoxRegion
+        assert isinstance(region, kind) and region.to_dict() == dict(cert.region), name
+        if kind is EllipsoidRegion:
+            p_inv = np.linalg.inv(np.asarray(cert.region["lyapunov_matrix"]))
+            idx = [list(cert.region["state_names"]).index(n) for n in ("e", "edot", "i")]
+            q = np.linalg.inv(p_inv[np.ix_(idx, idx)])
+            x = np.stack((e, edot, cur), axis=-1)
+            v = np.einsum("bti,ij,btj->bt", x, q, x)
+            np.testing.assert_array_equal(region.contains(e, edot, cur), v <= cert.region["lyapunov_level"])
+        assert region.contains(np.full((1, 1), np.nan), np.zeros((1, 1)), np.zeros((1, 1))).sum() == 0

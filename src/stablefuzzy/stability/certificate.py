@@ -7,6 +7,8 @@ from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any, NoReturn
 
+from stablefuzzy.stability.region import PolytopeRegion
+
 __all__ = ["Certificate", "Condition", "FrozenDict", "Verdict"]
 
 
@@ -104,6 +106,10 @@ class Certificate:
     def holds(self) -> bool:
         """True when the condition is proven on the whole domain."""
         return self.verdict is Verdict.HOLDS
+
+    def typed_region(self) -> PolytopeRegion | None:
+        """The certified region as an object (:mod:`.region`): the polytope of eq. (12)/(14); None without one."""
+        return None if self.region is None else PolytopeRegion(self.region)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready form (``certificates.json``)."""

@@ -50,6 +50,7 @@ from stablefuzzy.stability.between import BetweenRows, between_rows, sample_boun
 from stablefuzzy.stability.certificate import FrozenDict, Verdict
 from stablefuzzy.stability.lmi import Invariance, check, invariance, with_columns
 from stablefuzzy.stability.peak import PeakBound, PointRows, peak_bound
+from stablefuzzy.stability.region import BoxRegion, EllipsoidRegion
 from stablefuzzy.stability.slope import (
     LawSector,
     clipped_excess_floor,
@@ -127,7 +128,15 @@ class SampledCertificate:
 
     @property
     def holds(self) -> bool:
+        """True when Theorem S proves the loop (S1 or S2) at this Ts."""
         return self.verdict is Verdict.HOLDS
+
+    def typed_region(self) -> EllipsoidRegion | BoxRegion | None:
+        """The proven region as an object (:mod:`.region`): S1's ellipsoid or S2's initial box; None where the
+        certificate does not hold."""
+        if not self.holds:
+            return None
+        return EllipsoidRegion(self.region) if self.region["condition"] == "S1" else BoxRegion(self.region)
 
     @property
     def coverage(self) -> dict[str, str]:

@@ -138,32 +138,13 @@ def region_fraction(result: SimulationResult, certificate: SampledCertificate | 
         raise ParameterError("region_fraction: the certificate carries no region (design it with the suite)")
     if result.error is None or result.sliding is None or result.current is None:
         raise ParameterError("region_fraction: the result must record error, sliding and current")
-    region = certificate.region
-    lam = float(region["lambda_per_s"])
+    region = certificate.typed_region()
+    assert region is not None  # it holds and carries a region
+    lam = float(certificate.region["lambda_per_s"])
     e = result.error[:, :, STEER]
     edot = -result.sliding[:, :, STEER] - lam * e
-    if "constraints" in region:
-        inside_all = np.isfinite(e) & np.isfinite(edot)
-        finite = inside_all.copy()
-        for row in region["constraints"]:
-            coef = row["coefficients"]
-            if coef.get("integral_e"):
-                continue
-            value = coef.get("e", 0.0) * e + coef.get("edot", 0.0) * edot
-            inside_all &= np.abs(value) <= row["bound"]
-    elif "initial_box" in region:
-        box = region["initial_box"]
-        cur = result.current[:, :, STEER]
-        finite = np.isfinite(e) & np.isfinite(edot) & np.isfinite(cur)
-        inside_all = finite & (np.abs(e) <= box["e"]) & (np.abs(edot) <= box["edot"]) & (np.abs(cur) <= box["i"])
-    else:
-        p_inv = np.linalg.inv(np.asarray(region["lyapunov_matrix"], dtype=np.float64))
-        idx = [list(region["state_names"]).index(n) for n in ("e", "edot", "i")]
-        q = np.linalg.inv(p_inv[np.ix_(idx, idx)])
-        x = np.stack((e, edot, result.current[:, :, STEER]), axis=-1)
-        v = np.einsum("bti,ij,btj->bt", x, q, x)
-        finite = np.isfinite(v)
-        inside_all = finite & (v <= float(region["lyapunov_level"]))
+    cur = result.current[:, :, STEER]
+    finite, inside_all = region.finite(e, edot, cur), region.contains(e, edot, cur)
     n = finite.sum(axis=1)
     inside = inside_all.sum(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
