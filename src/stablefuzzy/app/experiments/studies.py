@@ -48,6 +48,7 @@ from stablefuzzy.app._defaults import BOUNDARY_LAYER_WIDTHS, MF_SPACINGS, ROBUST
 from stablefuzzy.app.config import Config
 from stablefuzzy.app.experiments.monte_carlo import Chunk, compute_chunks
 from stablefuzzy.app.experiments.paper import evaluate_run, write_json_atomic
+from stablefuzzy.app.experiments.population import run_scenario
 from stablefuzzy.app.experiments.store import StudyResumeError, load_chunk, load_point, open_store
 from stablefuzzy.controllers.laws import FuzzyPDLaw, three_input_law
 from stablefuzzy.controllers.steer import SteerController
@@ -55,7 +56,7 @@ from stablefuzzy.errors import ParameterError, SynthesisError
 from stablefuzzy.interop.distributed import ChunkExecutor, open_executor
 from stablefuzzy.metrics import STEERING_KEYS
 from stablefuzzy.plant.params import PlantBatch
-from stablefuzzy.simulate import SimulationResult, simulate
+from stablefuzzy.simulate import SimulationResult
 from stablefuzzy.stability import certify_sampled
 from stablefuzzy.suite import CONTROLLER_NAMES, design_controllers
 
@@ -124,10 +125,7 @@ def _check_controllers(controllers: Sequence[str]) -> tuple[str, ...]:
 
 # ------------------------------------------------------------------------------------------ running
 def _run(config: Config, plants: PlantBatch, controller: Any, *, member_offset: int = 0) -> SimulationResult:
-    sc = config.scenario
-    return simulate(plants, controller, sc.reference(), t_final=sc.t_final, control_period=sc.control_period,
-                    plant_dt=sc.plant_dt, effects=config.effects.build(), seed=config.effects.seed, record="full",
-                    on_divergence="stop", member_offset=member_offset)
+    return run_scenario(config, plants, controller, record="full", on_divergence="stop", member_offset=member_offset)
 
 
 def _measure(config: Config, result: SimulationResult, boundary_layer: float) -> NDArray[np.float64]:
