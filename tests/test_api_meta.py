@@ -24,25 +24,23 @@ def test_every_public_function_and_class_is_documented() -> None:
     assert undocumented == []
 
 
-def test_every_parameter_of_a_public_function_is_named_in_its_docstring() -> None:
-    missing = []
+def _parameters():
+    """(function name, its docstring, parameter) of every public function."""
     for name, obj in _public():
-        if not inspect.isfunction(obj):
-            continue
-        doc = obj.__doc__ or ""
-        missing += [f"{name}({p})" for p in inspect.signature(obj).parameters
-                    if p not in doc and p not in ("args", "kwargs", "options")]
+        if inspect.isfunction(obj):
+            for p in inspect.signature(obj).parameters.values():
+                yield name, obj.__doc__ or "", p
+
+
+def test_every_parameter_of_a_public_function_is_named_in_its_docstring() -> None:
+    missing = [f"{name}({p.name})" for name, doc, p in _parameters()
+               if p.name not in doc and p.name not in ("args", "kwargs", "options")]
     assert missing == []
 
 
 def test_options_are_keyword_only() -> None:
-    positional = []
-    for name, obj in _public():
-        if not inspect.isfunction(obj):
-            continue
-        for p in inspect.signature(obj).parameters.values():
-            if (p.default is not inspect.Parameter.empty and p.kind is inspect.Parameter.POSITIONAL_OR_KEYWORD
-                    and (name, p.name) not in POSITIONAL_OPTIONS):
-                positional.append(f"{name}({p.name})")
+    positional = [f"{name}({p.name})" for name, _doc, p in _parameters()
+                  if p.default is not inspect.Parameter.empty and p.kind is inspect.Parameter.POSITIONAL_OR_KEYWORD
+                  and (name, p.name) not in POSITIONAL_OPTIONS]
     assert positional == []
     assert len(list(_public())) > 20  # the lazy namespace really resolves

@@ -50,8 +50,8 @@ class Region(Protocol):
 
 
 @dataclass(frozen=True, slots=True)
-class PolytopeRegion:
-    """Eq. (12)/(14): every constraint |Σ coefficients·(e, ė) | ≤ bound; ∫e constraints are not recorded."""
+class _FromDict:
+    """A region held as the certificate's dict (``data``): its words and the dict itself."""
 
     data: Mapping[str, Any]
 
@@ -59,6 +59,15 @@ class PolytopeRegion:
     def text(self) -> str:
         """The region in words."""
         return str(self.data.get("text", ""))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The certificate's region dict."""
+        return dict(self.data)
+
+
+@dataclass(frozen=True, slots=True)
+class PolytopeRegion(_FromDict):
+    """Eq. (12)/(14): every constraint |Σ coefficients·(e, ė) | ≤ bound; ∫e constraints are not recorded."""
 
     def finite(self, e: Signals, edot: Signals, current: Signals) -> NDArray[np.bool_]:
         """The samples with a finite e and ė."""
@@ -74,21 +83,10 @@ class PolytopeRegion:
             inside &= np.abs(coef.get("e", 0.0) * e + coef.get("edot", 0.0) * edot) <= row["bound"]
         return inside
 
-    def to_dict(self) -> dict[str, Any]:
-        """The certificate's region dict."""
-        return dict(self.data)
-
 
 @dataclass(frozen=True, slots=True)
-class EllipsoidRegion:
+class EllipsoidRegion(_FromDict):
     """Theorem S by S1: V = xᵀPx ≤ c_max, tested on the (e, ė, i) projection xᵀQx ≤ c_max, Q = ((P⁻¹)₁₁)⁻¹."""
-
-    data: Mapping[str, Any]
-
-    @property
-    def text(self) -> str:
-        """The region in words."""
-        return str(self.data.get("text", ""))
 
     def _v(self, e: Signals, edot: Signals, current: Signals) -> Signals:
         p_inv = np.linalg.inv(np.asarray(self.data["lyapunov_matrix"], dtype=np.float64))
@@ -106,21 +104,10 @@ class EllipsoidRegion:
         v = self._v(e, edot, current)
         return np.isfinite(v) & (v <= float(self.data["lyapunov_level"]))
 
-    def to_dict(self) -> dict[str, Any]:
-        """The certificate's region dict."""
-        return dict(self.data)
-
 
 @dataclass(frozen=True, slots=True)
-class BoxRegion:
+class BoxRegion(_FromDict):
     """Theorem S by S2: the initial box |e| ≤ h_e, |ė| ≤ h_ė, |i| ≤ h_i (z and a held pair not recorded)."""
-
-    data: Mapping[str, Any]
-
-    @property
-    def text(self) -> str:
-        """The region in words."""
-        return str(self.data.get("text", ""))
 
     def finite(self, e: Signals, edot: Signals, current: Signals) -> NDArray[np.bool_]:
         """The samples with finite e, ė and i."""
@@ -131,7 +118,3 @@ class BoxRegion:
         box = self.data["initial_box"]
         return (self.finite(e, edot, current) & (np.abs(e) <= box["e"]) & (np.abs(edot) <= box["edot"])
                 & (np.abs(current) <= box["i"]))
-
-    def to_dict(self) -> dict[str, Any]:
-        """The certificate's region dict."""
-        return dict(self.data)
