@@ -76,7 +76,7 @@ def _counts(t, s, V, boundary_layer) -> tuple[NDArray[np.int64], NDArray[np.int6
     v = np.asarray(V, dtype=np.float64)
     if t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)) or not np.all(np.diff(t) > 0):
         raise ParameterError(f"lyapunov_rate_positive_fraction: t must be finite, strictly increasing, ≥ 2 samples, "
-                         f"got shape {t.shape}")
+                             f"got shape {t.shape}")
     if v.ndim != 2 or v.shape[1] != t.size:
         raise ParameterError(f"lyapunov_rate_positive_fraction: V must be (batch, {t.size}), got {v.shape}")
     if s.shape[:2] != v.shape or s.ndim not in (2, 3):
@@ -86,7 +86,7 @@ def _counts(t, s, V, boundary_layer) -> tuple[NDArray[np.int64], NDArray[np.int6
     n_s = 1 if s.ndim == 2 else s.shape[2]
     if phi.ndim > 1 or (phi.ndim == 1 and phi.size != n_s) or not np.all(np.isfinite(phi)) or not np.all(phi > 0):
         raise ParameterError(f"lyapunov_rate_positive_fraction: boundary_layer must be > 0, scalar or ({n_s},), "
-                         f"got {boundary_layer!r}")
+                             f"got {boundary_layer!r}")
     s3 = s.reshape(*v.shape, n_s)[:, :-1]
     outside = (np.abs(s3) > phi).any(axis=2)
     dv = np.diff(v, axis=1) / np.diff(t)
