@@ -102,7 +102,7 @@ N_PY_STEPS = 2000
 def fpd_controller() -> sf.SteerController:
     """The suite's fuzzy PD controller with the default synthesis' law (output centres rounded)."""
     smc = sf.design_controllers(sf.ParameterUncertainty.load(), only=("smc",)).controllers["smc"]
-    law = fpd_law([0.5132, 0.9067, 0.9533, 1.0], spacing=1.0, surface_scale=1.6, output_scale=354.45)
+    law = fpd_law([0.5132, 0.9067, 0.9533, 1.0], spacing=1.0, input_scale=1.6, output_scale=354.45)
     assert isinstance(smc, sf.SteerController)
     return dataclasses.replace(smc, law=law)
 

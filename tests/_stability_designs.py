@@ -66,9 +66,9 @@ def dense_fpd_grid(origin_tol: float, *, n: int = 1000) -> NDArray:
 
 def fpd_margins(smc: SwitchingLaw, law: FuzzyPDLaw, x: NDArray) -> NDArray:
     """Relative margin of eq. (14) at normalised states ``x`` (batch, 2), against τ_smc(N_s·ŝ)."""
-    return margin_2d(law.torque, lambda s_hat: smc.torque(law.surface_scale * s_hat), x)
+    return margin_2d(law.torque, lambda s_hat: smc.torque(law.input_scale * s_hat), x)
 
 
 def default_fpd_band(smc: SwitchingLaw, law: FuzzyPDLaw) -> float:
     """``certify_fpd``'s default excluded band half-width, 1 % of Φ in ŝ: 0.01·Φ/N_s [-]."""
-    return 0.01 * smc.boundary_layer / law.surface_scale
+    return 0.01 * smc.boundary_layer / law.input_scale

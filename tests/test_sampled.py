@@ -89,7 +89,7 @@ def test_clipped_sector_bounds_the_ripple_of_the_fuzzy_pd(suite) -> None:
     sec = clipped_sector(law, alpha=0.67 * k0, beta=1.5 * k0, s_max=0.4)
     g = np.linspace(-1.0, 1.0, 1201)
     x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
-    s = x.sum(axis=1) * law.surface_scale
+    s = x.sum(axis=1) * law.input_scale
     keep = (np.abs(s) <= 0.4) & (s != 0)
     t, s = law.torque(x[keep]) * np.sign(s[keep]), np.abs(s[keep])
     dist = np.maximum(0.0, np.maximum(t - sec.beta * s, sec.alpha * s - t))
@@ -221,7 +221,7 @@ def _peak_setup(spread: float):
     from stablefuzzy.stability.lmi import disturbance_columns, with_columns
 
     ax = axis_params(_fast_vertex(), NOM.steer_motor, speed=0.5)
-    loop = with_columns(discretise(ax, period=0.01, lambda_=5.0, integral_gain=1.0, surface_scale=1.6))
+    loop = with_columns(discretise(ax, period=0.01, lambda_=5.0, integral_gain=1.0, input_scale=1.6))
     kappas = (300.0 * (1 - spread), 300.0 * (1 + spread))
     rows = [(loop.c, 10.0), (loop.row("i"), 1e3)]
     return loop, kappas, rows, disturbance_columns(loop, 6.0, 2.0)

@@ -83,7 +83,7 @@ def _scaled_fsmc(law: FuzzySMCLaw, factor: float) -> FuzzySMCLaw:
 
 
 def _scaled_fpd(law: FuzzyPDLaw, factor: float) -> FuzzyPDLaw:
-    return FuzzyPDLaw(system=law.system, surface_scale=law.surface_scale, output_scale=law.output_scale * factor)
+    return FuzzyPDLaw(system=law.system, input_scale=law.input_scale, output_scale=law.output_scale * factor)
 
 
 def _fsmc_dense_min(law: FuzzySMCLaw, cert: Certificate) -> float:
@@ -174,7 +174,7 @@ def test_fpd_weaker_output_is_violated_and_stronger_holds(fpd: FuzzyPDLaw) -> No
 
 def test_fpd_lowered_centre_is_caught_inside_the_changed_region(fpd: FuzzyPDLaw) -> None:
     system, changed = _lowered(fpd.system, 5)  # PS, next to Z
-    law = FuzzyPDLaw(system=system, surface_scale=fpd.surface_scale, output_scale=fpd.output_scale)
+    law = FuzzyPDLaw(system=system, input_scale=fpd.input_scale, output_scale=fpd.output_scale)
     cert = certify_fpd(SMC, law)
     assert cert.verdict == "violated"
     w = np.array(cert.witness)
@@ -242,7 +242,7 @@ def _random_fpd(spacing: float, inc_pos, inc_neg, factor: float) -> FuzzyPDLaw:
     in1 = dense_partition("edot", 7, (-1.0, 1.0), spacing=spacing)
     in2 = dense_partition("e", 7, (-1.0, 1.0), spacing=spacing)
     system = FuzzySystem((in1, in2), (out,), rules_from_table(diagonal_rule_table(7)), name="fpd")
-    law = FuzzyPDLaw(system=system, surface_scale=PHI / in1.terms[4].mf.peak, output_scale=1.0)
+    law = FuzzyPDLaw(system=system, input_scale=PHI / in1.terms[4].mf.peak, output_scale=1.0)
     x = dense_fpd_grid(default_fpd_band(SMC, law), n=201)
     r = fpd_margins(SMC, law, x) + 1.0
     unit = 1.0 / r.min() if r.min() > 0 else 1.0 / np.median(np.abs(r))
@@ -422,16 +422,16 @@ def test_fpd_domain_reports_the_excluded_band(fpd: FuzzyPDLaw) -> None:
     # too strong for the fuzzy PD near the anti-diagonal, as above
     sharp = SwitchingLaw(k1=SMC.k1, k2=SMC.k2, boundary_layer=0.01)
     cert = certify_fpd(sharp, fpd)
-    band = 0.01 * 0.01 / fpd.surface_scale  # the default, 1 % of this law's Φ, in ŝ
+    band = 0.01 * 0.01 / fpd.input_scale  # the default, 1 % of this law's Φ, in ŝ
     assert cert.verdict == "violated"
     assert f"{band:.3g}" in cert.domain["origin"]
     assert cert.domain["x1"] == [-1.0, 1.0] and cert.domain["x2"] == [-1.0, 1.0]
-    assert cert.domain["surface_scale_rad_per_s"] == fpd.surface_scale
-    assert band <= abs(sum(cert.witness)) < PHI / fpd.surface_scale
+    assert cert.domain["surface_scale_rad_per_s"] == fpd.input_scale
+    assert band <= abs(sum(cert.witness)) < PHI / fpd.input_scale
     # A band covering |ŝ| < 1.05 Φ/N_s leaves only where both laws are saturated and the design holds. The
     # default box_tol is 1e-3 of the band; next to the design's input vertices (its output centres crowd at
     # ±1, so the centroid is steep there) boxes must shrink to ~1e-5, so keep the default band's box_tol.
-    wide = 1.05 * PHI / fpd.surface_scale
+    wide = 1.05 * PHI / fpd.input_scale
     excluded = certify_fpd(sharp, fpd, origin_tol=wide, box_tol=2.5e-6)
     assert excluded.verdict == "holds"
     assert f"{wide:.3g}" in excluded.domain["origin"]

@@ -101,14 +101,13 @@ def certified_region(certificate: Certificate, law: FuzzySMCLaw | FuzzyPDLaw, *,
         rows = [_row("input domain of eq. (12)", float(dom["s_bar_max"]), e=lambda_, edot=1.0)]
         excluded = f"|ė + {lambda_:g}·e| < {float(dom['s_bar_min']):.3g} rad/s"
     else:
-        assert isinstance(law, FuzzyPDLaw)
-        ns = law.surface_scale
-        x1, x2 = (max(abs(v) for v in dom[k]) for k in ("x1", "x2"))
-        # Input order: the fuzzy PD is fed (ê̇, ê), the P(I+D) (ê, ê̇ + kᵢ∫ê) (controllers/steer.py).
-        e_half, d_half = (x1, x2) if integral_gain else (x2, x1)
-        d_what = "ê̇ + kᵢ∫ê" if integral_gain else "ê̇ = ė/N_s"
-        rows = [_row(f"input ê = λe/N_s in ±{e_half:g}", e_half * ns, e=lambda_),
-                _row(f"input {d_what} in ±{d_half:g}", d_half * ns, edot=1.0, integral_e=ki_lam)]
+        ns = law.input_scale
+        wiring = law.wiring
+        halves = [max(abs(v) for v in dom[f"x{j + 1}"]) for j in range(wiring.n_inputs)]
+        coefficients = wiring.coefficients(lambda_=lambda_, integral_gain=integral_gain)
+        order = sorted(range(wiring.n_inputs), key=lambda j: "e" not in wiring.inputs[j].terms)  # ê's input first
+        rows = [_row(f"input {wiring.inputs[j].text} in ±{halves[j]:g}", halves[j] * ns, **coefficients[j])
+                for j in order]
         band = float(dom.get("origin_tol", 0.0)) * ns
         excluded = (f"|ė + {lambda_:g}·e{f' + {ki_lam:g}·∫e' if integral_gain else ''}| < {band:.3g} rad/s "
                     "(the anti-diagonal band of eq. (14))")

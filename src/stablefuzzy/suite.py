@@ -22,7 +22,7 @@ import dataclasses
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -35,6 +35,7 @@ from stablefuzzy.controllers.gains import OperatingEnvelope, SMCGains, smc_gains
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SwitchingLaw
 from stablefuzzy.controllers.pid import tune_pid
 from stablefuzzy.controllers.steer import SteerController
+from stablefuzzy.controllers.wiring import PD, PI_D
 from stablefuzzy.errors import ParameterError
 from stablefuzzy.plant.effects import Effects
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
@@ -208,6 +209,8 @@ class _Design:
         spec = self.spec
         if name in self.laws:
             law = self.laws[name]
+            if RECIPES[name].integral:  # a given P(I+D) law: the fuzzy PD's function fed (ê, ê̇ + kᵢ∫ê)
+                law = cast(FuzzyPDLaw, law).rewired(PI_D, *_PI_D_NAMES)
             nan = float("nan")
             # proven to the margin the law was designed for (its design_margin; issue 21)
             return SynthesisResult(law, certify(law, against=smc), law.design_margin, nan, nan, nan, 0)
@@ -216,9 +219,9 @@ class _Design:
             return synthesize_fsmc(smc, domain=spec.envelope.s_bar_max(spec.lambda_), n_terms=spec.n_terms,
                                    spacing=spec.spacing, margin=spec.margin, torque_limit=self.torque_limit,
                                    first_target=spec.first_target)
-        names = ("e", "edot_plus_integral") if recipe.integral else ("edot", "e")
+        names, wiring = (_PI_D_NAMES, PI_D) if recipe.integral else (("edot", "e"), PD)
         return synthesize_fpd(smc, n_terms=spec.n_terms, spacing=spec.spacing, margin=spec.margin, names=names,
-                              torque_limit=self.torque_limit)
+                              torque_limit=self.torque_limit, wiring=wiring)
 
 
 def _pid(kind: str) -> Callable[[_Design], Controller]:
@@ -229,10 +232,12 @@ def _pid(kind: str) -> Callable[[_Design], Controller]:
     return build
 
 
+#: The P(I+D)'s input names (its FIS inputs), wired as :data:`~stablefuzzy.controllers.wiring.PI_D`.
+_PI_D_NAMES = ("e", "edot_plus_integral")
+
+
 def _fpid(d: _Design) -> Controller:
-    law = d.synthesis("fpid").law
-    assert isinstance(law, FuzzyPDLaw)
-    return d.steer(law.with_input_names("e", "edot_plus_integral"), integral_gain=d.spec.integral_gain)
+    return d.steer(d.synthesis("fpid").law, integral_gain=d.spec.integral_gain)
 
 
 @dataclass(frozen=True, slots=True)

@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SwitchingLaw
+from stablefuzzy.controllers.wiring import Wiring
 from stablefuzzy.errors import ParameterError, SynthesisError
 from stablefuzzy.fuzzy.partitions import STANDARD_TERM_NAMES, dense_partition, partition_from_centres
 from stablefuzzy.fuzzy.rules import Rule, diagonal_rule_table, rules_from_table
@@ -108,12 +109,14 @@ def fpd_law(
     output_centres: ArrayLike,
     *,
     spacing: float,
-    surface_scale: float,
+    input_scale: float,
     output_scale: float,
     names: tuple[str, str] = ("edot", "e"),
     design_margin: float = 0.0,
+    wiring: Wiring | None = None,
 ) -> FuzzyPDLaw:
-    """The Table-1 fuzzy PD law with the given positive normalised output centres (see :func:`fsmc_law`)."""
+    """The Table-1 fuzzy PD law with the given positive normalised output centres (see :func:`fsmc_law`); ``wiring``
+    :data:`~stablefuzzy.controllers.wiring.PI_D` makes it the P(I+D)'s (default: the fuzzy PD's)."""
     c_pos = np.asarray(output_centres, dtype=np.float64)
     n = 2 * c_pos.size + 1
     term_names = _names(n)
@@ -122,8 +125,8 @@ def fpd_law(
     system = FuzzySystem(
         (in1, in2), (_odd_partition(c_pos, term_names),), rules_from_table(diagonal_rule_table(n)), name="fpd"
     )
-    return FuzzyPDLaw(system=system, surface_scale=float(surface_scale), output_scale=float(output_scale),
-                      design_margin=float(design_margin))
+    return FuzzyPDLaw(system=system, input_scale=float(input_scale), output_scale=float(output_scale),
+                      design_margin=float(design_margin), wiring=wiring)  # type: ignore[arg-type]
 
 
 def output_centres(law: FuzzySMCLaw | FuzzyPDLaw) -> NDArray[np.float64]:
@@ -311,11 +314,12 @@ def synthesize_fpd(
     n_terms: int = 9,
     spacing: float = 1.0,
     margin: float = 0.05,
-    surface_scale: float | None = None,
+    input_scale: float | None = None,
     grid: int = 121,
     max_evaluations: int = 400,
     names: tuple[str, str] = ("edot", "e"),
     torque_limit: float | None = None,
+    wiring: Wiring | None = None,
 ) -> SynthesisResult:
     """Table-1 fuzzy PD (or P(I+D)) that satisfies eq. (14) with ``margin`` on its input box [−1, 1]².
 
@@ -329,7 +333,7 @@ def synthesize_fpd(
         Exponent of the input partitions (> 1 packs terms near zero) [-].
     margin : float
         Requested relative margin ≥ 0 [-].
-    surface_scale : float, optional
+    input_scale : float, optional
         N_s of eq. (13) [rad/s]; default Φ / (first input peak), so that the Z → PS transition of ŝ spans the
         SMC's boundary layer.
     grid : int
@@ -340,6 +344,8 @@ def synthesize_fpd(
         Input names (``("edot", "e")`` for the fuzzy PD, ``("e", "edot_plus_integral")`` for the P(I+D)).
     torque_limit : float, optional
         The actuator's torque capacity [N·m] (see :func:`synthesize_fsmc`).
+    wiring : Wiring, optional
+        The law's inputs (:mod:`stablefuzzy.controllers.wiring`): ``PI_D`` for the P(I+D); default the fuzzy PD's.
     """
     if n_terms < 3 or n_terms % 2 == 0:
         raise ParameterError(f"synthesize_fpd: n_terms must be odd and ≥ 3, got {n_terms}")
@@ -348,7 +354,7 @@ def synthesize_fpd(
     in1 = dense_partition(names[0], n_terms, (-1.0, 1.0), spacing=spacing, names=term_names)
     peaks = np.array([t.mf.peak for t in in1.terms])
     half = n_terms // 2
-    ns = float(smc.boundary_layer / peaks[half + 1]) if surface_scale is None else float(surface_scale)
+    ns = float(smc.boundary_layer / peaks[half + 1]) if input_scale is None else float(input_scale)
     g = np.linspace(-1.0, 1.0, grid)
     x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
     # Both inputs share one partition and Table 1 is symmetric, so u(x₁, x₂) = u(x₂, x₁): half the grid.
@@ -359,8 +365,8 @@ def synthesize_fpd(
     outer = s_hat >= tight_from
 
     def law_for(c_pos: NDArray[np.float64], scale: float) -> FuzzyPDLaw:
-        return fpd_law(c_pos, spacing=spacing, surface_scale=ns, output_scale=scale, names=names,
-                       design_margin=margin)
+        return fpd_law(c_pos, spacing=spacing, input_scale=ns, output_scale=scale, names=names,
+                       design_margin=margin, wiring=wiring)
 
     def ratio_of(c_pos: NDArray[np.float64]) -> tuple[float, float]:
         r = law_for(c_pos, 1.0).torque(x) / tau

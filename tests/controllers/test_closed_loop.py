@@ -134,7 +134,7 @@ def test_friction_dead_band(suite: ControllerSuite, uncertainty: ParameterUncert
         "fsmc": _first_reach(c["fsmc"].law.torque, tsf, 0.3) / lam,
         "fpd": _first_reach(
             lambda x: c["fpd"].law.torque(np.column_stack([np.zeros_like(x), x])), tsf, 0.3
-        ) * c["fpd"].law.surface_scale / lam,
+        ) * c["fpd"].law.input_scale / lam,
     }
     for name, e_star in band.items():
         final = abs(np.radians(runs[where][name]["final_error_deg"]))

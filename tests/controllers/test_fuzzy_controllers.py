@@ -18,6 +18,7 @@ from stablefuzzy.controllers.base import Measurement
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, three_input_law
 from stablefuzzy.controllers.pid import tune_pid
 from stablefuzzy.controllers.steer import SteerController, SteerState
+from stablefuzzy.controllers.wiring import PI_D
 from stablefuzzy.fuzzy.partitions import STANDARD_TERM_NAMES, dense_partition, partition_from_centres
 from stablefuzzy.fuzzy.rules import diagonal_rule_table, rules_from_table
 from stablefuzzy.fuzzy.system import FuzzySystem
@@ -120,7 +121,7 @@ def test_fpd_is_close_to_a_function_of_s_hat(suite: ControllerSuite) -> None:
     assert line.max() - line.min() > 1.9
     # Ripple of the engine itself: uniform output triangles.
     uniform = dense_partition("tau", 9, (-1.0, 1.0))
-    plain = FuzzyPDLaw(system=dataclasses.replace(law.system, outputs=(uniform,)), surface_scale=law.surface_scale,
+    plain = FuzzyPDLaw(system=dataclasses.replace(law.system, outputs=(uniform,)), input_scale=law.input_scale,
         output_scale=1.0)
     _, hi_u, lo_u = _antidiagonal_spread(plain)
     assert (hi_u - lo_u).max() == pytest.approx(0.137, abs=0.005)
@@ -172,7 +173,7 @@ def test_fpid_integral_frozen_under_sustained_saturation(suite: ControllerSuite)
     u, state = ctrl.step(state, 10.0, y, _hold(-0.02))
     assert u[0, STEER] < -1.0  # measured −1.73 V
     # Contrast (the test can fail): an integral wound up to its clamp kᵢ∫ê = 1 would still command forward torque.
-    e_hat = ctrl.lambda_ * -0.02 / ctrl.law.surface_scale
+    e_hat = ctrl.lambda_ * -0.02 / ctrl.law.input_scale
     assert ctrl.law.torque(np.array([[e_hat, 1.0]]))[0] > 0
 
 
@@ -207,7 +208,7 @@ def _table1_law(n: int = 7) -> FuzzyPDLaw:
     in2 = dense_partition("edot_plus_integral", n, (-1.0, 1.0), names=names)
     out = partition_from_centres("tau", [-1.0, -0.9, -0.6, 0.0, 0.6, 0.9, 1.0], range=(-1.0, 1.0), names=names)
     system = FuzzySystem((in1, in2), (out,), rules_from_table(diagonal_rule_table(n)), name="fpid7")
-    return FuzzyPDLaw(system=system, surface_scale=1.2, output_scale=330.0)
+    return FuzzyPDLaw(system=system, input_scale=1.2, output_scale=330.0)
 
 
 def test_three_input_system_structure_and_slices() -> None:
@@ -242,7 +243,7 @@ def test_three_input_controller_matches_fpid_at_zero_integral(uncertainty: Param
     law = _table1_law()
     act, drive = SteerMotorInverse(plant.steer_motor), SpeedLoop.from_plant(plant, 1.0, control_period=0.01)
     pid3 = SteerController(law=three_input_law(law), lambda_=5.0, integral_gain=1.0, actuator=act, drive=drive)
-    fpid = SteerController(law=law, lambda_=5.0, integral_gain=1.0, actuator=act, drive=drive)
+    fpid = SteerController(law=law.rewired(PI_D), lambda_=5.0, integral_gain=1.0, actuator=act, drive=drive)
     assert len(pid3.law.system.rules) == 343 and len(law.system.rules) == 49
     rng = np.random.default_rng(8)
     n = 300

@@ -19,6 +19,7 @@ from stablefuzzy.controllers.actuation import SpeedLoop, SteerMotorInverse  # no
 from stablefuzzy.controllers.base import OpenLoop, SteerPD  # noqa: E402
 from stablefuzzy.controllers.laws import FuzzyPDLaw  # noqa: E402
 from stablefuzzy.controllers.steer import SteerController  # noqa: E402
+from stablefuzzy.controllers.wiring import PI_D  # noqa: E402
 from stablefuzzy.fuzzy import FuzzySystem, diagonal_rule_table, rules_from_table, uniform_partition  # noqa: E402
 from stablefuzzy.interop.control import closed_loop_response, plant_system  # noqa: E402
 from stablefuzzy.plant import load_params  # noqa: E402
@@ -36,7 +37,7 @@ def _fuzzy_law() -> FuzzyPDLaw:
     (built directly: the suite's synthesis and certificate take ≈ 30 s and are not what is tested here)."""
     table1 = FuzzySystem((uniform_partition("edot", 9), uniform_partition("e", 9)), (uniform_partition("u", 9),),
                          rules_from_table(diagonal_rule_table(9)), name="fpd")
-    return FuzzyPDLaw(system=table1, surface_scale=2.0, output_scale=92.0)
+    return FuzzyPDLaw(system=table1, input_scale=2.0, output_scale=92.0)
 
 
 def _controllers() -> dict[str, object]:
@@ -45,7 +46,7 @@ def _controllers() -> dict[str, object]:
     return {
         "steer_pd": SteerPD(0.01, kp=20.0, kd=2.0, drive_voltage=float(cruise_command(PLANT, 1.0)[0])),
         "fpd": SteerController(law=_fuzzy_law(), lambda_=5.0, actuator=act, drive=drive),  # state: drive integral
-        "fpid": SteerController(law=_fuzzy_law(), lambda_=5.0, integral_gain=1.0, actuator=act,
+        "fpid": SteerController(law=_fuzzy_law().rewired(PI_D), lambda_=5.0, integral_gain=1.0, actuator=act,
                                 drive=drive),  # + the steer integral with anti-windup
     }
 

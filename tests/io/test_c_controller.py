@@ -20,6 +20,7 @@ from test_c_export import assert_pure_library  # same directory
 import stablefuzzy as sf
 from stablefuzzy.app.cli import main
 from stablefuzzy.controllers.base import SteerPD
+from stablefuzzy.controllers.wiring import PI_D
 from stablefuzzy.errors import ExportError
 from stablefuzzy.io.c_controller import command_range, export_controller_c, python_voltages, random_runs
 from stablefuzzy.io.c_export import CExport, compile_program, find_compiler, format_rows, parse_rows, run_program
@@ -38,14 +39,14 @@ SMC = SUITE.controllers["smc"]
 # The laws the default synthesis produces (its output centres, rounded; synthesising takes a minute): any laws
 # would do, the check is the C against Python for the same object.
 FSMC_LAW = fsmc_law([0.5236, 0.9048, 0.9524, 1.0], spacing=1.0, input_scale=1.0, output_scale=173.49)
-FPD_LAW = fpd_law([0.5132, 0.9067, 0.9533, 1.0], spacing=1.0, surface_scale=1.6, output_scale=354.45)
+FPD_LAW = fpd_law([0.5132, 0.9067, 0.9533, 1.0], spacing=1.0, input_scale=1.6, output_scale=354.45)
 CONTROLLERS = {
     "smc": SMC,
     "smc_ct": SUITE.controllers["smc_ct"],
     "pid": SUITE.controllers["pid"],
     "fsmc": dataclasses.replace(SMC, law=FSMC_LAW),
     "fpd": dataclasses.replace(SMC, law=FPD_LAW),
-    "fpid": dataclasses.replace(SMC, law=FPD_LAW.with_input_names("e", "edot_plus_integral"), integral_gain=1.0),
+    "fpid": dataclasses.replace(SMC, law=FPD_LAW.rewired(PI_D, "e", "edot_plus_integral"), integral_gain=1.0),
 }
 
 

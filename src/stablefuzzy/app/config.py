@@ -268,9 +268,8 @@ def law_section(law: Any) -> dict[str, Any]:
     """The ``[controllers.NAME]`` table of a synthesised fuzzy law (what :meth:`Config.fixed_laws` reads back)."""
     from stablefuzzy.synthesis import output_centres
 
-    scale = law.input_scale if hasattr(law, "input_scale") else law.surface_scale
-    return {"output_centres": output_centres(law).tolist(), "input_scale": scale, "output_scale": law.output_scale,
-            "design_margin": law.design_margin}
+    return {"output_centres": output_centres(law).tolist(), "input_scale": law.input_scale,
+            "output_scale": law.output_scale, "design_margin": law.design_margin}
 
 
 def _sweep_values(values: list[float], what: str) -> list[float]:
@@ -397,6 +396,7 @@ class Config(_Model):
 
     def fixed_laws(self) -> dict[str, Any]:
         """The fuzzy laws given in ``[controllers]`` (name → law), built with the design's spacing."""
+        from stablefuzzy.controllers.wiring import PD, PI_D
         from stablefuzzy.synthesis import fpd_law, fsmc_law
 
         laws: dict[str, Any] = {}
@@ -408,10 +408,12 @@ class Config(_Model):
         if c.fsmc is not None:
             laws["fsmc"] = fsmc_law(c.fsmc.output_centres, spacing=sp, input_scale=c.fsmc.input_scale,
                                     output_scale=c.fsmc.output_scale, design_margin=margin(c.fsmc))
-        for name, section, inputs in (("fpd", c.fpd, ("edot", "e")), ("fpid", c.fpid, ("e", "edot_plus_integral"))):
+        for name, section, inputs, wiring in (("fpd", c.fpd, ("edot", "e"), PD),
+                                              ("fpid", c.fpid, ("e", "edot_plus_integral"), PI_D)):
             if section is not None:
-                laws[name] = fpd_law(section.output_centres, spacing=sp, surface_scale=section.input_scale,
-                                     output_scale=section.output_scale, names=inputs, design_margin=margin(section))
+                laws[name] = fpd_law(section.output_centres, spacing=sp, input_scale=section.input_scale,
+                                     output_scale=section.output_scale, names=inputs, design_margin=margin(section),
+                                     wiring=wiring)
         return laws
 
     def uncertainty(self) -> ParameterUncertainty:

@@ -41,7 +41,7 @@ from stablefuzzy.controllers.actuation import (
     steer_errors,
 )
 from stablefuzzy.controllers.base import DEFAULT_SLIDING_LAMBDA, FRICTION_ESTIMATE_BAND, Measurement
-from stablefuzzy.controllers.laws import FuzzyPDLaw, SteerLaw
+from stablefuzzy.controllers.laws import SteerLaw
 from stablefuzzy.errors import ParameterError
 from stablefuzzy.plant.agv import DRIVE, STEER, standstill_weight
 from stablefuzzy.plant.params import PlantParams, VehicleParams
@@ -83,8 +83,8 @@ class SteerController:
 
     Attributes
     ----------
-    law : SwitchingLaw, FuzzySMCLaw or FuzzyPDLaw
-        Surface → torque [N·m]; its ``n_inputs`` selects the wiring.
+    law : SteerLaw
+        Inputs → torque [N·m]; its ``wiring`` (:mod:`.wiring`) says which inputs it is fed.
     lambda_ : float
         λ of s̄ = ė + λe [1/s].
     actuator : SteerMotorInverse
@@ -111,11 +111,12 @@ class SteerController:
         check_positive("SteerController", lambda_=self.lambda_, control_period=self.control_period)
         check_one_period("SteerController", self.control_period, self.drive)
         check_nonnegative("SteerController", integral_gain=self.integral_gain)
-        n = self.law.n_inputs
-        if self.integral_gain > 0 and not isinstance(self.law, FuzzyPDLaw):
-            raise ParameterError("SteerController.integral_gain > 0 needs a law of normalised inputs (FuzzyPDLaw)")
-        if n == 3 and self.integral_gain == 0:
-            raise ParameterError("SteerController: a three-input law (ê, ê̇, kᵢ∫ê) needs integral_gain > 0")
+        wiring = self.law.wiring
+        if wiring.integral != (self.integral_gain > 0):
+            raise ParameterError(
+                f"SteerController: integral_gain = {self.integral_gain!r} with a law wired as {wiring.name!r}: a "
+                "wiring with the integral (ê, ê̇ + kᵢ∫ê or ê, ê̇, kᵢ∫ê; FuzzyPDLaw.rewired(PI_D)) needs "
+                "integral_gain > 0, any other needs 0")
 
     @classmethod
     def for_plant(
@@ -155,17 +156,10 @@ class SteerController:
     def law_inputs(
         self, e: NDArray[np.float64], de: NDArray[np.float64], integral: NDArray[np.float64]
     ) -> NDArray[np.float64]:
-        """The law's inputs, (batch,) s̄ [rad/s] for a one-input law, else (batch, n_inputs) normalised."""
-        if self.law.n_inputs == 1:
-            return de + self.lambda_ * e  # eq. (10)
-        ns = self.law.surface_scale  # type: ignore[union-attr]  # n_inputs > 1 ⇒ FuzzyPDLaw
-        e_hat, edot_hat = self.lambda_ * e / ns, de / ns  # eq. (13)
-        if self.integral_gain == 0:
-            return np.stack((edot_hat, e_hat), axis=1)
-        i_hat = self.integral_gain * integral
-        if self.law.n_inputs == 2:
-            return np.stack((e_hat, edot_hat + i_hat), axis=1)  # P(I+D)
-        return np.stack((e_hat, edot_hat, i_hat), axis=1)
+        """The law's inputs by its wiring (:mod:`.wiring`): (batch,) s̄ [rad/s] for a one-input law, else
+        (batch, n_inputs) normalised."""
+        return self.law.wiring.values(e, de, integral, lambda_=self.lambda_, scale=self.law.input_scale,
+                                      integral_gain=self.integral_gain)
 
     def steer_torque(
         self, y: Measurement, r: Reference, integral: NDArray[np.float64] | None = None
@@ -187,7 +181,7 @@ class SteerController:
         if self.integral_gain == 0:
             return out, SteerState(state.integral, drive)
         e = np.broadcast_to(r.position[..., STEER] - y.position[:, STEER], out.shape[:1])
-        e_hat = self.lambda_ * e / self.law.surface_scale  # type: ignore[union-attr]
+        e_hat = self.lambda_ * e / self.law.input_scale
         limit = self.actuator.motor.command_limit
         saturated = (np.abs(out[:, STEER]) >= limit) & (np.sign(out[:, STEER]) == np.sign(e_hat))
         integral = np.where(saturated, state.integral, state.integral + e_hat * self.control_period)

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 
 from stablefuzzy.controllers.actuation import SpeedLoop
 from stablefuzzy.controllers.base import Controller, Measurement
-from stablefuzzy.controllers.laws import FuzzySMCLaw, SwitchingLaw
+from stablefuzzy.controllers.laws import ClosedFormLaw, FuzzyLaw
 from stablefuzzy.controllers.pid import SteerPID
 from stablefuzzy.controllers.steer import FRICTION_ESTIMATE_BAND, SteerController
 from stablefuzzy.errors import ExportError
@@ -108,50 +108,38 @@ def _drive_params(loop: SpeedLoop, prec: Precision) -> str:
                           "control_period": loop.control_period}, prec)
 
 
-_S_BAR = "        sf_real s_bar = de + P->lambda * e; /* eq. (10) */\n"
 _FUZZY_EVAL = ("        rc = sf_eval(&${name}_law, x, y);\n"
                "        tau = P->output_scale * y[0];\n    }\n")
-_PD_WIRING = {  # (n_inputs, integral action) -> x[] of SteerController.law_inputs
-    (2, False): "        x[0] = de / P->surface_scale; /* edot_hat */\n"
-                "        x[1] = P->lambda * e / P->surface_scale; /* e_hat, eq. (13) */\n",
-    (2, True): "        x[0] = P->lambda * e / P->surface_scale; /* e_hat */\n"
-               "        x[1] = de / P->surface_scale + P->integral_gain * s->steer_integral; /* P(I+D) */\n",
-    (3, True): "        x[0] = P->lambda * e / P->surface_scale; /* e_hat */\n"
-               "        x[1] = de / P->surface_scale; /* edot_hat */\n"
-               "        x[2] = P->integral_gain * s->steer_integral; /* k_i integral */\n",
-}
 
 
 def _law_block(c: SteerController) -> tuple[str, dict[str, float], str]:
-    """(C block setting ``tau`` from e, de and the state; its constants; header lines) for the law."""
+    """(C block setting ``tau`` from e, de and the state; its constants; header lines) for the law: a closed-form
+    law writes its own expression (``c_code``), a fuzzy law evaluates its system at its wiring's inputs."""
     law, lam = c.law, c.lambda_
-    if isinstance(law, SwitchingLaw):
-        code = ("    { /* SwitchingLaw.torque, eq. (9): sat(s_bar/Phi) (K1 + K2 |s_bar|) */\n" + _S_BAR +
-                "        tau = sf_clip(s_bar / P->boundary_layer, SF_C(-1.0), SF_C(1.0))"
-                " * (P->k1 + P->k2 * SF_FABS(s_bar));\n    }\n")
-        doc = (f" *   SMC law, eq. (9)-(10): tau = sat(s_bar/Phi) (K1 + K2 |s_bar|) [N m], s_bar = edot + lambda e,\n"
-               f" *   e = gamma_d - gamma, edot = omega_d - omega; K1 = {law.k1!r} N m, K2 = {law.k2!r} N m s/rad,\n"
-               f" *   Phi = {law.boundary_layer!r} rad/s, lambda = {lam!r} 1/s.")
-        return code, {"boundary_layer": law.boundary_layer, "k1": law.k1, "k2": law.k2}, doc
-    if isinstance(law, FuzzySMCLaw):
-        code = ("    { /* FuzzySMCLaw.torque, eq. (10)-(11): G u(s_bar / N) */\n" + _S_BAR +
-                "        sf_real x[1], y[1];\n        x[0] = s_bar / P->input_scale;\n" + _FUZZY_EVAL)
-        doc = (" *   fuzzy SMC, eq. (10)-(11): tau = G u(s_bar / N) [N m], s_bar = edot + lambda e,\n"
-               f" *   e = gamma_d - gamma, edot = omega_d - omega; u the one-input Mamdani system '{law.system.name}' "
-               f"({len(law.system.rules)} rules, exact centroid);\n"
-               f" *   N = {law.input_scale!r} rad/s, G = {law.output_scale!r} N m, lambda = {lam!r} 1/s.")
-        return code, {"input_scale": law.input_scale, "output_scale": law.output_scale}, doc
-    key = (law.n_inputs, c.integral_gain > 0)
-    n = law.n_inputs
-    code = (f"    {{ /* FuzzyPDLaw.torque at SteerController.law_inputs: G u(x) */\n        sf_real x[{n}], y[1];\n"
-            + _PD_WIRING[key] + _FUZZY_EVAL)
-    what = {(2, False): "fuzzy PD, eq. (13): tau = G u(edot/N_s, lambda e/N_s)",
-            (2, True): "fuzzy P(I+D): tau = G u(lambda e/N_s, edot/N_s + k_i I)",
-            (3, True): "3-input fuzzy PID: tau = G u(lambda e/N_s, edot/N_s, k_i I)"}[key]
-    doc = (f" *   {what} [N m], e = gamma_d - gamma, edot = omega_d - omega;\n"
-           f" *   u the Mamdani system '{law.system.name}' ({len(law.system.rules)} rules, exact centroid); "
-           f"N_s = {law.surface_scale!r} rad/s,\n *   G = {law.output_scale!r} N m, lambda = {lam!r} 1/s.")
-    return code, {"surface_scale": law.surface_scale, "output_scale": law.output_scale}, doc
+    if law.system is None:
+        if not isinstance(law, ClosedFormLaw):
+            raise TypeError(f"export_controller_c: a law without a fuzzy system must be a ClosedFormLaw, got "
+                            f"{type(law).__name__}")
+        expr, values, what = law.c_code()
+        code = (f"    {{ /* {type(law).__name__}.torque */\n"
+                "        sf_real s_bar = de + P->lambda * e; /* eq. (10) */\n"
+                f"        tau = {expr};\n    }}\n")
+        doc = (f" *   {what},\n *   s_bar = edot + lambda e, e = gamma_d - gamma, edot = omega_d - omega; "
+               f"lambda = {lam!r} 1/s.")
+        return code, values, doc
+    if not isinstance(law, FuzzyLaw):
+        raise TypeError(f"export_controller_c: a law with a fuzzy system must be a FuzzyLaw (output_scale), got "
+                        f"{type(law).__name__}")
+    wiring, n, system = law.wiring, law.n_inputs, law.system
+    scale, gain = float(law.input_scale), float(law.output_scale)
+    lines = wiring.c_lines(normalise_surface=not wiring.normalised)
+    code = (f"    {{ /* {type(law).__name__}.torque at its wiring '{wiring.name}': G u(x) */\n"
+            f"        sf_real x[{n}], y[1];\n" + lines + _FUZZY_EVAL)
+    inputs = ", ".join(i.text for i in wiring.inputs) if wiring.normalised else "s_bar / N"
+    doc = (f" *   {type(law).__name__}: tau = G u({inputs}) [N m], s_bar = edot + lambda e, e = gamma_d - gamma,\n"
+           f" *   edot = omega_d - omega; u the Mamdani system '{system.name}' ({len(system.rules)} rules, exact "
+           f"centroid);\n *   N = {scale!r} rad/s, G = {gain!r} N m, lambda = {lam!r} 1/s.")
+    return code, {"input_scale": scale, "output_scale": gain}, doc
 
 
 _FEEDFORWARD = """    { /* computed_torque: steer row of M^u + Q^ (eq. (3)), u = acc_d + Lambda (vel_d - vel) */
@@ -167,7 +155,7 @@ _FEEDFORWARD = """    { /* computed_torque: steer row of M^u + Q^ (eq. (3)), u =
 """
 
 _STEER_INTEGRAL = """    { /* integral action: frozen while volt[1] saturates the way e_hat pushes; |k_i I| <= 1 */
-        sf_real e_hat = P->lambda * e / P->surface_scale;
+        sf_real e_hat = P->lambda * e / P->input_scale; /* the integrand I' = e_hat */
         int saturated = SF_FABS(volt[1]) >= P->command_limit && sf_sign(volt[1]) == sf_sign(e_hat);
         sf_real next = saturated ? s->steer_integral : s->steer_integral + e_hat * P->control_period;
         s->steer_integral = sf_clip(next, -P->integral_bound, P->integral_bound);
@@ -180,8 +168,7 @@ def _steer_parts(c: SteerController) -> tuple[dict[str, Any], str, Any]:
     m = c.actuator.motor
     law_code, law_values, doc = _law_block(c)
     values: dict[str, float] = {
-        "lambda": c.lambda_, "boundary_layer": 1.0, "k1": 0.0, "k2": 0.0, "input_scale": 1.0,
-        "surface_scale": 1.0, "output_scale": 1.0, "integral_gain": c.integral_gain,
+        "lambda": c.lambda_, "integral_gain": c.integral_gain,
         "integral_bound": 1.0 / c.integral_gain if c.integral_gain > 0 else 0.0,
         "control_period": c.control_period,
         "eta_n_kt": m.efficiency * m.gear_ratio * m.torque_constant,  # as SteerMotorInverse.voltage groups them
@@ -205,9 +192,11 @@ def _steer_parts(c: SteerController) -> tuple[dict[str, Any], str, Any]:
     doc += (f"\n *   steer voltage: (R tau/(eta n Kt) + Kb n omega)/G on the nominal servo (R = {m.resistance!r} ohm,"
             f"\n *   eta n Kt = {values['eta_n_kt']!r} N m/A, Kb n = {values['kb_n']!r} V s/rad, G = "
             f"{m.amplifier_gain!r}), clipped to +-{m.command_limit!r} V.")
-    fields = {"law_block": law_code, "feedforward_block": _FEEDFORWARD if ff is not None else "",
+    law_fields = "".join(f"    sf_real {k}; /* the law's constant ({type(c.law).__name__}) */\n" for k in law_values)
+    fields = {"law_block": law_code, "law_fields": law_fields,
+              "feedforward_block": _FEEDFORWARD if ff is not None else "",
               "integral_block": _STEER_INTEGRAL if c.integral_gain > 0 else "", "values": values}
-    system = None if isinstance(c.law, SwitchingLaw) else c.law.system
+    system = c.law.system
     return fields, doc, system
 
 

@@ -6,9 +6,9 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
-from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SteerLaw, SwitchingLaw
+from stablefuzzy.controllers.laws import ClosedFormLaw, FuzzyPDLaw, FuzzySMCLaw, SteerLaw, SwitchingLaw
 from stablefuzzy.controllers.steer import SteerController
 from stablefuzzy.errors import ParameterError
 from stablefuzzy.stability.certificate import Certificate, Condition, FrozenDict, Verdict
@@ -44,11 +44,9 @@ def condition_of(obj: SteerController | SteerLaw) -> Condition | None:
     """The paper's condition for a controller or law: eq. (12) for a fuzzy SMC, eq. (14) for a 2-input fuzzy
     law, None for the others (the SMC itself, the 3-input fuzzy PID)."""
     law = _law(obj)
-    if isinstance(law, FuzzySMCLaw):
-        return Condition.EQ12
-    if isinstance(law, FuzzyPDLaw) and law.n_inputs == 2:
-        return Condition.EQ14
-    return None
+    if law.system is None:
+        return None
+    return {1: Condition.EQ12, 2: Condition.EQ14}.get(law.n_inputs)
 
 
 def certify(obj: SteerController | SteerLaw, *, against: SwitchingLaw, **options: Any) -> Certificate:
@@ -68,10 +66,11 @@ def certify(obj: SteerController | SteerLaw, *, against: SwitchingLaw, **options
     Raises
     ------
     TypeError
-        A law the paper states no fuzzy stability condition for, or ``against`` not a SwitchingLaw.
+        A law the paper states no fuzzy stability condition for, or ``against`` not the SMC law.
     """
-    if not isinstance(against, SwitchingLaw):
-        raise TypeError(f"certify: against= must be a SwitchingLaw, got {type(against).__name__}")
+    if not isinstance(against, ClosedFormLaw) or against.n_inputs != 1:
+        raise TypeError(f"certify: against= must be the SMC law (a one-input ClosedFormLaw, eq. (9)), got "
+                        f"{type(against).__name__}")
     law = _law(obj)
     condition = condition_of(law)
     if "condition" in options:  # the condition follows from the law; a different one would mislabel the proof
@@ -81,14 +80,12 @@ def certify(obj: SteerController | SteerLaw, *, against: SwitchingLaw, **options
                                  f"condition is {condition.value if condition else 'none'} (eq. 12: one input, "
                                  "eq. 14: two inputs); the proof is of the law's own condition")
     if condition is not None:
-        options.setdefault("margin", law.design_margin)  # type: ignore[union-attr]
+        options.setdefault("margin", getattr(law, "design_margin", 0.0))
     if condition is Condition.EQ12:
-        assert isinstance(law, FuzzySMCLaw)
         options.setdefault("domain", law.input_scale)
-        return certify_fsmc(against, law, **options)
+        return certify_fsmc(against, cast(FuzzySMCLaw, law), **options)
     if condition is Condition.EQ14:
-        assert isinstance(law, FuzzyPDLaw)
-        return certify_fpd(against, law, **options)
+        return certify_fpd(against, cast(FuzzyPDLaw, law), **options)
     inputs = getattr(law, "n_inputs", None)
     what = type(law).__name__ if inputs is None else f"{type(law).__name__} with {inputs} input(s)"
     raise TypeError(f"certify: no fuzzy stability condition (eq. 12 / 14) for a {what}; it certifies a "

@@ -164,7 +164,7 @@ def discretise(
     lambda_: float,
     delay: bool = False,
     integral_gain: float = 0.0,
-    surface_scale: float = 1.0,
+    input_scale: float = 1.0,
 ) -> SampledLoop:
     """Exact ZOH discretisation of the axis over one period with the law's torque held (module docstring).
 
@@ -180,10 +180,10 @@ def discretise(
         One-sample computation delay (the held pair is that of the previous sample).
     integral_gain : float
         kᵢ [1/s] of the P(I+D) (0: none); its surface is s̄ = ė + λe + kᵢ N_s z, z = ∫ λe/N_s dt.
-    surface_scale : float
+    input_scale : float
         N_s [rad/s] (only with the integral).
     """
-    check_positive("discretise", period=period, lambda_=lambda_, surface_scale=surface_scale)
+    check_positive("discretise", period=period, lambda_=lambda_, input_scale=input_scale)
     check_nonnegative("discretise", integral_gain=integral_gain)
     ax = axis
     f = np.zeros((5, 5))  # (e, ė, i | τ_h, ė_h)
@@ -210,8 +210,8 @@ def discretise(
     if integral_gain > 0:
         iz = names.index("z")
         a[iz, iz] = 1.0
-        a[iz, E] = period * lambda_ / surface_scale
-        c[iz] = integral_gain * surface_scale
+        a[iz, E] = period * lambda_ / input_scale
+        c[iz] = integral_gain * input_scale
     if delay:
         it, ie = names.index("tau_prev"), names.index("edot_prev")
         a[:3, it] = bh[:, 0]

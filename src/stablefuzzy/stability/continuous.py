@@ -257,7 +257,7 @@ def certify_fpd(
     smc : object
         ``smc.torque(s_bar)`` [N·m] and ``smc.boundary_layer`` Φ [rad/s].
     fpd : object
-        ``fpd.system`` (two-input exact Mamdani system on normalised inputs x₁, x₂), ``fpd.surface_scale``
+        ``fpd.system`` (two-input exact Mamdani system on normalised inputs x₁, x₂), ``fpd.input_scale``
         N_s [rad/s] with s̄ = N_s·(x₁ + x₂) (eq. (13)), and ``fpd.output_scale`` [N·m per unit output].
     domain : ((lo, hi), (lo, hi))
         The box of normalised inputs checked [-].
@@ -276,7 +276,7 @@ def certify_fpd(
         raise ParameterError(f"certify_fpd: margin must be ≥ 0, got {margin}")
     fpd = getattr(fpd, "law", fpd)  # a SteerController: its law
     system: FuzzySystem = fpd.system
-    ns = float(fpd.surface_scale)
+    ns = float(fpd.input_scale)
     g = float(fpd.output_scale)
     origin_tol = 1e-2 * float(smc.boundary_layer) / ns if origin_tol is None else float(origin_tol)
     box_tol = 1e-3 * origin_tol if box_tol is None else float(box_tol)

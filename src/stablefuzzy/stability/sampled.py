@@ -35,13 +35,13 @@ import functools
 import itertools
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, ParamSpec, TypeVar
+from typing import Any, ParamSpec, TypeVar, cast
 
 import numpy as np
 from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
 
 from stablefuzzy.controllers.gains import OperatingEnvelope, smc_gains
-from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SwitchingLaw
+from stablefuzzy.controllers.laws import FuzzyPDLaw
 from stablefuzzy.controllers.steer import SteerController
 from stablefuzzy.plant.effects import Effects
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
@@ -156,12 +156,7 @@ class SampledCertificate:
 
 def layer_of(controller: SteerController) -> float:
     """The law's boundary layer in s̄ [rad/s]: Φ, or the first positive input peak × the input scale."""
-    law = controller.law
-    if isinstance(law, SwitchingLaw):
-        return law.boundary_layer
-    peaks = sorted(t.mf.peak for t in law.system.inputs[0].terms if t.mf.peak > 0)
-    scale = law.input_scale if isinstance(law, FuzzySMCLaw) else law.surface_scale
-    return float(peaks[0] * scale)
+    return controller.law.layer
 
 
 def axis_vertices(uncertainty: ParameterUncertainty, envelope: OperatingEnvelope, nominal: AxisParams,
@@ -204,17 +199,18 @@ def _disturbance_bound(uncertainty: ParameterUncertainty, envelope: OperatingEnv
 
 
 def _rows(controller: SteerController, loop: SampledLoop, y: float, edot_limit: float, current: float):
+    """The region's rows: |s̄| ≤ Y, |i| ≤ I_max, |ė| ≤ its limit, and each law input within its range (1 for
+    normalised inputs, N for s̄; a law without an input range adds none) — the inputs from the law's wiring —
+    and the integral's clamp."""
     rows = [(loop.c, y), (loop.row("i"), current), (loop.row("edot"), edot_limit)]
     law = controller.law
-    if isinstance(law, FuzzySMCLaw):
-        rows.append((loop.c, law.input_scale))
-    if isinstance(law, FuzzyPDLaw):
-        ns, lam = law.surface_scale, controller.lambda_
-        if controller.integral_gain > 0:
-            z = loop.row("z") * controller.integral_gain
-            rows += [(loop.row("e") * lam / ns, 1.0), (loop.row("edot") / ns + z, 1.0), (z, 1.0)]
-        else:
-            rows += [(loop.row("edot") / ns, 1.0), (loop.row("e") * lam / ns, 1.0)]
+    bound = 1.0 if law.wiring.normalised else law.input_scale
+    if np.isfinite(bound):
+        inputs = law.wiring.rows(loop.row, loop.c, lambda_=controller.lambda_, scale=law.input_scale,
+                                 integral_gain=controller.integral_gain)
+        rows += [(r, bound) for r in inputs]
+    if law.wiring.integral:  # the integral's clamp |kᵢ I| ≤ 1 inactive
+        rows.append((loop.row("z") * controller.integral_gain, 1.0))
     return rows
 
 
@@ -279,9 +275,9 @@ def certify_sampled(
     points = axis_vertices(uncertainty, env, axis_params(uncertainty.nominal, motor, speed=speed), speed)
     labels = [p[0] for p in points]
     integral = controller.integral_gain
-    ns = getattr(controller.law, "surface_scale", 1.0)
+    ns = controller.law.input_scale if controller.law.wiring.integral else 1.0  # the integral's normalisation
     loops = [with_columns(discretise(ax, period=controller.control_period, lambda_=controller.lambda_, delay=fx.delay,
-                        integral_gain=integral, surface_scale=ns)) for _, ax in points]
+                        integral_gain=integral, input_scale=ns)) for _, ax in points]
     layer = layer_of(controller)
     w_bar = _disturbance_bound(uncertainty, env, controller.lambda_, fx, ref_rate)
     slope0 = origin_slope(controller.law, s_max=multiples[0] * layer)
@@ -441,14 +437,14 @@ def _models(controller: SteerController, first: Callable[[], LawSector], slope0:
     (S1 or S2 hold) with the least ν̄ it can have, the largest excess at a grid of points (S1 and S2 only get
     harder as ν̄ grows: the LMI's ν-column and S2's η grow with it, the rate bound shrinks)."""
     for m in multiples:
-        if isinstance(controller.law, FuzzyPDLaw) and not usable(torque_floor(controller.law, m * layer)):
+        if controller.law.n_inputs > 1 and not usable(torque_floor(cast(FuzzyPDLaw, controller.law), m * layer)):
             continue  # its torque bound β·Y + ν̄ ≥ the floor already leaves no rate margin: no branch and bound
         sec = first() if m == multiples[0] else law_sector(controller.law, s_max=m * layer)
         yield _Model("sector", (sec.alpha, sec.beta), sec.band_torque, sec.beta * sec.s_max + sec.band_torque,
                      sec.s_max, sec.alpha, _sector_dict(sec))
-    law = controller.law
-    if not isinstance(law, FuzzyPDLaw):
+    if controller.law.n_inputs == 1:
         return
+    law = cast(FuzzyPDLaw, controller.law)
     for m, (lo, hi) in CLIPPED_SECTORS:  # ~3 s each
         if not usable(hi * slope0 * m * layer):
             continue

@@ -26,12 +26,13 @@ the witness of a violation.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
 
 from stablefuzzy._checks import check_positive
-from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SteerLaw, SwitchingLaw
+from stablefuzzy.controllers.laws import ClosedFormLaw, FuzzyPDLaw, FuzzySMCLaw, SteerLaw
 from stablefuzzy.errors import ParameterError
 from stablefuzzy.stability.continuous import enclose
 
@@ -74,28 +75,34 @@ def _ratio_bounds(f_lo: NDArray, f_hi: NDArray, a: NDArray, b: NDArray) -> tuple
     return lo, hi
 
 
-def _switching_sector(law: SwitchingLaw, s_max: float) -> LawSector:
-    phi, k1, k2 = law.boundary_layer, law.k1, law.k2
-    y_top = float(law.torque(s_max)) / s_max
-    return LawSector(alpha=min(k1 / phi, y_top), beta=k1 / phi + k2 * min(phi, s_max), s_max=s_max, band=0.0,
-                     band_torque=0.0, slope_at_origin=origin_slope(law, s_max=s_max), n_boxes=0)
+def _closed_form_sector(law: ClosedFormLaw, s_max: float) -> LawSector:
+    alpha, beta = law.secant(s_max)
+    return LawSector(alpha=alpha, beta=beta, s_max=s_max, band=0.0, band_torque=0.0,
+                     slope_at_origin=law.origin_slope, n_boxes=0)
 
 
 def origin_slope(law: SteerLaw, *, s_max: float) -> float:
     """dτ/ds̄ at 0 [N·m·s/rad] (module docstring): K₁/Φ for the SMC; for a fuzzy law the secant over
     ±10⁻⁹·Y (along the diagonal x₁ = x₂ of a two-input law), by exact evaluation."""
-    if isinstance(law, SwitchingLaw):
-        return law.k1 / law.boundary_layer
-    if isinstance(law, FuzzyPDLaw):
-        ns = law.surface_scale
+    if law.system is None:
+        return _closed_form(law, "origin_slope").origin_slope
+    if law.n_inputs == 2:
+        ns = law.input_scale
         eps = 1e-9 * s_max / ns
         t = law.torque(np.array([[eps / 2, eps / 2], [-eps / 2, -eps / 2]]))
         return float(t[0] - t[1]) / (2 * eps * ns)
-    if isinstance(law, FuzzySMCLaw):
+    if law.n_inputs == 1:
         eps = 1e-9 * min(s_max, law.input_scale)
         t = law.torque(np.array([eps, -eps]))
         return float(t[0] - t[1]) / (2 * eps)
-    raise TypeError(f"origin_slope: no slope for a {type(law).__name__}")
+    raise TypeError(f"origin_slope: no slope for a {type(law).__name__} with {law.n_inputs} inputs")
+
+
+def _closed_form(law: SteerLaw, what: str) -> ClosedFormLaw:
+    if not isinstance(law, ClosedFormLaw):
+        raise TypeError(f"{what}: a law without a fuzzy system must be a ClosedFormLaw (secant, origin_slope, "
+                        f"c_code), got a {type(law).__name__}")
+    return law
 
 
 def _refine(lo, hi, r_mid, rtol):
@@ -132,7 +139,7 @@ def _sector_1d(law: FuzzySMCLaw, s_max: float, band: float, rtol: float, max_box
 
 def _sector_2d(law: FuzzyPDLaw, s_max: float, band: float, rtol: float, max_boxes: int) -> LawSector:
     """Sector on the box [−1, 1]² ∩ {|ŝ| ≤ Y/N_s}; boxes reaching into |ŝ| < s₀/N_s go to the band torque."""
-    ns, g = law.surface_scale, law.output_scale
+    ns, g = law.input_scale, law.output_scale
     y_hat, b_hat = s_max / ns, band / ns
     grid = np.linspace(-1.0, 1.0, 65)
     g1, g2 = np.meshgrid(np.arange(64), np.arange(64), indexing="ij")
@@ -181,8 +188,9 @@ def law_sector(
 
     Parameters
     ----------
-    law : SwitchingLaw, FuzzySMCLaw or FuzzyPDLaw (two inputs)
-        The law; a FuzzyPDLaw's sector is over its normalised box [−1, 1]², s̄ = N_s (x₁ + x₂).
+    law : SteerLaw
+        A closed-form law (its ``secant``), or a fuzzy law of one or two inputs; a two-input law's sector is over
+        its normalised box [−1, 1]², s̄ = N_s (x₁ + x₂).
     s_max : float
         Y [rad/s].
     band : float, optional
@@ -193,12 +201,13 @@ def law_sector(
         Budget; beyond it the bounds are kept as they are (still sound, looser).
     """
     check_positive("law_sector", s_max=s_max, rtol=rtol)
-    if isinstance(law, SwitchingLaw):
-        return _switching_sector(law, s_max)
-    if isinstance(law, FuzzySMCLaw):
-        return _sector_1d(law, min(s_max, law.input_scale), 1e-3 * s_max if band is None else band, rtol, max_boxes)
-    if isinstance(law, FuzzyPDLaw) and law.n_inputs == 2:
-        return _sector_2d(law, s_max, 2e-3 * s_max if band is None else band, rtol, max_boxes)
+    if law.system is None:
+        return _closed_form_sector(_closed_form(law, "law_sector"), s_max)
+    if law.n_inputs == 1:
+        return _sector_1d(cast(FuzzySMCLaw, law), min(s_max, law.input_scale), 1e-3 * s_max if band is None else band,
+                          rtol, max_boxes)
+    if law.n_inputs == 2:
+        return _sector_2d(cast(FuzzyPDLaw, law), s_max, 2e-3 * s_max if band is None else band, rtol, max_boxes)
     raise TypeError(f"law_sector: no sector for a {type(law).__name__} with {law.n_inputs} inputs")
 
 
@@ -220,7 +229,7 @@ def clipped_sector(law: FuzzyPDLaw, *, alpha: float, beta: float, s_max: float, 
     check_positive("clipped_sector", alpha=alpha, s_max=s_max, nu_tol=nu_tol)
     if not beta >= alpha:
         raise ParameterError(f"clipped_sector: need beta ≥ alpha, got {alpha}, {beta}")
-    ns, g = law.surface_scale, law.output_scale
+    ns, g = law.input_scale, law.output_scale
     y_hat = s_max / ns
     grid = np.linspace(-1.0, 1.0, 65)
     g1, g2 = np.meshgrid(np.arange(64), np.arange(64), indexing="ij")
@@ -260,7 +269,7 @@ def _midpoint_excess(law: FuzzyPDLaw, boxes: NDArray[np.float64], alpha: float, 
 
 
 def _excess(law: FuzzyPDLaw, x: NDArray[np.float64], alpha: float, beta: float) -> float:
-    s = x.sum(axis=1) * law.surface_scale
+    s = x.sum(axis=1) * law.input_scale
     tau = law.torque(x)
     t, a = np.sign(s) * tau, np.abs(s)
     excess = np.where(s == 0, np.abs(tau), np.maximum(0.0, np.maximum(t - beta * a, alpha * a - t)))
@@ -271,7 +280,7 @@ def _region_grid(law: FuzzyPDLaw, s_max: float, points: int) -> NDArray[np.float
     """The points of a ``points``² grid of [−1, 1]² with |s̄| = N_s |x₁ + x₂| ≤ ``s_max``."""
     g = np.linspace(-1.0, 1.0, points)
     x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
-    return x[np.abs(x.sum(axis=1)) * law.surface_scale <= s_max]
+    return x[np.abs(x.sum(axis=1)) * law.input_scale <= s_max]
 
 
 def clipped_excess_floor(law: FuzzyPDLaw, *, alpha: float, beta: float, s_max: float, points: int = 129) -> float:
@@ -285,7 +294,7 @@ def torque_floor(law: FuzzyPDLaw, s_max: float, *, points: int = 129) -> float:
     the largest |τ| and the largest (τ/s̄)·Y (s̄ outside the band, where τ/s̄ ≤ β) at a grid of points of
     [−1, 1]² ∩ {|s̄| ≤ Y}, by exact evaluation."""
     x = _region_grid(law, s_max, points)
-    s = x.sum(axis=1) * law.surface_scale
+    s = x.sum(axis=1) * law.input_scale
     tau = law.torque(x)
     out = np.abs(s) >= 2e-3 * s_max
     return float(max(np.abs(tau).max(initial=0.0), (tau[out] / s[out]).max(initial=0.0) * s_max))

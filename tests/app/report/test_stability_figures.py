@@ -71,7 +71,7 @@ def _small_fpd(scale: float) -> FuzzyPDLaw:
         rules_from_table(diagonal_rule_table(5)),
         name="fpd5",
     )
-    return FuzzyPDLaw(system=system, surface_scale=SMC.boundary_layer / 0.5, output_scale=scale)
+    return FuzzyPDLaw(system=system, input_scale=SMC.boundary_layer / 0.5, output_scale=scale)
 
 
 def test_fpd_margin_figure(tmp_path: Path) -> None:
@@ -85,11 +85,11 @@ def test_fpd_margin_figure(tmp_path: Path) -> None:
     g = np.linspace(-1.0, 1.0, 51)
     g1, g2 = np.meshgrid(g, g)  # rows follow x2
     pts = np.column_stack((g1.ravel(), g2.ravel()))
-    band = 0.01 * SMC.boundary_layer / law.surface_scale
+    band = 0.01 * SMC.boundary_layer / law.input_scale
     r = mesh.get_array().reshape(51, 51)
     inside = (np.abs(pts.sum(axis=1)) < band).reshape(51, 51)
     assert inside.any() and np.all(np.ma.getmaskarray(r) == inside)  # the band is left blank, nothing else
-    expected = margin_2d(law.torque, lambda s: SMC.torque(law.surface_scale * s), pts[~inside.ravel()])
+    expected = margin_2d(law.torque, lambda s: SMC.torque(law.input_scale * s), pts[~inside.ravel()])
     np.testing.assert_array_equal(np.ma.compressed(r), expected)  # the plotted values are the margins
     assert mesh.norm.vmin < 0.0 < mesh.norm.vmax  # violations and margins on either side of white
     labels = {ln.get_label(): ln for ln in main.get_lines()}

@@ -178,7 +178,7 @@ def drift_tolerances(controller: Any, *, window: float = 1.0,
     at_rest = u(0.0, 0.0)
     du = abs(u(resolution, 0.0) - at_rest)
     if controller.integral_gain > 0:
-        ns = float(controller.law.surface_scale)
+        ns = float(controller.law.input_scale)
         du += abs(u(0.0, controller.lambda_ * resolution * window / ns) - at_rest)
     return resolution, du
 

@@ -38,7 +38,7 @@ import math
 import time
 from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -493,9 +493,8 @@ def complexity_study(
     _report(progress, 0, 3, f"designing the {n_terms} × {n_terms} fuzzy P(I+D)")
     spec = dataclasses.replace(config.design_spec(), n_terms=n_terms)
     suite = design_controllers(config.uncertainty(), spec, effects=config.effects.build(), only=("fpid",))
-    fpid = suite.controllers["fpid"]
-    assert isinstance(fpid, SteerController) and isinstance(fpid.law, FuzzyPDLaw)
-    law = fpid.law
+    fpid = cast(SteerController, suite.controllers["fpid"])
+    law = cast(FuzzyPDLaw, fpid.law)
     law3 = three_input_law(law)
     system3 = law3.system
     pid3 = dataclasses.replace(fpid, law=law3)

@@ -21,7 +21,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -128,16 +128,13 @@ def run_sweeps(config: Config, suite: ControllerSuite, plants: PlantBatch, *, un
     """The two sweeps of the module notes on ``plants`` (the eq. (12) certificates of the density sweep's laws
     and every point's sampled-data certificate over ``uncertainty``'s box read from ``cache`` where the same code
     certified the same controller before; ``workers`` processes certify the rest)."""
-    smc, fsmc = suite.controllers["smc"], suite.controllers["fsmc"]
-    assert isinstance(smc, SteerController) and isinstance(smc.law, SwitchingLaw)
-    assert isinstance(fsmc, SteerController) and isinstance(fsmc.law, FuzzySMCLaw)
+    smc, fsmc = cast(SteerController, suite.controllers["smc"]), cast(SteerController, suite.controllers["fsmc"])
     widths = tuple(config.claims.boundary_layers)
-    laws_bl = [dataclasses.replace(smc.law, boundary_layer=phi) for phi in widths]
+    smc_law, base = cast(SwitchingLaw, smc.law), cast(FuzzySMCLaw, fsmc.law)
+    laws_bl = [dataclasses.replace(smc_law, boundary_layer=phi) for phi in widths]
     spacings = tuple(config.claims.spacings)
-    base = fsmc.law
     laws_mf = [fsmc_law(output_centres(base), spacing=sp, input_scale=base.input_scale,
                         output_scale=base.output_scale) for sp in spacings]
-    smc_law = smc.law
 
     def verdict(law: FuzzySMCLaw) -> bool:
         def compute() -> bool:

@@ -112,7 +112,7 @@ def plot_fpd_margin(
     smc : SwitchingLaw
         ``torque(s_bar)`` [N·m] and ``boundary_layer`` Φ [rad/s].
     fpd : FuzzyPDLaw
-        ``torque(x)`` [N·m] at normalised states x (batch, 2), ``surface_scale`` N_s [rad/s], ``system``.
+        ``torque(x)`` [N·m] at normalised states x (batch, 2), ``input_scale`` N_s [rad/s], ``system``.
     certificate : Certificate
         Its certificate (from :func:`~stablefuzzy.stability.certify_fpd`): the box ``x1``, ``x2``, the verdict,
         the worst point and the witness.
@@ -136,7 +136,7 @@ def plot_fpd_margin(
         raise ValueError(f"plot_fpd_margin needs a two-input certificate, got condition {certificate.condition!r}")
     if isinstance(resolution, bool) or not isinstance(resolution, int | np.integer) or resolution < 2:
         raise ValueError(f"plot_fpd_margin: resolution must be an integer ≥ 2, got {resolution!r}")
-    ns = float(fpd.surface_scale)
+    ns = float(fpd.input_scale)
     tol = 0.01 * float(smc.boundary_layer) / ns if origin_tol is None else float(origin_tol)
     (l1, h1), (l2, h2) = certificate.domain["x1"], certificate.domain["x2"]
     x1 = np.linspace(l1, h1, resolution)

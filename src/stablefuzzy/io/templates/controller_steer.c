@@ -1,13 +1,7 @@
 /* The steer law's constants (SteerController, its law, SteerMotorInverse's nominal motor). */
 typedef struct {
     sf_real lambda;           /* lambda of s_bar = edot + lambda e [1/s] */
-    sf_real boundary_layer;   /* SMC: Phi [rad/s] */
-    sf_real k1;               /* SMC: K1 [N m] */
-    sf_real k2;               /* SMC: K2 [N m s/rad] */
-    sf_real input_scale;      /* fuzzy SMC: N [rad/s] */
-    sf_real surface_scale;    /* fuzzy PD: N_s [rad/s] */
-    sf_real output_scale;     /* fuzzy laws: torque per unit output [N m] */
-    sf_real integral_gain;    /* k_i [1/s] (0: no integral action) */
+${law_fields}    sf_real integral_gain;    /* k_i [1/s] (0: no integral action) */
     sf_real integral_bound;   /* 1 / k_i [s]: |k_i integral| <= 1 */
     sf_real control_period;   /* Ts [s] */
     sf_real eta_n_kt;         /* eta n Kt of the steer motor [N m/A] */
