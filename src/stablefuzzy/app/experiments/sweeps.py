@@ -19,6 +19,7 @@ trends are judged on the points that hold, and the evidence names the others (is
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, cast
@@ -31,6 +32,7 @@ from stablefuzzy.app.experiments.population import measure, run_scenario, select
 from stablefuzzy.cache import ResultCache
 from stablefuzzy.controllers.laws import FuzzySMCLaw, SwitchingLaw
 from stablefuzzy.controllers.steer import SteerController
+from stablefuzzy.controllers.wiring import SURFACE, Wiring
 from stablefuzzy.plant.effects import Effects
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
@@ -52,6 +54,9 @@ class StackedLaw:
     laws: tuple[SwitchingLaw | FuzzySMCLaw, ...]
     block: int
     n_inputs: int = 1
+    #: Fed s̄ (each block's law normalises it itself); simulated only, never certified (no layer, no system).
+    wiring: Wiring = SURFACE
+    input_scale: float = math.inf
 
     def torque(self, s_bar: ArrayLike) -> NDArray[np.float64]:
         """τ [N·m] of each member from its block's law (s̄ [rad/s], (len(laws)·block,))."""
