@@ -130,10 +130,7 @@ def test_import_stablefuzzy_loads_no_application_library() -> None:
 
 
 #: Functions still over the limits (issue 9 is not finished for them); each fails strictly once it is fixed.
-KNOWN_OVERSIZE = {
-    "fuzzy/_pl_kernel.py:pack",
-
-}
+KNOWN_OVERSIZE: set[str] = set()
 
 
 def _body_length(node: ast.FunctionDef | ast.AsyncFunctionDef) -> int:

@@ -398,7 +398,7 @@ def _certify_jobs(jobs: dict[str, dict[str, Any]], workers: int) -> dict[str, Sa
     """Each job's certificate, in ``workers`` spawned processes when there are several jobs."""
     if workers <= 1 or len(jobs) <= 1:
         return {n: _certify_job(job) for n, job in jobs.items()}
-    order = sorted(jobs, key=lambda n: n != "fpid")  # the P(I+D) first: the longest job starts at once
+    order = sorted(jobs, key=lambda n: not (n in RECIPES and RECIPES[n].integral))  # the integral's (longest) first
     # The workers ignore SIGINT: a Ctrl-C reaches this process only, whose KeyboardInterrupt leaves the `with`,
     # which terminates the pool (no worker tracebacks).
     with quiet_pool(workers) as pool:

@@ -351,21 +351,20 @@ def _unpack(fl, it):
     return in_p, in_n, in_rng, ant, neg, is_or, wt, con, grid, strides, out_p, out_rng, ops, gl_x, gl_w
 
 
-def pack(in_p, in_n, in_rng, ant, neg, is_or, wt, con, grid, strides, out_p, out_rng, ops, gl_x, gl_w):
-    """Pack the system arrays into one float64 and one int64 vector (few arguments: cheap kernel calls)."""
-    fl = np.concatenate([np.ravel(a).astype(np.float64) for a in (in_p, in_rng, wt, out_p, out_rng, gl_x, gl_w)])
-    head = [
-        in_p.shape[0],
-        in_p.shape[1],
-        out_p.shape[0],
-        out_p.shape[1],
-        ant.shape[0],
-        gl_x.shape[0],
-        grid.size,
-    ]
+def pack(**arrays):
+    """Pack the system arrays into one float64 and one int64 vector (few arguments: cheap kernel calls).
+
+    ``arrays`` by name: in_p, in_n, in_rng, ant, neg, is_or, wt, con, grid, strides, out_p, out_rng, ops, gl_x,
+    gl_w (what :func:`_unpack` returns, in that order).
+    """
+    a = arrays
+    fl = np.concatenate([np.ravel(a[k]).astype(np.float64) for k in ("in_p", "in_rng", "wt", "out_p", "out_rng",
+                                                                     "gl_x", "gl_w")])
+    head = [a["in_p"].shape[0], a["in_p"].shape[1], a["out_p"].shape[0], a["out_p"].shape[1], a["ant"].shape[0],
+            a["gl_x"].shape[0], a["grid"].size]
     it = np.concatenate(
         [np.asarray(head, dtype=np.int64)]
-        + [np.ravel(a).astype(np.int64) for a in (ops, in_n, ant, neg, is_or, con, grid, strides)]
+        + [np.ravel(a[k]).astype(np.int64) for k in ("ops", "in_n", "ant", "neg", "is_or", "con", "grid", "strides")]
     )
     return np.ascontiguousarray(fl), np.ascontiguousarray(it)
 

@@ -44,7 +44,7 @@ def condition_of(obj: SteerController | SteerLaw) -> Condition | None:
     """The paper's condition for a controller or law: eq. (12) for a fuzzy SMC, eq. (14) for a 2-input fuzzy
     law, None for the others (the SMC itself, the 3-input fuzzy PID)."""
     law = _law(obj)
-    if law.system is None:
+    if getattr(law, "system", None) is None:  # a closed-form law (or no law at all)
         return None
     return {1: Condition.EQ12, 2: Condition.EQ14}.get(law.n_inputs)
 

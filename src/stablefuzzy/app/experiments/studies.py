@@ -57,8 +57,8 @@ from stablefuzzy.interop.distributed import ChunkExecutor, open_executor
 from stablefuzzy.metrics import STEERING_KEYS
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.simulate import SimulationResult
-from stablefuzzy.stability import certify_sampled
-from stablefuzzy.suite import CONTROLLER_NAMES, design_controllers
+from stablefuzzy.stability import Condition, certify_sampled
+from stablefuzzy.suite import CONTROLLER_NAMES, RECIPES, design_controllers
 
 __all__ = ["BOUNDARY_LAYER_WIDTHS", "METRIC_KEYS", "MF_SPACINGS", "ROBUSTNESS_CONTROLLERS", "StudyResumeError",
            "boundary_layer_study", "complexity_study", "config_hash", "mf_density_study",
@@ -254,7 +254,8 @@ def boundary_layer_study(
 
     def design(phi: float, names: tuple[str, ...]) -> dict[str, tuple[Any, float, Any]]:
         suite = design_controllers(unc, dataclasses.replace(spec, boundary_layer=phi), effects=effects, only=names)
-        return {n: (suite.controllers[n], phi, suite.syntheses[n].certificate if n == "fsmc" else None)
+        return {n: (suite.controllers[n], phi, suite.syntheses[n].certificate
+                    if RECIPES[n].condition is Condition.EQ12 else None)
                 for n in names}
 
     with open_executor(scheduler=scheduler, workers=workers) as executor:
