@@ -19,11 +19,11 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "stablefuzzy"
 LAYERS = {
     "errors": 0, "_checks": 0, "_jit": 0, "_version": 0, "_atomic": 0, "_constants": 0, "cache": 0,
     "fuzzy": 1, "references": 1, "plant": 1,
-    "io": 2, "metrics": 2,
+    "io": 2, "metrics": 2, "excitation": 2,
     "controllers": 3,
     "io.c_controller": 3,  # exports controllers, so it reads them; certificates reach it as text (provenance)
     "stability": 4,
-    "synthesis": 5,
+    "synthesis": 5, "identify": 5,
     "simulate": 5,
     "suite": 6, "regions": 6, "witness": 6, "provenance": 7,
     "_compile": 7, "__init__": 7, "interop": 7,

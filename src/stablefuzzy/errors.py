@@ -14,6 +14,7 @@ __all__ = [
     "FisFormatError",
     "FllFormatError",
     "InputRowError",
+    "LogFormatError",
     "NoRuleFiredError",
     "ParameterError",
     "QuadratureError",
@@ -96,6 +97,10 @@ class ClusterError(StableFuzzyError, RuntimeError):
 
 class InputRowError(StableFuzzyError, ValueError):
     """A row of ``fis eval`` input is malformed (the message names the source, line and value)."""
+
+
+class LogFormatError(StableFuzzyError, ValueError):
+    """A vehicle log (:mod:`stablefuzzy.io.vehicle_log`) is malformed; the message names file, line, column, value."""
 
 
 class StudyResumeError(StableFuzzyError, ValueError):

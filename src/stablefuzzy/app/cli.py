@@ -32,6 +32,7 @@ from stablefuzzy.app.cli_support import (
     result_cache,
     witness_text,
 )
+from stablefuzzy.app.cli_vehicle import excite, log
 from stablefuzzy.errors import DuplicateNameWarning, InputRowError, NoRuleFiredError, StableFuzzyError
 
 if TYPE_CHECKING:
@@ -109,10 +110,8 @@ def fis() -> None:
 
 
 _FIS_FILE = click.Path(dir_okay=False, path_type=Path)
-_OUTPUT = click.option(
-    "--output", "output_name", default=None, metavar="NAME",
-    help="Only this output (default: every output; plot: the first).",
-)
+_OUTPUT = click.option("--output", "output_name", default=None, metavar="NAME",
+                       help="Only this output (default: every output; plot: the first).")
 
 
 def _output_index(system: FuzzySystem, name: str | None) -> int | None:
@@ -544,7 +543,8 @@ def synth(config_path: Path | None, out: Path, tightest: bool, rtol: float, laws
     return 0 if all(c.holds for c in suite.certificates.values()) else 1
 
 
-app.add_command(study)
+for _command in (study, excite, log):
+    app.add_command(_command)
 
 
 # ------------------------------------------------------------------------------------------ entry point

@@ -1,0 +1,99 @@
+"""``stablefuzzy excite`` and ``stablefuzzy log``: an exciting steer profile for a real vehicle, and a run logged as a
+vehicle would log it (issue 25; :mod:`stablefuzzy.excitation`, :mod:`stablefuzzy.io.vehicle_log`).
+
+Both check every option and the output path before any work (a bad value: one line, exit 2). The application
+registers them with ``app.add_command``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+import numpy as np
+
+from stablefuzzy.app.cli_support import check_writable
+
+_EFFECTS = ("noise", "quantisation", "delay")
+_OUT = click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
+                    help="The CSV to write (replaced whole).")
+_SEED = click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+                     help="Seed of the profile's phases (and of the sensor noise).")
+_DURATION = click.option("--duration", type=click.FloatRange(min=10.0, max=3600.0), default=60.0,
+                         show_default=True, help="Length [s].")
+
+
+@click.command("excite")
+@_DURATION
+@_SEED
+@click.option("--angle-max", type=click.FloatRange(min=0.01, max=0.6), default=0.35, show_default=True,
+              help="Largest |γ_d| [rad].")
+@click.option("--rate-max", type=click.FloatRange(min=0.05, max=1.0), default=0.5, show_default=True,
+              help="Largest |ω_d| [rad/s] (keep it below the rate governor's threshold).")
+@click.option("--acceleration-max", type=click.FloatRange(min=0.1, max=20.0), default=3.0, show_default=True,
+              help="Largest |ω̇_d| [rad/s²].")
+@click.option("--period", type=click.FloatRange(min=1e-3, max=0.1), default=0.01, show_default=True,
+              help="Sample time of the CSV [s].")
+@_OUT
+def excite(duration: float, seed: int, angle_max: float, rate_max: float, acceleration_max: float,
+           period: float, out: Path) -> None:
+    """Write an exciting reference (steer multisine within the limits, drive speed sweep 0.2–1.5 m/s) as CSV."""
+    from stablefuzzy._atomic import atomic_write
+    from stablefuzzy.excitation import excitation_reference
+
+    check_writable(out, directory=False)
+    ref = excitation_reference(duration=duration, seed=seed, angle_max=angle_max, rate_max=rate_max,
+                               acceleration_max=acceleration_max)
+    t = np.arange(0.0, duration + 0.5 * period, period)
+    r = ref.evaluate(t)
+    rows = np.column_stack([t, r.position[:, 1], r.velocity[:, 1], r.acceleration[:, 1], r.velocity[:, 0]])
+    head = ["# stablefuzzy excitation profile 1",
+            f"# multisine steer (seed {seed}), |angle| <= {angle_max:g} rad, |rate| <= {rate_max:g} rad/s, "
+            f"|acceleration| <= {acceleration_max:g} rad/s^2; drive speed 0.2-1.5 m/s, period 20 s",
+            "time_s,steer_angle_rad,steer_rate_rad_per_s,steer_acceleration_rad_per_s2,drive_speed_m_per_s"]
+    with atomic_write(out) as fh:
+        fh.write("\n".join(head + [",".join(repr(float(v)) for v in row) for row in rows]) + "\n")
+    click.echo(f"wrote {out} ({t.size} samples, {duration:g} s)")
+
+
+@click.command("log")
+@click.option("--plant", "plant_path", type=click.Path(dir_okay=False, exists=True, path_type=Path), default=None,
+              help="Parameter file of the vehicle logged (its nominal plant runs; the controller is designed on "
+                   "its box). Default: the package's.")
+@click.option("--controller", type=click.Choice(("smc", "smc_ct", "fsmc", "fpd", "fpid", "pi", "pd", "pid")),
+              default="smc", show_default=True, help="The steer controller that runs.")
+@click.option("--profile", type=click.Choice(("excite", "paper")), default="excite", show_default=True,
+              help="The exciting reference (stablefuzzy excite) or the paper's trapezoid.")
+@click.option("--effects", default="", metavar="LIST",
+              help=f"Comma-separated sensor effects: {', '.join(_EFFECTS)} (default none).")
+@_DURATION
+@_SEED
+@_OUT
+def log(plant_path: Path | None, controller: str, profile: str, effects: str, duration: float, seed: int,
+        out: Path) -> None:
+    """Simulate a run and write it as a vehicle log (time, steer angle, drive speed, steer voltage, current)."""
+    chosen = [e.strip() for e in effects.split(",") if e.strip()]
+    unknown = [e for e in chosen if e not in _EFFECTS]
+    if unknown:
+        raise click.BadParameter(f"{unknown[0]!r} is not an effect; choose from {', '.join(_EFFECTS)}",
+                                 param_hint="'--effects'")
+    check_writable(out, directory=False)
+    from stablefuzzy.app.experiments.vehicle_logs import simulated_logs
+    from stablefuzzy.excitation import excitation_reference
+    from stablefuzzy.io.vehicle_log import write_log
+    from stablefuzzy.plant.effects import Effects, MeasurementNoise, Quantisation
+    from stablefuzzy.plant.params import PlantBatch
+    from stablefuzzy.plant.uncertainty import ParameterUncertainty
+    from stablefuzzy.references import default_reference
+    from stablefuzzy.suite import design_controllers
+
+    unc = ParameterUncertainty.load(plant_path)
+    fx = Effects(noise=MeasurementNoise() if "noise" in chosen else None,
+                 quantisation=Quantisation() if "quantisation" in chosen else None, delay="delay" in chosen)
+    ref = excitation_reference(duration=duration, seed=seed) if profile == "excite" else default_reference()
+    ctrl = design_controllers(unc, only=(controller,), effects=fx).controllers[controller]
+    [one] = simulated_logs(PlantBatch.from_params([unc.nominal]), ctrl, ref, t_final=duration, effects=fx, seed=seed)
+    write_log(one, out, comments=(f"controller {controller}, profile {profile}, effects {','.join(chosen) or 'none'}, "
+                                  f"seed {seed}", f"plant {plant_path or 'package default'} (nominal)",
+                                  "steer_voltage_V: the command applied over each sample; steer_current_A: exact"))
+    click.echo(f"wrote {out} ({one.time.size} samples)")

@@ -1,0 +1,46 @@
+"""Simulated vehicle logs (issue 25) and the structure an identification takes from a parameter file.
+
+:func:`simulated_logs` runs a controller on plants as a vehicle would log it (:mod:`stablefuzzy.io.vehicle_log`):
+the *measured* steer angle and drive speed (with the enabled sensor effects: noise, quantisation), the steer
+voltage *applied* over each sample (the command, one sample late with the computation delay on), and the steer
+current at the sample (the amplifier's current sense, taken exact). :func:`motor_facts` is what
+:func:`stablefuzzy.identify.identify` takes as known.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from stablefuzzy.identify import MotorFacts
+from stablefuzzy.io.vehicle_log import VehicleLog
+from stablefuzzy.plant.effects import Effects
+from stablefuzzy.plant.params import PlantBatch, PlantParams
+from stablefuzzy.references import ReferenceTrajectory
+from stablefuzzy.simulate import simulate
+
+__all__ = ["motor_facts", "simulated_logs"]
+
+
+def simulated_logs(plants: PlantBatch, controller: Any, reference: ReferenceTrajectory, *, t_final: float,
+                   effects: Effects, seed: int) -> list[VehicleLog]:
+    """One log per plant of ``plants``: ``controller`` tracking ``reference`` for ``t_final`` [s] (module notes)."""
+    res = simulate(plants, controller, reference, t_final=t_final, effects=effects, seed=seed, record="full")
+    if res.measurements is None or res.voltage is None or res.current is None:
+        raise RuntimeError("simulate did not record the trajectories")
+    y, u = res.measurements, res.voltage[:, :, 1]
+    applied = np.concatenate([u[:, :1], u[:, :-1]], axis=1) if effects.delay else u
+    return [VehicleLog(res.t.copy(), y.position[b, :, 1].copy(), y.velocity[b, :, 0].copy(), applied[b].copy(),
+                       res.current[b, :, 1].copy(), source=f"simulated member {b} (seed {seed})")
+            for b in range(plants.size)]
+
+
+def motor_facts(plant: PlantParams, effects: Effects) -> MotorFacts:
+    """The structure identification takes as known, from a parameter file's plant and the rate governor."""
+    m, v = plant.steer_motor, plant.vehicle
+    rate = effects.rate_limit.max_rate if effects.rate_limit is not None else math.inf
+    return MotorFacts(gear_ratio=m.gear_ratio, amplifier_gain=m.amplifier_gain, supply_voltage=m.supply_voltage,
+                      current_limit=m.current_limit, rate_threshold=rate, blend_speed=v.friction_blend_speed,
+                      stick_rate=v.steer_stick_rate)

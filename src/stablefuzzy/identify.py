@@ -1,0 +1,334 @@
+"""Identification of the steer axis from vehicle logs: eq. (2) by least squares, with joint intervals (issue 25).
+
+**Status: not validated for coverage yet** (issue 25 stays open): on noise-free simulated logs the estimates
+are within a few per cent, but their intervals do not yet allow for the model's approximations (the current's
+shape within a sample, the steer rate's content the encoder cannot resolve), so on simulated logs with
+noise, quantisation and delay some of them cover the truth less often than their level. Do not build a
+design box from them until they do; ``stablefuzzy identify`` is not offered for that reason.
+
+**Electrical** (the servo, :mod:`stablefuzzy.plant.actuator`): with the command u held over a sample and the
+current limiter inactive, L i' = G u − R i − Kb n ω integrates exactly to
+
+    i_k = a i_{k−1} + b₁ G u_{k−1} + b₂ ω_{k−1} + b₃ ω_k,   a = e^{−R Ts/L},  b₁ = (1 − a)/R,
+
+(the back-EMF's convolution over the sample with ω linear in it: b₂ + b₃ = −(1 − a) Kb n / R; ω from the
+zero-phase filtered angle): linear in (a, b₁, b₂, b₃), hence R = (1 − a)/b₁, L = −R Ts/ln a,
+Kb = −(b₂ + b₃)/(b₁ n). Samples where the supply clips G u, the current is within 10 % of I_max
+(the limiter may act) or |ω| is within 5 % of the rate governor's threshold are left out. Kt = Kb (one constant
+in SI units, :data:`~stablefuzzy.plant.uncertainty.TIED_PARAMETERS`).
+
+**Mechanical** (the steer row of eq. (1)–(2)): η n Kt i = N v̇ + Mω ω̇ + Cs1 ω² + Cs2 v ω + τsf(v) sgn ω, with
+τsf(v) = τsf_roll (1 − b(v)) + τsf_stand b(v). Every signal passes the same zero-phase filter (a 4th-order
+Butterworth run forwards and backwards, ``cutoff`` Hz), derivatives are central differences of the filtered
+signals (filtering commutes with them, so the linear columns keep the equation), and samples inside the stick
+band (|ω| < ω_w + ``stick_margin``) or within ``guard`` seconds of a sign change of ω are left out (there the
+friction is not τsf sgn ω, and the filter smears the sign). The regression of y = n i gives β = Ω/(η Kt); the
+efficiency η cannot be told apart from the scale of Ω — no log identifies it — so it must be supplied.
+
+**Intervals.** Ordinary least squares over every log; per parameter the larger of two variances that allow for
+the coloured residuals (the filter and the loop colour them): Newey–West (HAC, Bartlett weights, ``lag``
+samples) and a moving-block bootstrap (:data:`BOOTSTRAP` resamples of ``block``-second blocks, seeded, whose
+correlations are kept); then simultaneous intervals: z = Φ⁻¹(1 − α/2p)
+over the p parameters of each regression (Bonferroni), propagated to (R, L, Kb) by the delta method and to Ω by
+interval products with Kt's and η's intervals. A parameter whose column does not move (its RMS below 10⁻⁶ of
+the largest) or whose interval's half-width exceeds half its estimate is **not identified**; cond of the
+column-scaled regressor is reported.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.signal import butter, sosfiltfilt
+from scipy.stats import norm
+
+from stablefuzzy.errors import ParameterError
+from stablefuzzy.io.vehicle_log import VehicleLog
+
+__all__ = ["MECHANICAL", "Estimate", "Identification", "MotorFacts", "identify"]
+
+#: The mechanical parameters in the order of the regressor's columns (names of the parameter file).
+MECHANICAL = ("vehicle.coupling_inertia", "vehicle.steer_inertia", "vehicle.cs1", "vehicle.cs2",
+              "vehicle.steer_friction_rolling", "vehicle.steer_friction_standstill")
+ELECTRICAL = ("steer_motor.resistance", "steer_motor.inductance", "steer_motor.back_emf_constant")
+TIED = "steer_motor.torque_constant"
+EFFICIENCY = "steer_motor.efficiency"
+_SILENT = 1e-6
+#: Resamples of the moving-block bootstrap.
+BOOTSTRAP = 200
+_LOOSE = 0.5
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class MotorFacts:
+    """What identification takes as known (structure, not estimated): gear ratio n, amplifier gain G [-],
+    supply [V], current limit I_max [A], the rate governor's threshold [rad/s] (inf: none), the friction
+    blend speed v_b [m/s] and the stick band ω_w [rad/s]."""
+
+    gear_ratio: float
+    amplifier_gain: float
+    supply_voltage: float
+    current_limit: float
+    rate_threshold: float
+    blend_speed: float
+    stick_rate: float
+
+
+@dataclass(frozen=True, slots=True)
+class Estimate:
+    """One parameter: value and simultaneous interval [low, high] (SI units); ``identified`` False with why."""
+
+    name: str
+    value: float
+    low: float
+    high: float
+    identified: bool
+    reason: str = ""
+
+
+@dataclass(frozen=True, slots=True)
+class Identification:
+    """The estimates by parameter name, cond of each scaled regressor, the samples used, the level, and what the
+    logs identify of the mechanical parameters by themselves: Ω/(η Kt) by name (``ratios``)."""
+
+    estimates: dict[str, Estimate]
+    condition: dict[str, float]
+    samples: dict[str, int]
+    level: float
+    ratios: dict[str, Estimate]
+
+    @property
+    def unidentified(self) -> tuple[str, ...]:
+        """Names the logs do not identify (module docstring)."""
+        return tuple(n for n, e in self.estimates.items() if not e.identified)
+
+
+def identify(logs: Sequence[VehicleLog], facts: MotorFacts, *, efficiency: tuple[float, float] | None = None,
+             level: float = 0.95, cutoff: float = 4.0, rate_cutoff: float = 8.0, stick_margin: float = 0.05,
+             guard: float = 0.3, lag: int | None = None, block: float = 2.0, seed: int = 0) -> Identification:
+    """Estimate the steer axis's parameters from ``logs`` (module docstring).
+
+    Parameters
+    ----------
+    logs : sequence of VehicleLog
+        One or more logs (same or different runs); their samples are pooled.
+    facts : MotorFacts
+        The known structure.
+    efficiency : (float, float), optional
+        η's interval, supplied (no log identifies it); None leaves Ω unidentified but for its ratios.
+    level : float
+        Joint confidence level of each regression's intervals (Bonferroni).
+    cutoff, rate_cutoff : float
+        The zero-phase filter's cut-off [Hz] for the mechanical regression, and for the steer rate of the
+        electrical one (whose back-EMF needs the rate's faster content).
+    stick_margin, guard : float
+        Left out: |ω| < ω_w + stick_margin [rad/s], and within ``guard`` [s] of a sign change of ω.
+    lag : int, optional
+        Newey–West lag [samples]; default 3 × the filter's time constant in samples.
+    block : float
+        Block length of the moving-block bootstrap [s].
+    seed : int
+        Seed of the bootstrap's draws.
+    """
+    if not logs:
+        raise ParameterError("identify: no logs")
+    if not 0.5 < level < 1.0:
+        raise ParameterError(f"identify: level = {level!r}; need 0.5 < level < 1")
+    ts = logs[0].period
+    lag_n = int(lag) if lag is not None else max(3, round(3.0 / (2.0 * math.pi * cutoff * ts)))
+    block_n = max(lag_n, round(block / ts))
+    out: dict[str, Estimate] = {}
+    cond: dict[str, float] = {}
+    samples: dict[str, int] = {}
+    y_e, x_e = _stack([_electrical_rows(log, facts, rate_cutoff) for log in logs])
+    elec = _fit(y_e, x_e, lag_n, level, block=block_n, seed=seed)
+    cond["electrical"], samples["electrical"] = elec.cond, y_e.size
+    kb = _electrical(elec, ts, facts, out)
+    servo = (out[ELECTRICAL[0]].value, out[ELECTRICAL[1]].value, out[ELECTRICAL[2]].value * facts.gear_ratio)
+    y_m, x_m = _stack([_mechanical_rows(log, facts, cutoff, stick_margin, guard, servo) for log in logs])
+    mech = _fit(y_m, x_m, lag_n, level, block=block_n, seed=seed + 1)
+    cond["mechanical"], samples["mechanical"] = mech.cond, y_m.size
+    ratios = _mechanical(mech, kb, efficiency, out)
+    return Identification(out, cond, samples, level, ratios)
+
+
+@dataclass(frozen=True, slots=True)
+class _Fit:
+    beta: NDArray[np.float64]
+    cov: NDArray[np.float64]
+    z: float
+    cond: float
+    silent: NDArray[np.bool_]
+
+
+def _stack(parts: list[tuple[NDArray[np.float64], NDArray[np.float64]]]) -> tuple[NDArray, NDArray]:
+    return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
+
+
+def _fit(y: NDArray[np.float64], x: NDArray[np.float64], lag: int, level: float, *, block: int,
+         seed: int) -> _Fit:
+    """OLS on the columns that move, HAC covariance (Newey–West), the Bonferroni z of ``level``."""
+    if y.size < 10 * x.shape[1]:
+        raise ParameterError(f"identify: {y.size} usable samples for {x.shape[1]} parameters; the logs do not "
+                             "move the axis enough (longer logs, or an exciting profile: stablefuzzy excite)")
+    rms = np.sqrt(np.mean(x * x, axis=0))
+    silent = rms < _SILENT * rms.max()
+    cols = ~silent
+    xs = x[:, cols] / rms[cols]
+    q, r = np.linalg.qr(xs)
+    b_s = np.linalg.solve(r, q.T @ y)
+    resid = y - xs @ b_s
+    rinv = np.linalg.inv(r)
+    hac = rinv @ rinv.T @ _newey_west(xs * resid[:, None], lag) @ rinv @ rinv.T
+    boot = _block_bootstrap(y, xs, block, seed)
+    # the wider of the two per parameter (correlations from the bootstrap): neither is allowed to be optimistic
+    scale = np.sqrt(np.maximum(np.diag(hac), np.diag(boot)) / np.maximum(np.diag(boot), 1e-300))
+    cov_s = boot * np.outer(scale, scale)
+    beta = np.full(x.shape[1], np.nan)
+    cov = np.full((x.shape[1], x.shape[1]), np.nan)
+    beta[cols] = b_s / rms[cols]
+    cov[np.ix_(cols, cols)] = cov_s / np.outer(rms[cols], rms[cols])
+    p = int(cols.sum())
+    z = float(norm.ppf(1.0 - (1.0 - level) / (2.0 * p)))
+    return _Fit(beta, cov, z, float(np.linalg.cond(r)), silent)
+
+
+def _block_bootstrap(y: NDArray[np.float64], x: NDArray[np.float64], block: int, seed: int) -> NDArray[np.float64]:
+    """Covariance of the least-squares coefficients over moving-block bootstrap resamples of the rows (seeded)."""
+    rng = np.random.default_rng(seed)
+    n = y.size
+    blocks = max(1, n // block)
+    starts = rng.integers(0, max(1, n - block + 1), size=(BOOTSTRAP, blocks))
+    est = np.empty((BOOTSTRAP, x.shape[1]))
+    for b in range(BOOTSTRAP):
+        idx = (starts[b][:, None] + np.arange(min(block, n))[None, :]).ravel()
+        est[b] = np.linalg.lstsq(x[idx], y[idx], rcond=None)[0]
+    return np.cov(est, rowvar=False)
+
+
+def _newey_west(u: NDArray[np.float64], lag: int) -> NDArray[np.float64]:
+    s = u.T @ u
+    for j in range(1, lag + 1):
+        g = u[j:].T @ u[:-j]
+        s += (1.0 - j / (lag + 1.0)) * (g + g.T)
+    return s
+
+
+def _lowpass(x: NDArray[np.float64], cutoff: float, ts: float) -> NDArray[np.float64]:
+    nyq = 0.5 / ts
+    if not 0 < cutoff < nyq:
+        raise ParameterError(f"identify: cutoff = {cutoff!r} Hz must lie in (0, {nyq:g}) for Ts = {ts:g} s")
+    return sosfiltfilt(butter(4, cutoff / nyq, output="sos"), x)
+
+
+def _electrical_rows(log: VehicleLog, f: MotorFacts, cutoff: float) -> tuple[NDArray, NDArray]:
+    ts = log.period
+    rate = np.gradient(_lowpass(log.steer_angle, cutoff, ts), ts)  # ω at the samples
+    i, volt = log.steer_current, f.amplifier_gain * log.steer_voltage
+    keep = ((np.abs(volt[:-1]) < 0.98 * f.supply_voltage)
+            & (np.maximum(np.abs(i[:-1]), np.abs(i[1:])) < 0.9 * f.current_limit)
+            & (np.maximum(np.abs(rate[:-1]), np.abs(rate[1:])) < 0.95 * f.rate_threshold))
+    x = np.column_stack([i[:-1], volt[:-1], rate[:-1], rate[1:]])
+    return i[1:][keep], x[keep]
+
+
+def _mechanical_rows(log: VehicleLog, f: MotorFacts, cutoff: float, margin: float, guard: float,
+                     servo: tuple[float, float, float]) -> tuple[NDArray, NDArray]:
+    """Per sample interval [t_k, t_{k+1}]: the mean current, from integrating the electrical equation over it
+    (R T ī = G u_k T − Kb n Δγ − L Δi, exact while the command is held and the limiter inactive; R, L, Kb n of
+    the electrical fit, Δγ of the filtered angle), against the columns at the interval's middle (the mean of
+    their values at its ends; ω̇ the rate's change over it)."""
+    ts = log.period
+    r, ind, kbn = servo
+    gamma = _lowpass(log.steer_angle, cutoff, ts)
+    v_s = _lowpass(log.drive_speed, cutoff, ts)
+    i, volt = log.steer_current, f.amplifier_gain * log.steer_voltage
+    cur = (volt[:-1] - kbn * np.diff(gamma) / ts - ind * np.diff(i) / ts) / r
+    usable = ((np.abs(volt[:-1]) < 0.98 * f.supply_voltage)
+              & (np.maximum(np.abs(i[:-1]), np.abs(i[1:])) < 0.9 * f.current_limit))
+    w_s = np.gradient(gamma, ts)
+    acc = np.diff(w_s) / ts
+    vdot = np.diff(v_s) / ts
+    w, v = 0.5 * (w_s[1:] + w_s[:-1]), 0.5 * (v_s[1:] + v_s[:-1])
+    z = np.clip(v / f.blend_speed, -1.0, 1.0)
+    b = np.where(np.abs(v) < f.blend_speed, (1.0 - z * z) ** 2, 0.0)
+    sgn = np.sign(w)
+    n_guard = math.ceil(guard / ts)
+    moving = np.where(np.abs(w) >= f.stick_rate + margin, sgn, 0.0)  # slipping one way, clear of the stick band
+    window = np.convolve(moving, np.ones(2 * n_guard + 1), "same")
+    keep = (np.abs(window) == 2 * n_guard + 1) & (np.abs(w) < 0.95 * f.rate_threshold) & usable  # all ±guard
+    keep[:n_guard] = keep[-n_guard:] = False  # the filter's ends
+    x = np.column_stack([vdot, acc, w * w, v * w, (1.0 - b) * sgn, b * sgn])
+    return f.gear_ratio * cur[keep], x[keep]
+
+
+def _interval(fit: _Fit, j: int) -> tuple[float, float, float]:
+    value = float(fit.beta[j])
+    half = fit.z * math.sqrt(max(float(fit.cov[j, j]), 0.0))
+    return value, value - half, value + half
+
+
+def _electrical(fit: _Fit, ts: float, f: MotorFacts, out: dict[str, Estimate]) -> tuple[float, float, float]:
+    """R, L, Kb (and Kt) from (a, b₁, b₂) by the delta method; returns Kb's (value, low, high)."""
+    if fit.silent.any():
+        raise ParameterError("identify: the logs do not move the current, the voltage and the steer together")
+    def params(t: NDArray[np.float64]) -> NDArray[np.float64]:
+        r = (1.0 - t[0]) / t[1]
+        return np.array([r, -r * ts / math.log(t[0]) if 0 < t[0] < 1 else math.nan,
+                         -(t[2] + t[3]) / (t[1] * f.gear_ratio)])
+
+    value = params(fit.beta)
+    jac = np.empty((3, 4))
+    for j in range(4):
+        h = 1e-7 * max(abs(fit.beta[j]), 1e-12)
+        up, dn = fit.beta.copy(), fit.beta.copy()
+        up[j] += h
+        dn[j] -= h
+        jac[:, j] = (params(up) - params(dn)) / (2 * h)
+    se = np.sqrt(np.maximum(np.diag(jac @ fit.cov @ jac.T), 0.0))
+    for name, val, s in zip(ELECTRICAL, value, se, strict=True):
+        out[name] = _estimate(name, float(val), float(val - fit.z * s), float(val + fit.z * s))
+    kb = out[ELECTRICAL[2]]
+    out[TIED] = Estimate(TIED, kb.value, kb.low, kb.high, kb.identified,
+                         kb.reason or "tied: Kt = Kb in SI units (identified as the back-EMF constant)")
+    return kb.value, kb.low, kb.high
+
+
+def _estimate(name: str, value: float, low: float, high: float, silent: bool = False) -> Estimate:
+    if silent or not math.isfinite(value):
+        return Estimate(name, math.nan, math.nan, math.nan, False, "its column does not move in the logs")
+    half = 0.5 * (high - low)
+    if half > _LOOSE * abs(value):
+        return Estimate(name, value, low, high, False,
+                        f"±{half:.3g} at the joint level against an estimate of {value:.3g}: too loose")
+    return Estimate(name, value, low, high, True)
+
+
+def _mechanical(fit: _Fit, kb: tuple[float, float, float], efficiency: tuple[float, float] | None,
+                out: dict[str, Estimate]) -> dict[str, Estimate]:
+    """Ω = β η Kt: interval products with Kt's interval and the supplied η (module docstring)."""
+    if efficiency is None:
+        out[EFFICIENCY] = Estimate(EFFICIENCY, math.nan, math.nan, math.nan, False,
+                                   "no log identifies it (only Ω/η is): supply its interval")
+    else:
+        lo, hi = efficiency
+        out[EFFICIENCY] = Estimate(EFFICIENCY, 0.5 * (lo + hi), lo, hi, True, "supplied")
+    ratios = {}
+    for j, name in enumerate(MECHANICAL):
+        if fit.silent[j]:
+            out[name] = ratios[name] = _estimate(name, math.nan, math.nan, math.nan, silent=True)
+            continue
+        value, lo, hi = _interval(fit, j)
+        ratio = ratios[name] = _estimate(name, value, lo, hi)
+        if not ratio.identified or efficiency is None:
+            out[name] = Estimate(name, math.nan, math.nan, math.nan, False,
+                                 ratio.reason or "known only as Ω/η: supply the efficiency")
+            continue
+        eta = out[EFFICIENCY]
+        ends = [b * e * k for b in (lo, hi) for e in (eta.low, eta.high) for k in (kb[1], kb[2])]
+        out[name] = Estimate(name, value * eta.value * kb[0], min(ends), max(ends), True)
+    return ratios
