@@ -1,0 +1,66 @@
+"""How well :func:`stablefuzzy.identify.identify` recovers the plants of simulated logs (issue 25; docs/vehicle.md).
+
+``N`` plants drawn from the design box (seed 5) each run the default SMC on the default exciting reference
+(:func:`stablefuzzy.excitation.excitation_reference`, ``D`` seconds) and are logged
+(:func:`stablefuzzy.app.experiments.vehicle_logs.simulated_logs`), with no sensor effects ("clean") and with
+noise, quantisation and the computation delay ("sensors"). Per identified quantity (the servo's R, L, Kb; the
+steer row's Ω/(η Kt), what the logs identify by themselves) it prints the share of logs whose joint interval
+holds the truth, the median error in units of σ (half-width / z) and in per cent, and the median half-width.
+Acceptance of issue 25: share ≥ 0.93 and |median error| < 0.2 σ on 200 logs.
+
+Run: ``.venv/bin/python benchmarks/identification.py [N] [D]`` (default 20 plants, 60 s: about a minute).
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+from scipy.stats import norm
+
+import stablefuzzy as sf
+from stablefuzzy.app.experiments.vehicle_logs import motor_facts, simulated_logs
+from stablefuzzy.excitation import excitation_reference
+from stablefuzzy.identify import identify
+from stablefuzzy.plant.effects import Effects, MeasurementNoise, Quantisation
+
+SERVO = ("steer_motor.resistance", "steer_motor.inductance", "steer_motor.back_emf_constant")
+ROW = ("vehicle.coupling_inertia", "vehicle.steer_inertia", "vehicle.cs2", "vehicle.steer_friction_rolling",
+       "vehicle.steer_friction_standstill")
+
+
+def _truth(plant: sf.PlantParams, name: str) -> float:
+    m, v = plant.steer_motor, plant.vehicle
+    group, key = name.split(".")
+    value = float(getattr(m if group == "steer_motor" else v, key))
+    return value if group == "steer_motor" else value / (m.efficiency * m.torque_constant)
+
+
+def main(n: int, duration: float) -> None:
+    unc = sf.ParameterUncertainty.load()
+    plants = unc.sample(n, seed=5)
+    ctrl = sf.design_controllers(unc, only=("smc",)).controllers["smc"]
+    for label, fx in (("clean", Effects()),
+                      ("sensors", Effects(quantisation=Quantisation(), noise=MeasurementNoise(), delay=True))):
+        logs = simulated_logs(plants, ctrl, excitation_reference(duration=duration), t_final=duration, effects=fx,
+                              seed=3)
+        rows: dict[str, list[tuple[bool, float, float, float]]] = {k: [] for k in (*SERVO, *ROW)}
+        for b, log in enumerate(logs):
+            out = identify([log], motor_facts(unc.nominal, fx), efficiency=(0.8, 0.8))
+            z = float(norm.ppf(1 - 0.05 / (2 * 4)))  # the servo regression's Bonferroni z (the row's is close)
+            for name in rows:
+                e = out.estimates[name] if name in SERVO else out.ratios[name]
+                t = _truth(plants.member(b), name)
+                half = 0.5 * (e.high - e.low)
+                rows[name].append((e.low <= t <= e.high, (e.value - t) / (half / z), e.value / t - 1, half / abs(t)))
+        print(f"\n{label}: {n} plants of the box, {duration:g}-s logs")
+        print(f"{'quantity':42s} {'covered':>8s} {'median err [σ]':>15s} {'median err':>11s} {'half-width':>11s}")
+        for name, r in rows.items():
+            a = np.array(r, dtype=float)
+            what = name if name in SERVO else f"{name} / (η Kt)"
+            print(f"{what:42s} {a[:, 0].mean():8.2f} {np.median(a[:, 1]):+15.2f} {100 * np.median(a[:, 2]):+10.2f}% "
+                  f"{100 * np.median(a[:, 3]):10.2f}%")
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]) if len(sys.argv) > 1 else 20, float(sys.argv[2]) if len(sys.argv) > 2 else 60.0)
