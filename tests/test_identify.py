@@ -19,10 +19,11 @@ from stablefuzzy.app.cli import main
 from stablefuzzy.app.experiments.vehicle_logs import motor_facts, simulated_logs
 from stablefuzzy.errors import LogFormatError, ParameterError
 from stablefuzzy.excitation import CosineSpeed, Multisine, excitation_reference
-from stablefuzzy.identify import identify
+from stablefuzzy.identify import MECHANICAL, identify
 from stablefuzzy.io.vehicle_log import MAGIC, MIN_ROWS, VehicleLog, read_log, write_log
 from stablefuzzy.plant import PlantBatch
 from stablefuzzy.plant.effects import Effects
+from stablefuzzy.references import ConstantVelocity
 
 UNC = sf.ParameterUncertainty.load()
 PLANT = UNC.nominal
@@ -117,23 +118,30 @@ def test_a_clean_log_gives_back_the_plant(clean_log: VehicleLog) -> None:
     assert out.ratios["vehicle.steer_friction_rolling"].value == pytest.approx(v.steer_friction_rolling / k, rel=0.01)
     assert out.ratios["vehicle.steer_friction_standstill"].value == pytest.approx(
         v.steer_friction_standstill / k, rel=0.03)
-    assert 1.0 <= out.condition["mechanical"] < 1e3 and out.samples["mechanical"] > 500
+    assert 1.0 <= out.condition["mechanical"] < 1e3 and out.samples["mechanical"] > 100  # 0.2-s windows
     assert "steer_motor.efficiency" not in out.unidentified  # supplied
 
 
 def test_a_log_without_excitation_names_what_it_cannot_identify() -> None:
-    """The paper's trapezoid at a constant 1 m/s: v̇ ≡ 0 (N) and b(v) ≡ 0 (τsf at standstill) never move, and the
-    efficiency is never identified unless supplied — each named with why."""
+    """The paper's trapezoid: the steer slips one way too briefly for the steer row at all — each parameter named,
+    with why; the multisine at a constant 1 m/s: v̇ ≡ 0 (N) and b(v) ≡ 0 (τsf at standstill) never move. The
+    efficiency is never identified unless supplied."""
     ctrl = sf.design_controllers(UNC, only=("smc",)).controllers["smc"]
-    [log] = simulated_logs(PlantBatch.from_params([PLANT]), ctrl, sf.default_reference(), t_final=12.0,
-                           effects=Effects(), seed=0)
-    flat = VehicleLog(log.time, log.steer_angle, np.full_like(log.drive_speed, 1.0), log.steer_voltage,
-                      log.steer_current)
-    out = identify([flat], motor_facts(PLANT, Effects()))
-    missing = set(out.unidentified)
-    assert {"vehicle.coupling_inertia", "vehicle.steer_friction_standstill", "steer_motor.efficiency"} <= missing
-    assert "does not move" in out.estimates["vehicle.coupling_inertia"].reason
+    one = PlantBatch.from_params([PLANT])
+    [paper] = simulated_logs(one, ctrl, sf.default_reference(), t_final=12.0, effects=Effects(), seed=0)
+    out = identify([paper], motor_facts(PLANT, Effects()))
+    assert set(MECHANICAL) | {"steer_motor.efficiency"} <= set(out.unidentified)
+    assert all("slips one way" in out.estimates[n].reason for n in MECHANICAL)
     assert "supply" in out.estimates["steer_motor.efficiency"].reason
+    flat_ref = sf.ReferenceTrajectory(drive=ConstantVelocity(1.0), steer=Multisine(duration=60.0))
+    [flat] = simulated_logs(one, ctrl, flat_ref, t_final=60.0, effects=Effects(), seed=0)
+    flat = VehicleLog(flat.time, flat.steer_angle, np.full_like(flat.drive_speed, 1.0), flat.steer_voltage,
+                      flat.steer_current)  # the speed loop holds 1 m/s; its small ripple set to exactly 0
+    out = identify([flat], motor_facts(PLANT, Effects()), efficiency=(0.8, 0.8))
+    assert {"vehicle.coupling_inertia", "vehicle.steer_friction_standstill"} <= set(out.unidentified)
+    assert all("does not move" in out.estimates[n].reason
+               for n in ("vehicle.coupling_inertia", "vehicle.steer_friction_standstill"))
+    assert out.estimates["vehicle.steer_inertia"].identified
 
 
 def test_the_commands_write_a_profile_and_a_log_and_refuse_bad_options(tmp_path: Path,

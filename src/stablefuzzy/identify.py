@@ -7,23 +7,27 @@ noise, quantisation and delay some of them cover the truth less often than their
 design box from them until they do; ``stablefuzzy identify`` is not offered for that reason.
 
 **Electrical** (the servo, :mod:`stablefuzzy.plant.actuator`): with the command u held over a sample and the
-current limiter inactive, L i' = G u − R i − Kb n ω integrates exactly to
+current limiter inactive, L i' = G u − R i − Kb n ω. (i) Per sample, its exact zero-order-hold form
 
-    i_k = a i_{k−1} + b₁ G u_{k−1} + b₂ ω_{k−1} + b₃ ω_k,   a = e^{−R Ts/L},  b₁ = (1 − a)/R,
+    i_k = a i_{k−1} + b₁ G u_{k−1} + b₂ ω_{k−1} + b₃ ω_k,   a = e^{−R Ts/L},  b₁ = (1 − a)/R
 
-(the back-EMF's convolution over the sample with ω linear in it: b₂ + b₃ = −(1 − a) Kb n / R; ω from the
-zero-phase filtered angle): linear in (a, b₁, b₂, b₃), hence R = (1 − a)/b₁, L = −R Ts/ln a,
-Kb = −(b₂ + b₃)/(b₁ n). Samples where the supply clips G u, the current is within 10 % of I_max
-(the limiter may act) or |ω| is within 5 % of the rate governor's threshold are left out. Kt = Kb (one constant
+(the back-EMF's convolution with ω linear over the sample; ω from the zero-phase filtered angle) gives a, hence
+L = −R Ts/ln a. (ii) Over windows of ``window`` seconds, its integral G Ts Σu = R ∫i dt + Kb n Δγ + L Δi gives
+R and Kb: the back-EMF's integral is the angle's change, so the steer's fast motion, which the encoder cannot
+resolve, and its quantisation enter only at the window's ends; ∫i over each sample follows from the current's
+exponential relaxation with the decay a of (i). Samples where the supply clips G u, the current is within 10 %
+of I_max (the limiter may act) or |ω| is near the rate governor's threshold are left out. Kt = Kb (one constant
 in SI units, :data:`~stablefuzzy.plant.uncertainty.TIED_PARAMETERS`).
 
 **Mechanical** (the steer row of eq. (1)–(2)): η n Kt i = N v̇ + Mω ω̇ + Cs1 ω² + Cs2 v ω + τsf(v) sgn ω, with
-τsf(v) = τsf_roll (1 − b(v)) + τsf_stand b(v). Every signal passes the same zero-phase filter (a 4th-order
-Butterworth run forwards and backwards, ``cutoff`` Hz), derivatives are central differences of the filtered
-signals (filtering commutes with them, so the linear columns keep the equation), and samples inside the stick
-band (|ω| < ω_w + ``stick_margin``) or within ``guard`` seconds of a sign change of ω are left out (there the
-friction is not τsf sgn ω, and the filter smears the sign). The regression of y = n i gives β = Ω/(η Kt); the
-efficiency η cannot be told apart from the scale of Ω — no log identifies it — so it must be supplied.
+τsf(v) = τsf_roll (1 − b(v)) + τsf_stand b(v), integrated over windows of ``row_window`` seconds, so that no
+second derivative of the angle is taken (its noise enters Δω at the window's ends only): Σ n ī Ts against
+(Δv, Δω, Σ ω² Ts, Σ v ω Ts, Σ (1 − b) sgn ω Ts, Σ b sgn ω Ts), ī the mean current of each sample (the
+electrical equation integrated over it), ω and v from the zero-phase filtered angle and speed (a 4th-order
+Butterworth run forwards and backwards, ``cutoff`` Hz). Windows lie inside runs where the steer slips one way
+(|ω| ≥ ω_w + ``stick_margin``, ``guard`` seconds clear of the stick band): there the friction is τsf sgn ω. The
+regression gives β = Ω/(η Kt); the efficiency η cannot be told apart from the scale of Ω — no log identifies
+it — so it must be supplied.
 
 **Intervals.** Ordinary least squares over every log; per parameter the larger of two variances that allow for
 the coloured residuals (the filter and the loop colour them): Newey–West (HAC, Bartlett weights, ``lag``
@@ -58,6 +62,7 @@ ELECTRICAL = ("steer_motor.resistance", "steer_motor.inductance", "steer_motor.b
 TIED = "steer_motor.torque_constant"
 EFFICIENCY = "steer_motor.efficiency"
 _SILENT = 1e-6
+_ROWS_PER_PARAMETER = 10
 #: Resamples of the moving-block bootstrap.
 BOOTSTRAP = 200
 _LOOSE = 0.5
@@ -109,7 +114,8 @@ class Identification:
 
 def identify(logs: Sequence[VehicleLog], facts: MotorFacts, *, efficiency: tuple[float, float] | None = None,
              level: float = 0.95, cutoff: float = 4.0, rate_cutoff: float = 8.0, stick_margin: float = 0.05,
-             guard: float = 0.3, lag: int | None = None, block: float = 2.0, seed: int = 0) -> Identification:
+             guard: float = 0.3, lag: int | None = None, block: float = 2.0, window: float = 0.3,
+             row_window: float = 0.2, seed: int = 0) -> Identification:
     """Estimate the steer axis's parameters from ``logs`` (module docstring).
 
     Parameters
@@ -126,7 +132,9 @@ def identify(logs: Sequence[VehicleLog], facts: MotorFacts, *, efficiency: tuple
         The zero-phase filter's cut-off [Hz] for the mechanical regression, and for the steer rate of the
         electrical one (whose back-EMF needs the rate's faster content).
     stick_margin, guard : float
-        Left out: |ω| < ω_w + stick_margin [rad/s], and within ``guard`` [s] of a sign change of ω.
+        Left out: |ω| < ω_w + stick_margin [rad/s], and within ``guard`` [s] of it.
+    window, row_window : float
+        Window lengths [s] of the electrical integral (R, Kb) and of the steer row's.
     lag : int, optional
         Newey–West lag [samples]; default 3 × the filter's time constant in samples.
     block : float
@@ -148,10 +156,24 @@ def identify(logs: Sequence[VehicleLog], facts: MotorFacts, *, efficiency: tuple
     elec = _fit(y_e, x_e, lag_n, level, block=block_n, seed=seed)
     cond["electrical"], samples["electrical"] = elec.cond, y_e.size
     kb = _electrical(elec, ts, facts, out)
+    a = float(elec.beta[0])
+    y_w, x_w = _stack([_window_rows(log, facts, a, window) for log in logs])
+    win = _fit(y_w, x_w, 1, level, block=max(1, round(block / window)), seed=seed + 2)
+    samples["electrical windows"] = y_w.size
+    kb = _servo_from_windows(win, facts, out)
     servo = (out[ELECTRICAL[0]].value, out[ELECTRICAL[1]].value, out[ELECTRICAL[2]].value * facts.gear_ratio)
-    y_m, x_m = _stack([_mechanical_rows(log, facts, cutoff, stick_margin, guard, servo) for log in logs])
-    mech = _fit(y_m, x_m, lag_n, level, block=block_n, seed=seed + 1)
-    cond["mechanical"], samples["mechanical"] = mech.cond, y_m.size
+    y_m, x_m = _stack([_mechanical_rows(log, facts, cutoff, stick_margin, guard, servo, row_window) for log in logs])
+    samples["mechanical"] = y_m.size
+    if y_m.size < _ROWS_PER_PARAMETER * x_m.shape[1]:  # too little slipping one way: nothing of the row is known
+        why = (f"only {y_m.size} windows of {row_window:g} s where the steer slips one way (need "
+               f"{_ROWS_PER_PARAMETER * x_m.shape[1]}): excite it (stablefuzzy excite)")
+        ratios = {n: Estimate(n, math.nan, math.nan, math.nan, False, why) for n in MECHANICAL}
+        out |= ratios
+        out[EFFICIENCY] = _efficiency(efficiency)
+        cond["mechanical"] = math.nan
+        return Identification(out, cond, samples, level, ratios)
+    mech = _fit(y_m, x_m, 1, level, block=max(1, round(block / row_window)), seed=seed + 1)
+    cond["mechanical"] = mech.cond
     ratios = _mechanical(mech, kb, efficiency, out)
     return Identification(out, cond, samples, level, ratios)
 
@@ -172,7 +194,7 @@ def _stack(parts: list[tuple[NDArray[np.float64], NDArray[np.float64]]]) -> tupl
 def _fit(y: NDArray[np.float64], x: NDArray[np.float64], lag: int, level: float, *, block: int,
          seed: int) -> _Fit:
     """OLS on the columns that move, HAC covariance (Newey–West), the Bonferroni z of ``level``."""
-    if y.size < 10 * x.shape[1]:
+    if y.size < _ROWS_PER_PARAMETER * x.shape[1]:
         raise ParameterError(f"identify: {y.size} usable samples for {x.shape[1]} parameters; the logs do not "
                              "move the axis enough (longer logs, or an exciting profile: stablefuzzy excite)")
     rms = np.sqrt(np.mean(x * x, axis=0))
@@ -237,11 +259,11 @@ def _electrical_rows(log: VehicleLog, f: MotorFacts, cutoff: float) -> tuple[NDA
 
 
 def _mechanical_rows(log: VehicleLog, f: MotorFacts, cutoff: float, margin: float, guard: float,
-                     servo: tuple[float, float, float]) -> tuple[NDArray, NDArray]:
-    """Per sample interval [t_k, t_{k+1}]: the mean current, from integrating the electrical equation over it
-    (R T ī = G u_k T − Kb n Δγ − L Δi, exact while the command is held and the limiter inactive; R, L, Kb n of
-    the electrical fit, Δγ of the filtered angle), against the columns at the interval's middle (the mean of
-    their values at its ends; ω̇ the rate's change over it)."""
+                     servo: tuple[float, float, float], window: float) -> tuple[NDArray, NDArray]:
+    """The steer row integrated over windows of ``window`` seconds (module docstring): per sample interval the
+    mean current from the electrical equation integrated over it (R T ī = G u_k T − Kb n Δγ − L Δi, exact while
+    the command is held and the limiter inactive; R, L, Kb n of the electrical fits), the columns at the
+    interval's middle; per window Σ n ī Ts against (Δv, Δω, Σ ω² Ts, Σ v ω Ts, Σ (1 − b) sgn ω Ts, Σ b sgn ω Ts)."""
     ts = log.period
     r, ind, kbn = servo
     gamma = _lowpass(log.steer_angle, cutoff, ts)
@@ -251,19 +273,46 @@ def _mechanical_rows(log: VehicleLog, f: MotorFacts, cutoff: float, margin: floa
     usable = ((np.abs(volt[:-1]) < 0.98 * f.supply_voltage)
               & (np.maximum(np.abs(i[:-1]), np.abs(i[1:])) < 0.9 * f.current_limit))
     w_s = np.gradient(gamma, ts)
-    acc = np.diff(w_s) / ts
-    vdot = np.diff(v_s) / ts
     w, v = 0.5 * (w_s[1:] + w_s[:-1]), 0.5 * (v_s[1:] + v_s[:-1])
     z = np.clip(v / f.blend_speed, -1.0, 1.0)
     b = np.where(np.abs(v) < f.blend_speed, (1.0 - z * z) ** 2, 0.0)
     sgn = np.sign(w)
     n_guard = math.ceil(guard / ts)
     moving = np.where(np.abs(w) >= f.stick_rate + margin, sgn, 0.0)  # slipping one way, clear of the stick band
-    window = np.convolve(moving, np.ones(2 * n_guard + 1), "same")
-    keep = (np.abs(window) == 2 * n_guard + 1) & (np.abs(w) < 0.95 * f.rate_threshold) & usable  # all ±guard
+    span = np.convolve(moving, np.ones(2 * n_guard + 1), "same")
+    keep = (np.abs(span) == 2 * n_guard + 1) & (np.abs(w) < 0.95 * f.rate_threshold) & usable  # all ±guard
     keep[:n_guard] = keep[-n_guard:] = False  # the filter's ends
-    x = np.column_stack([vdot, acc, w * w, v * w, (1.0 - b) * sgn, b * sgn])
-    return f.gear_ratio * cur[keep], x[keep]
+    # integrated over windows of `window` s inside runs of kept intervals: Mω Δω + N Δv + Σ(...) Ts = η n Kt Σ ī Ts
+    # (no second derivative: the angle's noise enters Δω at the window's ends only)
+    cols = np.column_stack([w * w, v * w, (1.0 - b) * sgn, b * sgn]) * ts
+    n_w = max(2, round(window / ts))
+    starts = _window_starts(keep, n_w)
+    if starts.size == 0:
+        return np.zeros(0), np.zeros((0, 6))
+    idx = starts[:, None] + np.arange(n_w)[None, :]
+    x = np.column_stack([v_s[starts + n_w] - v_s[starts], w_s[starts + n_w] - w_s[starts], cols[idx].sum(axis=1)])
+    return f.gear_ratio * ts * cur[idx].sum(axis=1), x
+
+
+def _window_starts(keep: NDArray[np.bool_], n: int) -> NDArray[np.int64]:
+    """First indices of consecutive, non-overlapping windows of ``n`` kept intervals."""
+    out, k = [], 0
+    while k + n <= keep.size:
+        run = keep[k:k + n]
+        if run.all():
+            out.append(k)
+            k += n
+        else:
+            k += int(np.flatnonzero(~run)[-1]) + 1
+    return np.asarray(out, dtype=np.int64)
+
+
+def _efficiency(efficiency: tuple[float, float] | None) -> Estimate:
+    if efficiency is None:
+        return Estimate(EFFICIENCY, math.nan, math.nan, math.nan, False,
+                        "no log identifies it (only Ω/η is): supply its interval")
+    lo, hi = efficiency
+    return Estimate(EFFICIENCY, 0.5 * (lo + hi), lo, hi, True, "supplied")
 
 
 def _interval(fit: _Fit, j: int) -> tuple[float, float, float]:
@@ -298,6 +347,42 @@ def _electrical(fit: _Fit, ts: float, f: MotorFacts, out: dict[str, Estimate]) -
     return kb.value, kb.low, kb.high
 
 
+def _window_rows(log: VehicleLog, f: MotorFacts, a: float, window: float) -> tuple[NDArray, NDArray]:
+    """The electrical equation integrated over windows of ``window`` seconds (module docstring): G Ts Σu =
+    R ∫i dt + Kb n Δγ + L Δi — the back-EMF's integral is the angle's change, exact whatever the rate did in
+    between (the encoder's error enters only at the window's ends); ∫i over each sample from its exponential
+    relaxation (decay a of the sample-level fit)."""
+    ts = log.period
+    if not 0.0 < a < 1.0:
+        raise ParameterError(f"identify: the current's decay over a sample a = {a:.3g} is not in (0, 1)")
+    i, volt = log.steer_current, f.amplifier_gain * log.steer_voltage
+    i_inf = (i[1:] - a * i[:-1]) / (1.0 - a)
+    mean = i_inf + (i[:-1] - i_inf) * (1.0 - a) / -math.log(a)
+    rate = np.diff(log.steer_angle) / ts
+    ok = ((np.abs(volt[:-1]) < 0.98 * f.supply_voltage)
+          & (np.maximum(np.abs(i[:-1]), np.abs(i[1:])) < 0.9 * f.current_limit)
+          & (np.abs(rate) < 0.9 * f.rate_threshold))
+    n = max(2, round(window / ts))
+    m = (i.size - 1) // n
+    ok_w = ok[: m * n].reshape(m, n).all(axis=1)
+    y = ts * volt[:-1][: m * n].reshape(m, n).sum(axis=1)
+    x = np.column_stack([ts * mean[: m * n].reshape(m, n).sum(axis=1),
+                         f.gear_ratio * (log.steer_angle[n: m * n + 1: n] - log.steer_angle[0: m * n: n]),
+                         i[n: m * n + 1: n] - i[0: m * n: n]])
+    return y[ok_w], x[ok_w]
+
+
+def _servo_from_windows(fit: _Fit, f: MotorFacts, out: dict[str, Estimate]) -> tuple[float, float, float]:
+    """R and Kb (and Kt) from the window regression (its coefficients directly); L stays the sample-level fit's."""
+    for name, j in ((ELECTRICAL[0], 0), (ELECTRICAL[2], 1)):
+        value, lo, hi = _interval(fit, j)
+        out[name] = _estimate(name, value, lo, hi)
+    kb = out[ELECTRICAL[2]]
+    out[TIED] = Estimate(TIED, kb.value, kb.low, kb.high, kb.identified,
+                         kb.reason or "tied: Kt = Kb in SI units (identified as the back-EMF constant)")
+    return kb.value, kb.low, kb.high
+
+
 def _estimate(name: str, value: float, low: float, high: float, silent: bool = False) -> Estimate:
     if silent or not math.isfinite(value):
         return Estimate(name, math.nan, math.nan, math.nan, False, "its column does not move in the logs")
@@ -311,12 +396,7 @@ def _estimate(name: str, value: float, low: float, high: float, silent: bool = F
 def _mechanical(fit: _Fit, kb: tuple[float, float, float], efficiency: tuple[float, float] | None,
                 out: dict[str, Estimate]) -> dict[str, Estimate]:
     """Ω = β η Kt: interval products with Kt's interval and the supplied η (module docstring)."""
-    if efficiency is None:
-        out[EFFICIENCY] = Estimate(EFFICIENCY, math.nan, math.nan, math.nan, False,
-                                   "no log identifies it (only Ω/η is): supply its interval")
-    else:
-        lo, hi = efficiency
-        out[EFFICIENCY] = Estimate(EFFICIENCY, 0.5 * (lo + hi), lo, hi, True, "supplied")
+    out[EFFICIENCY] = _efficiency(efficiency)
     ratios = {}
     for j, name in enumerate(MECHANICAL):
         if fit.silent[j]:
