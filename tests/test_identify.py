@@ -123,15 +123,15 @@ def test_a_clean_log_gives_back_the_plant(clean_log: VehicleLog) -> None:
 
 
 def test_a_log_without_excitation_names_what_it_cannot_identify() -> None:
-    """The paper's trapezoid: the steer slips one way too briefly for the steer row at all — each parameter named,
-    with why; the multisine at a constant 1 m/s: v̇ ≡ 0 (N) and b(v) ≡ 0 (τsf at standstill) never move. The
-    efficiency is never identified unless supplied."""
+    """The paper's 12-s trapezoid: too short and too slow for the servo's windows and the steer row — each
+    parameter named, with why; the multisine at a constant 1 m/s: v̇ ≡ 0 (N) and b(v) ≡ 0 (τsf at standstill)
+    never move. The efficiency is never identified unless supplied."""
     ctrl = sf.design_controllers(UNC, only=("smc",)).controllers["smc"]
     one = PlantBatch.from_params([PLANT])
     [paper] = simulated_logs(one, ctrl, sf.default_reference(), t_final=12.0, effects=Effects(), seed=0)
     out = identify([paper], motor_facts(PLANT, Effects()))
     assert set(MECHANICAL) | {"steer_motor.efficiency"} <= set(out.unidentified)
-    assert all("slips one way" in out.estimates[n].reason for n in MECHANICAL)
+    assert all("windows" in out.estimates[n].reason for n in MECHANICAL)
     assert "supply" in out.estimates["steer_motor.efficiency"].reason
     flat_ref = sf.ReferenceTrajectory(drive=ConstantVelocity(1.0), steer=Multisine(duration=60.0))
     [flat] = simulated_logs(one, ctrl, flat_ref, t_final=60.0, effects=Effects(), seed=0)

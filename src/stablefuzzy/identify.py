@@ -114,7 +114,7 @@ class Identification:
 
 def identify(logs: Sequence[VehicleLog], facts: MotorFacts, *, efficiency: tuple[float, float] | None = None,
              level: float = 0.95, cutoff: float = 4.0, rate_cutoff: float = 8.0, stick_margin: float = 0.05,
-             guard: float = 0.3, lag: int | None = None, block: float = 2.0, window: float = 0.3,
+             guard: float = 0.3, lag: int | None = None, block: float = 2.0, window: float = 0.5,
              row_window: float = 0.2, seed: int = 0) -> Identification:
     """Estimate the steer axis's parameters from ``logs`` (module docstring).
 
@@ -158,8 +158,14 @@ def identify(logs: Sequence[VehicleLog], facts: MotorFacts, *, efficiency: tuple
     kb = _electrical(elec, ts, facts, out)
     a = float(elec.beta[0])
     y_w, x_w = _stack([_window_rows(log, facts, a, window) for log in logs])
-    win = _fit(y_w, x_w, 1, level, block=max(1, round(block / window)), seed=seed + 2)
     samples["electrical windows"] = y_w.size
+    if y_w.size < _ROWS_PER_PARAMETER * x_w.shape[1]:  # too short to integrate the servo over: nothing is known
+        why = (f"only {y_w.size} usable windows of {window:g} s for the servo's R and Kb (need "
+               f"{_ROWS_PER_PARAMETER * x_w.shape[1]}): a longer log")
+        none = {n: Estimate(n, math.nan, math.nan, math.nan, False, why) for n in (*ELECTRICAL, TIED, *MECHANICAL)}
+        return Identification(none | {EFFICIENCY: _efficiency(efficiency)}, cond, samples, level,
+                              {n: none[n] for n in MECHANICAL})
+    win = _fit(y_w, x_w, 1, level, block=max(1, round(block / window)), seed=seed + 2)
     kb = _servo_from_windows(win, facts, out)
     servo = (out[ELECTRICAL[0]].value, out[ELECTRICAL[1]].value, out[ELECTRICAL[2]].value * facts.gear_ratio)
     y_m, x_m = _stack([_mechanical_rows(log, facts, cutoff, stick_margin, guard, servo, row_window) for log in logs])
