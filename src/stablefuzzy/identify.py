@@ -1,10 +1,11 @@
 """Identification of the steer axis from vehicle logs: eq. (2) by least squares, with joint intervals (issue 25).
 
-**Status: not validated for coverage yet** (issue 25 stays open): on noise-free simulated logs the estimates
-are within a few per cent, but their intervals do not yet allow for the model's approximations (the current's
-shape within a sample, the steer rate's content the encoder cannot resolve), so on simulated logs with
-noise, quantisation and delay some of them cover the truth less often than their level. Do not build a
-design box from them until they do; ``stablefuzzy identify`` is not offered for that reason.
+**Status: not yet a source of design boxes** (issue 25 stays open; ``benchmarks/identification.py`` measures
+it). On 200 simulated logs of box plants with noise, quantisation and the computation delay, the joint
+intervals of R, Kb and the steer row's ratios hold the truth on 98–100 % of the logs, but the median errors of
+R, Kb and the inertia are 0.3–0.4 σ (the acceptance asks < 0.2 σ), L's interval holds it on 38 % only (L comes
+from the sample-level fit, whose variance is underestimated), and on noise-free logs some intervals are
+narrower than the model's approximations. ``stablefuzzy identify`` is not offered until they pass.
 
 **Electrical** (the servo, :mod:`stablefuzzy.plant.actuator`): with the command u held over a sample and the
 current limiter inactive, L i' = G u − R i − Kb n ω. (i) Per sample, its exact zero-order-hold form

@@ -2,7 +2,8 @@
 vehicle would log it (issue 25; :mod:`stablefuzzy.excitation`, :mod:`stablefuzzy.io.vehicle_log`).
 
 Both check every option and the output path before any work (a bad value: one line, exit 2). The application
-registers them with ``app.add_command``.
+registers them with ``app.add_command``; nothing numerical is imported until one of them runs (``stablefuzzy
+--help`` stays fast).
 """
 
 from __future__ import annotations
@@ -10,7 +11,6 @@ from __future__ import annotations
 from pathlib import Path
 
 import click
-import numpy as np
 
 from stablefuzzy.app.cli_support import check_writable
 
@@ -38,6 +38,8 @@ _DURATION = click.option("--duration", type=click.FloatRange(min=10.0, max=3600.
 def excite(duration: float, seed: int, angle_max: float, rate_max: float, acceleration_max: float,
            period: float, out: Path) -> None:
     """Write an exciting reference (steer multisine within the limits, drive speed sweep 0.2–1.5 m/s) as CSV."""
+    import numpy as np
+
     from stablefuzzy._atomic import atomic_write
     from stablefuzzy.excitation import excitation_reference
 
