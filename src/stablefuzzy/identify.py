@@ -12,8 +12,8 @@ current limiter inactive, L i' = G u − R i − Kb n ω. (i) Per sample, its ex
 
     i_k = a i_{k−1} + b₁ G u_{k−1} + b₂ ω_{k−1} + b₃ ω_k,   a = e^{−R Ts/L},  b₁ = (1 − a)/R
 
-(the back-EMF's convolution with ω linear over the sample; ω from the zero-phase filtered angle) gives a, hence
-L = −R Ts/ln a. (ii) Over windows of ``window`` seconds, its integral G Ts Σu = R ∫i dt + Kb n Δγ + L Δi gives
+(the back-EMF's convolution with ω linear over the sample; ω from the zero-phase filtered angle) gives the decay
+a, and L = −R Ts/ln a with the R of (ii). (ii) Over windows of ``window`` seconds, its integral G Ts Σu = R ∫i dt + Kb n Δγ + L Δi gives
 R and Kb: the back-EMF's integral is the angle's change, so the steer's fast motion, which the encoder cannot
 resolve, and its quantisation enter only at the window's ends; ∫i over each sample follows from the current's
 exponential relaxation with the decay a of (i). Samples where the supply clips G u, the current is within 10 %
@@ -156,7 +156,6 @@ def identify(logs: Sequence[VehicleLog], facts: MotorFacts, *, efficiency: tuple
     y_e, x_e = _stack([_electrical_rows(log, facts, rate_cutoff) for log in logs])
     elec = _fit(y_e, x_e, lag_n, level, block=block_n, seed=seed)
     cond["electrical"], samples["electrical"] = elec.cond, y_e.size
-    kb = _electrical(elec, ts, facts, out)
     a = float(elec.beta[0])
     y_w, x_w = _stack([_window_rows(log, facts, a, window) for log in logs])
     samples["electrical windows"] = y_w.size
@@ -168,6 +167,7 @@ def identify(logs: Sequence[VehicleLog], facts: MotorFacts, *, efficiency: tuple
                               {n: none[n] for n in MECHANICAL})
     win = _fit(y_w, x_w, 1, level, block=max(1, round(block / window)), seed=seed + 2)
     kb = _servo_from_windows(win, facts, out)
+    _inductance(elec, ts, out[ELECTRICAL[0]], out)
     servo = (out[ELECTRICAL[0]].value, out[ELECTRICAL[1]].value, out[ELECTRICAL[2]].value * facts.gear_ratio)
     y_m, x_m = _stack([_mechanical_rows(log, facts, cutoff, stick_margin, guard, servo, row_window) for log in logs])
     samples["mechanical"] = y_m.size
@@ -254,13 +254,17 @@ def _lowpass(x: NDArray[np.float64], cutoff: float, ts: float) -> NDArray[np.flo
     return sosfiltfilt(butter(4, cutoff / nyq, output="sos"), x)
 
 
+def _linear_servo(volt: NDArray[np.float64], i: NDArray[np.float64], f: MotorFacts) -> NDArray[np.bool_]:
+    """Per sample interval: the supply does not clip G u and the current stays 10 % clear of the limiter's I_max."""
+    return (np.abs(volt[:-1]) < 0.98 * f.supply_voltage) & (np.maximum(np.abs(i[:-1]), np.abs(i[1:]))
+                                                            < 0.9 * f.current_limit)
+
+
 def _electrical_rows(log: VehicleLog, f: MotorFacts, cutoff: float) -> tuple[NDArray, NDArray]:
     ts = log.period
     rate = np.gradient(_lowpass(log.steer_angle, cutoff, ts), ts)  # ω at the samples
     i, volt = log.steer_current, f.amplifier_gain * log.steer_voltage
-    keep = ((np.abs(volt[:-1]) < 0.98 * f.supply_voltage)
-            & (np.maximum(np.abs(i[:-1]), np.abs(i[1:])) < 0.9 * f.current_limit)
-            & (np.maximum(np.abs(rate[:-1]), np.abs(rate[1:])) < 0.95 * f.rate_threshold))
+    keep = _linear_servo(volt, i, f) & (np.maximum(np.abs(rate[:-1]), np.abs(rate[1:])) < 0.95 * f.rate_threshold)
     x = np.column_stack([i[:-1], volt[:-1], rate[:-1], rate[1:]])
     return i[1:][keep], x[keep]
 
@@ -277,8 +281,7 @@ def _mechanical_rows(log: VehicleLog, f: MotorFacts, cutoff: float, margin: floa
     v_s = _lowpass(log.drive_speed, cutoff, ts)
     i, volt = log.steer_current, f.amplifier_gain * log.steer_voltage
     cur = (volt[:-1] - kbn * np.diff(gamma) / ts - ind * np.diff(i) / ts) / r
-    usable = ((np.abs(volt[:-1]) < 0.98 * f.supply_voltage)
-              & (np.maximum(np.abs(i[:-1]), np.abs(i[1:])) < 0.9 * f.current_limit))
+    usable = _linear_servo(volt, i, f)
     w_s = np.gradient(gamma, ts)
     w, v = 0.5 * (w_s[1:] + w_s[:-1]), 0.5 * (v_s[1:] + v_s[:-1])
     z = np.clip(v / f.blend_speed, -1.0, 1.0)
@@ -328,30 +331,23 @@ def _interval(fit: _Fit, j: int) -> tuple[float, float, float]:
     return value, value - half, value + half
 
 
-def _electrical(fit: _Fit, ts: float, f: MotorFacts, out: dict[str, Estimate]) -> tuple[float, float, float]:
-    """R, L, Kb (and Kt) from (a, b₁, b₂) by the delta method; returns Kb's (value, low, high)."""
+def _inductance(fit: _Fit, ts: float, r: Estimate, out: dict[str, Estimate]) -> None:
+    """L = −R Ts/ln a from the sample-level fit's decay a and the windows' R (L rises with both: the corners of
+    their intervals bound it)."""
     if fit.silent.any():
         raise ParameterError("identify: the logs do not move the current, the voltage and the steer together")
-    def params(t: NDArray[np.float64]) -> NDArray[np.float64]:
-        r = (1.0 - t[0]) / t[1]
-        return np.array([r, -r * ts / math.log(t[0]) if 0 < t[0] < 1 else math.nan,
-                         -(t[2] + t[3]) / (t[1] * f.gear_ratio)])
+    a, lo, hi = _interval(fit, 0)
+    if not 0.0 < lo <= hi < 1.0:
+        out[ELECTRICAL[1]] = Estimate(ELECTRICAL[1], math.nan, math.nan, math.nan, False,
+                                      f"the current's decay over a sample, {a:.3g} ∈ [{lo:.3g}, {hi:.3g}], is not "
+                                      "inside (0, 1): the sampling is too slow for the servo's pole")
+        return
 
-    value = params(fit.beta)
-    jac = np.empty((3, 4))
-    for j in range(4):
-        h = 1e-7 * max(abs(fit.beta[j]), 1e-12)
-        up, dn = fit.beta.copy(), fit.beta.copy()
-        up[j] += h
-        dn[j] -= h
-        jac[:, j] = (params(up) - params(dn)) / (2 * h)
-    se = np.sqrt(np.maximum(np.diag(jac @ fit.cov @ jac.T), 0.0))
-    for name, val, s in zip(ELECTRICAL, value, se, strict=True):
-        out[name] = _estimate(name, float(val), float(val - fit.z * s), float(val + fit.z * s))
-    kb = out[ELECTRICAL[2]]
-    out[TIED] = Estimate(TIED, kb.value, kb.low, kb.high, kb.identified,
-                         kb.reason or "tied: Kt = Kb in SI units (identified as the back-EMF constant)")
-    return kb.value, kb.low, kb.high
+    def ind(res: float, dec: float) -> float:
+        return -res * ts / math.log(dec)
+
+    ends = [ind(x, y) for x in (r.low, r.high) for y in (lo, hi)]
+    out[ELECTRICAL[1]] = _estimate(ELECTRICAL[1], ind(r.value, a), min(ends), max(ends))
 
 
 def _window_rows(log: VehicleLog, f: MotorFacts, a: float, window: float) -> tuple[NDArray, NDArray]:
@@ -366,9 +362,7 @@ def _window_rows(log: VehicleLog, f: MotorFacts, a: float, window: float) -> tup
     i_inf = (i[1:] - a * i[:-1]) / (1.0 - a)
     mean = i_inf + (i[:-1] - i_inf) * (1.0 - a) / -math.log(a)
     rate = np.diff(log.steer_angle) / ts
-    ok = ((np.abs(volt[:-1]) < 0.98 * f.supply_voltage)
-          & (np.maximum(np.abs(i[:-1]), np.abs(i[1:])) < 0.9 * f.current_limit)
-          & (np.abs(rate) < 0.9 * f.rate_threshold))
+    ok = _linear_servo(volt, i, f) & (np.abs(rate) < 0.9 * f.rate_threshold)
     n = max(2, round(window / ts))
     m = (i.size - 1) // n
     ok_w = ok[: m * n].reshape(m, n).all(axis=1)
@@ -380,7 +374,7 @@ def _window_rows(log: VehicleLog, f: MotorFacts, a: float, window: float) -> tup
 
 
 def _servo_from_windows(fit: _Fit, f: MotorFacts, out: dict[str, Estimate]) -> tuple[float, float, float]:
-    """R and Kb (and Kt) from the window regression (its coefficients directly); L stays the sample-level fit's."""
+    """R and Kb (and Kt) from the window regression (its coefficients directly)."""
     for name, j in ((ELECTRICAL[0], 0), (ELECTRICAL[2], 1)):
         value, lo, hi = _interval(fit, j)
         out[name] = _estimate(name, value, lo, hi)
