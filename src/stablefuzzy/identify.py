@@ -3,8 +3,8 @@
 **Status: not yet a source of design boxes** (issue 25 stays open; ``benchmarks/identification.py`` measures
 it). On 200 simulated logs of box plants with noise, quantisation and the computation delay, the joint
 intervals of R, Kb and the steer row's ratios hold the truth on 98–100 % of the logs, but the median errors of
-R, Kb and the inertia are 0.3–0.4 σ (the acceptance asks < 0.2 σ), L's interval holds it on 38 % only (L comes
-from the sample-level fit, whose variance is underestimated), and on noise-free logs some intervals are
+R, Kb and the inertia are 0.3–0.4 σ (the acceptance asks < 0.2 σ), L's interval holds it on 41 % only (its
+decay a comes from the sample-level fit, whose variance is underestimated), and on noise-free logs some intervals are
 narrower than the model's approximations. ``stablefuzzy identify`` is not offered until they pass.
 
 **Electrical** (the servo, :mod:`stablefuzzy.plant.actuator`): with the command u held over a sample and the
@@ -13,12 +13,12 @@ current limiter inactive, L i' = G u − R i − Kb n ω. (i) Per sample, its ex
     i_k = a i_{k−1} + b₁ G u_{k−1} + b₂ ω_{k−1} + b₃ ω_k,   a = e^{−R Ts/L},  b₁ = (1 − a)/R
 
 (the back-EMF's convolution with ω linear over the sample; ω from the zero-phase filtered angle) gives the decay
-a, and L = −R Ts/ln a with the R of (ii). (ii) Over windows of ``window`` seconds, its integral G Ts Σu = R ∫i dt + Kb n Δγ + L Δi gives
-R and Kb: the back-EMF's integral is the angle's change, so the steer's fast motion, which the encoder cannot
-resolve, and its quantisation enter only at the window's ends; ∫i over each sample follows from the current's
-exponential relaxation with the decay a of (i). Samples where the supply clips G u, the current is within 10 %
-of I_max (the limiter may act) or |ω| is near the rate governor's threshold are left out. Kt = Kb (one constant
-in SI units, :data:`~stablefuzzy.plant.uncertainty.TIED_PARAMETERS`).
+a, and L = −R Ts/ln a with the R of (ii). (ii) Over windows of ``window`` seconds, its integral G Ts Σu = R ∫i dt
++ Kb n Δγ + L Δi gives R and Kb: the back-EMF's integral is the angle's change, so the steer's fast motion, which
+the encoder cannot resolve, and its quantisation enter only at the window's ends; ∫i over each sample follows from
+the current's exponential relaxation with the decay a of (i). Samples where the supply clips G u, the current is
+within 10 % of I_max (the limiter may act) or |ω| is near the rate governor's threshold are left out. Kt = Kb (one
+constant in SI units, :data:`~stablefuzzy.plant.uncertainty.TIED_PARAMETERS`).
 
 **Mechanical** (the steer row of eq. (1)–(2)): η n Kt i = N v̇ + Mω ω̇ + Cs1 ω² + Cs2 v ω + τsf(v) sgn ω, with
 τsf(v) = τsf_roll (1 − b(v)) + τsf_stand b(v), integrated over windows of ``row_window`` seconds, so that no
