@@ -34,8 +34,8 @@ from stablefuzzy.fuzzy.rules import Rule, diagonal_rule_table, rules_from_table
 from stablefuzzy.fuzzy.system import FuzzySystem
 from stablefuzzy.stability import Certificate, Verdict, certify_fpd, certify_fsmc
 
-__all__ = ["SynthesisResult", "check_margin", "fpd_law", "fsmc_law", "output_centres", "synthesize_fpd",
-           "synthesize_fsmc"]
+__all__ = ["SynthesisResult", "check_margin", "fpd_law", "fsmc_law", "input_peaks", "output_centres", "prove_margin",
+           "synthesize_fpd", "synthesize_fsmc"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,18 +87,33 @@ def _odd_partition(c_pos: NDArray[np.float64], names: tuple[str, ...] | None):
     return partition_from_centres("tau", centres, range=(-1.0, 1.0), names=names)
 
 
+def _input_partition(name: str, n: int, spacing: float, input_peaks: ArrayLike | None,
+                     names: tuple[str, ...] | None):
+    """``dense_partition(n, spacing)`` on [−1, 1], or the odd partition with the given positive peaks
+    (0 < p₁ < … < p_h = 1, h = (n − 1)/2)."""
+    if input_peaks is None:
+        return dense_partition(name, n, (-1.0, 1.0), spacing=spacing, names=names)
+    p = np.asarray(input_peaks, dtype=np.float64).ravel()
+    if p.size != n // 2 or p[-1] != 1.0 or p[0] <= 0.0:
+        raise ParameterError(f"variable {name!r}: input_peaks must be {n // 2} increasing values in (0, 1] ending "
+                             f"at 1.0, got {p.tolist()}")
+    return partition_from_centres(name, np.concatenate((-p[::-1], [0.0], p)), range=(-1.0, 1.0), names=names)
+
+
 def fsmc_law(
-    output_centres: ArrayLike, *, spacing: float, input_scale: float, output_scale: float, design_margin: float = 0.0
+    output_centres: ArrayLike, *, spacing: float = 1.0, input_scale: float, output_scale: float,
+    design_margin: float = 0.0, input_peaks: ArrayLike | None = None,
 ) -> FuzzySMCLaw:
     """The fuzzy SMC law with the given positive normalised output centres (0 < c₁ < … < c_h = 1).
 
-    n = 2h + 1 terms per variable; input partition ``dense_partition(n, spacing)`` on [−1, 1]; odd output;
-    ``design_margin`` the margin of eq. (12) it was designed for.
+    n = 2h + 1 terms per variable; input partition ``dense_partition(n, spacing)`` on [−1, 1], or the one with
+    the positive peaks ``input_peaks`` (0 < p₁ < … < p_h = 1, mirrored; e.g. a tuner's, :mod:`stablefuzzy.tuning`);
+    odd output; ``design_margin`` the margin of eq. (12) it was designed for.
     """
     c_pos = np.asarray(output_centres, dtype=np.float64)
     n = 2 * c_pos.size + 1
     names = _names(n)
-    inp = dense_partition("s_bar", n, (-1.0, 1.0), spacing=spacing, names=names)
+    inp = _input_partition("s_bar", n, spacing, input_peaks, names)
     rules = tuple(Rule(antecedent=(k,), consequent=(k,)) for k in range(n))
     system = FuzzySystem((inp,), (_odd_partition(c_pos, names),), rules, name="fsmc")
     return FuzzySMCLaw(system=system, input_scale=float(input_scale), output_scale=float(output_scale),
@@ -108,20 +123,22 @@ def fsmc_law(
 def fpd_law(
     output_centres: ArrayLike,
     *,
-    spacing: float,
+    spacing: float = 1.0,
     input_scale: float,
     output_scale: float,
     names: tuple[str, str] = ("edot", "e"),
     design_margin: float = 0.0,
     wiring: Wiring | None = None,
+    input_peaks: ArrayLike | None = None,
 ) -> FuzzyPDLaw:
-    """The Table-1 fuzzy PD law with the given positive normalised output centres (see :func:`fsmc_law`); ``wiring``
-    :data:`~stablefuzzy.controllers.wiring.PI_D` makes it the P(I+D)'s (default: the fuzzy PD's)."""
+    """The Table-1 fuzzy PD law with the given positive normalised output centres (see :func:`fsmc_law`, also for
+    ``input_peaks``, shared by both inputs); ``wiring`` :data:`~stablefuzzy.controllers.wiring.PI_D` makes it the
+    P(I+D)'s (default: the fuzzy PD's)."""
     c_pos = np.asarray(output_centres, dtype=np.float64)
     n = 2 * c_pos.size + 1
     term_names = _names(n)
-    in1 = dense_partition(names[0], n, (-1.0, 1.0), spacing=spacing, names=term_names)
-    in2 = dense_partition(names[1], n, (-1.0, 1.0), spacing=spacing, names=term_names)
+    in1 = _input_partition(names[0], n, spacing, input_peaks, term_names)
+    in2 = _input_partition(names[1], n, spacing, input_peaks, term_names)
     system = FuzzySystem(
         (in1, in2), (_odd_partition(c_pos, term_names),), rules_from_table(diagonal_rule_table(n)), name="fpd"
     )
@@ -132,6 +149,13 @@ def fpd_law(
 def output_centres(law: FuzzySMCLaw | FuzzyPDLaw) -> NDArray[np.float64]:
     """The positive normalised output centres of a synthesised law (what :func:`fsmc_law` / :func:`fpd_law` take)."""
     var = law.system.outputs[0]
+    peaks = np.array([t.mf.peak for t in var.terms])
+    return peaks[var.n_terms // 2 + 1 :]
+
+
+def input_peaks(law: FuzzySMCLaw | FuzzyPDLaw) -> NDArray[np.float64]:
+    """The positive peaks of a law's (first) input partition on [−1, 1] (what ``input_peaks=`` takes)."""
+    var = law.system.inputs[0]
     peaks = np.array([t.mf.peak for t in var.terms])
     return peaks[var.n_terms // 2 + 1 :]
 
@@ -164,12 +188,12 @@ def _initial_theta(targets: NDArray[np.float64]) -> NDArray[np.float64]:
 FIRST_TARGET = 0.1
 #: The least relative margin the fuzzy PD's first design aims at [-].
 FPD_FIRST_FLOOR = 0.05
-#: Designs tried before :func:`_prove` gives up.
+#: Designs tried before :func:`prove_margin` gives up.
 _PROVE_ATTEMPTS = 4
 _LIFT = 1.0 + 1e-9  # each lift overshoots by 1e-9: the scaled bounds are then ≥ the margin despite rounding
 
 
-def _prove(law_at, certify_at, scale: float, margin: float, who: str):
+def prove_margin(law_at, certify_at, scale: float, margin: float, who: str):
     """The law at the smallest tried output scale whose certificate *proves* r ≥ ``margin`` (issue 11).
 
     The relative margin r = sign(s̄)·τ_fuzzy/|τ_smc| − 1 (eq. (12)/(14)) scales exactly with the output scale:
@@ -271,7 +295,7 @@ def synthesize_fsmc(
         (:func:`check_margin`; :func:`~stablefuzzy.suite.design_controllers` passes the nominal motor's).
     first_target : float
         The first design's output scale puts the grid's least ratio at 1 + first_target·margin [-], in (0, 1]:
-        the proof (:func:`_prove`) lifts the law to the margin from there, so a lower first target ends nearer
+        the proof (:func:`prove_margin`) lifts the law to the margin from there, so a lower first target ends nearer
         the margin (a design knob; the claims are judged across it, issue 22).
     """
     if not 0.0 < first_target <= 1.0:
@@ -300,7 +324,7 @@ def synthesize_fsmc(
     theta, n_eval = _optimise_shape(ratio_of, _initial_theta(smc.torque(peaks[half + 1 :])), max_evaluations)
     c_pos = _shape(theta)
     r_min, _ = ratio_of(c_pos)
-    law, cert = _prove(lambda scale: law_for(c_pos, scale),
+    law, cert = prove_margin(lambda scale: law_for(c_pos, scale),
                        lambda law, m: certify_fsmc(smc, law, domain=domain, margin=m),
                        (1.0 + first_target * margin) / r_min, margin, "synthesize_fsmc")
     r = law.torque(s) / tau
@@ -376,7 +400,7 @@ def synthesize_fpd(
     theta, n_eval = _optimise_shape(ratio_of, _initial_theta(smc.torque(ns * s_of)), max_evaluations)
     c_pos = _shape(theta)
     r_min, _ = ratio_of(c_pos)
-    law, cert = _prove(lambda scale: law_for(c_pos, scale),
+    law, cert = prove_margin(lambda scale: law_for(c_pos, scale),
                        lambda law, m: certify_fpd(smc, law, margin=m),
                        (1.0 + max(margin, FPD_FIRST_FLOOR)) / r_min, margin, "synthesize_fpd")
     r = law.torque(x) / tau

@@ -32,6 +32,7 @@ from stablefuzzy.app.cli_support import (
     result_cache,
     witness_text,
 )
+from stablefuzzy.app.cli_tune import tune
 from stablefuzzy.app.cli_vehicle import datasheet, excite, identify, log
 from stablefuzzy.errors import DuplicateNameWarning, InputRowError, NoRuleFiredError, StableFuzzyError
 
@@ -446,8 +447,7 @@ def verify(config_path: Path | None, out: Path | None, no_cache: bool) -> int:
     config = load_config(config_path)
     if out is not None:
         check_writable(out, directory=True)
-    console = _console()
-    cache = result_cache(no_cache)
+    console, cache = _console(), result_cache(no_cache)
     with console.status("designing and certifying"):
         suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build(),
                                    only=SAMPLED_LAWS, laws=config.fixed_laws(), cache=cache)
@@ -543,7 +543,7 @@ def synth(config_path: Path | None, out: Path, tightest: bool, rtol: float, laws
     return 0 if all(c.holds for c in suite.certificates.values()) else 1
 
 
-for _command in (study, excite, log, identify, datasheet):
+for _command in (study, excite, log, identify, datasheet, tune):
     app.add_command(_command)
 
 

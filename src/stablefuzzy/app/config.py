@@ -247,13 +247,22 @@ class FuzzyLawSection(_Model):
     output_scale: Positive
     #: The margin of eq. (12)/(14) the law was designed for (``synth`` writes it); absent: ``design.margin``.
     design_margin: NonNegative | None = None
+    #: The positive input peaks on [−1, 1] (``tune`` writes them); absent: ``dense_partition(design.spacing)``.
+    input_peaks: list[Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)]] | None = None
 
-    @field_validator("output_centres")
+    @field_validator("output_centres", "input_peaks")
     @classmethod
-    def _increasing(cls, v: list[float]) -> list[float]:
-        if len(v) < 1 or any(b <= a for a, b in itertools.pairwise(v)) or v[-1] != 1.0:
-            raise ValueError(f"output_centres must increase strictly to 1.0, got {v}")
+    def _increasing(cls, v: list[float] | None, info: Any) -> list[float] | None:
+        if v is not None and (len(v) < 1 or any(b <= a for a, b in itertools.pairwise(v)) or v[-1] != 1.0):
+            raise ValueError(f"{info.field_name} must increase strictly to 1.0, got {v}")
         return v
+
+    @model_validator(mode="after")
+    def _same_terms(self) -> FuzzyLawSection:
+        if self.input_peaks is not None and len(self.input_peaks) != len(self.output_centres):
+            raise ValueError(f"input_peaks has {len(self.input_peaks)} values, output_centres "
+                             f"{len(self.output_centres)}: one per positive term each")
+        return self
 
 
 class ControllersSection(_Model):
@@ -264,12 +273,14 @@ class ControllersSection(_Model):
     fpid: FuzzyLawSection | None = None
 
 
-def law_section(law: Any) -> dict[str, Any]:
-    """The ``[controllers.NAME]`` table of a synthesised fuzzy law (what :meth:`Config.fixed_laws` reads back)."""
-    from stablefuzzy.synthesis import output_centres
+def law_section(law: Any, *, with_inputs: bool = False) -> dict[str, Any]:
+    """The ``[controllers.NAME]`` table of a synthesised fuzzy law (what :meth:`Config.fixed_laws` reads back);
+    ``with_inputs``: with its input peaks (a tuned law's partition is not the design's spacing)."""
+    from stablefuzzy.synthesis import input_peaks, output_centres
 
-    return {"output_centres": output_centres(law).tolist(), "input_scale": law.input_scale,
-            "output_scale": law.output_scale, "design_margin": law.design_margin}
+    out = {"output_centres": output_centres(law).tolist(), "input_scale": law.input_scale,
+           "output_scale": law.output_scale, "design_margin": law.design_margin}
+    return {**out, "input_peaks": input_peaks(law).tolist()} if with_inputs else out
 
 
 def _sweep_values(values: list[float], what: str) -> list[float]:
@@ -407,13 +418,14 @@ class Config(_Model):
 
         if c.fsmc is not None:
             laws["fsmc"] = fsmc_law(c.fsmc.output_centres, spacing=sp, input_scale=c.fsmc.input_scale,
-                                    output_scale=c.fsmc.output_scale, design_margin=margin(c.fsmc))
+                                    output_scale=c.fsmc.output_scale, design_margin=margin(c.fsmc),
+                                    input_peaks=c.fsmc.input_peaks)
         for name, section, inputs, wiring in (("fpd", c.fpd, ("edot", "e"), PD),
                                               ("fpid", c.fpid, ("e", "edot_plus_integral"), PI_D)):
             if section is not None:
                 laws[name] = fpd_law(section.output_centres, spacing=sp, input_scale=section.input_scale,
                                      output_scale=section.output_scale, names=inputs, design_margin=margin(section),
-                                     wiring=wiring)
+                                     wiring=wiring, input_peaks=section.input_peaks)
         return laws
 
     def uncertainty(self) -> ParameterUncertainty:

@@ -63,7 +63,8 @@ from stablefuzzy.stability.slope import (
 _P = ParamSpec("_P")
 _R = TypeVar("_R")
 
-__all__ = ["SampledCertificate", "axis_vertices", "back_emf_offset", "certify_sampled", "layer_of"]
+__all__ = ["SampledCertificate", "axis_vertices", "back_emf_offset", "certify_sampled", "layer_of",
+           "small_signal_radius"]
 
 #: Sector intervals tried, as multiples of the law's layer (|s̄| ≤ Y = m·layer), smallest first.
 LAYER_MULTIPLES = (1.0, 1.5, 2.0, 3.0)
@@ -214,6 +215,33 @@ def _rows(controller: SteerController, loop: SampledLoop, y: float, edot_limit: 
     return rows
 
 
+def _vertex_loops(controller: SteerController, uncertainty: ParameterUncertainty, env: OperatingEnvelope,
+                  fx: Effects, speed: float) -> tuple[list[tuple[dict[str, Any], AxisParams]], list[SampledLoop]]:
+    """The plant points (nominal axis and box vertices) and their exact ZOH loops at the controller's Ts."""
+    motor = controller.actuator.motor
+    points = axis_vertices(uncertainty, env, axis_params(uncertainty.nominal, motor, speed=speed), speed)
+    ns = controller.law.input_scale if controller.law.wiring.integral else 1.0  # the integral's normalisation
+    loops = [with_columns(discretise(ax, period=controller.control_period, lambda_=controller.lambda_, delay=fx.delay,
+                        integral_gain=controller.integral_gain, input_scale=ns)) for _, ax in points]
+    return points, loops
+
+
+def small_signal_radius(controller: SteerController, *, uncertainty: ParameterUncertainty,
+                        envelope: OperatingEnvelope | None = None, effects: Effects | None = None,
+                        speed: float = 1.0) -> float:
+    """The largest spectral radius over the plant points of the friction-free sampled loop linearised at s̄ = 0
+    with the law's slope there — :func:`certify_sampled`'s first test (> 1: ``small_signal_unstable``).
+
+    A necessary condition only, and cheap (one 3-6-wide eigenvalue problem per plant point): what a tuner
+    filters its candidates with before any certificate (:mod:`stablefuzzy.tuning`).
+    """
+    env = OperatingEnvelope() if envelope is None else envelope
+    with threadpool_limits(limits=1, user_api="blas"):  # 3-6-wide matrices (see _one_blas_thread)
+        points, loops = _vertex_loops(controller, uncertainty, env, Effects() if effects is None else effects, speed)
+        slope = origin_slope(controller.law, s_max=LAYER_MULTIPLES[0] * layer_of(controller))
+        return _witness(loops, [p[0] for p in points], slope)[0]
+
+
 def _witness(loops, labels, slope: float) -> tuple[float, dict[str, Any] | None]:
     radius, witness = 0.0, None
     for loop, label in zip(loops, labels, strict=True):
@@ -272,12 +300,8 @@ def certify_sampled(
     motor = controller.actuator.motor
     rate_max = env.steer_rate_max if fx.rate_limit is None else min(env.steer_rate_max, fx.rate_limit.max_rate)
     ref_rate = env.reference_rate_max
-    points = axis_vertices(uncertainty, env, axis_params(uncertainty.nominal, motor, speed=speed), speed)
+    points, loops = _vertex_loops(controller, uncertainty, env, fx, speed)
     labels = [p[0] for p in points]
-    integral = controller.integral_gain
-    ns = controller.law.input_scale if controller.law.wiring.integral else 1.0  # the integral's normalisation
-    loops = [with_columns(discretise(ax, period=controller.control_period, lambda_=controller.lambda_, delay=fx.delay,
-                        integral_gain=integral, input_scale=ns)) for _, ax in points]
     layer = layer_of(controller)
     w_bar = _disturbance_bound(uncertainty, env, controller.lambda_, fx, ref_rate)
     slope0 = origin_slope(controller.law, s_max=multiples[0] * layer)
