@@ -63,9 +63,13 @@ def test_encode_inverts_decode_on_the_zero_mean_representatives(law: str, data) 
 
 
 def test_the_increments_give_the_closed_form_peaks() -> None:
-    """log-increments (0, log 2, log 3, log 4) → gaps 1:2:3:4 of 10 → peaks 0.1, 0.3, 0.6, 1.0."""
-    space = DesignSpace(law="fsmc")
+    """log-increments (0, log 2, log 3, log 4) → gaps 1:2:3:4 of 10 → peaks 0.1, 0.3, 0.6, 1.0 (no reference)."""
+    space = DesignSpace(law="fsmc", input_width=2.0, output_width=2.0)
     x = np.r_[np.log([1.0, 2.0, 3.0, 4.0]), np.zeros(4), 0.0]
+    centred = DesignSpace.around("fsmc", candidate_law(space, space.decode(x), smc=SMC, margin=0.05, domain=1.5),
+                                 input_width=2.0, output_width=2.0)
+    np.testing.assert_allclose(centred.decode(np.zeros(9)).input_peaks, [0.1, 0.3, 0.6, 1.0], rtol=1e-14)
+    np.testing.assert_allclose(centred.decode(np.zeros(9)).output_centres, [0.25, 0.5, 0.75, 1.0], rtol=1e-14)
     np.testing.assert_allclose(space.decode(x).input_peaks, [0.1, 0.3, 0.6, 1.0], rtol=1e-15)
     np.testing.assert_allclose(space.decode(x).output_centres, [0.25, 0.5, 0.75, 1.0], rtol=1e-15)
 
@@ -88,7 +92,7 @@ def test_bad_spaces_and_points_are_named() -> None:
         DesignSpace(law="fpd", n_terms=8)
     space = DesignSpace(law="fpd")
     x = np.zeros(space.dimension)
-    x[space.dimension - 2] = math.log(3.0)  # N_s/N0 = 3 > 2
+    x[space.dimension - 2] = math.log(2.0)  # N_s/N0 = 2 > 1.5
     with pytest.raises(ParameterError, match="log N_s/N0"):
         space.decode(x)
     assert space.dimension == 10 and DesignSpace(law="fsmc").dimension == 9

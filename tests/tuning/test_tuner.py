@@ -84,3 +84,16 @@ def test_random_search_draws_inside_the_box_with_the_default_first() -> None:
     assert np.all(xs >= box[:, 0]) and np.all(xs <= box[:, 1])
     assert res.history[0].status == "incumbent"
     json.dumps([e.to_json() for e in res.history])
+
+
+def test_the_front_is_certified_and_mutually_non_dominated() -> None:
+    """With front=True every member is a certified candidate of the history, and no member beats another in both
+    weighted goals (checked pairwise here, not by the tuner's own filter)."""
+    res = tune("fsmc", uncertainty=UNC, budget=8, plants=2, seed=5, front=True)
+    assert res.front and all(e in res.history and e.status in ("incumbent", "front") for e in res.front)
+    keys = ("rms_error_deg", "voltage_tv_per_s")
+    for a in res.front:
+        for b in res.front:
+            assert not (all(b.goals[k] <= a.goals[k] for k in keys) and any(b.goals[k] < a.goals[k] for k in keys))
+    best = min(res.front, key=lambda e: e.cost)
+    assert best.cost == pytest.approx(res.cost, rel=1e-12)

@@ -54,13 +54,16 @@ def _objective(_ctx: click.Context, _param: click.Parameter, value: str) -> dict
               help="The one seed of the search and the population (same seed, same design, same bytes).")
 @click.option("--method", type=click.Choice(("de", "random")), default="de", show_default=True,
               help="Differential evolution, or uniform random search (for comparison).")
+@click.option("--front", is_flag=True,
+              help="Also certify every candidate no certified design dominates: the certificates file then lists a "
+                   "certified Pareto front of the objective's goals.")
 @click.option("--store", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="JSON-lines file of the evaluated candidates: appended as they are done, replayed to resume.")
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
               help="Configuration TOML to write with the tuned law under [controllers]; its certificates go to "
                    "OUT with the suffix .certificates.json.")
 def tune(law: str, config_path: Path | None, budget: int, objective: dict[str, float], plants: int, seed: int,
-         method: str, store: Path | None, out: Path) -> int:
+         method: str, front: bool, store: Path | None, out: Path) -> int:
     """Tune a fuzzy law so that every candidate returned is proven stable, and write it."""
     import tomli_w
     from rich.console import Console
@@ -83,7 +86,7 @@ def tune(law: str, config_path: Path | None, budget: int, objective: dict[str, f
         try:
             res = run_tune(law, uncertainty=config.uncertainty(), spec=spec, effects=fx, budget=budget,
                            weights=objective, plants=plants, seed=seed, method=method, store=store,
-                           progress=progress, reference=config.scenario.reference())
+                           progress=progress, reference=config.scenario.reference(), front=front)
         except TuningError as exc:
             click.echo(f"stablefuzzy: refused: {exc}", err=True)
             return 1
@@ -92,7 +95,8 @@ def tune(law: str, config_path: Path | None, budget: int, objective: dict[str, f
     certs = {"law": law, "method": method, "seed": seed, "budget": budget, "evaluations": res.evaluations,
              "full_certificates": res.certificates, "objective": objective, "cost": res.cost,
              "default_cost": res.default_cost, "goals": dict(res.goals), "default_goals": dict(res.default_goals),
-             "certificate": res.certificate.to_dict(), "sampled": res.sampled.to_dict()}
+             "certificate": res.certificate.to_dict(), "sampled": res.sampled.to_dict(),
+             "front": [{"x": list(e.x), "cost": e.cost, "goals": dict(e.goals)} for e in res.front]}
     with atomic_write(out.with_name(out.name + ".certificates.json")) as fh:  # first: the TOML names it
         fh.write(json.dumps(certs, indent=2, sort_keys=True, default=str) + "\n")
     with atomic_write(out) as fh:

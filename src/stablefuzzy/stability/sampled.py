@@ -63,8 +63,8 @@ from stablefuzzy.stability.slope import (
 _P = ParamSpec("_P")
 _R = TypeVar("_R")
 
-__all__ = ["SampledCertificate", "axis_vertices", "back_emf_offset", "certify_sampled", "layer_of",
-           "small_signal_radius"]
+__all__ = ["SampledCertificate", "axis_vertices", "back_emf_offset", "certify_sampled", "edot_allowance", "layer_of",
+           "small_signal_radius", "smallest_region"]
 
 #: Sector intervals tried, as multiples of the law's layer (|s̄| ≤ Y = m·layer), smallest first.
 LAYER_MULTIPLES = (1.0, 1.5, 2.0, 3.0)
@@ -242,6 +242,28 @@ def small_signal_radius(controller: SteerController, *, uncertainty: ParameterUn
         return _witness(loops, [p[0] for p in points], slope)[0]
 
 
+def edot_allowance(controller: SteerController, torque_max: float, *, rate_max: float,
+                   reference_rate: float) -> float:
+    """|ė| a region may allow [rad/s]: |u| ≤ (g |τ|max + Kb n (ω_ref + |ė|)) / G ≤ u_max, |ω| ≤ ω_ref + |ė| ≤ ω_max.
+
+    ≤ 0 when the law's largest torque on the region, ``torque_max`` [N·m], already takes the whole voltage: then
+    no region exists and Theorem S proves nothing with that law model (:func:`certify_sampled` skips it).
+    """
+    motor = controller.actuator.motor
+    g = motor.resistance / (motor.efficiency * motor.gear_ratio * motor.torque_constant)
+    bemf = motor.back_emf_constant * motor.gear_ratio
+    edot_volt = (motor.amplifier_gain * motor.command_limit - g * torque_max) / bemf
+    return min(rate_max - reference_rate, edot_volt - reference_rate)
+
+
+def smallest_region(controller: SteerController) -> float:
+    """The least |s̄| extent Y [rad/s] of any law model :func:`certify_sampled` tries (the sectors' first multiple
+    of the layer, the clipped sectors' least): the law's torque there bounds every model's torque from below."""
+    least = min([LAYER_MULTIPLES[0], *(m for m, _ in CLIPPED_SECTORS)] if controller.law.n_inputs > 1
+                else [LAYER_MULTIPLES[0]])
+    return least * layer_of(controller)
+
+
 def _witness(loops, labels, slope: float) -> tuple[float, dict[str, Any] | None]:
     radius, witness = 0.0, None
     for loop, label in zip(loops, labels, strict=True):
@@ -351,12 +373,8 @@ class _Problem:
     between: list[BetweenRows]  # the rows between samples of each plant point (:mod:`.between`)
 
     def edot_bound(self, torque_max: float) -> float:
-        """|ė| allowed [rad/s]: |u| ≤ (g |τ|max + Kb n (ω_ref + |ė|)) / G ≤ u_max, |ω| ≤ ω_ref + |ė| ≤ ω_max."""
-        motor = self.controller.actuator.motor
-        g = motor.resistance / (motor.efficiency * motor.gear_ratio * motor.torque_constant)
-        bemf = motor.back_emf_constant * motor.gear_ratio
-        edot_volt = (motor.amplifier_gain * motor.command_limit - g * torque_max) / bemf
-        return min(self.rate_max - self.ref_rate, edot_volt - self.ref_rate)
+        """|ė| allowed [rad/s] (:func:`edot_allowance`)."""
+        return edot_allowance(self.controller, torque_max, rate_max=self.rate_max, reference_rate=self.ref_rate)
 
     def attempt(self, law_model: _Model) -> SampledCertificate | None:
         """``holds`` by S1, else by S2, for the law model (τ_b added to its ν̄), or None."""

@@ -7,14 +7,21 @@ PD / P(I+D): half of a 121 × 121 grid of the input box, Table 1 being symmetric
 proof: the incumbent's eq. (12)/(14) certificate proves the margin or lifts G (:func:`~stablefuzzy.synthesis.
 prove_margin`).
 
-**Hard goals**, normalised so that ≤ 1 means met (:class:`HardGoals`): the spectral radius of the friction-free
-ZOH loop at s̄ = 0 at every plant point (< 1 necessary for the sampled-data certificate,
-:func:`~stablefuzzy.stability.sampled.small_signal_radius`); the simulated HF fraction of the steer voltage over
-the chatter threshold 0.3 (as the adversarial search's). Then, for the incumbent only, (1 + m)/(1 + proven lower
-bound) of eq. (12)/(14) and the sampled-data certificate (holds or not). The actuator's limits are not a per-candidate
-filter: the torque the margin needs, (1 + m)·τ_smc(Φ), is checked against the capacity once for the design
-(:func:`~stablefuzzy.synthesis.check_margin`; a larger fuzzy torque saturates at the capacity, which still
-dominates), and the sampled-data certificate's region keeps the current within I_max and the limiter inactive.
+**Hard goals**, normalised so that < 1 means met (:class:`HardGoals`), each a *necessary* condition of the
+sampled-data certificate, so a filter that never rejects a certifiable law:
+
+- ``torque``: the voltage the law's torque takes on the smallest region Theorem S tries (|s̄| ≤ Y_min,
+  :func:`~stablefuzzy.stability.sampled.smallest_region`; the largest |τ| on a grid there, a lower bound of every
+  law model's torque bound), as 1 − a(τ)/a(0) with a the |ė| allowance it leaves
+  (:func:`~stablefuzzy.stability.sampled.edot_allowance`): ≥ 1 when no region exists — the actuator's limit;
+- ``small_signal``: the spectral radius of the friction-free ZOH loop at s̄ = 0 at every plant point
+  (:func:`~stablefuzzy.stability.sampled.small_signal_radius`);
+- ``chatter``: the simulated HF fraction of the steer voltage over the chatter threshold 0.3 (the adversarial
+  search's).
+
+Then, for the incumbent only, eq. (12)/(14) to the margin and the sampled-data certificate (holds or not). The torque
+the margin itself needs, (1 + m)·τ_smc(Φ), is checked against the capacity once for the design
+(:func:`~stablefuzzy.synthesis.check_margin`).
 
 **Soft goals** (:func:`soft_goals`) over a seeded population (the nominal plant and plants drawn from the box):
 the means of the tracking RMS [deg], the steer-voltage total variation [V/s] (chatter) and the settled hold error
@@ -28,6 +35,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from stablefuzzy._constants import CHATTER_HF_FRACTION
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SwitchingLaw
@@ -42,7 +50,8 @@ from stablefuzzy.simulate import simulate
 from stablefuzzy.synthesis import fpd_law, fsmc_law
 from stablefuzzy.tuning.space import Candidate, DesignSpace
 
-__all__ = ["CHATTER_HF", "SOFT_GOALS", "HardGoals", "candidate_law", "population", "soft_goals", "weighted_cost"]
+__all__ = ["CHATTER_HF", "SOFT_GOALS", "HardGoals", "candidate_law", "member_goals", "population", "region_torque",
+           "soft_goals", "weighted_cost"]
 
 #: The soft goals (keys of :func:`soft_goals`), each a population mean.
 SOFT_GOALS = ("rms_error_deg", "voltage_tv_per_s", "hold_error_deg")
@@ -57,6 +66,7 @@ _GRID = 121
 class HardGoals:
     """The cheap hard goals of a candidate, each ≤ 1 when met (module docstring)."""
 
+    torque: float  # 1 − a(τ on the smallest region)/a(0), a the |ė| allowance
     small_signal: float  # largest spectral radius over the plant points
     chatter: float = 0.0  # largest simulated HF fraction / CHATTER_HF
 
@@ -67,7 +77,7 @@ class HardGoals:
 
     def failed(self) -> str | None:
         """The first goal not met, by name, or None."""
-        for name in ("small_signal", "chatter"):
+        for name in ("torque", "small_signal", "chatter"):
             if not getattr(self, name) < 1.0:
                 return name
         return None
@@ -99,13 +109,27 @@ def _least_ratio(space: DesignSpace, law: FuzzySMCLaw | FuzzyPDLaw, smc: Switchi
 
 def candidate_law(space: DesignSpace, cand: Candidate, *, smc: SwitchingLaw, margin: float,
                   domain: float) -> FuzzySMCLaw | FuzzyPDLaw:
-    """The candidate's law with G = G_req·headroom (module docstring); ``domain`` [rad/s] the fuzzy SMC's N."""
+    """The candidate's law with G = G_req·headroom (module docstring): ``domain`` [rad/s] is the fuzzy SMC's N and
+    the two-input laws' reference N₀ (N_s = N₀ × the candidate's ratio)."""
     first = float(cand.input_peaks[0])
-    scale = domain if space.law == "fsmc" else smc.boundary_layer / first * cand.input_scale_ratio
+    scale = domain if space.law == "fsmc" else domain * cand.input_scale_ratio
     least = _least_ratio(space, _law(space, cand, input_scale=scale, output_scale=1.0, margin=margin), smc, first)
     if not least > 0.0:
         raise ParameterError(f"candidate law: its least torque ratio on the grid is {least!r} (not > 0)")
     return _law(space, cand, input_scale=scale, output_scale=(1.0 + margin) / least * cand.headroom, margin=margin)
+
+
+def region_torque(law: FuzzySMCLaw | FuzzyPDLaw, s_max: float) -> float:
+    """The largest |τ| [N·m] on a grid of the law's inputs with |s̄| ≤ ``s_max`` (a lower bound of the maximum):
+    s̄ itself for the fuzzy SMC; for a two-input law the points of a 121 × 121 grid of the input box with
+    |x₁ + x₂| ≤ s_max / N_s, and the two points of the slice's edge on the diagonal."""
+    if law.n_inputs == 1:
+        return float(np.max(np.abs(law.torque(np.linspace(0.0, min(s_max, law.input_scale), 2049)))))
+    edge = min(s_max / law.input_scale, 2.0)
+    g = np.linspace(-1.0, 1.0, _GRID)
+    x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    x = np.vstack((x[np.abs(x.sum(axis=1)) <= edge], [[edge / 2, edge / 2], [-edge / 2, -edge / 2]]))
+    return float(np.max(np.abs(law.torque(x))))
 
 
 def population(uncertainty: ParameterUncertainty, size: int, *, seed: int) -> PlantBatch:
@@ -131,20 +155,29 @@ def soft_goals(controller: Any, plants: PlantBatch, reference: ReferenceTrajecto
     The reference's steer profile must be a :class:`~stablefuzzy.references.Trapezoid` (its two holds are read).
     A member that diverges makes every goal infinite.
     """
+    per = member_goals(controller, plants, reference, control_period=control_period, voltage_limit=voltage_limit)
+    out = {k: float(np.mean(per[k])) for k in SOFT_GOALS}
+    return {**out, "hf_max": float(np.max(per["hf"]))}
+
+
+def member_goals(controller: Any, plants: PlantBatch, reference: ReferenceTrajectory, *, control_period: float,
+                 voltage_limit: float) -> dict[str, NDArray[np.float64]]:
+    """:data:`SOFT_GOALS` and the HF fraction (``hf``) of each member, (batch,) each (inf where one diverged):
+    what :func:`soft_goals` averages, and what a paired comparison of two designs on one population needs."""
     profile = reference.steer
     if not isinstance(profile, Trapezoid):
         raise ParameterError(f"soft_goals: the steer reference must be a Trapezoid, got {type(profile).__name__}")
     res = simulate(plants, controller, reference, t_final=profile.duration, control_period=control_period,
                    record="metrics", on_divergence="stop")
     if not np.all(res.success) or res.error is None or res.voltage is None:
-        return {**dict.fromkeys(SOFT_GOALS, float("inf")), "hf_max": float("inf")}
+        inf = np.full(plants.size, np.inf)
+        return {**{k: inf for k in SOFT_GOALS}, "hf": inf}
     e, v = res.error[:, :, 1], res.voltage[:, :, 1]
     m = tracking_metrics(res.t, e, v, voltage_limit=voltage_limit)
     hold = np.asarray(hold_error(e, res.t, holds=_holds(profile)), dtype=np.float64) * 180.0 / np.pi
-    return {"rms_error_deg": float(np.mean(m["rms_error_deg"])),
-            "voltage_tv_per_s": float(np.mean(m["voltage_tv_per_s"])),
-            "hold_error_deg": float(np.mean(hold)),
-            "hf_max": float(np.max(m["voltage_hf_fraction"]))}
+    return {"rms_error_deg": np.asarray(m["rms_error_deg"], dtype=np.float64),
+            "voltage_tv_per_s": np.asarray(m["voltage_tv_per_s"], dtype=np.float64),
+            "hold_error_deg": hold, "hf": np.asarray(m["voltage_hf_fraction"], dtype=np.float64)}
 
 
 def weighted_cost(goals: Mapping[str, float], default: Mapping[str, float], weights: Mapping[str, float]) -> float:

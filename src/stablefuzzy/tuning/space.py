@@ -3,23 +3,33 @@
 A point x of the box :meth:`DesignSpace.bounds` decodes (:meth:`DesignSpace.decode`) into
 
 - the positive input peaks 0 < p₁ < … < p_h = 1 on [−1, 1] (mirrored: the partition is odd), from h
-  log-increments θᵢ ∈ [−w, w]: pₖ = Σ_{j≤k} e^{θⱼ} / Σⱼ e^{θⱼ};
-- the positive output centres 0 < c₁ < … < c_h = 1 likewise (odd output, centre 0 at 0);
-- for the fuzzy PD / P(I+D), the input scale as a log-ratio to the reference N₀ = Φ/p₁ (eq. (13)'s N_s, so that
-  the Z → PS transition of ŝ spans the SMC's boundary layer): N_s = N₀ e^ν, ν ∈ [−log r, log r] [rad/s]; the
-  fuzzy SMC keeps N = the envelope's |s̄| range (its eq. (12) certificate covers exactly that);
+  log-increments: pₖ = Σ_{j≤k} e^{θⱼ} / Σⱼ e^{θⱼ}, θ = ρ_in + x_in with x_in ∈ [−w_in, w_in]^h;
+- the positive output centres 0 < c₁ < … < c_h = 1 likewise (odd output, centre 0 at 0), θ = ρ_out + x_out,
+  x_out ∈ [−w_out, w_out]^h;
+- for the fuzzy PD / P(I+D), eq. (13)'s input scale as a log-ratio to a reference N₀ (the reference design's):
+  N_s = N₀ e^ν, ν ∈ [log r₀, log r₁] [rad/s], by default r ∈ [1, 3]. Not below 1: Theorem S needs the law's
+  inputs unclipped on its region (rows |xᵢ| ≤ 1), and in a first fuzzy PD search over [1/2, 2] (300 candidates,
+  docs/tuning.md) every candidate better than the default was ``undecided`` there, 11 of the 12 with N_s between
+  0.51 and 0.96 N₀. The fuzzy SMC keeps N = the envelope's |s̄| range (its eq. (12) certificate covers exactly
+  that);
 - the output scale as a log-headroom over the least one that meets the margin on a dense grid:
   G = G_req e^κ, κ ∈ [0, log k] [N·m] (:mod:`.objective` computes G_req; the certificate then proves or lifts).
 
+ρ_in, ρ_out are the log-increments of a reference design (:meth:`DesignSpace.around` — the hand design, so that
+x = 0 *is* it); without one, 0 (uniform peaks and centres). Centring matters: the certifiable laws are a thin set
+(the fuzzy torque must dominate the SMC everywhere while, near the layer, leaving the servo voltage to spare), and
+in a first fuzzy P(I+D) search with free centres 38 of 40 candidates already failed the voltage filter.
+
 Increasing peaks and centres, oddness and positive scales hold by construction: a candidate can fail a
-certificate, never be malformed. The map is many-to-one only through the common shift of the log-increments
-(normalised away); :meth:`DesignSpace.encode` returns the representative with zero mean.
+certificate, never be malformed. The map is many-to-one only through the common shift of each group of
+log-increments (normalised away); :meth:`DesignSpace.encode` returns the representative with zero-mean offsets.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -59,11 +69,12 @@ def _cumulative(theta: NDArray[np.float64]) -> NDArray[np.float64]:
     return out
 
 
-def _increments(values: ArrayLike, what: str) -> NDArray[np.float64]:
+def log_increments(values: ArrayLike, what: str) -> NDArray[np.float64]:
+    """Zero-mean log-increments of positive values increasing to 1.0 (the inverse of the decoding's cumsum)."""
     v = np.asarray(values, dtype=np.float64).ravel()
     inc = np.diff(np.concatenate(([0.0], v)))
     if v.size < 1 or not np.all(np.isfinite(v)) or np.any(inc <= 0.0) or v[-1] != 1.0:
-        raise ParameterError(f"DesignSpace.encode: {what} must increase strictly from > 0 to 1.0, got {v.tolist()}")
+        raise ParameterError(f"DesignSpace: {what} must increase strictly from > 0 to 1.0, got {v.tolist()}")
     theta = np.log(inc)
     return theta - theta.mean()
 
@@ -78,31 +89,51 @@ class DesignSpace:
         One of :data:`TUNABLE_LAWS`.
     n_terms : int
         Odd number of terms per variable (9: NVL … PVL).
-    increment_width : float
-        w: each log-increment in [−w, w] [-] (w = 2: neighbouring gaps differ by up to e⁴ ≈ 55×; the default
-        designs lie inside).
-    input_scale_range : float
-        r > 1: N_s / N₀ in [1/r, r] (fuzzy PD / P(I+D) only) [-].
+    input_width, output_width : float
+        w_in, w_out: each log-increment offset in [−w, w] [-] (w = 1: a gap up to e ≈ 2.7× larger or smaller
+        than the reference's, relative to the others).
+    input_scale_range : (float, float)
+        (r₀, r₁), 0 < r₀ < r₁: N_s / N₀ in [r₀, r₁] (fuzzy PD / P(I+D) only) [-].
     headroom_max : float
         k > 1: G / G_req in [1, k] [-].
+    input_reference, output_reference : tuple of float
+        ρ_in, ρ_out: the reference design's log-increments (h each; empty: zeros).
     """
 
     law: str
     n_terms: int = 9
-    increment_width: float = 2.0
-    input_scale_range: float = 2.0
-    headroom_max: float = 1.5
+    input_width: float = 0.3
+    output_width: float = 0.3
+    input_scale_range: tuple[float, float] = (1.0, 1.5)
+    headroom_max: float = 1.2
+    input_reference: tuple[float, ...] = ()
+    output_reference: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         if self.law not in TUNABLE_LAWS:
             raise ParameterError(f"DesignSpace.law = {self.law!r}: not one of {', '.join(TUNABLE_LAWS)}")
         if self.n_terms < 3 or self.n_terms % 2 == 0:
             raise ParameterError(f"DesignSpace.n_terms = {self.n_terms!r}: must be odd and ≥ 3")
-        for name in ("increment_width", "input_scale_range", "headroom_max"):
+        for name, floor in (("input_width", 0.0), ("output_width", 0.0), ("headroom_max", 1.0)):
             v = getattr(self, name)
-            if not (math.isfinite(v) and v > (0.0 if name == "increment_width" else 1.0)):
-                raise ParameterError(f"DesignSpace.{name} = {v!r}: must be finite and > "
-                                     f"{0 if name == 'increment_width' else 1}")
+            if not (math.isfinite(v) and v > floor):
+                raise ParameterError(f"DesignSpace.{name} = {v!r}: must be finite and > {floor:g}")
+        lo, hi = self.input_scale_range
+        if not (math.isfinite(hi) and 0.0 < lo < hi):
+            raise ParameterError(f"DesignSpace.input_scale_range = {self.input_scale_range!r}: need 0 < low < high")
+        for name in ("input_reference", "output_reference"):
+            ref = getattr(self, name)
+            if ref and (len(ref) != self.half or not all(math.isfinite(v) for v in ref)):
+                raise ParameterError(f"DesignSpace.{name}: need {self.half} finite log-increments, got {ref!r}")
+
+    @classmethod
+    def around(cls, law_name: str, law: Any, **options: Any) -> DesignSpace:
+        """The space centred on a law (its peaks and centres at x's shape offsets 0), e.g. the hand design."""
+        from stablefuzzy.synthesis import input_peaks, output_centres
+
+        return cls(law=law_name, n_terms=law.system.inputs[0].n_terms,
+                   input_reference=tuple(log_increments(input_peaks(law), "input_peaks").tolist()),
+                   output_reference=tuple(log_increments(output_centres(law), "output_centres").tolist()), **options)
 
     @property
     def half(self) -> int:
@@ -129,9 +160,14 @@ class DesignSpace:
 
     def bounds(self) -> list[tuple[float, float]]:
         """The box, one (low, high) per coordinate of :attr:`names`."""
-        w = self.increment_width
-        scale = [(-math.log(self.input_scale_range), math.log(self.input_scale_range))] if self.scaled_input else []
-        return [(-w, w)] * (2 * self.half) + scale + [(0.0, math.log(self.headroom_max))]
+        lo, hi = self.input_scale_range
+        scale = [(math.log(lo), math.log(hi))] if self.scaled_input else []
+        return ([(-self.input_width, self.input_width)] * self.half + [(-self.output_width, self.output_width)]
+                * self.half + scale + [(0.0, math.log(self.headroom_max))])
+
+    def _reference(self, name: str) -> NDArray[np.float64]:
+        ref = getattr(self, name)
+        return np.asarray(ref, dtype=np.float64) if ref else np.zeros(self.half)
 
     def decode(self, x: ArrayLike) -> Candidate:
         """The law's numbers at x (raises ParameterError outside the box)."""
@@ -139,19 +175,23 @@ class DesignSpace:
         box = np.asarray(self.bounds())
         if v.shape != (self.dimension,) or not np.all(np.isfinite(v)):
             raise ParameterError(f"DesignSpace.decode: x must be {self.dimension} finite numbers, got {v.tolist()}")
-        if np.any(v < box[:, 0] - 1e-12) or np.any(v > box[:, 1] + 1e-12):
-            k = int(np.argmax((v < box[:, 0] - 1e-12) | (v > box[:, 1] + 1e-12)))
+        outside = (v < box[:, 0] - 1e-12) | (v > box[:, 1] + 1e-12)
+        if np.any(outside):
+            k = int(np.argmax(outside))
             raise ParameterError(f"DesignSpace.decode: {self.names[k]} = {v[k]!r} outside {tuple(box[k])}")
         v = np.clip(v, box[:, 0], box[:, 1])
         h = self.half
         ratio = math.exp(v[2 * h]) if self.scaled_input else 1.0
-        return Candidate(_cumulative(v[:h]), _cumulative(v[h:2 * h]), ratio, math.exp(v[-1]))
+        return Candidate(_cumulative(self._reference("input_reference") + v[:h]),
+                         _cumulative(self._reference("output_reference") + v[h:2 * h]), ratio, math.exp(v[-1]))
 
     def encode(self, candidate: Candidate) -> NDArray[np.float64]:
-        """The x of a candidate (zero-mean log-increments); ParameterError if it lies outside the box."""
+        """The x of a candidate (zero-mean offsets from the references); ParameterError if it lies outside the box."""
+        offsets = []
+        for values, name in ((candidate.input_peaks, "input"), (candidate.output_centres, "output")):
+            d = log_increments(values, f"{name} values") - self._reference(f"{name}_reference")
+            offsets.append(d - d.mean())
         scale = [math.log(candidate.input_scale_ratio)] if self.scaled_input else []
-        x = np.concatenate((_increments(candidate.input_peaks, "input_peaks"),
-                            _increments(candidate.output_centres, "output_centres"),
-                            scale, [math.log(candidate.headroom)]))
+        x = np.concatenate((*offsets, scale, [math.log(candidate.headroom)]))
         self.decode(x)  # inside the box, or the coordinate is named
         return x

@@ -38,7 +38,12 @@ from stablefuzzy.errors import ParameterError, StableFuzzyError
 from stablefuzzy.plant.effects import Effects
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
 from stablefuzzy.references import ReferenceTrajectory, default_reference
-from stablefuzzy.stability.sampled import SampledCertificate, small_signal_radius
+from stablefuzzy.stability.sampled import (
+    SampledCertificate,
+    edot_allowance,
+    small_signal_radius,
+    smallest_region,
+)
 from stablefuzzy.suite import DesignSpec, design_controllers, sampled_certificates
 from stablefuzzy.synthesis import input_peaks, output_centres
 from stablefuzzy.tuning.objective import (
@@ -46,6 +51,7 @@ from stablefuzzy.tuning.objective import (
     HardGoals,
     candidate_law,
     population,
+    region_torque,
     soft_goals,
     weighted_cost,
 )
@@ -58,6 +64,8 @@ DEFAULT_WEIGHTS: Mapping[str, float] = {"rms_error_deg": 1.0, "voltage_tv_per_s"
 #: Cost of a rejected candidate: above any feasible one (a feasible cost is Σw × a ratio to the default).
 _PENALTY = 1e6
 _LIFT = 1.0 + 1e-9
+#: The statuses of a fully certified candidate.
+_CERTIFIED = ("incumbent", "front")
 
 
 class TuningError(StableFuzzyError, RuntimeError):
@@ -66,8 +74,10 @@ class TuningError(StableFuzzyError, RuntimeError):
 
 @dataclass(frozen=True, slots=True)
 class Evaluation:
-    """One candidate: its point, cost, status and goals (``status``: ``rejected: <goal>``, ``simulated``,
-    ``incumbent`` — fully certified and best so far — or ``not certified: <why>``)."""
+    """One candidate: its point, cost, status and goals (``status``: ``rejected: <goal>``, ``simulated`` (not
+    better than the incumbent), ``incumbent`` — fully certified and best so far —, ``front`` — fully certified,
+    not dominated, not the best cost (``front=True``) —, ``not certified: <why>`` or ``certified, not better
+    after the lift``)."""
 
     x: tuple[float, ...]
     cost: float
@@ -110,6 +120,9 @@ class TuningResult:
         Candidates evaluated and full certifications spent.
     history : tuple of Evaluation
         Every candidate, in order.
+    front : tuple of Evaluation
+        The certified designs no other certified one dominates in the weighted goals (with ``front=False``, the
+        incumbents that remain undominated).
     """
 
     law_name: str
@@ -125,6 +138,7 @@ class TuningResult:
     method: str
     seed: int
     history: tuple[Evaluation, ...]
+    front: tuple[Evaluation, ...] = ()
 
 
 class _Budget(Exception):
@@ -145,7 +159,9 @@ class _Search:
     default_goals: Mapping[str, float]
     base: Any  # the default controller: the tuned ones are it with another law
     smc: Any
+    domain: float  # the fuzzy SMC's N, the two-input laws' reference N₀ [rad/s]
     budget: int
+    max_certificates: float  # stop once this many full certifications were spent (math.inf: no limit)
     reference: ReferenceTrajectory
     replay: dict[tuple[float, ...], Evaluation]
     store: Path | None
@@ -153,14 +169,17 @@ class _Search:
     history: list[Evaluation] = field(default_factory=list)
     best: tuple[float, Any, Any, Any, dict[str, float]] | None = None  # cost, law, eq. cert, sampled, goals
     best_from_store: NDArray[np.float64] | None = None
-    certificates: int = 0
+    front: bool = False
+    archive: list[Evaluation] = field(default_factory=list)  # the certified designs (incumbents and front)
+    certificates: int = 0  # full certifications computed in this process
+    certificates_done: int = 0  # full certifications the history stands for (replayed ones included)
 
     def controller(self, law: Any) -> Any:
         return dataclasses.replace(self.base, law=law)
 
     def law_at(self, x: NDArray[np.float64]) -> Any:
         return candidate_law(self.space, self.space.decode(x), smc=self.smc, margin=self.spec.margin,
-                             domain=self.spec.envelope.s_bar_max(self.spec.lambda_))
+                             domain=self.domain)
 
     def simulate(self, law: Any) -> dict[str, float]:
         return soft_goals(self.controller(law), self.plants, self.reference,
@@ -168,13 +187,24 @@ class _Search:
                           voltage_limit=self.uncertainty.nominal.steer_motor.command_limit)
 
     def cheap(self, law: Any) -> HardGoals:
-        return HardGoals(small_signal=small_signal_radius(self.controller(law), uncertainty=self.uncertainty,
-                                                          envelope=self.spec.envelope, effects=self.effects,
-                                                          speed=self.spec.speed))
+        ctl = self.controller(law)
+        fx = Effects() if self.effects is None else self.effects
+        env = self.spec.envelope
+        rate_max = env.steer_rate_max if fx.rate_limit is None else min(env.steer_rate_max, fx.rate_limit.max_rate)
+
+        def allowance(torque: float) -> float:
+            return edot_allowance(ctl, torque, rate_max=rate_max, reference_rate=env.reference_rate_max)
+
+        torque = 1.0 - allowance(region_torque(law, smallest_region(ctl))) / allowance(0.0)
+        if not torque < 1.0:
+            return HardGoals(torque=torque, small_signal=math.nan)
+        return HardGoals(torque=torque, small_signal=small_signal_radius(ctl, uncertainty=self.uncertainty,
+                                                                         envelope=env, effects=self.effects,
+                                                                         speed=self.spec.speed))
 
     def __call__(self, x: NDArray[np.float64]) -> float:
         key = tuple(float(v) for v in x)
-        if len(self.history) >= self.budget:
+        if len(self.history) >= self.budget or self.certificates_done >= self.max_certificates:
             raise _Budget
         got = self.replay.get(key)
         if got is None:
@@ -182,9 +212,14 @@ class _Search:
             if self.store is not None:
                 with self.store.open("a", encoding="utf-8") as fh:
                     fh.write(got.to_json() + "\n")
-        elif got.status == "incumbent":
-            self.best = (got.cost, None, None, None, dict(got.goals))
-            self.best_from_store = np.asarray(key)
+        else:
+            if got.status == "incumbent":
+                self.best = (got.cost, None, None, None, dict(got.goals))
+                self.best_from_store = np.asarray(key)
+            if got.status in _CERTIFIED:
+                self.archive.append(got)
+        if got.status in _CERTIFIED or got.status.startswith(("not certified", "certified")):
+            self.certificates_done += 1
         self.history.append(got)
         if self.progress is not None:
             self.progress(len(self.history), self.budget, math.inf if self.best is None else self.best[0], got.status)
@@ -195,24 +230,40 @@ class _Search:
         law = self.law_at(x)
         hard = self.cheap(law)
         if not hard.met:
-            return Evaluation(key, _PENALTY * (1.0 + hard.small_signal), "rejected: small_signal",
-                              {"small_signal": hard.small_signal})
+            failed = hard.failed() or "torque"
+            return Evaluation(key, _PENALTY * (1.0 + min(getattr(hard, failed), 1e3)), f"rejected: {failed}",
+                              {"torque": hard.torque, "small_signal": hard.small_signal})
         goals = self.simulate(law)
-        hard = HardGoals(small_signal=hard.small_signal, chatter=goals["hf_max"] / CHATTER_HF)
+        hard = dataclasses.replace(hard, chatter=goals["hf_max"] / CHATTER_HF)
         if not hard.met or not math.isfinite(goals["rms_error_deg"]):
             return Evaluation(key, _PENALTY * 2.0, "rejected: chatter", goals)
         cost = weighted_cost(goals, self.default_goals, self.weights)
-        if self.best is not None and cost >= self.best[0]:
+        if not self.leads(cost, goals):
             return Evaluation(key, cost, "simulated", goals)
         proven = self.certify(law, goals)
         if isinstance(proven, str):
             return Evaluation(key, cost + _PENALTY, f"not certified: {proven}", goals)
         law, cert, sampled, goals = proven
         cost = weighted_cost(goals, self.default_goals, self.weights)
-        if self.best is not None and cost >= self.best[0]:  # the lift cost it the lead
-            return Evaluation(key, cost, "simulated", goals)
-        self.best, self.best_from_store = (cost, law, cert, sampled, goals), None
-        return Evaluation(key, cost, "incumbent", goals)
+        if not self.leads(cost, goals):  # the lift cost it the lead
+            return Evaluation(key, cost, "certified, not better after the lift", goals)
+        if self.best is not None and cost >= self.best[0]:  # on the certified front, not the best cost
+            got = Evaluation(key, cost, "front", goals)
+        else:
+            self.best, self.best_from_store = (cost, law, cert, sampled, goals), None
+            got = Evaluation(key, cost, "incumbent", goals)
+        self.archive.append(got)
+        return got
+
+    def leads(self, cost: float, goals: Mapping[str, float]) -> bool:
+        """Whether a simulated candidate earns a full certificate: a lower cost than the incumbent's or, with
+        ``front``, not dominated (every weighted goal ≥, one >) by a design already certified."""
+        if self.best is None or cost < self.best[0]:
+            return True
+        if not self.front:
+            return False
+        keys = [k for k, w in self.weights.items() if w > 0]
+        return not any(all(e.goals[k] <= goals[k] for k in keys) for e in self.archive)
 
     def certify(self, law: Any, goals: dict[str, float]) -> tuple[Any, Any, SampledCertificate, dict[str, float]] | str:
         """The full certificate (module docstring, step 4): (law, eq. cert, sampled cert, goals) or why not."""
@@ -251,16 +302,13 @@ def _replay(store: Path | None) -> dict[tuple[float, ...], Evaluation]:
 
 
 def _default_point(space: DesignSpace, law: Any, smc: Any, spec: DesignSpec) -> NDArray[np.float64]:
-    """The default design's representative in the space (its headroom from the grid; clipped into the box)."""
-    peaks, centres = input_peaks(law), output_centres(law)
-    ratio = 1.0 if space.law == "fsmc" else law.input_scale * float(peaks[0]) / smc.boundary_layer
-    unit = candidate_law(space, Candidate(peaks, centres, ratio, 1.0), smc=smc, margin=spec.margin,
-                         domain=spec.envelope.s_bar_max(spec.lambda_))
-    headroom = law.output_scale / unit.output_scale
+    """The default design's representative in the space (ratio 1, its headroom from the grid; clipped into the
+    box): x = 0 but for the headroom when the space is centred on it (:meth:`DesignSpace.around`)."""
+    cand = Candidate(input_peaks(law), output_centres(law), 1.0, 1.0)
+    unit = candidate_law(space, cand, smc=smc, margin=spec.margin, domain=law.input_scale)
+    headroom = max(law.output_scale / unit.output_scale, 1.0)
     box = np.asarray(space.bounds())
-    theta = [np.log(np.diff(np.concatenate(([0.0], v)))) for v in (peaks, centres)]
-    scale = [math.log(ratio)] if space.scaled_input else []
-    x = np.concatenate([t - t.mean() for t in theta] + [np.asarray(scale), [math.log(max(headroom, 1.0))]])
+    x = space.encode(dataclasses.replace(cand, headroom=min(headroom, space.headroom_max)))
     return np.clip(x, box[:, 0], box[:, 1])
 
 
@@ -279,6 +327,8 @@ def tune(
     store: str | Path | None = None,
     progress: Callable[[int, int, float, str], None] | None = None,
     reference: ReferenceTrajectory | None = None,
+    max_certificates: int | None = None,
+    front: bool = False,
 ) -> TuningResult:
     """Tune ``law`` (``fsmc``, ``fpd``, ``fpid``) under every certificate (module docstring).
 
@@ -303,7 +353,8 @@ def tune(
     method : str
         ``"de"`` (differential evolution) or ``"random"`` (uniform random search, the default design first).
     space : DesignSpace, optional
-        Default ``DesignSpace(law=law, n_terms=spec.n_terms)``.
+        Default ``DesignSpace.around(law, the hand design)``: centred on the synthesised law, which is then the
+        point x = 0 (with its headroom) and the first candidate.
     store : path, optional
         JSON-lines file of evaluations: appended as they are done, replayed on a rerun (resume).
     progress : callable, optional
@@ -311,13 +362,20 @@ def tune(
     reference : ReferenceTrajectory, optional
         The run the soft goals are measured on (its steer profile a Trapezoid); default the paper's
         (:func:`~stablefuzzy.references.default_reference` at the spec's speed).
+    max_certificates : int, optional
+        Stop, before the budget, once this many candidates were fully certified (held or not): a comparison at
+        equal certification cost (``study tuning``).
+    front : bool
+        Also certify every simulated candidate no certified design dominates in the weighted goals: the
+        result's ``front`` is then a certified Pareto front (more certificates, the same returned design rule).
     """
     spec = DesignSpec() if spec is None else spec
-    space = DesignSpace(law=law, n_terms=spec.n_terms) if space is None else space
-    if space.law != law:
+    if space is not None and space.law != law:
         raise ParameterError(f"tune: space.law = {space.law!r} but law = {law!r}")
     if int(budget) != budget or budget < 1:
         raise ParameterError(f"tune: budget = {budget!r}: must be a positive integer")
+    if max_certificates is not None and (int(max_certificates) != max_certificates or max_certificates < 1):
+        raise ParameterError(f"tune: max_certificates = {max_certificates!r}: must be a positive integer")
     if method not in ("de", "random"):
         raise ParameterError(f"tune: method = {method!r}: not 'de' or 'random'")
     weights = dict(DEFAULT_WEIGHTS if weights is None else weights)
@@ -325,13 +383,16 @@ def tune(
         raise ParameterError(f"tune: weights = {weights}: need finite weights ≥ 0, not all 0")
     weighted_cost(dict.fromkeys(weights, 1.0), dict.fromkeys(weights, 1.0), weights)  # names the unknown goal
     suite = design_controllers(uncertainty, spec, effects=effects, only=(law,))
+    default_law = suite.syntheses[law].law
+    space = DesignSpace.around(law, default_law) if space is None else space
     pop = population(uncertainty, plants, seed=seed)
     search = _Search(name=law, space=space, uncertainty=uncertainty, spec=spec, effects=effects, weights=weights,
                      plants=pop, default_goals={}, base=suite.controllers[law], smc=suite.smc_for(law),
-                     budget=int(budget), reference=default_reference(spec.speed) if reference is None else reference,
+                     domain=suite.syntheses[law].law.input_scale,
+                     budget=int(budget), max_certificates=math.inf if max_certificates is None else max_certificates,
+                     reference=default_reference(spec.speed) if reference is None else reference,
                      replay=_replay(None if store is None else Path(store)),
-                     store=None if store is None else Path(store), progress=progress)
-    default_law = suite.syntheses[law].law
+                     store=None if store is None else Path(store), progress=progress, front=front)
     search.default_goals = search.simulate(default_law)
     x0 = _default_point(space, default_law, search.smc, spec)
     _run(search, x0, method=method, seed=seed)
@@ -361,7 +422,7 @@ def _result(search: _Search, *, method: str, seed: int, default_cost: float) -> 
     if search.best is None:
         raise TuningError(
             f"tune {search.name}: none of the {len(search.history)} candidates was fully certified "
-            f"({search.certificates} full certifications tried; statuses: "
+            f"({search.certificates_done} full certifications tried; statuses: "
             f"{', '.join(sorted({e.status for e in search.history}))}); no design written — raise --budget or "
             f"widen the design")
     if search.best_from_store is not None:  # trust no store: certify the final incumbent again
@@ -375,5 +436,15 @@ def _result(search: _Search, *, method: str, seed: int, default_cost: float) -> 
     cost, law, cert, sampled, goals = search.best
     return TuningResult(law_name=search.name, law=law, certificate=cert, sampled=sampled, goals=goals,
                         default_goals=dict(search.default_goals), cost=cost, default_cost=default_cost,
-                        evaluations=len(search.history), certificates=search.certificates, method=method,
-                        seed=seed, history=tuple(search.history))
+                        evaluations=len(search.history), certificates=search.certificates_done, method=method,
+                        seed=seed, history=tuple(search.history), front=_non_dominated(search))
+
+
+def _non_dominated(search: _Search) -> tuple[Evaluation, ...]:
+    keys = [k for k, w in search.weights.items() if w > 0]
+
+    def beaten(e: Evaluation) -> bool:
+        return any(all(o.goals[k] <= e.goals[k] for k in keys) and any(o.goals[k] < e.goals[k] for k in keys)
+                   for o in search.archive)
+
+    return tuple(e for e in search.archive if not beaten(e))
