@@ -75,6 +75,7 @@ def test_bad_options_are_refused_before_any_work() -> None:
             tune("fsmc", uncertainty=UNC, **kwargs)
 
 
+@pytest.mark.slow
 def test_random_search_draws_inside_the_box_with_the_default_first() -> None:
     res = tune("fsmc", uncertainty=UNC, budget=3, plants=1, seed=0, method="random")
     from stablefuzzy.tuning import DesignSpace
@@ -86,6 +87,7 @@ def test_random_search_draws_inside_the_box_with_the_default_first() -> None:
     json.dumps([e.to_json() for e in res.history])
 
 
+@pytest.mark.slow
 def test_the_front_is_certified_and_mutually_non_dominated() -> None:
     """With front=True every member is a certified candidate of the history, and no member beats another in both
     weighted goals (checked pairwise here, not by the tuner's own filter)."""
