@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import stablefuzzy as sf
+from stablefuzzy.errors import ParameterError
 from stablefuzzy.suite import DesignSpec
 from stablefuzzy.tuning import Evaluation, TuningError, tune
 
@@ -36,18 +37,22 @@ def test_the_design_returned_is_fully_certified(small_run) -> None:
     assert res.cost <= res.default_cost + 1e-12  # the default's point is the first candidate
     assert [e.status for e in res.history].count("incumbent") >= 1
     first = res.history[0]
-    assert first.status == "incumbent" and first.cost == pytest.approx(res.default_cost, rel=1e-9)
+    assert first.status == "incumbent" and first.cost == res.default_cost  # the hand design itself, exactly
 
 
 def test_the_store_holds_every_candidate_and_resumes_to_the_same_design(small_run, tmp_path: Path) -> None:
     res, store = small_run
-    lines = store.read_text().splitlines()
+    header, *lines = store.read_text().splitlines()
+    assert "tuning_store" in header
     assert len(lines) == 6 and all(Evaluation.from_json(line) is not None for line in lines)
     assert [Evaluation.from_json(line) for line in lines] == list(res.history)
     partial = tmp_path / "partial.jsonl"
-    partial.write_text("\n".join(lines[:3]) + "\nnot json\n")  # interrupted after 3, one corrupt line
+    partial.write_text("\n".join([header, *lines[:3]]) + "\nnot json")  # interrupted mid-line after 3
     again = tune("fsmc", uncertainty=UNC, budget=6, plants=2, seed=3, store=partial)
     assert again.history == res.history and _table(again) == _table(res)
+    assert [Evaluation.from_json(line) for line in partial.read_text().splitlines()[1:]].count(None) == 1
+    with pytest.raises(ParameterError, match="written by another search"):  # another seed: refused, by name
+        tune("fsmc", uncertainty=UNC, budget=6, plants=2, seed=4, store=partial)
 
 
 @pytest.mark.slow
@@ -67,8 +72,6 @@ def test_a_budget_that_certifies_nothing_is_refused() -> None:
 
 
 def test_bad_options_are_refused_before_any_work() -> None:
-    from stablefuzzy.errors import ParameterError
-
     for kwargs, match in (({"budget": 0}, "budget"), ({"method": "cma"}, "method"),
                           ({"weights": {"rms_error_deg": -1.0}}, "weights"), ({"weights": {"speed": 1.0}}, "speed")):
         with pytest.raises(ParameterError, match=match):

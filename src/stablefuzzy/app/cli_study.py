@@ -25,20 +25,24 @@ from rich.table import Table
 from stablefuzzy._constants import CHATTER_HF_FRACTION, CONTROLLER_NAMES
 from stablefuzzy.app import _defaults
 from stablefuzzy.app.cli_support import NO_CACHE, check_writable, result_cache
+from stablefuzzy.app.cli_tune import _LAWS, _objective
 from stablefuzzy.interop.distributed import ClusterError
 
 if TYPE_CHECKING:
     from stablefuzzy.app.config import load_config
-    from stablefuzzy.app.experiments import path_tracking, studies
+    from stablefuzzy.app.experiments import path_tracking, studies, tuning_study
     from stablefuzzy.app.report.path_figures import write_path_tracking_report
     from stablefuzzy.app.report.study_figures import write_study_figure
+    from stablefuzzy.app.report.tuning_figures import write_tuning_report
 
 #: Imported by :func:`_load` when a study runs, not at import (``stablefuzzy --help`` stays fast).
 _DEFERRED = {"load_config": ("stablefuzzy.app.config", "load_config"),
              "studies": ("stablefuzzy.app.experiments.studies", None),
              "path_tracking": ("stablefuzzy.app.experiments.path_tracking", None),
              "write_path_tracking_report": ("stablefuzzy.app.report.path_figures", "write_path_tracking_report"),
-             "write_study_figure": ("stablefuzzy.app.report.study_figures", "write_study_figure")}
+             "write_study_figure": ("stablefuzzy.app.report.study_figures", "write_study_figure"),
+             "tuning_study": ("stablefuzzy.app.experiments.tuning_study", None),
+             "write_tuning_report": ("stablefuzzy.app.report.tuning_figures", "write_tuning_report")}
 
 
 def _load() -> None:
@@ -201,7 +205,7 @@ def _print_sweep(doc: dict[str, Any], out: Path, label: str) -> None:
 @click.group()
 def study() -> None:
     """Studies beyond the paper's comparison: boundary layer, membership density, robustness, complexity, path
-    tracking."""
+    tracking, tuning."""
 
 
 @study.command("boundary-layer")
@@ -374,3 +378,59 @@ def path_tracking_command(*, controllers: tuple[str, ...], outer: tuple[str, ...
 def _mm(stat: dict[str, Any]) -> tuple[float | None, float | None, float | None]:
     scaled = [None if x is None else 1e3 * x for x in (stat["mean"], *stat["ci"])]
     return scaled[0], scaled[1], scaled[2]
+
+
+@study.command("tuning")
+@click.option("--laws", type=_NameList(_LAWS, "tunable law"), default="fpd,fpid",
+              show_default=True, help="Fuzzy laws to tune, comma-separated.")
+@click.option("--budget", type=click.IntRange(min=1), default=60, show_default=True,
+              help="Candidates of the differential evolution; random search gets up to 10 × as many, but no more "
+                   "full certificates than DE spent.")
+@click.option("--plants", type=click.IntRange(min=1, max=1000), default=16, show_default=True,
+              help="Search population: the nominal plant and PLANTS − 1 draws from the box (seed --seed).")
+@click.option("--eval-plants", type=click.IntRange(min=1), default=200, show_default=True,
+              help="Evaluation population, distinct from the search one (seed --seed + 1); intervals from 5 plants.")
+@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True,
+              help="Seed of the searches, the search population and the bootstrap.")
+@click.option("--objective", default="rms=1,tv=1", show_default=True, callback=_objective,
+              help="The tuner's weighted soft goals, each relative to the default design: rms, tv, hold.")
+@_common("tuning")
+def tuning_command(*, laws: tuple[str, ...], budget: int, plants: int, eval_plants: int, seed: int,
+                   objective: dict[str, float], config_file: Path | None, out: Path, resume: bool) -> None:
+    """Per fuzzy law: the default design, the certified tuner (differential evolution) and random search at equal
+    full certificates, compared on fresh plants; Pareto fronts, tuning.csv and tuning.html."""
+    _load()  # the modules this command needs (not loaded for --help / --version)
+    config = load_config(config_file)
+    check_writable(out, directory=True)
+    options: dict[str, Any] = {"laws": laws, "budget": budget, "plants": plants, "eval_plants": eval_plants,
+                               "seed": seed, "weights": objective}
+    tuning_study.check_options(config, **options)
+    try:
+        with _progress("tuning") as progress:
+            doc = tuning_study.tuning_study(config, **options, out_dir=out, resume=resume, progress=progress,
+                                            render=write_tuning_report)
+    except KeyboardInterrupt:  # main() prints the one line and exits with 130
+        raise click.Abort(f"interrupted; the evaluated candidates are kept in {out / 'stores'} (rerun with "
+                          "--resume)") from None
+    rows = [(block["law"], *_tuning_row(block, d)) for block in doc["laws"] for d in block["designs"]]
+    results = out / "results"
+    _print_table(f"Tuning: {eval_plants} evaluation plants (seed {seed + 1}); means [95 % interval]",
+                 ("law", "design", "RMS [deg]", "TV [V/s]", "cands", "certs", "margin", "sampled", "vs default"),
+                 rows, (results / "tuning.json", results / "tuning.csv", results / "tuning.html"))
+
+
+def _tuning_row(block: dict[str, Any], design: dict[str, Any]) -> tuple[Any, ...]:
+    """One design's row of the printed table (a search that found nothing: its status instead of numbers)."""
+    if design["status"] not in ("designed", "certified"):
+        return design["design"], design["status"], "", "", "", "", "", ""
+    ev = design["evaluation"]
+    versus = {c["design"]: c["verdict"] for c in block["comparisons"] if c["against"] == "default"}
+
+    def stat(key: str) -> str:
+        s = ev[key]
+        lo, hi = s["ci"]
+        return _fmt(s["mean"]) + ("" if lo is None else f" [{_fmt(lo)}, {_fmt(hi)}]")
+
+    return (design["design"], stat("rms_error_deg"), stat("voltage_tv_per_s"), design["candidates"],
+            design["certificates"], design["proven_margin"], design["sampled_verdict"],
+            versus.get(design["design"], "—"))

@@ -31,10 +31,10 @@ def _objective(_ctx: click.Context, _param: click.Parameter, value: str) -> dict
             weight = float("nan")
         if name not in _GOALS or not weight >= 0 or weight == float("inf"):
             raise click.BadParameter(f"{part!r}: want GOAL[=WEIGHT] with GOAL one of rms, tv, hold and a finite "
-                                     "weight ≥ 0", param_hint="--objective")
+                                     "weight ≥ 0", param_hint="'--objective'")
         out[name] = weight
     if not out or sum(out.values()) <= 0:
-        raise click.BadParameter(f"{value!r}: no goal with a positive weight", param_hint="--objective")
+        raise click.BadParameter(f"{value!r}: no goal with a positive weight", param_hint="'--objective'")
     return out
 
 
@@ -62,7 +62,7 @@ def _objective(_ctx: click.Context, _param: click.Parameter, value: str) -> dict
 @click.option("--out", type=click.Path(dir_okay=False, path_type=Path), required=True,
               help="Configuration TOML to write with the tuned law under [controllers]; its certificates go to "
                    "OUT with the suffix .certificates.json.")
-def tune(law: str, config_path: Path | None, budget: int, objective: dict[str, float], plants: int, seed: int,
+def tune(*, law: str, config_path: Path | None, budget: int, objective: dict[str, float], plants: int, seed: int,
          method: str, front: bool, store: Path | None, out: Path) -> int:
     """Tune a fuzzy law so that every candidate returned is proven stable, and write it."""
     import tomli_w

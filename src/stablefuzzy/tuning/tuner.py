@@ -23,6 +23,7 @@ same bytes. The final incumbent is certified again when it came from the file (a
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import math
 from collections.abc import Callable, Mapping
@@ -69,7 +70,14 @@ _CERTIFIED = ("incumbent", "front")
 
 
 class TuningError(StableFuzzyError, RuntimeError):
-    """No candidate of the budget was fully certified: nothing is returned (exit code 1 on the command line)."""
+    """No candidate of the budget was fully certified: nothing is returned (exit code 1 on the command line).
+
+    ``history`` holds the candidates evaluated and ``certificates`` the full certifications spent."""
+
+    def __init__(self, message: str, *, history: tuple[Evaluation, ...] = (), certificates: int = 0) -> None:
+        super().__init__(message)
+        self.history = history
+        self.certificates = certificates
 
 
 @dataclass(frozen=True, slots=True)
@@ -169,6 +177,8 @@ class _Search:
     history: list[Evaluation] = field(default_factory=list)
     best: tuple[float, Any, Any, Any, dict[str, float]] | None = None  # cost, law, eq. cert, sampled, goals
     best_from_store: NDArray[np.float64] | None = None
+    default_law: Any = None
+    default_x: tuple[float, ...] | None = None  # the point that stands for the hand design exactly (or None)
     front: bool = False
     archive: list[Evaluation] = field(default_factory=list)  # the certified designs (incumbents and front)
     certificates: int = 0  # full certifications computed in this process
@@ -178,6 +188,8 @@ class _Search:
         return dataclasses.replace(self.base, law=law)
 
     def law_at(self, x: NDArray[np.float64]) -> Any:
+        if self.default_x is not None and np.allclose(x, self.default_x, rtol=0.0, atol=1e-12):
+            return self.default_law  # the hand design itself (the optimiser's box mapping moves x0 by ulps)
         return candidate_law(self.space, self.space.decode(x), smc=self.smc, margin=self.spec.margin,
                              domain=self.domain)
 
@@ -210,8 +222,7 @@ class _Search:
         if got is None:
             got = self.evaluate(np.asarray(key))
             if self.store is not None:
-                with self.store.open("a", encoding="utf-8") as fh:
-                    fh.write(got.to_json() + "\n")
+                _append(self.store, got.to_json())
         else:
             if got.status == "incumbent":
                 self.best = (got.cost, None, None, None, dict(got.goals))
@@ -290,26 +301,57 @@ def _rescaled(law: Any, factor: float) -> Any:
     return dataclasses.replace(law, output_scale=law.output_scale * factor)
 
 
-def _replay(store: Path | None) -> dict[tuple[float, ...], Evaluation]:
-    if store is None or not store.exists():
+def _append(store: Path, line: str) -> None:
+    """Append one record; a partial last line (an interrupted write) is closed first, so only it is lost."""
+    with store.open("a+", encoding="utf-8") as fh:
+        fh.seek(0, 2)
+        if fh.tell() > 0:
+            fh.seek(fh.tell() - 1)
+            if fh.read(1) != "\n":
+                fh.write("\n")
+        fh.write(line + "\n")
+
+
+def _header(**what: Any) -> str:
+    """The store's first line: a hash of everything the replayed costs depend on (not the budget)."""
+    from stablefuzzy._version import __version__
+
+    text = repr(sorted((k, repr(v)) for k, v in {**what, "version": __version__}.items()))
+    return json.dumps({"tuning_store": hashlib.sha256(text.encode()).hexdigest()})
+
+
+def _replay(store: Path | None, header: str) -> dict[tuple[float, ...], Evaluation]:
+    """The evaluations of a store written by the same search; a new store gets its header. A store of another
+    search (other law, seed, population, weights, space, design, reference or version) is refused by name."""
+    if store is None:
         return {}
+    lines = store.read_text(encoding="utf-8").splitlines() if store.exists() else []
+    if not lines:
+        store.write_text(header + "\n", encoding="utf-8")
+        return {}
+    if lines[0] != header:
+        raise ParameterError(f"tune: store {store} was written by another search (its header {lines[0][:80]!r} "
+                             f"is not this search's); delete it or name another --store")
     out: dict[tuple[float, ...], Evaluation] = {}
-    for line in store.read_text(encoding="utf-8").splitlines():
+    for line in lines[1:]:
         ev = Evaluation.from_json(line)
         if ev is not None:
             out[ev.x] = ev
     return out
 
 
-def _default_point(space: DesignSpace, law: Any, smc: Any, spec: DesignSpec) -> NDArray[np.float64]:
+def _default_point(space: DesignSpace, law: Any, smc: Any, spec: DesignSpec) -> tuple[NDArray[np.float64], bool]:
     """The default design's representative in the space (ratio 1, its headroom from the grid; clipped into the
-    box): x = 0 but for the headroom when the space is centred on it (:meth:`DesignSpace.around`)."""
+    box) and whether it stands for the design exactly (not clipped): x = 0 but for the headroom when the space is
+    centred on it (:meth:`DesignSpace.around`)."""
     cand = Candidate(input_peaks(law), output_centres(law), 1.0, 1.0)
     unit = candidate_law(space, cand, smc=smc, margin=spec.margin, domain=law.input_scale)
-    headroom = max(law.output_scale / unit.output_scale, 1.0)
+    headroom = law.output_scale / unit.output_scale
+    kept = min(max(headroom, 1.0), space.headroom_max)
+    x = space.encode(dataclasses.replace(cand, headroom=kept))
     box = np.asarray(space.bounds())
-    x = space.encode(dataclasses.replace(cand, headroom=min(headroom, space.headroom_max)))
-    return np.clip(x, box[:, 0], box[:, 1])
+    clipped = np.clip(x, box[:, 0], box[:, 1])
+    return clipped, bool(kept == headroom and np.all(clipped == x))
 
 
 def tune(
@@ -386,15 +428,20 @@ def tune(
     default_law = suite.syntheses[law].law
     space = DesignSpace.around(law, default_law) if space is None else space
     pop = population(uncertainty, plants, seed=seed)
+    ref = default_reference(spec.speed) if reference is None else reference
     search = _Search(name=law, space=space, uncertainty=uncertainty, spec=spec, effects=effects, weights=weights,
                      plants=pop, default_goals={}, base=suite.controllers[law], smc=suite.smc_for(law),
                      domain=suite.syntheses[law].law.input_scale,
                      budget=int(budget), max_certificates=math.inf if max_certificates is None else max_certificates,
-                     reference=default_reference(spec.speed) if reference is None else reference,
-                     replay=_replay(None if store is None else Path(store)),
+                     reference=ref, replay=_replay(None if store is None else Path(store), _header(
+                         law=law, method=method, seed=seed, plants=plants, weights=sorted(weights.items()),
+                         space=space, spec=spec, effects=effects, reference=ref, front=front,
+                         uncertainty=uncertainty)),
                      store=None if store is None else Path(store), progress=progress, front=front)
     search.default_goals = search.simulate(default_law)
-    x0 = _default_point(space, default_law, search.smc, spec)
+    x0, exact = _default_point(space, default_law, search.smc, spec)
+    if exact:
+        search.default_law, search.default_x = default_law, tuple(float(v) for v in x0)
     _run(search, x0, method=method, seed=seed)
     return _result(search, method=method, seed=seed, default_cost=weighted_cost(search.default_goals,
                                                                                search.default_goals, weights))
@@ -424,7 +471,7 @@ def _result(search: _Search, *, method: str, seed: int, default_cost: float) -> 
             f"tune {search.name}: none of the {len(search.history)} candidates was fully certified "
             f"({search.certificates_done} full certifications tried; statuses: "
             f"{', '.join(sorted({e.status for e in search.history}))}); no design written — raise --budget or "
-            f"widen the design")
+            f"widen the design", history=tuple(search.history), certificates=search.certificates_done)
     if search.best_from_store is not None:  # trust no store: certify the final incumbent again
         law = search.law_at(search.best_from_store)
         proven = search.certify(law, search.simulate(law))
