@@ -41,11 +41,12 @@ from stablefuzzy.plant.uncertainty import ParameterUncertainty
 from stablefuzzy.references import ReferenceTrajectory, default_reference
 from stablefuzzy.stability.sampled import (
     SampledCertificate,
+    certify_sampled,
     edot_allowance,
     small_signal_radius,
     smallest_region,
 )
-from stablefuzzy.suite import DesignSpec, design_controllers, sampled_certificates
+from stablefuzzy.suite import DesignSpec, design_controllers
 from stablefuzzy.synthesis import input_peaks, output_centres
 from stablefuzzy.tuning.objective import (
     CHATTER_HF,
@@ -178,6 +179,7 @@ class _Search:
     best: tuple[float, Any, Any, Any, dict[str, float]] | None = None  # cost, law, eq. cert, sampled, goals
     best_from_store: NDArray[np.float64] | None = None
     default_law: Any = None
+    last_cert: Any = None  # the eq. (12)/(14) certificate of the last lifted law (:func:`_proven`)
     default_x: tuple[float, ...] | None = None  # the point that stands for the hand design exactly (or None)
     front: bool = False
     archive: list[Evaluation] = field(default_factory=list)  # the certified designs (incumbents and front)
@@ -277,24 +279,41 @@ class _Search:
         return not any(all(e.goals[k] <= goals[k] for k in keys) for e in self.archive)
 
     def certify(self, law: Any, goals: dict[str, float]) -> tuple[Any, Any, SampledCertificate, dict[str, float]] | str:
-        """The full certificate (module docstring, step 4): (law, eq. cert, sampled cert, goals) or why not."""
+        """The full certificate (module docstring, step 4): (law, eq. cert, sampled cert, goals) or why not.
+
+        Theorem S first — the usual failure, and the cheaper one to find — then eq. (12)/(14) to the margin;
+        where that proof falls short the law is lifted once and Theorem S is proven again for the lifted law.
+        (Theorem S alone: the adversarial search that ``sampled_certificates`` adds where it does not hold only
+        names the failure, and a candidate that fails is dropped whatever its name.)"""
         self.certificates += 1
         m = self.spec.margin
         for attempt in range(2):
+            sampled = certify_sampled(self.controller(law), uncertainty=self.uncertainty,
+                                      envelope=self.spec.envelope, effects=self.effects, speed=self.spec.speed)
+            if not sampled.holds:
+                return f"sampled-data {sampled.verdict}"
+            if attempt == 1:
+                break
             suite = design_controllers(self.uncertainty, self.spec, effects=self.effects, laws={self.name: law},
                                        only=(self.name,))
             cert = suite.certificates[self.name]
             if cert.holds and cert.certified_lower_bound >= m:
                 break
-            if attempt == 1 or not cert.holds:
+            lifted = _rescaled(law, (1.0 + m) / (1.0 + cert.certified_lower_bound) * _LIFT)
+            if not cert.holds or not _proven(self, lifted, m):
                 return f"eq. ({'12' if self.name == 'fsmc' else '14'}) {cert.verdict}, proven " \
                        f"{cert.certified_lower_bound:.3g} < {m:g}"
-            law = _rescaled(law, (1.0 + m) / (1.0 + cert.certified_lower_bound) * _LIFT)
-            goals = self.simulate(law)
-        sampled = sampled_certificates(suite, uncertainty=self.uncertainty, effects=self.effects)[self.name]
-        if not sampled.holds:
-            return f"sampled-data {sampled.verdict}"
+            law, goals = lifted, self.simulate(lifted)
+            cert = self.last_cert
         return law, cert, sampled, goals
+
+
+def _proven(search: _Search, law: Any, margin: float) -> bool:
+    """Whether eq. (12)/(14) proves ``margin`` for ``law`` (its certificate kept in ``search.last_cert``)."""
+    suite = design_controllers(search.uncertainty, search.spec, effects=search.effects, laws={search.name: law},
+                               only=(search.name,))
+    search.last_cert = suite.certificates[search.name]
+    return bool(search.last_cert.holds and search.last_cert.certified_lower_bound >= margin)
 
 
 def _rescaled(law: Any, factor: float) -> Any:
