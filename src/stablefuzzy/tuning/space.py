@@ -7,18 +7,21 @@ A point x of the box :meth:`DesignSpace.bounds` decodes (:meth:`DesignSpace.deco
 - the positive output centres 0 < c₁ < … < c_h = 1 likewise (odd output, centre 0 at 0), θ = ρ_out + x_out,
   x_out ∈ [−w_out, w_out]^h;
 - for the fuzzy PD / P(I+D), eq. (13)'s input scale as a log-ratio to a reference N₀ (the reference design's):
-  N_s = N₀ e^ν, ν ∈ [log r₀, log r₁] [rad/s], by default r ∈ [1, 3]. Not below 1: Theorem S needs the law's
-  inputs unclipped on its region (rows |xᵢ| ≤ 1), and in a first fuzzy PD search over [1/2, 2] (300 candidates,
-  docs/tuning.md) every candidate better than the default was ``undecided`` there, 11 of the 12 with N_s between
-  0.51 and 0.96 N₀. The fuzzy SMC keeps N = the envelope's |s̄| range (its eq. (12) certificate covers exactly
-  that);
+  N_s = N₀ e^ν, ν ∈ [log r₀, log r₁] [rad/s], by default r ∈ [0.8, 1.5]. Theorem S needs the law's inputs
+  unclipped on its region (rows |xᵢ| ≤ 1): in a first fuzzy PD search over [1/2, 2] (300 candidates,
+  docs/tuning.md) every candidate better than the default was ``undecided``, 11 of the 12 with N_s between 0.51
+  and 0.96 N₀. The fuzzy SMC keeps N = the envelope's |s̄| range (its eq. (12) certificate covers exactly that);
 - the output scale as a log-headroom over the least one that meets the margin on a dense grid:
-  G = G_req e^κ, κ ∈ [0, log k] [N·m] (:mod:`.objective` computes G_req; the certificate then proves or lifts).
+  G = G_req e^κ, κ ∈ [0, log k] [N·m], by default k = 1.5 (:mod:`.objective` computes G_req; the certificate
+  then proves or lifts).
 
 ρ_in, ρ_out are the log-increments of a reference design (:meth:`DesignSpace.around` — the hand design, so that
 x = 0 *is* it); without one, 0 (uniform peaks and centres). Centring matters: the certifiable laws are a thin set
 (the fuzzy torque must dominate the SMC everywhere while, near the layer, leaving the servo voltage to spare), and
-in a first fuzzy P(I+D) search with free centres 38 of 40 candidates already failed the voltage filter.
+in a first fuzzy P(I+D) search with free centres 38 of 40 candidates already failed the voltage filter; with
+shape offsets of ±0.3 around the fuzzy PD's hand design, 55 of 80 were still ``undecided`` under Theorem S and
+none but the hand design certified, while with the shape held (scales only) 16 of 30 certified. Hence the default
+offsets of ±0.1: the shapes move a little, the scales carry the trade-off.
 
 Increasing peaks and centres, oddness and positive scales hold by construction: a candidate can fail a
 certificate, never be malformed. The map is many-to-one only through the common shift of each group of
@@ -90,8 +93,8 @@ class DesignSpace:
     n_terms : int
         Odd number of terms per variable (9: NVL … PVL).
     input_width, output_width : float
-        w_in, w_out: each log-increment offset in [−w, w] [-] (w = 1: a gap up to e ≈ 2.7× larger or smaller
-        than the reference's, relative to the others).
+        w_in, w_out: each log-increment offset in [−w, w] [-] (w = 0.1: a gap up to e^0.2 ≈ 1.22× larger or
+        smaller than the reference's, relative to the others).
     input_scale_range : (float, float)
         (r₀, r₁), 0 < r₀ < r₁: N_s / N₀ in [r₀, r₁] (fuzzy PD / P(I+D) only) [-].
     headroom_max : float
@@ -102,10 +105,10 @@ class DesignSpace:
 
     law: str
     n_terms: int = 9
-    input_width: float = 0.3
-    output_width: float = 0.3
-    input_scale_range: tuple[float, float] = (1.0, 1.5)
-    headroom_max: float = 1.2
+    input_width: float = 0.1
+    output_width: float = 0.1
+    input_scale_range: tuple[float, float] = (0.8, 1.5)
+    headroom_max: float = 1.5
     input_reference: tuple[float, ...] = ()
     output_reference: tuple[float, ...] = ()
 
