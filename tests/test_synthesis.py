@@ -146,10 +146,10 @@ def test_the_margin_is_bounded_by_the_actuator() -> None:
 
 
 def test_the_proof_loop_lifts_by_the_missing_factor_and_gives_up_with_a_named_error() -> None:
-    """_prove on stand-in certificates: r scales as f·(1 + r) − 1 with the output scale, so one lift suffices."""
+    """prove_margin on stand-in certificates: r scales as f·(1 + r) − 1 with the output scale, so one lift suffices."""
     from stablefuzzy.errors import SynthesisError
     from stablefuzzy.stability import Certificate
-    from stablefuzzy.synthesis import _prove
+    from stablefuzzy.synthesis import prove_margin
 
     def cert(verdict: str, lower: float) -> Certificate:
         return Certificate(condition="eq12", verdict=verdict, min_margin=lower, worst_point=(0.0,),
@@ -162,11 +162,11 @@ def test_the_proof_loop_lifts_by_the_missing_factor_and_gives_up_with_a_named_er
         seen.append((scale, target))
         return cert("holds", 1.01 * scale - 1.0)
 
-    _law, c = _prove(lambda scale: scale, certify_at, 1.0, 0.05, "test")
+    _law, c = prove_margin(lambda scale: scale, certify_at, 1.0, 0.05, "test")
     assert c.certified_lower_bound >= 0.05 and len(seen) == 2 and seen[1][1] == 0.05
     assert seen[1][0] == pytest.approx(1.05 / 1.01, rel=1e-8)  # (1 + m)/(1 + L), L = 0.01, and the 1e-9 overshoot
     with pytest.raises(SynthesisError, match=r"test: could not prove the margin 0\.05"):
-        _prove(lambda scale: scale, lambda law, m: cert("undecided", 0.0), 1.0, 0.05, "test")
+        prove_margin(lambda scale: scale, lambda law, m: cert("undecided", 0.0), 1.0, 0.05, "test")
 
 
 def test_a_three_term_law_cannot_be_proven_and_says_so() -> None:
