@@ -7,8 +7,9 @@ PD / P(I+D): half of a 121 × 121 grid of the input box, Table 1 being symmetric
 proof: the incumbent's eq. (12)/(14) certificate proves the margin or lifts G (:func:`~stablefuzzy.synthesis.
 prove_margin`).
 
-**Hard goals**, normalised so that < 1 means met (:class:`HardGoals`), each a *necessary* condition of the
-sampled-data certificate, so a filter that never rejects a certifiable law:
+**Hard goals**, normalised so that < 1 means met (:class:`HardGoals`); the first two are *necessary* conditions of
+the sampled-data certificate (so they never reject a certifiable law), the third a choice — it rejects what the
+loop that runs, friction on, shows chattering, where Theorem S (about the friction-free loop) might still hold:
 
 - ``torque``: the voltage the law's torque takes on the smallest region Theorem S tries (|s̄| ≤ Y_min,
   :func:`~stablefuzzy.stability.sampled.smallest_region`; the largest |τ| on a grid there, a lower bound of every
