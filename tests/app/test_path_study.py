@@ -149,6 +149,7 @@ def test_bad_options_are_one_line_before_any_work(args: list[str], option: str, 
     assert not out.exists()
 
 
+@pytest.mark.slow  # a CLI study run (≈ 9 s)
 def test_cli_ranking_follows_the_table(tmp_path: Path) -> None:
     out = tmp_path / "cli"
     code, stdout, _ = cli("study", "path-tracking", "--controllers", "smc,pid", "--outer", "pure-pursuit",

@@ -29,6 +29,7 @@ def small_run(tmp_path_factory):
     return tune("fsmc", uncertainty=UNC, budget=6, plants=2, seed=3, store=store), store
 
 
+@pytest.mark.slow  # a tuning run (≈ 8 s) and its resume
 def test_the_design_returned_is_fully_certified(small_run) -> None:
     res, _ = small_run
     assert res.certificate.holds and res.certificate.certified_lower_bound >= DesignSpec().margin
@@ -40,6 +41,7 @@ def test_the_design_returned_is_fully_certified(small_run) -> None:
     assert first.status == "incumbent" and first.cost == res.default_cost  # the hand design itself, exactly
 
 
+@pytest.mark.slow  # a tuning run (≈ 8 s) and its resume
 def test_the_store_holds_every_candidate_and_resumes_to_the_same_design(small_run, tmp_path: Path) -> None:
     res, store = small_run
     header, *lines = store.read_text().splitlines()
