@@ -183,7 +183,6 @@ class _Search:
     default_x: tuple[float, ...] | None = None  # the point that stands for the hand design exactly (or None)
     front: bool = False
     archive: list[Evaluation] = field(default_factory=list)  # the certified designs (incumbents and front)
-    certificates: int = 0  # full certifications computed in this process
     certificates_done: int = 0  # full certifications the history stands for (replayed ones included)
 
     def controller(self, law: Any) -> Any:
@@ -285,7 +284,6 @@ class _Search:
         where that proof falls short the law is lifted once and Theorem S is proven again for the lifted law.
         (Theorem S alone: the adversarial search that ``sampled_certificates`` adds where it does not hold only
         names the failure, and a candidate that fails is dropped whatever its name.)"""
-        self.certificates += 1
         m = self.spec.margin
         for attempt in range(2):
             sampled = certify_sampled(self.controller(law), uncertainty=self.uncertainty,
