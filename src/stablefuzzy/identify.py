@@ -1,11 +1,19 @@
 """Identification of the steer axis from vehicle logs: eq. (2) by least squares, with joint intervals (issue 25).
 
-**Status** (issue 25 stays open; ``benchmarks/identification.py`` measures it and docs/vehicle.md quotes it):
-the joint intervals hold the truth on ≥ 93 % of 200 simulated logs for every quantity it identifies, but the
-median errors of R and Kb are 0.3–0.5 σ where the acceptance asks < 0.2 σ (their intervals are ±0.2 %: the
-approximations of the per-sample mean current show at that level). :func:`identified_uncertainty` turns the
-estimates into the box the rest of the tool reads (``stablefuzzy identify``), refusing to invent a bound for what
-the logs do not identify.
+**Status** (``benchmarks/identification.py`` measures it and docs/vehicle.md quotes it): on 200 simulated logs
+with noise, quantisation and the computation delay the joint intervals hold the truth on ≥ 96 % of the logs for
+every quantity it identifies, with median errors within 0.2 σ. :func:`identified_uncertainty` turns the estimates
+into the box the rest of the tool reads (``stablefuzzy identify``), refusing to invent a bound for what the logs do
+not identify.
+
+**Errors in variables.** The angle and the speed are measured (noise, quantisation); a regressor measured with
+error biases plain least squares towards zero. Two remedies: (a) every window's
+row is the mean of the rows of the windows whose ends are shifted by −``END_AVERAGE`` … +``END_AVERAGE``
+samples — each column is linear in the data, so the mean row obeys the same equation exactly, while the errors
+at the ends enter averaged; (b) the steer row's Δω, the rate's change from the differentiated filtered angle, keeps an
+error whose variance is the raw angle's white-noise variance (from third differences) times the operator's
+energy, and the corrected least squares of :func:`_fit` removes its attenuation (Fuller 1987). Δv is not
+corrected: the speed loop acts on the measured speed, so its error is not independent of the true speed.
 
 **Electrical** (the servo, :mod:`stablefuzzy.plant.actuator`): with the command u held over a sample and the
 current limiter inactive, L i' = G u − R i − Kb n ω. (i) Per sample, its exact zero-order-hold form
@@ -15,7 +23,8 @@ current limiter inactive, L i' = G u − R i − Kb n ω. (i) Per sample, its ex
 (the back-EMF's convolution with ω linear over the sample; ω from the zero-phase filtered angle) gives the decay
 a, and L = −R Ts/ln a with the R of (ii); L's interval is the hull of that and of (ii)'s own Δi coefficient
 (each estimator's approximation biases it by a few per cent, more than its noise-only interval allows).
-(ii) Over windows of ``window`` seconds, its integral G Ts Σu = R ∫i dt + Kb n Δγ + L Δi gives R and Kb:
+(ii) Over windows of ``window`` seconds, its integral G Ts Σu = R ∫i dt + Kb n Δγ + L Δi (+ c Δω, a nuisance
+column: the per-sample mean current's leading error is proportional to the rate's change) gives R and Kb:
 the back-EMF's integral is the angle's change, so the steer's fast motion, which the encoder cannot resolve,
 and its quantisation enter only at the window's ends; ∫i over each sample follows from the current's
 exponential relaxation with the decay a of (i). Samples where the supply clips G u, the current is
@@ -71,6 +80,8 @@ _ROWS_PER_PARAMETER = 10
 #: Resamples of the moving-block bootstrap.
 BOOTSTRAP = 200
 _LOOSE = 0.5
+#: Samples each side over which the windows' ends are averaged (:func:`_window_rows`).
+END_AVERAGE = 10
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -119,7 +130,7 @@ class Identification:
 
 def identify(logs: Sequence[VehicleLog], facts: MotorFacts, *, efficiency: tuple[float, float] | None = None,
              level: float = 0.95, cutoff: float = 4.0, rate_cutoff: float = 8.0, stick_margin: float = 0.05,
-             guard: float = 0.3, lag: int | None = None, block: float = 2.0, window: float = 0.5,
+             guard: float = 0.3, lag: int | None = None, block: float = 2.0, window: float = 1.0,
              row_window: float = 0.2, seed: int = 0) -> Identification:
     """Estimate the steer axis's parameters from ``logs`` (module docstring).
 
@@ -161,7 +172,7 @@ def identify(logs: Sequence[VehicleLog], facts: MotorFacts, *, efficiency: tuple
     elec = _fit(y_e, x_e, lag_n, level, block=block_n, seed=seed)
     cond["electrical"], samples["electrical"] = elec.cond, y_e.size
     a = float(elec.beta[0])
-    y_w, x_w = _stack([_window_rows(log, facts, a, window) for log in logs])
+    y_w, x_w = _stack([_window_rows(log, facts, a, window, rate_cutoff) for log in logs])
     samples["electrical windows"] = y_w.size
     if y_w.size < _ROWS_PER_PARAMETER * x_w.shape[1]:  # too short to integrate the servo over: nothing is known
         why = (f"only {y_w.size} usable windows of {window:g} s for the servo's R and Kb (need "
@@ -173,7 +184,9 @@ def identify(logs: Sequence[VehicleLog], facts: MotorFacts, *, efficiency: tuple
     kb = _servo_from_windows(win, facts, out)
     _inductance(elec, win, ts, out[ELECTRICAL[0]], out)
     servo = (out[ELECTRICAL[0]].value, out[ELECTRICAL[1]].value, out[ELECTRICAL[2]].value * facts.gear_ratio)
-    y_m, x_m = _stack([_mechanical_rows(log, facts, cutoff, stick_margin, guard, servo, row_window) for log in logs])
+    parts = [_mechanical_rows(log, facts, cutoff, stick_margin, guard, servo, row_window) for log in logs]
+    y_m, x_m = _stack([(p[0], p[1]) for p in parts])
+    noise = (np.concatenate([p[2] for p in parts]), np.concatenate([p[3] for p in parts]))
     samples["mechanical"] = y_m.size
     if y_m.size < _ROWS_PER_PARAMETER * x_m.shape[1]:  # too little slipping one way: nothing of the row is known
         why = (f"only {y_m.size} windows of {row_window:g} s where the steer slips one way (need "
@@ -183,7 +196,7 @@ def identify(logs: Sequence[VehicleLog], facts: MotorFacts, *, efficiency: tuple
         out[EFFICIENCY] = _efficiency(efficiency)
         cond["mechanical"] = math.nan
         return Identification(out, cond, samples, level, ratios)
-    mech = _fit(y_m, x_m, 1, level, block=max(1, round(block / row_window)), seed=seed + 1)
+    mech = _fit(y_m, x_m, 1, level, block=max(1, round(block / row_window)), seed=seed + 1, noise=noise)
     cond["mechanical"] = mech.cond
     ratios = _mechanical(mech, kb, efficiency, out)
     return Identification(out, cond, samples, level, ratios)
@@ -203,8 +216,13 @@ def _stack(parts: list[tuple[NDArray[np.float64], NDArray[np.float64]]]) -> tupl
 
 
 def _fit(y: NDArray[np.float64], x: NDArray[np.float64], lag: int, level: float, *, block: int,
-         seed: int) -> _Fit:
-    """OLS on the columns that move, HAC covariance (Newey–West), the Bonferroni z of ``level``."""
+         seed: int, noise: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None) -> _Fit:
+    """Least squares on the columns that move, HAC covariance (Newey–West), the Bonferroni z of ``level``.
+
+    ``noise`` = (per-row variances of each column's measurement error (N, p), per-row covariances of each column's
+    error with y's (N, p)): the corrected least squares of errors in variables (Fuller 1987, sec. 2.2),
+    β = (XᵀX − Σ S_xx)⁻¹ (Xᵀy − Σ s_xy), whose estimating equation is unbiased where plain least squares is
+    attenuated; its HAC sandwich and the bootstrap use the same correction."""
     if y.size < _ROWS_PER_PARAMETER * x.shape[1]:
         raise ParameterError(f"identify: {y.size} usable samples for {x.shape[1]} parameters; the logs do not "
                              "move the axis enough (longer logs, or an exciting profile: stablefuzzy excite)")
@@ -212,12 +230,15 @@ def _fit(y: NDArray[np.float64], x: NDArray[np.float64], lag: int, level: float,
     silent = rms < _SILENT * rms.max()
     cols = ~silent
     xs = x[:, cols] / rms[cols]
+    s_xx, s_xy = ((np.zeros_like(xs), np.zeros_like(xs)) if noise is None
+                  else (noise[0][:, cols] / rms[cols] ** 2, noise[1][:, cols] / rms[cols]))
     q, r = np.linalg.qr(xs)
-    b_s = np.linalg.solve(r, q.T @ y)
+    bread = np.linalg.inv(xs.T @ xs - np.diag(s_xx.sum(axis=0)))
+    b_s = bread @ (xs.T @ y - s_xy.sum(axis=0)) if noise is not None else np.linalg.solve(r, q.T @ y)
     resid = y - xs @ b_s
-    rinv = np.linalg.inv(r)
-    hac = rinv @ rinv.T @ _newey_west(xs * resid[:, None], lag) @ rinv @ rinv.T
-    boot = _block_bootstrap(y, xs, block, seed)
+    score = xs * resid[:, None] + s_xx * b_s[None, :] - s_xy  # the corrected estimating equation, per row
+    hac = bread @ _newey_west(score, lag) @ bread.T
+    boot = _block_bootstrap(y, xs, block, seed, s_xx, s_xy)
     # the wider of the two per parameter (correlations from the bootstrap): neither is allowed to be optimistic
     scale = np.sqrt(np.maximum(np.diag(hac), np.diag(boot)) / np.maximum(np.diag(boot), 1e-300))
     cov_s = boot * np.outer(scale, scale)
@@ -230,16 +251,24 @@ def _fit(y: NDArray[np.float64], x: NDArray[np.float64], lag: int, level: float,
     return _Fit(beta, cov, z, float(np.linalg.cond(r)), silent)
 
 
-def _block_bootstrap(y: NDArray[np.float64], x: NDArray[np.float64], block: int, seed: int) -> NDArray[np.float64]:
-    """Covariance of the least-squares coefficients over moving-block bootstrap resamples of the rows (seeded)."""
+def _block_bootstrap(y: NDArray[np.float64], x: NDArray[np.float64], block: int, seed: int,
+                     s_xx: NDArray[np.float64], s_xy: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Covariance of the (corrected) least-squares coefficients over moving-block bootstrap resamples of the
+    rows (seeded)."""
     rng = np.random.default_rng(seed)
     n = y.size
     blocks = max(1, n // block)
     starts = rng.integers(0, max(1, n - block + 1), size=(BOOTSTRAP, blocks))
     est = np.empty((BOOTSTRAP, x.shape[1]))
+    corrected = bool(np.any(s_xx) or np.any(s_xy))
     for b in range(BOOTSTRAP):
         idx = (starts[b][:, None] + np.arange(min(block, n))[None, :]).ravel()
-        est[b] = np.linalg.lstsq(x[idx], y[idx], rcond=None)[0]
+        if corrected:
+            xb = x[idx]
+            est[b] = np.linalg.lstsq(xb.T @ xb - np.diag(s_xx[idx].sum(axis=0)), xb.T @ y[idx]
+                                     - s_xy[idx].sum(axis=0), rcond=None)[0]  # a resample may miss a column
+        else:
+            est[b] = np.linalg.lstsq(x[idx], y[idx], rcond=None)[0]
     return np.cov(est, rowvar=False)
 
 
@@ -274,7 +303,8 @@ def _electrical_rows(log: VehicleLog, f: MotorFacts, cutoff: float) -> tuple[NDA
 
 
 def _mechanical_rows(log: VehicleLog, f: MotorFacts, cutoff: float, margin: float, guard: float,
-                     servo: tuple[float, float, float], window: float) -> tuple[NDArray, NDArray]:
+                     servo: tuple[float, float, float], window: float,
+                     ends: int = END_AVERAGE) -> tuple[NDArray, NDArray, NDArray, NDArray]:
     """The steer row integrated over windows of ``window`` seconds (module docstring): per sample interval the
     mean current from the electrical equation integrated over it (R T ī = G u_k T − Kb n Δγ − L Δi, exact while
     the command is held and the limiter inactive; R, L, Kb n of the electrical fits), the columns at the
@@ -294,18 +324,68 @@ def _mechanical_rows(log: VehicleLog, f: MotorFacts, cutoff: float, margin: floa
     n_guard = math.ceil(guard / ts)
     moving = np.where(np.abs(w) >= f.stick_rate + margin, sgn, 0.0)  # slipping one way, clear of the stick band
     span = np.convolve(moving, np.ones(2 * n_guard + 1), "same")
-    keep = (np.abs(span) == 2 * n_guard + 1) & (np.abs(w) < 0.95 * f.rate_threshold) & usable  # all ±guard
-    keep[:n_guard] = keep[-n_guard:] = False  # the filter's ends
+    linear = (np.abs(w) < 0.95 * f.rate_threshold) & usable
+    keep = (np.abs(span) == 2 * n_guard + 1) & linear  # all ±guard
+    short = max(0, n_guard - ends)  # what the shifted windows' ends need: within `ends` of a kept interval
+    near = (np.abs(np.convolve(moving, np.ones(2 * short + 1), "same")) == 2 * short + 1) & linear
+    keep[:n_guard] = keep[-n_guard:] = near[:n_guard] = near[-n_guard:] = False  # the filter's ends
     # integrated over windows of `window` s inside runs of kept intervals: Mω Δω + N Δv + Σ(...) Ts = η n Kt Σ ī Ts
     # (no second derivative: the angle's noise enters Δω at the window's ends only)
     cols = np.column_stack([w * w, v * w, (1.0 - b) * sgn, b * sgn]) * ts
     n_w = max(2, round(window / ts))
     starts = _window_starts(keep, n_w)
     if starts.size == 0:
-        return np.zeros(0), np.zeros((0, 6))
-    idx = starts[:, None] + np.arange(n_w)[None, :]
-    x = np.column_stack([v_s[starts + n_w] - v_s[starts], w_s[starts + n_w] - w_s[starts], cols[idx].sum(axis=1)])
-    return f.gear_ratio * ts * cur[idx].sum(axis=1), x
+        return np.zeros(0), np.zeros((0, 6)), np.zeros((0, 6)), np.zeros((0, 6))
+    # each row the mean of the windows shifted by −ends … +ends samples (exact: every column is linear in the
+    # data; the ends' errors enter averaged), so every interval those windows use must be linear and slipping
+    # the same way (within `ends` of a kept window, the guard less `ends` suffices for that)
+    bad = np.concatenate([[0], np.cumsum(~near)])
+    lo, hi = starts, starts + n_w
+    inside = (lo - ends >= 0) & (hi + ends <= keep.size)
+    lo, hi = lo[inside], hi[inside]
+    good = bad[hi + ends] - bad[lo - ends] == 0
+    lo, hi = lo[good], hi[good]
+
+    def summed(c: NDArray[np.float64]) -> NDArray[np.float64]:  # Σ over each window, end-averaged
+        run = _end_average(np.concatenate([[0.0], np.cumsum(c)]), ends)
+        return run[hi] - run[lo]
+
+    def change(c: NDArray[np.float64]) -> NDArray[np.float64]:
+        run = _end_average(c, ends)
+        return run[hi] - run[lo]
+
+    x = np.column_stack([change(v_s), change(w_s), *(summed(col) for col in cols.T)])
+    # the measurement error of Δω (errors in variables; its covariance with y's, through the angle in the mean
+    # current, vanishes for a zero-phase filter and is computed anyway): the raw angle's white-noise variance ×
+    # the operator's energy. Δv is left uncorrected: the speed loop acts on the measured speed, so its error is
+    # not independent of the true speed and the same correction overshoots (docs/vehicle.md)
+    e_ww, e_wg, _ = _error_energy(cutoff, ts, n_w, ends)
+    var_g = _white_variance(log.steer_angle)
+    s_xx, s_xy = np.zeros_like(x), np.zeros_like(x)
+    s_xx[:, 1] = var_g * e_ww
+    s_xy[:, 1] = -f.gear_ratio * kbn / r * var_g * e_wg
+    return f.gear_ratio * ts * summed(cur), x, s_xx, s_xy
+
+
+def _white_variance(x: NDArray[np.float64]) -> float:
+    """The variance of a signal's white measurement error from its third differences (var Δ³ε = 20 σ²; a smooth
+    signal's own third difference, of order Ts³ x‴, is negligible at 100 Hz) [unit²]."""
+    d3 = np.diff(x, 3)
+    return float(np.mean(d3 * d3)) / 20.0
+
+
+def _error_energy(cutoff: float, ts: float, n_w: int, ends: int) -> tuple[float, float, float]:
+    """Σᵤ of products of the window differences of the impulse responses of the rate (gradient of the filtered
+    angle) and of the filtered angle, both end-averaged: a white error of variance σ² in the angle puts σ²·e_ww
+    into a window's Δω, σ²·e_wg into its covariance with the angle's change, σ²·e_gg into the latter."""
+    size = 8 * (n_w + 2 * ends) + 2048
+    imp = np.zeros(size)
+    imp[size // 2] = 1.0
+    low = _lowpass(imp, cutoff, ts)
+    hg = np.nan_to_num(_end_average(low, ends))
+    hw = np.nan_to_num(_end_average(np.gradient(low, ts), ends))
+    dg, dw = hg[n_w:] - hg[:-n_w], hw[n_w:] - hw[:-n_w]
+    return float(dw @ dw), float(dw @ dg), float(dg @ dg)
 
 
 def _window_starts(keep: NDArray[np.bool_], n: int) -> NDArray[np.int64]:
@@ -359,11 +439,25 @@ def _inductance(fit: _Fit, win: _Fit, ts: float, r: Estimate, out: dict[str, Est
     out[ELECTRICAL[1]] = _estimate(ELECTRICAL[1], ind(r.value, a), min(*ends, w_lo), max(*ends, w_hi))
 
 
-def _window_rows(log: VehicleLog, f: MotorFacts, a: float, window: float) -> tuple[NDArray, NDArray]:
+def _end_average(x: NDArray[np.float64], m: int) -> NDArray[np.float64]:
+    """The centred mean of ``x`` over 2m + 1 samples (NaN where it would leave the record)."""
+    out = np.full(x.size, np.nan)
+    if x.size > 2 * m:
+        out[m: x.size - m] = np.convolve(x, np.full(2 * m + 1, 1.0 / (2 * m + 1)), "valid")
+    return out
+
+
+def _window_rows(log: VehicleLog, f: MotorFacts, a: float, window: float, cutoff: float,
+                 ends: int = END_AVERAGE) -> tuple[NDArray, NDArray]:
     """The electrical equation integrated over windows of ``window`` seconds (module docstring): G Ts Σu =
     R ∫i dt + Kb n Δγ + L Δi — the back-EMF's integral is the angle's change, exact whatever the rate did in
     between (the encoder's error enters only at the window's ends); ∫i over each sample from its exponential
-    relaxation (decay a of the sample-level fit)."""
+    relaxation (decay a of the sample-level fit).
+
+    Each row is the mean of the rows of the 2·``ends`` + 1 windows whose ends are shifted by −ends … +ends samples:
+    every column is linear in the data, so the mean row obeys the same equation exactly, while the angle's noise
+    and quantisation at the ends — the regressor's own error, which biases Kb towards zero and R up
+    (errors in variables) — enter averaged over 2·ends + 1 samples."""
     ts = log.period
     if not 0.0 < a < 1.0:
         raise ParameterError(f"identify: the current's decay over a sample a = {a:.3g} is not in (0, 1)")
@@ -374,11 +468,18 @@ def _window_rows(log: VehicleLog, f: MotorFacts, a: float, window: float) -> tup
     ok = _linear_servo(volt, i, f) & (np.abs(rate) < 0.9 * f.rate_threshold)
     n = max(2, round(window / ts))
     m = (i.size - 1) // n
-    ok_w = ok[: m * n].reshape(m, n).all(axis=1)
-    y = ts * volt[:-1][: m * n].reshape(m, n).sum(axis=1)
-    x = np.column_stack([ts * mean[: m * n].reshape(m, n).sum(axis=1),
-                         f.gear_ratio * (log.steer_angle[n: m * n + 1: n] - log.steer_angle[0: m * n: n]),
-                         i[n: m * n + 1: n] - i[0: m * n: n]])
+    # cumulative sums at the sample instants (index t: the sum over intervals 0 … t−1), end-averaged
+    cum_u, cum_i = (_end_average(np.concatenate([[0.0], np.cumsum(c)]), ends) for c in (volt[:-1], mean))
+    gam, cur = _end_average(log.steer_angle, ends), _end_average(i, ends)
+    rate_f = _end_average(np.gradient(_lowpass(log.steer_angle, cutoff, ts), ts), ends)
+    bad = _end_average(np.concatenate([[0.0], np.cumsum(~ok)]).astype(float), 0)
+    lo, hi = np.arange(m) * n, np.arange(1, m + 1) * n
+    inside = (lo - ends >= 0) & (hi + ends <= ok.size)
+    lo, hi = lo[inside], hi[inside]
+    ok_w = bad[hi + ends] - bad[lo - ends] == 0  # every interval any shifted window uses
+    y = ts * (cum_u[hi] - cum_u[lo])
+    x = np.column_stack([ts * (cum_i[hi] - cum_i[lo]), f.gear_ratio * (gam[hi] - gam[lo]), cur[hi] - cur[lo],
+                         rate_f[hi] - rate_f[lo]])
     return y[ok_w], x[ok_w]
 
 
