@@ -300,6 +300,7 @@ def test_a_sampled_holds_is_never_contradicted_by_simulation(name: str, options:
         assert cert.verdict in ("small_signal_unstable", "undecided")
 
 
+@pytest.mark.slow  # end to end (make test measured 6:08 on a slow day, over its 5-min goal)
 def test_certificates_in_two_processes_are_those_of_one() -> None:
     from stablefuzzy.suite import sampled_certificates
 

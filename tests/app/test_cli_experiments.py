@@ -63,6 +63,7 @@ def test_synth_writes_a_loadable_config(synthesised):
     assert all(fixed[n].design_margin == Config().design.margin for n in ("fsmc", "fpd", "fpid"))
 
 
+@pytest.mark.slow  # end to end (make test measured 6:08 on a slow day, over its 5-min goal)
 def test_verify_holds_then_planted_violation(synthesised, tmp_path):
     out_dir = tmp_path / "v"
     code, _out, err = cli("verify", "--config", synthesised, "--out", out_dir)

@@ -94,6 +94,7 @@ def test_the_pinned_laws_give_the_golden_metrics(runs: dict) -> None:
     assert golden_diffs(runs) == []
 
 
+@pytest.mark.slow  # end to end (make test measured 6:08 on a slow day, over its 5-min goal)
 def test_the_tolerance_covers_a_thousand_times_the_rounding(runs: dict) -> None:
     """Output scales × (1 + 1e-12): every metric moves, by less than SIM_RTOL (the loop's amplification)."""
     nudged = pinned_runs(pinned_config(1.0 + 1e-12))

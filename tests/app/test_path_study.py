@@ -189,6 +189,7 @@ def test_every_controller_ranked_with_intervals_on_the_figure_eight(tmp_path: Pa
         assert ideal < lo <= r["lateral_rms_m"]["mean"] <= hi, r
 
 
+@pytest.mark.slow  # end to end (make test measured 6:08 on a slow day, over its 5-min goal)
 def test_the_line_draws_the_proven_tube_and_the_runs_end_inside_it(tmp_path: Path) -> None:
     """The straight line, started 0.5 m off it: the certified SMC gets Lemma T's tube at 1 m/s (the PID, which has
     no certificate, none), every plant's error after the settling window lies inside it, and the report shows

@@ -80,6 +80,7 @@ def test_kill_while_writing_leaves_the_previous_set(config_file: Path, tmp_path:
     assert json.loads((out / "metrics.json").read_text())["claims"]
 
 
+@pytest.mark.slow  # the session's tiny run (≈ 70 s of CPU): make test-all
 def test_an_exception_while_writing_leaves_no_trace(config_file: Path, tmp_path: Path, monkeypatch, tiny_run) -> None:
     """The writing phase of ``run`` on the session's tiny result (its computation is tested elsewhere)."""
     monkeypatch.setattr(cli_module, "run_paper", lambda config, **options: tiny_run)
@@ -111,6 +112,7 @@ def test_unwritable_out_fails_before_any_work(tmp_path: Path, monkeypatch) -> No
     assert code == 2 and err.count("\n") == 1 and "is a file" in err  # click checks this one itself
 
 
+@pytest.mark.slow  # the session's tiny run (≈ 70 s of CPU): make test-all
 def test_every_output_is_readable_like_the_rest(config_file: Path, tmp_path: Path, monkeypatch, tiny_run) -> None:
     monkeypatch.setattr(cli_module, "run_paper", lambda config, **options: tiny_run)  # what run writes, not computes
     out = tmp_path / "results"
@@ -122,6 +124,7 @@ def test_every_output_is_readable_like_the_rest(config_file: Path, tmp_path: Pat
     assert any(name.endswith(".csv") for name in modes)
 
 
+@pytest.mark.slow  # the session's tiny run (≈ 70 s of CPU): make test-all
 def test_a_run_judges_its_similarity_claims_on_its_grid_and_reports_it(tiny_run, tmp_path) -> None:
     """The tiny run's grid (tests/conftest.py: the design and margin 0.1): each similarity claim carries both
     rows, the first the run's own design on the grid's plants (the first of the box: its statistic is the mean
