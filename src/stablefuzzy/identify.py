@@ -1,8 +1,8 @@
 """Identification of the steer axis from vehicle logs: eq. (2) by least squares, with joint intervals (issue 25).
 
 **Status** (``benchmarks/identification.py`` measures it and docs/vehicle.md quotes it): on 200 simulated logs
-with noise, quantisation and the computation delay the joint intervals hold the truth on ≥ 96 % of the logs for
-every quantity it identifies, with median errors within 0.2 σ. :func:`identified_uncertainty` turns the estimates
+with noise, quantisation and the computation delay the joint intervals hold the truth on ≥ 94 % of the logs for
+every quantity it identifies, with median errors within 0.16 σ. :func:`identified_uncertainty` turns the estimates
 into the box the rest of the tool reads (``stablefuzzy identify``), refusing to invent a bound for what the logs do
 not identify.
 
