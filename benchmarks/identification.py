@@ -78,13 +78,20 @@ def main(n: int, duration: float) -> None:
                 half = 0.5 * (e.high - e.low)
                 rows[name].append((e.low <= t <= e.high, (e.value - t) / (half / z), e.value / t - 1, half / abs(t)))
         print(f"\n{label}: {n} plants of the box, {duration:g}-s logs")
-        print(f"{'quantity':42s} {'covered':>8s} {'median err [σ]':>15s} {'median err':>11s} {'half-width':>11s}")
+        print(f"{'quantity':42s} {'covered':>8s} {'median err [σ]':>15s} {'median err':>11s} {'half-width':>11s}"
+              f" {'acceptance':>11s}")
+        met = covered == n
         for name, r in rows.items():
             a = np.array(r, dtype=float)
             what = name if name in SERVO else f"{name} / (η Kt)"
-            print(f"{what:42s} {a[:, 0].mean():8.2f} {np.median(a[:, 1]):+15.2f} {100 * np.median(a[:, 2]):+10.2f}% "
-                  f"{100 * np.median(a[:, 3]):10.2f}%")
+            share, bias = float(a[:, 0].mean()), float(np.median(a[:, 1]))
+            ok = share >= 0.93 and abs(bias) < 0.2  # issue 25: ≥ 93 % covered, |median error| < 0.2 σ
+            met &= ok
+            print(f"{what:42s} {share:8.2f} {bias:+15.2f} {100 * np.median(a[:, 2]):+10.2f}% "
+                  f"{100 * np.median(a[:, 3]):10.2f}% {'met' if ok else 'NOT MET':>11s}")
         print(f"K₁ of the identified box ≥ what the plant needs (SMC, SMC-CT): {covered} of {n} logs")
+        print(f"issue 25's identification acceptance on these logs: {'met' if met else 'NOT MET'}"
+              + (" (clean logs are not its case)" if label == "clean" else ""))
 
 
 if __name__ == "__main__":

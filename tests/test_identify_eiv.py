@@ -101,3 +101,28 @@ def test_the_corrected_least_squares_removes_the_attenuation_plain_least_squares
     assert fixed.beta[1] == pytest.approx(0.5, abs=0.02)
     lo, hi = fixed.beta[0] - fixed.z * np.sqrt(fixed.cov[0, 0]), fixed.beta[0] + fixed.z * np.sqrt(fixed.cov[0, 0])
     assert lo <= 2.0 <= hi  # its interval holds the truth
+
+
+def test_a_short_log_falls_back_to_half_second_windows() -> None:
+    """30 s of the exciting profile give 28 usable 1-s servo windows, fewer than the 40 four columns need: the
+    default takes 0.5-s windows then and identifies the servo; forced to 1 s it names what it cannot identify."""
+    from stablefuzzy.app.experiments.vehicle_logs import simulated_logs
+    from stablefuzzy.excitation import excitation_reference
+    from stablefuzzy.identify import WINDOWS, identify
+    from stablefuzzy.plant.effects import MeasurementNoise, Quantisation
+
+    unc = sf.ParameterUncertainty.load()
+    ctrl = sf.design_controllers(unc, only=("smc",)).controllers["smc"]
+    fx = Effects(quantisation=Quantisation(), noise=MeasurementNoise(), delay=True)
+    [log] = simulated_logs(sf.PlantBatch.from_params([unc.nominal]), ctrl, excitation_reference(duration=30.0),
+                           t_final=30.0, effects=fx, seed=0)
+    facts = motor_facts(unc.nominal, fx)
+    assert WINDOWS == (1.0, 0.5)
+    forced = identify([log], facts, efficiency=(0.8, 0.8), window=1.0)
+    servo = ("steer_motor.resistance", "steer_motor.inductance", "steer_motor.back_emf_constant")
+    assert set(servo) <= set(forced.unidentified)
+    assert all("windows of 1 s" in forced.estimates[n].reason for n in servo)
+    out = identify([log], facts, efficiency=(0.8, 0.8))
+    assert not set(servo) & set(out.unidentified) and out.samples["electrical windows"] >= 40
+    r = out.estimates["steer_motor.resistance"]
+    assert r.low <= unc.nominal.steer_motor.resistance <= r.high

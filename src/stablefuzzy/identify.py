@@ -82,6 +82,10 @@ BOOTSTRAP = 200
 _LOOSE = 0.5
 #: Samples each side over which the windows' ends are averaged (:func:`_window_rows`).
 END_AVERAGE = 10
+#: The servo's window lengths [s] tried, longest first: 1 s leaves less errors-in-variables bias than 0.5 s (R, Kb
+#: ≈ ±0.25 σ at 0.5 s on 40 benchmark logs, within ±0.13 σ at 1 s on 200), but a log shorter than ≈ 45 s has too
+#: few 1-s windows.
+WINDOWS = (1.0, 0.5)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -130,7 +134,7 @@ class Identification:
 
 def identify(logs: Sequence[VehicleLog], facts: MotorFacts, *, efficiency: tuple[float, float] | None = None,
              level: float = 0.95, cutoff: float = 4.0, rate_cutoff: float = 8.0, stick_margin: float = 0.05,
-             guard: float = 0.3, lag: int | None = None, block: float = 2.0, window: float = 1.0,
+             guard: float = 0.3, lag: int | None = None, block: float = 2.0, window: float | None = None,
              row_window: float = 0.2, seed: int = 0) -> Identification:
     """Estimate the steer axis's parameters from ``logs`` (module docstring).
 
@@ -150,7 +154,8 @@ def identify(logs: Sequence[VehicleLog], facts: MotorFacts, *, efficiency: tuple
     stick_margin, guard : float
         Left out: |ω| < ω_w + stick_margin [rad/s], and within ``guard`` [s] of it.
     window, row_window : float
-        Window lengths [s] of the electrical integral (R, Kb) and of the steer row's.
+        Window lengths [s] of the electrical integral (R, Kb) and of the steer row's; ``window`` None: the
+        longest of :data:`WINDOWS` the logs give enough rows of.
     lag : int, optional
         Newey–West lag [samples]; default 3 × the filter's time constant in samples.
     block : float
@@ -172,7 +177,11 @@ def identify(logs: Sequence[VehicleLog], facts: MotorFacts, *, efficiency: tuple
     elec = _fit(y_e, x_e, lag_n, level, block=block_n, seed=seed)
     cond["electrical"], samples["electrical"] = elec.cond, y_e.size
     a = float(elec.beta[0])
-    y_w, x_w = _stack([_window_rows(log, facts, a, window, rate_cutoff) for log in logs])
+    for length in (WINDOWS if window is None else (window,)):  # the longest the logs give enough rows of
+        y_w, x_w = _stack([_window_rows(log, facts, a, length, rate_cutoff) for log in logs])
+        if y_w.size >= _ROWS_PER_PARAMETER * x_w.shape[1]:
+            break
+    window = length
     samples["electrical windows"] = y_w.size
     if y_w.size < _ROWS_PER_PARAMETER * x_w.shape[1]:  # too short to integrate the servo over: nothing is known
         why = (f"only {y_w.size} usable windows of {window:g} s for the servo's R and Kb (need "
