@@ -348,22 +348,9 @@ def _mechanical_rows(log: VehicleLog, f: MotorFacts, cutoff: float, margin: floa
     # each row the mean of the windows shifted by −ends … +ends samples (exact: every column is linear in the
     # data; the ends' errors enter averaged), so every interval those windows use must be linear and slipping
     # the same way (within `ends` of a kept window, the guard less `ends` suffices for that)
-    bad = np.concatenate([[0], np.cumsum(~near)])
-    lo, hi = starts, starts + n_w
-    inside = (lo - ends >= 0) & (hi + ends <= keep.size)
-    lo, hi = lo[inside], hi[inside]
-    good = bad[hi + ends] - bad[lo - ends] == 0
-    lo, hi = lo[good], hi[good]
-
-    def summed(c: NDArray[np.float64]) -> NDArray[np.float64]:  # Σ over each window, end-averaged
-        run = _end_average(np.concatenate([[0.0], np.cumsum(c)]), ends)
-        return run[hi] - run[lo]
-
-    def change(c: NDArray[np.float64]) -> NDArray[np.float64]:
-        run = _end_average(c, ends)
-        return run[hi] - run[lo]
-
-    x = np.column_stack([change(v_s), change(w_s), *(summed(col) for col in cols.T)])
+    lo, hi = _shifted_windows(near, starts, starts + n_w, ends)
+    x = np.column_stack([_change(v_s, lo, hi, ends), _change(w_s, lo, hi, ends),
+                         *(_summed(col, lo, hi, ends) for col in cols.T)])
     # the measurement error of Δω (errors in variables; its covariance with y's, through the angle in the mean
     # current, vanishes for a zero-phase filter and is computed anyway): the raw angle's white-noise variance ×
     # the operator's energy. Δv is left uncorrected: the speed loop acts on the measured speed, so its error is
@@ -373,7 +360,7 @@ def _mechanical_rows(log: VehicleLog, f: MotorFacts, cutoff: float, margin: floa
     s_xx, s_xy = np.zeros_like(x), np.zeros_like(x)
     s_xx[:, 1] = var_g * e_ww
     s_xy[:, 1] = -f.gear_ratio * kbn / r * var_g * e_wg
-    return f.gear_ratio * ts * summed(cur), x, s_xx, s_xy
+    return f.gear_ratio * ts * _summed(cur, lo, hi, ends), x, s_xx, s_xy
 
 
 def _white_variance(x: NDArray[np.float64]) -> float:
@@ -456,6 +443,29 @@ def _end_average(x: NDArray[np.float64], m: int) -> NDArray[np.float64]:
     return out
 
 
+def _shifted_windows(valid: NDArray[np.bool_], lo: NDArray[np.int64], hi: NDArray[np.int64],
+                     ends: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """The windows [lo, hi) of intervals whose shifts by −ends … +ends stay in the record with every interval they
+    use ``valid``."""
+    inside = (lo - ends >= 0) & (hi + ends <= valid.size)
+    lo, hi = lo[inside], hi[inside]
+    bad = np.concatenate([[0], np.cumsum(~valid)])
+    good = bad[hi + ends] - bad[lo - ends] == 0
+    return lo[good], hi[good]
+
+
+def _change(x: NDArray[np.float64], lo: NDArray[np.int64], hi: NDArray[np.int64], ends: int) -> NDArray[np.float64]:
+    """x(hi) − x(lo) per window, each end the centred mean over 2·ends + 1 samples (the mean of the shifted
+    windows' changes)."""
+    run = _end_average(x, ends)
+    return run[hi] - run[lo]
+
+
+def _summed(c: NDArray[np.float64], lo: NDArray[np.int64], hi: NDArray[np.int64], ends: int) -> NDArray[np.float64]:
+    """Σ c over intervals lo … hi − 1 per window, averaged over the shifted windows (cumulative sums' change)."""
+    return _change(np.concatenate([[0.0], np.cumsum(c)]), lo, hi, ends)
+
+
 def _window_rows(log: VehicleLog, f: MotorFacts, a: float, window: float, cutoff: float,
                  ends: int = END_AVERAGE) -> tuple[NDArray, NDArray]:
     """The electrical equation integrated over windows of ``window`` seconds (module docstring): G Ts Σu =
@@ -477,19 +487,11 @@ def _window_rows(log: VehicleLog, f: MotorFacts, a: float, window: float, cutoff
     ok = _linear_servo(volt, i, f) & (np.abs(rate) < 0.9 * f.rate_threshold)
     n = max(2, round(window / ts))
     m = (i.size - 1) // n
-    # cumulative sums at the sample instants (index t: the sum over intervals 0 … t−1), end-averaged
-    cum_u, cum_i = (_end_average(np.concatenate([[0.0], np.cumsum(c)]), ends) for c in (volt[:-1], mean))
-    gam, cur = _end_average(log.steer_angle, ends), _end_average(i, ends)
-    rate_f = _end_average(np.gradient(_lowpass(log.steer_angle, cutoff, ts), ts), ends)
-    bad = _end_average(np.concatenate([[0.0], np.cumsum(~ok)]).astype(float), 0)
-    lo, hi = np.arange(m) * n, np.arange(1, m + 1) * n
-    inside = (lo - ends >= 0) & (hi + ends <= ok.size)
-    lo, hi = lo[inside], hi[inside]
-    ok_w = bad[hi + ends] - bad[lo - ends] == 0  # every interval any shifted window uses
-    y = ts * (cum_u[hi] - cum_u[lo])
-    x = np.column_stack([ts * (cum_i[hi] - cum_i[lo]), f.gear_ratio * (gam[hi] - gam[lo]), cur[hi] - cur[lo],
-                         rate_f[hi] - rate_f[lo]])
-    return y[ok_w], x[ok_w]
+    lo, hi = _shifted_windows(ok, np.arange(m) * n, np.arange(1, m + 1) * n, ends)
+    rate_f = np.gradient(_lowpass(log.steer_angle, cutoff, ts), ts)
+    x = np.column_stack([ts * _summed(mean, lo, hi, ends), f.gear_ratio * _change(log.steer_angle, lo, hi, ends),
+                         _change(i, lo, hi, ends), _change(rate_f, lo, hi, ends)])
+    return ts * _summed(volt[:-1], lo, hi, ends), x
 
 
 def _servo_from_windows(fit: _Fit, f: MotorFacts, out: dict[str, Estimate]) -> tuple[float, float, float]:
