@@ -6,7 +6,7 @@
 noise, quantisation and the computation delay ("sensors"). Per identified quantity (the servo's R, L, Kb; the
 steer row's Ω/(η Kt), what the logs identify by themselves) it prints the share of logs whose joint interval
 holds the truth, the median error in units of σ (half-width / z) and in per cent, and the median half-width;
-then on how many logs K₁ of the identified box (:func:`~stablefuzzy.identify.identified_uncertainty`) is at least
+then on how many logs K₁ and K₂ of the identified box (:func:`~stablefuzzy.identify.identified_uncertainty`) is at least
 what the log's plant needs. Acceptance of issue 25: share ≥ 0.93 and |median error| < 0.2 σ on 200 logs, and K₁
 covering on every log.
 
@@ -41,9 +41,9 @@ def _truth(plant: sf.PlantParams, name: str) -> float:
 
 
 def _gains_cover(out, unc: ParameterUncertainty, truth: sf.PlantParams) -> bool:
-    """K₁ of the identified box (η supplied as the prior's interval; what a log leaves unidentified, the prior's
-    interval, Cs1 [0, 0.5]) ≥ the K₁ its plant needs (the box between the estimate and the truth), SMC with and
-    without computed torque."""
+    """K₁ and K₂ of the identified box (η supplied as the prior's interval; what a log leaves unidentified, the
+    prior's interval, Cs1 [0, 0.5]) ≥ the K₁, K₂ its plant needs (the box between the estimate and the truth), SMC
+    with and without computed torque."""
     given = {n: unc.interval(n) for n in out.unidentified if n not in TIED_PARAMETERS} | {"vehicle.cs1": (0.0, 0.5)}
     box = identified_uncertainty(out, unc, supplied=given)
     bounds = dict(box.bounds)
@@ -53,8 +53,8 @@ def _gains_cover(out, unc: ParameterUncertainty, truth: sf.PlantParams) -> bool:
             bounds[name] = ParameterBound(min(x, t), max(x, t), "estimate to truth")
     need = ParameterUncertainty(box.nominal, bounds)
     env = OperatingEnvelope()
-    return all(smc_gains(box, env, lambda_=5.0, computed_torque=ct).k1
-               >= smc_gains(need, env, lambda_=5.0, computed_torque=ct).k1 for ct in (False, True))
+    pairs = [tuple(smc_gains(b, env, lambda_=5.0, computed_torque=ct) for b in (box, need)) for ct in (False, True)]
+    return all(have.k1 >= need.k1 and have.k2 >= need.k2 for have, need in pairs)
 
 
 def main(n: int, duration: float) -> None:
@@ -89,7 +89,7 @@ def main(n: int, duration: float) -> None:
             met &= ok
             print(f"{what:42s} {share:8.2f} {bias:+15.2f} {100 * np.median(a[:, 2]):+10.2f}% "
                   f"{100 * np.median(a[:, 3]):10.2f}% {'met' if ok else 'NOT MET':>11s}")
-        print(f"K₁ of the identified box ≥ what the plant needs (SMC, SMC-CT): {covered} of {n} logs")
+        print(f"K₁ and K₂ of the identified box ≥ what the plant needs (SMC, SMC-CT): {covered} of {n} logs")
         print(f"issue 25's identification acceptance on these logs: {'met' if met else 'NOT MET'}"
               + (" (clean logs are not its case)" if label == "clean" else ""))
 

@@ -23,7 +23,7 @@ LAYERS = {
     "controllers": 3,
     "io.c_controller": 3,  # exports controllers, so it reads them; certificates reach it as text (provenance)
     "stability": 4,
-    "synthesis": 5, "identify": 5,
+    "synthesis": 5, "identify": 5, "log_windows": 2,
     "simulate": 5,
     "suite": 6, "regions": 6, "witness": 6, "tracking": 6, "datasheet": 6, "provenance": 7, "tuning": 7,
     "_compile": 7, "__init__": 7, "interop": 7,

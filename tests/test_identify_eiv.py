@@ -13,8 +13,9 @@ import pytest
 
 import stablefuzzy as sf
 from stablefuzzy.app.experiments.vehicle_logs import motor_facts
-from stablefuzzy.identify import _end_average, _error_energy, _fit, _lowpass, _white_variance, _window_rows
+from stablefuzzy.identify import _fit, _window_rows
 from stablefuzzy.io.vehicle_log import VehicleLog
+from stablefuzzy.log_windows import end_average, error_energy, lowpass, white_variance
 from stablefuzzy.plant.effects import Effects
 
 TS = 0.01
@@ -61,7 +62,7 @@ def test_the_white_variance_is_read_off_third_differences(sigma: float) -> None:
     rng = np.random.default_rng(3)
     t = np.arange(20_000) * TS
     smooth = 0.3 * np.sin(0.5 * t) + 0.1 * np.sin(4.0 * t)
-    got = _white_variance(smooth + sigma * rng.standard_normal(t.size))
+    got = white_variance(smooth + sigma * rng.standard_normal(t.size))
     assert got == pytest.approx(sigma**2, rel=0.05)  # 20 000 samples: the estimate's own spread is ≈ 1.5 %
 
 
@@ -70,11 +71,11 @@ def test_the_operator_energy_is_the_variance_white_noise_leaves_in_a_window_chan
     σ²·e_ww; through the lowpass alone σ²·e_gg; their covariance σ²·e_wg (0 for the zero-phase filter)."""
     rng = np.random.default_rng(7)
     n_w, ends, cutoff = 20, 10, 4.0
-    e_ww, e_wg, e_gg = _error_energy(cutoff, TS, n_w, ends)
+    e_ww, e_wg, e_gg = error_energy(cutoff, TS, n_w, ends)
     eps = rng.standard_normal(200_000)
-    low = _lowpass(eps, cutoff, TS)
-    g = _end_average(low, ends)
-    w = _end_average(np.gradient(low, TS), ends)
+    low = lowpass(eps, cutoff, TS)
+    g = end_average(low, ends)
+    w = end_average(np.gradient(low, TS), ends)
     idx = np.arange(1000, eps.size - 1000, 97)  # window starts far apart: nearly independent samples
     dw, dg = w[idx + n_w] - w[idx], g[idx + n_w] - g[idx]
     assert np.var(dw) == pytest.approx(e_ww, rel=0.08)

@@ -57,7 +57,7 @@ def compile_kernels() -> float:
 
 def _plant_functions(plant) -> None:
     """The plant's batch functions outside the simulator (python-control blocks, gains, tests), each signature."""
-    from stablefuzzy.plant import agv
+    from stablefuzzy.plant import agv, kernel
     from stablefuzzy.plant.actuator import terminal_voltage
 
     state = agv.cruise_state(plant, 1.0)
@@ -66,7 +66,7 @@ def _plant_functions(plant) -> None:
     agv.regressor(state, np.zeros((1, 2)), plant)
     agv.kinetic_energy(state, plant)
     agv.accelerations(state, np.zeros((1, 2)), plant)
-    agv.state_derivative(state, np.zeros((1, 2)), plant)
+    kernel.state_derivative(state, np.zeros((1, 2)), plant)
     terminal_voltage(np.zeros(3), np.zeros(3), plant.steer_motor)
 
 

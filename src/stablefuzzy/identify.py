@@ -31,15 +31,17 @@ exponential relaxation with the decay a of (i). Samples where the supply clips G
 within 10 % of I_max (the limiter may act) or |ω| is near the rate governor's threshold are left out. Kt = Kb (one
 constant in SI units, :data:`~stablefuzzy.plant.uncertainty.TIED_PARAMETERS`).
 
-**Mechanical** (the steer row of eq. (1)–(2)): η n Kt i = N v̇ + Mω ω̇ + Cs1 ω² + Cs2 v ω + τsf(v) sgn ω, with
-τsf(v) = τsf_roll (1 − b(v)) + τsf_stand b(v), integrated over windows of ``row_window`` seconds, so that no
-second derivative of the angle is taken (its noise enters Δω at the window's ends only): Σ n ī Ts against
-(Δv, Δω, Σ ω² Ts, Σ v ω Ts, Σ (1 − b) sgn ω Ts, Σ b sgn ω Ts), ī the mean current of each sample (the
-electrical equation integrated over it), ω and v from the zero-phase filtered angle and speed (a 4th-order
-Butterworth run forwards and backwards, ``cutoff`` Hz). Windows lie inside runs where the steer slips one way
-(|ω| ≥ ω_w + ``stick_margin``, ``guard`` seconds clear of the stick band): there the friction is τsf sgn ω. The
-regression gives β = Ω/(η Kt); the efficiency η cannot be told apart from the scale of Ω — no log identifies
-it — so it must be supplied.
+**Mechanical** (the steer row of eq. (1)–(2)): η n Kt i = N v̇ + Mω (h ω̇ + ½ h' ω²) + Cs1 ω² + Cs2 v ω +
+τsf(v) sgn ω, with τsf(v) = τsf_roll (1 − b(v)) + τsf_stand b(v) and h(γ) the steering linkage's inertia shape
+(structural, from the prior plant: :mod:`stablefuzzy.plant.steer_shape`), integrated over windows of
+``row_window`` seconds, so that no second derivative of the angle is taken (its noise enters Δω at the
+window's ends only): Σ n ī Ts against (Δv, Δ(h ω) − Σ ½ h' ω² Ts, Σ ω² Ts, Σ v ω Ts, Σ (1 − b) sgn ω Ts,
+Σ b sgn ω Ts) — h is within 0.6 % of 1 by default, and the errors-in-variables correction of Δω is applied to
+Δ(h ω) unchanged — with ī the mean current of each sample (the electrical equation integrated over it), ω and
+v from the zero-phase filtered angle and speed (a 4th-order Butterworth run forwards and backwards, ``cutoff``
+Hz). Windows lie inside runs where the steer slips one way (|ω| ≥ ω_w + ``stick_margin``, ``guard`` seconds
+clear of the stick band): there the friction is τsf sgn ω. The regression gives β = Ω/(η Kt); the efficiency
+η cannot be told apart from the scale of Ω — no log identifies it — so it must be supplied.
 
 **Intervals.** Ordinary least squares over every log; per parameter the larger of two variances that allow for
 the coloured residuals (the filter and the loop colour them): Newey–West (HAC, Bartlett weights, ``lag``
@@ -59,12 +61,21 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.signal import butter, sosfiltfilt
 from scipy.stats import norm
 
 from stablefuzzy.errors import ParameterError, UnidentifiedError
 from stablefuzzy.io.vehicle_log import VehicleLog
-from stablefuzzy.plant.params import PARAMETER_NAMES
+from stablefuzzy.log_windows import (
+    change,
+    error_energy,
+    lowpass,
+    shifted_windows,
+    summed,
+    white_variance,
+    window_starts,
+)
+from stablefuzzy.plant.params import PARAMETER_NAMES, PlantParams
+from stablefuzzy.plant.steer_shape import shape
 from stablefuzzy.plant.uncertainty import TIED_PARAMETERS, ParameterBound, ParameterUncertainty
 
 __all__ = ["MECHANICAL", "Estimate", "Identification", "MotorFacts", "identified_uncertainty", "identify"]
@@ -92,7 +103,8 @@ WINDOWS = (1.0, 0.5)
 class MotorFacts:
     """What identification takes as known (structure, not estimated): gear ratio n, amplifier gain G [-],
     supply [V], current limit I_max [A], the rate governor's threshold [rad/s] (inf: none), the friction
-    blend speed v_b [m/s] and the stick band ω_w [rad/s]."""
+    blend speed v_b [m/s], the stick band ω_w [rad/s] and the prior plant whose steering linkage gives the
+    inertia's shape h(γ) (``plant``; None: Mω constant, h ≡ 1)."""
 
     gear_ratio: float
     amplifier_gain: float
@@ -101,6 +113,7 @@ class MotorFacts:
     rate_threshold: float
     blend_speed: float
     stick_rate: float
+    plant: PlantParams | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -289,11 +302,6 @@ def _newey_west(u: NDArray[np.float64], lag: int) -> NDArray[np.float64]:
     return s
 
 
-def _lowpass(x: NDArray[np.float64], cutoff: float, ts: float) -> NDArray[np.float64]:
-    nyq = 0.5 / ts
-    if not 0 < cutoff < nyq:
-        raise ParameterError(f"identify: cutoff = {cutoff!r} Hz must lie in (0, {nyq:g}) for Ts = {ts:g} s")
-    return sosfiltfilt(butter(4, cutoff / nyq, output="sos"), x)
 
 
 def _linear_servo(volt: NDArray[np.float64], i: NDArray[np.float64], f: MotorFacts) -> NDArray[np.bool_]:
@@ -304,7 +312,7 @@ def _linear_servo(volt: NDArray[np.float64], i: NDArray[np.float64], f: MotorFac
 
 def _electrical_rows(log: VehicleLog, f: MotorFacts, cutoff: float) -> tuple[NDArray, NDArray]:
     ts = log.period
-    rate = np.gradient(_lowpass(log.steer_angle, cutoff, ts), ts)  # ω at the samples
+    rate = np.gradient(lowpass(log.steer_angle, cutoff, ts), ts)  # ω at the samples
     i, volt = log.steer_current, f.amplifier_gain * log.steer_voltage
     keep = _linear_servo(volt, i, f) & (np.maximum(np.abs(rate[:-1]), np.abs(rate[1:])) < 0.95 * f.rate_threshold)
     x = np.column_stack([i[:-1], volt[:-1], rate[:-1], rate[1:]])
@@ -317,16 +325,19 @@ def _mechanical_rows(log: VehicleLog, f: MotorFacts, cutoff: float, margin: floa
     """The steer row integrated over windows of ``window`` seconds (module docstring): per sample interval the
     mean current from the electrical equation integrated over it (R T ī = G u_k T − Kb n Δγ − L Δi, exact while
     the command is held and the limiter inactive; R, L, Kb n of the electrical fits), the columns at the
-    interval's middle; per window Σ n ī Ts against (Δv, Δω, Σ ω² Ts, Σ v ω Ts, Σ (1 − b) sgn ω Ts, Σ b sgn ω Ts)."""
+    interval's middle; per window Σ n ī Ts against (Δv, Δ(h ω) − Σ ½ h' ω² Ts, Σ ω² Ts, Σ v ω Ts, Σ (1 − b) sgn ω Ts,
+    Σ b sgn ω Ts), h(γ) the linkage's inertia shape (∫ (h ω̇ + ½ h' ω²) dt = Δ(h ω) − ∫ ½ h' ω² dt)."""
     ts = log.period
     r, ind, kbn = servo
-    gamma = _lowpass(log.steer_angle, cutoff, ts)
-    v_s = _lowpass(log.drive_speed, cutoff, ts)
+    gamma = lowpass(log.steer_angle, cutoff, ts)
+    v_s = lowpass(log.drive_speed, cutoff, ts)
     i, volt = log.steer_current, f.amplifier_gain * log.steer_voltage
     cur = (volt[:-1] - kbn * np.diff(gamma) / ts - ind * np.diff(i) / ts) / r
     usable = _linear_servo(volt, i, f)
     w_s = np.gradient(gamma, ts)
     w, v = 0.5 * (w_s[1:] + w_s[:-1]), 0.5 * (v_s[1:] + v_s[:-1])
+    h = np.ones((gamma.size, 2)) * (1.0, 0.0) if f.plant is None else shape(
+        gamma, np.repeat(f.plant.to_array()[None], gamma.size, axis=0))
     z = np.clip(v / f.blend_speed, -1.0, 1.0)
     b = np.where(np.abs(v) < f.blend_speed, (1.0 - z * z) ** 2, 0.0)
     sgn = np.sign(w)
@@ -338,63 +349,35 @@ def _mechanical_rows(log: VehicleLog, f: MotorFacts, cutoff: float, margin: floa
     short = max(0, n_guard - ends)  # what the shifted windows' ends need: within `ends` of a kept interval
     near = (np.abs(np.convolve(moving, np.ones(2 * short + 1), "same")) == 2 * short + 1) & linear
     keep[:n_guard] = keep[-n_guard:] = near[:n_guard] = near[-n_guard:] = False  # the filter's ends
-    # integrated over windows of `window` s inside runs of kept intervals: Mω Δω + N Δv + Σ(...) Ts = η n Kt Σ ī Ts
+    # integrated over windows of `window` s inside runs of kept intervals: Mω Δ(hω) + N Δv + Σ(...) Ts = η n Kt Σ ī Ts
     # (no second derivative: the angle's noise enters Δω at the window's ends only)
-    cols = np.column_stack([w * w, v * w, (1.0 - b) * sgn, b * sgn]) * ts
+    cols = np.column_stack([-0.25 * (h[1:, 1] + h[:-1, 1]) * w * w, w * w, v * w, (1.0 - b) * sgn, b * sgn]) * ts
     n_w = max(2, round(window / ts))
-    starts = _window_starts(keep, n_w)
+    starts = window_starts(keep, n_w)
     if starts.size == 0:
         return np.zeros(0), np.zeros((0, 6)), np.zeros((0, 6)), np.zeros((0, 6))
     # each row the mean of the windows shifted by −ends … +ends samples (exact: every column is linear in the
     # data; the ends' errors enter averaged), so every interval those windows use must be linear and slipping
     # the same way (within `ends` of a kept window, the guard less `ends` suffices for that)
-    lo, hi = _shifted_windows(near, starts, starts + n_w, ends)
-    x = np.column_stack([_change(v_s, lo, hi, ends), _change(w_s, lo, hi, ends),
-                         *(_summed(col, lo, hi, ends) for col in cols.T)])
+    lo, hi = shifted_windows(near, starts, starts + n_w, ends)
+    sums = [summed(col, lo, hi, ends) for col in cols.T]
+    x = np.column_stack([change(v_s, lo, hi, ends), change(h[:, 0] * w_s, lo, hi, ends) + sums[0], *sums[1:]])
     # the measurement error of Δω (errors in variables; its covariance with y's, through the angle in the mean
     # current, vanishes for a zero-phase filter and is computed anyway): the raw angle's white-noise variance ×
     # the operator's energy. Δv is left uncorrected: the speed loop acts on the measured speed, so its error is
     # not independent of the true speed and the same correction overshoots (docs/vehicle.md)
-    e_ww, e_wg, _ = _error_energy(cutoff, ts, n_w, ends)
-    var_g = _white_variance(log.steer_angle)
+    e_ww, e_wg, _ = error_energy(cutoff, ts, n_w, ends)
+    var_g = white_variance(log.steer_angle)
     s_xx, s_xy = np.zeros_like(x), np.zeros_like(x)
     s_xx[:, 1] = var_g * e_ww
     s_xy[:, 1] = -f.gear_ratio * kbn / r * var_g * e_wg
-    return f.gear_ratio * ts * _summed(cur, lo, hi, ends), x, s_xx, s_xy
+    return f.gear_ratio * ts * summed(cur, lo, hi, ends), x, s_xx, s_xy
 
 
-def _white_variance(x: NDArray[np.float64]) -> float:
-    """The variance of a signal's white measurement error from its third differences (var Δ³ε = 20 σ²; a smooth
-    signal's own third difference, of order Ts³ x‴, is negligible at 100 Hz) [unit²]."""
-    d3 = np.diff(x, 3)
-    return float(np.mean(d3 * d3)) / 20.0
 
 
-def _error_energy(cutoff: float, ts: float, n_w: int, ends: int) -> tuple[float, float, float]:
-    """Σᵤ of products of the window differences of the impulse responses of the rate (gradient of the filtered
-    angle) and of the filtered angle, both end-averaged: a white error of variance σ² in the angle puts σ²·e_ww
-    into a window's Δω, σ²·e_wg into its covariance with the angle's change, σ²·e_gg into the latter."""
-    size = 8 * (n_w + 2 * ends) + 2048
-    imp = np.zeros(size)
-    imp[size // 2] = 1.0
-    low = _lowpass(imp, cutoff, ts)
-    hg = np.nan_to_num(_end_average(low, ends))
-    hw = np.nan_to_num(_end_average(np.gradient(low, ts), ends))
-    dg, dw = hg[n_w:] - hg[:-n_w], hw[n_w:] - hw[:-n_w]
-    return float(dw @ dw), float(dw @ dg), float(dg @ dg)
 
 
-def _window_starts(keep: NDArray[np.bool_], n: int) -> NDArray[np.int64]:
-    """First indices of consecutive, non-overlapping windows of ``n`` kept intervals."""
-    out, k = [], 0
-    while k + n <= keep.size:
-        run = keep[k:k + n]
-        if run.all():
-            out.append(k)
-            k += n
-        else:
-            k += int(np.flatnonzero(~run)[-1]) + 1
-    return np.asarray(out, dtype=np.int64)
 
 
 def _efficiency(efficiency: tuple[float, float] | None) -> Estimate:
@@ -435,35 +418,12 @@ def _inductance(fit: _Fit, win: _Fit, ts: float, r: Estimate, out: dict[str, Est
     out[ELECTRICAL[1]] = _estimate(ELECTRICAL[1], ind(r.value, a), min(*ends, w_lo), max(*ends, w_hi))
 
 
-def _end_average(x: NDArray[np.float64], m: int) -> NDArray[np.float64]:
-    """The centred mean of ``x`` over 2m + 1 samples (NaN where it would leave the record)."""
-    out = np.full(x.size, np.nan)
-    if x.size > 2 * m:
-        out[m: x.size - m] = np.convolve(x, np.full(2 * m + 1, 1.0 / (2 * m + 1)), "valid")
-    return out
 
 
-def _shifted_windows(valid: NDArray[np.bool_], lo: NDArray[np.int64], hi: NDArray[np.int64],
-                     ends: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """The windows [lo, hi) of intervals whose shifts by −ends … +ends stay in the record with every interval they
-    use ``valid``."""
-    inside = (lo - ends >= 0) & (hi + ends <= valid.size)
-    lo, hi = lo[inside], hi[inside]
-    bad = np.concatenate([[0], np.cumsum(~valid)])
-    good = bad[hi + ends] - bad[lo - ends] == 0
-    return lo[good], hi[good]
 
 
-def _change(x: NDArray[np.float64], lo: NDArray[np.int64], hi: NDArray[np.int64], ends: int) -> NDArray[np.float64]:
-    """x(hi) − x(lo) per window, each end the centred mean over 2·ends + 1 samples (the mean of the shifted
-    windows' changes)."""
-    run = _end_average(x, ends)
-    return run[hi] - run[lo]
 
 
-def _summed(c: NDArray[np.float64], lo: NDArray[np.int64], hi: NDArray[np.int64], ends: int) -> NDArray[np.float64]:
-    """Σ c over intervals lo … hi − 1 per window, averaged over the shifted windows (cumulative sums' change)."""
-    return _change(np.concatenate([[0.0], np.cumsum(c)]), lo, hi, ends)
 
 
 def _window_rows(log: VehicleLog, f: MotorFacts, a: float, window: float, cutoff: float,
@@ -487,11 +447,11 @@ def _window_rows(log: VehicleLog, f: MotorFacts, a: float, window: float, cutoff
     ok = _linear_servo(volt, i, f) & (np.abs(rate) < 0.9 * f.rate_threshold)
     n = max(2, round(window / ts))
     m = (i.size - 1) // n
-    lo, hi = _shifted_windows(ok, np.arange(m) * n, np.arange(1, m + 1) * n, ends)
-    rate_f = np.gradient(_lowpass(log.steer_angle, cutoff, ts), ts)
-    x = np.column_stack([ts * _summed(mean, lo, hi, ends), f.gear_ratio * _change(log.steer_angle, lo, hi, ends),
-                         _change(i, lo, hi, ends), _change(rate_f, lo, hi, ends)])
-    return ts * _summed(volt[:-1], lo, hi, ends), x
+    lo, hi = shifted_windows(ok, np.arange(m) * n, np.arange(1, m + 1) * n, ends)
+    rate_f = np.gradient(lowpass(log.steer_angle, cutoff, ts), ts)
+    x = np.column_stack([ts * summed(mean, lo, hi, ends), f.gear_ratio * change(log.steer_angle, lo, hi, ends),
+                         change(i, lo, hi, ends), change(rate_f, lo, hi, ends)])
+    return ts * summed(volt[:-1], lo, hi, ends), x
 
 
 def _servo_from_windows(fit: _Fit, f: MotorFacts, out: dict[str, Estimate]) -> tuple[float, float, float]:

@@ -6,7 +6,7 @@ Each control sample t_k = k·Ts (k = 0 … n, n = t_final/Ts):
 2. the controller maps the measurement and the reference sample to command voltages (batch, 2) [V];
 3. the voltages are held (ZOH) — the previous sample's ones with the one-sample computation delay (the first
    interval then holds the first command, as if the loop had been running before t = 0) — while the
-   compiled kernel :func:`~stablefuzzy.plant.agv.rk4_interval` advances the whole batch by Ts/plant_dt
+   compiled kernel :func:`~stablefuzzy.plant.kernel.rk4_interval` advances the whole batch by Ts/plant_dt
    classical RK4 steps of plant_dt.
 
 Each member has its own parameters (a :class:`~stablefuzzy.plant.params.PlantBatch`). A non-finite state or
@@ -37,16 +37,11 @@ from stablefuzzy.errors import ParameterError, SimulationDiverged
 from stablefuzzy.metrics.running import RunningSummary, SimulationSummary
 from stablefuzzy.metrics.steering import tracking_metrics
 from stablefuzzy.plant.agv import (
-    BEYOND_CURRENT,
-    BEYOND_GAMMA,
-    BEYOND_OMEGA,
-    BEYOND_SPEED,
     CURRENT,
     DRIVE,
     GAMMA,
     GAMMA_MOTOR,
     N_STATE,
-    NONFINITE,
     OMEGA,
     OMEGA_MOTOR,
     POSITION,
@@ -56,9 +51,9 @@ from stablefuzzy.plant.agv import (
     X,
     cruise_state,
     inertia_batch,
-    rk4_interval,
 )
 from stablefuzzy.plant.effects import DEFAULT_EFFECTS, Effects, MeasurementModel, check_plant, plant_arrays
+from stablefuzzy.plant.kernel import BEYOND_CURRENT, BEYOND_GAMMA, BEYOND_OMEGA, BEYOND_SPEED, NONFINITE, rk4_interval
 from stablefuzzy.plant.params import (
     DRIVE_MOTOR,
     M_ETA,
@@ -72,6 +67,7 @@ from stablefuzzy.plant.params import (
     PlantParams,
     as_batch,
 )
+from stablefuzzy.plant.steer_shape import shape_tables
 from stablefuzzy.references import Reference, ReferenceTrajectory
 
 __all__ = ["SimulationResult", "SimulationSummary", "StateBounds", "simulate"]
@@ -485,6 +481,7 @@ def _run(setup: _Setup, values: NDArray, x0: NDArray, part: slice, rec: _Record,
     batch = values.shape[0]
     fx, dist, grade = plant_arrays(effects, values[:, P_MASS], values[:, P_R], seed, first + offset)
     measure = MeasurementModel(effects, batch, seed, first + offset)
+    shapes = shape_tables(values)
     state = np.array(x0, dtype=float, order="C")
     m = np.empty((batch, 2, 2))
     gain = np.stack([values[:, b + M_ETA] * values[:, b + M_GEAR] * values[:, b + M_KT]
@@ -514,7 +511,7 @@ def _run(setup: _Setup, values: NDArray, x0: NDArray, part: slice, rec: _Record,
             u = np.where(np.isfinite(u), u, 0.0)
         e = r.position - state[:, POSITION]
         s = (state[:, VELOCITY] - r.velocity) - lam * e
-        inertia_batch(state, values, m)  # M(θ) of eq. (1) at this sample
+        inertia_batch(state, values, shapes, m)  # M(θ) of eq. (1) at this sample
         lyap = 0.5 * np.einsum("bi,bij,bj->b", s, m, s)  # V = ½ sᵀ M s, eq. (6)
         current = state[:, CURRENT]
         mask = None if all_alive else alive
@@ -527,7 +524,7 @@ def _run(setup: _Setup, values: NDArray, x0: NDArray, part: slice, rec: _Record,
             break
         if k == 0:
             u_prev = u  # with the delay, the first interval holds the first command (no earlier one exists)
-        rk4_interval(state, u_prev if effects.delay else u, values, fx, dist, grade, t, dt, n_sub, bounds,
+        rk4_interval(state, u_prev if effects.delay else u, values, fx, dist, grade, shapes, t, dt, n_sub, bounds,
                      status, fail_time, work)
         new = alive & (status != 0)
         if new.any():

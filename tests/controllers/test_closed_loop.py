@@ -145,7 +145,7 @@ def test_friction_dead_band(suite: ControllerSuite, uncertainty: ParameterUncert
     assert abs(np.radians(runs[where]["pd"]["final_error_deg"])) == pytest.approx(band["pd"], rel=1e-2)
     if where == "nominal":  # the numbers of docs/controllers.md [deg]
         np.testing.assert_allclose(np.degrees([band[k] for k in ("pd", "smc", "fsmc", "fpd")]),
-                                   [2.686, 0.754, 0.436, 0.373], atol=1e-3)
+                                   [2.686, 0.751, 0.434, 0.371], atol=1e-3)
 
 
 @pytest.mark.parametrize("where", ["nominal", "perturbed"])

@@ -6,8 +6,10 @@ Written independently of ``smc_gains``: the needed steer torque of eq. (1) on th
 the torque the inverse motor delivers quasi-statically, η n Kt / R · (R̂ τ / (η̂ n K̂t) + K̂b n ω − Kb n ω), with Kb
 moving with Kt (one constant in SI units). The plant's friction (``plant.agv``): τsf(v)·sgn ω when slipping
 (|ω| ≥ ω_w = 0.05 rad/s); in the stick band the torque that brings the steer to rest, limited to ±τsf(v) — when
-the law pushes hard it opposes the push at the full level, whatever the sign of ω. Outside the boundary layer the
-law is σK₁ (σ = ±1, the push) and the reaching condition with margin δ is
+the law pushes hard it opposes the push at the full level, whatever the sign of ω. The steer inertia is the
+linkage's Mω(γ) = Mω h(γ) with its Christoffel torque ½ Mω h'(γ) ω², h from the four-bar
+(:func:`~stablefuzzy.plant.steer_shape.vehicle_linkage`, not the plant's interpolant), on a grid of γ. Outside the
+boundary layer the law is σK₁ (σ = ±1, the push) and the reaching condition with margin δ is
 
     σ (delivered − needed) ≥ δ    at every vertex, corner, rate and push.
 """
@@ -31,6 +33,17 @@ LAMBDA, DELTA = 5.0, 2.0
 #: Steer rates [rad/s]: a grid over [−1, 1] and, densely, through the stick band (0, 0.05) and its edge.
 RATES = np.unique(np.concatenate((np.linspace(-1.0, 1.0, 41), np.linspace(-0.0499, 0.0499, 21),
                                   [-0.05, 0.05, -1e-6, 1e-6])))
+#: Steer angles [rad]: the envelope's ends (where h and |h'| are largest), the middle and between.
+ANGLES = np.linspace(-ENV.steer_angle_max, ENV.steer_angle_max, 5)
+
+
+def _shape(unc: ParameterUncertainty) -> list[tuple[float, float]]:
+    """(h, h') of the four-bar at ANGLES."""
+    from stablefuzzy.plant.steer_shape import vehicle_linkage
+
+    link = vehicle_linkage(unc.nominal.vehicle)
+    mw = unc.nominal.vehicle.steer_inertia
+    return list(zip(link.steer_inertia(ANGLES) / mw, link.steer_inertia_derivative(ANGLES) / mw, strict=True))
 
 
 def _blend(v: float, blend_speed: float) -> float:
@@ -62,13 +75,14 @@ def _slack_and_least(unc: ParameterUncertainty, k1: float, *, computed_torque_on
     assert np.allclose(kb / col("steer_motor.torque_constant"), m_hat.back_emf_constant / m_hat.torque_constant)
     u_max = ENV.steer_accel_ref_max + LAMBDA * ENV.steer_rate_error_max + ki * LAMBDA * ENV.steer_angle_error_max
     worst, least = np.inf, -np.inf
-    for v, vdot, u, w, push in itertools.product((ENV.speed_min, ENV.speed_max), (-1.0, 1.0), (-1.0, 1.0), rates,
-                                                 (-1.0, 1.0)):
+    for v, vdot, u, w, push, (h, dh) in itertools.product((ENV.speed_min, ENV.speed_max), (-1.0, 1.0), (-1.0, 1.0),
+                                                          rates, (-1.0, 1.0), _shape(unc)):
         vdot, u = vdot * ENV.drive_accel_max, u * u_max
         b = _blend(v, veh.friction_blend_speed)
         level = col("vehicle.steer_friction_rolling") * (1 - b) + col("vehicle.steer_friction_standstill") * b
         friction = level * (np.sign(w) if abs(w) >= veh.steer_stick_rate else push)
-        need = (col("vehicle.coupling_inertia") * vdot + col("vehicle.steer_inertia") * u + col("vehicle.cs1") * w * w
+        need = (col("vehicle.coupling_inertia") * vdot + col("vehicle.steer_inertia") * (h * u + 0.5 * dh * w * w)
+                + col("vehicle.cs1") * w * w
                 + col("vehicle.cs2") * v * w + friction)
         hat = 0.0
         if computed_torque_on:  # the controller's own function: u = θ̈_d + Λ(θ̇_d − θ̇) chosen to give (v̇, u)
@@ -112,12 +126,13 @@ def test_smc_k1_meets_the_reaching_condition_on_every_vertex(unc: ParameterUncer
 
 
 def test_integral_surface_k1_exceeds_the_fpd_one(unc: ParameterUncertainty) -> None:
-    """ṡ_I = ë + λė + kᵢλe: u_s ≤ 0.5 + 5·0.5 + 1·5·0.1 = 3.5 rad/s², so K₁ grows by 0.5·Mω_max/ρ_min."""
+    """ṡ_I = ë + λė + kᵢλe: u_s ≤ 0.5 + 5·0.5 + 1·5·0.1 = 3.5 rad/s², so K₁ grows by 0.5·Mω_max h_max/ρ_min."""
     k1_pd = smc_gains(unc, ENV, lambda_=LAMBDA, computed_torque=False, delta=DELTA).k1
     k1_i = smc_gains(unc, ENV, lambda_=LAMBDA, computed_torque=False, delta=DELTA, integral_gain=1.0).k1
     rho_min = (0.7 / 0.8) * 0.9 / 1.3
-    assert k1_i - k1_pd == pytest.approx(0.5 * 7.5 / rho_min, rel=1e-12)
+    h_max = max(h for h, _ in _shape(unc))  # at the stops
+    assert k1_i - k1_pd == pytest.approx(0.5 * 7.5 * h_max / rho_min, rel=1e-8)
     assert _reaching_slack(unc, k1_i, computed_torque_on=False, ki=1.0) >= -1e-9
     # The least K₁ of the integral surface exceeds the FPD's least one by the same inertia term.
     gap = _least_k1(unc, computed_torque_on=False, ki=1.0) - _least_k1(unc, computed_torque_on=False)
-    assert gap == pytest.approx(0.5 * 7.5 / rho_min, rel=1e-9)
+    assert gap == pytest.approx(0.5 * 7.5 * h_max / rho_min, rel=1e-8)

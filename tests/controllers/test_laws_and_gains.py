@@ -120,8 +120,16 @@ def test_inverse_property(k1: float, k2: float, phi: float, frac: float) -> None
 
 
 # ------------------------------------------------------------------------------------------------------ gains
+def _constant_inertia(uncertainty: ParameterUncertainty) -> ParameterUncertainty:
+    """The box on the nominal plant without the linkage's inertia shape (steer_wheel_share 0: Mω constant)."""
+    return ParameterUncertainty(uncertainty.nominal.with_values({"vehicle.steer_wheel_share": 0.0}),
+                                dict(uncertainty.bounds))
+
+
 def _one(uncertainty: ParameterUncertainty, name: str, low: float, high: float) -> ParameterUncertainty:
-    return ParameterUncertainty(uncertainty.nominal, {name: ParameterBound(low, high, "test")})
+    """One uncertain parameter, on the constant-inertia nominal (the linkage terms: test_k1_k2_of_the_linkage)."""
+    nominal = uncertainty.nominal.with_values({"vehicle.steer_wheel_share": 0.0})
+    return ParameterUncertainty(nominal, {name: ParameterBound(low, high, "test")})
 
 
 def test_k1_steer_inertia_only(uncertainty: ParameterUncertainty) -> None:
@@ -220,6 +228,7 @@ def test_k1_back_emf_and_disturbance(uncertainty: ParameterUncertainty) -> None:
 
 
 def test_default_gains_computed_torque_and_the_stick_band(uncertainty: ParameterUncertainty) -> None:
+    uncertainty = _constant_inertia(uncertainty)
     ct = smc_gains(uncertainty, ENV, lambda_=LAMBDA, computed_torque=True, delta=DELTA)
     no_ct = smc_gains(uncertainty, ENV, lambda_=LAMBDA, computed_torque=False, delta=DELTA)
     # The model removes the known part of the smooth terms, so their bounds shrink ...
@@ -242,7 +251,9 @@ def test_default_gains_computed_torque_and_the_stick_band(uncertainty: Parameter
 
 
 def test_k2_zero_for_constant_inertia(uncertainty: ParameterUncertainty) -> None:
-    """K₂ = Σⱼ bound|Ṁ_sj|/2 = 0 because M does not depend on the state: checked on random states and plants."""
+    """K₂ = Σⱼ bound|Ṁ_sj|/2 = 0 when M does not depend on the state (no wheel share in Mω): checked on random
+    states and plants."""
+    uncertainty = _constant_inertia(uncertainty)
     rng = np.random.default_rng(3)
     states = rng.uniform(-1.0, 1.0, (64, N_STATE))
     states[:, V] = rng.uniform(0.0, 1.5, 64)
@@ -252,6 +263,39 @@ def test_k2_zero_for_constant_inertia(uncertainty: ParameterUncertainty) -> None
         np.testing.assert_array_equal(m, np.broadcast_to(m[0], m.shape))  # constant, bit for bit
     for ct in (True, False):
         assert smc_gains(uncertainty, ENV, lambda_=LAMBDA, computed_torque=ct).k2 == 0.0
+
+
+def test_k1_k2_of_the_linkage(uncertainty: ParameterUncertainty) -> None:
+    """The default linkage's terms by hand from the four-bar: h(γ) grows with |γ|, so over |γ| ≤ 0.5 its largest
+    value and slope are at the stops; K₂ = ½ Mω_max |h'|max ω_max; K₁ gains h_max u_s Mω and ½ |h'|max ω² Mω."""
+    from stablefuzzy.plant.steer_shape import vehicle_linkage
+
+    nominal = uncertainty.nominal
+    link = vehicle_linkage(nominal.vehicle)
+    mw0 = nominal.vehicle.steer_inertia
+    dense = np.linspace(0.0, ENV.steer_angle_max, 5001)
+    h = link.steer_inertia(dense) / mw0
+    slope = np.abs(link.steer_inertia_derivative(dense)) / mw0
+    assert np.argmax(h) == np.argmax(slope) == dense.size - 1  # at the stops
+    h_max, slope_max = float(h[-1]), float(slope[-1])
+    box = ParameterUncertainty(nominal, {"vehicle.steer_inertia": ParameterBound(4.0, 7.5, "test")})
+    u_s = ENV.steer_accel_ref_max + LAMBDA * ENV.steer_rate_error_max
+    rel = 1e-6  # the plant's interpolant of the four-bar (steer_shape) is within 1e-6 of its slope
+    for ct in (False, True):
+        g = smc_gains(box, ENV, lambda_=LAMBDA, computed_torque=ct, delta=DELTA)
+        psi = 2.5 if ct else 7.5  # max|Mω − M̂ω| or max|Mω|
+        assert g.k2 == pytest.approx(0.5 * 7.5 * slope_max * ENV.steer_rate_max, rel=rel)
+        assert g.terms["inertia Mω·u"] == pytest.approx(h_max * u_s * psi, rel=rel)
+        assert g.terms["linkage ½Mω h'ω²"] == pytest.approx(0.5 * slope_max * ENV.steer_rate_max**2 * psi, rel=rel)
+        if ct:  # the bracket's M̂ω u misses the shape of the nominal inertia
+            shape_term = mw0 * ((h_max - 1) * u_s + 0.5 * slope_max * ENV.steer_rate_max**2)
+            assert g.terms["linkage shape vs M̂ω (S̄_ct)"] == pytest.approx(shape_term, rel=rel)
+    flat = smc_gains(_one(uncertainty, "vehicle.steer_inertia", 4.0, 7.5), ENV, lambda_=LAMBDA,
+                     computed_torque=False, delta=DELTA)
+    linked = smc_gains(box, ENV, lambda_=LAMBDA, computed_torque=False, delta=DELTA)
+    added = (h_max - 1) * u_s * 7.5 + 0.5 * slope_max * 7.5
+    assert linked.k1 - flat.k1 == pytest.approx(added, rel=1e-5)
+    assert 0.0 < linked.k2 < 0.2  # > 0 by default, and small: the reflected motor dominates Mω
 
 
 def test_computed_torque_hand_value(uncertainty: ParameterUncertainty) -> None:

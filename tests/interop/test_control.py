@@ -1,6 +1,6 @@
 """python-control blocks: the interconnection of plant and controller reproduces stablefuzzy.simulate.
 
-The two integrate the same right-hand side (plant.agv.state_derivative) differently: simulate with fixed-step RK4
+The two integrate the same right-hand side (plant.kernel.state_derivative) differently: simulate with fixed-step RK4
 at plant_dt, python-control with solve_ivp (DOP853, rtol 1e-10, atol 1e-12) over each control period. Their
 difference is therefore RK4's global error, estimated independently by step halving, plus solve_ivp's.
 """

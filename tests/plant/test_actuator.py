@@ -28,7 +28,8 @@ STILL = ReferenceTrajectory(drive=ConstantVelocity(0.0), steer=Step(amplitude=0.
 def test_constant_voltage_steer_rate_settles_to_closed_form() -> None:
     # Car at rest (drive unpowered, held by its friction), Cs1 = 0 so the load is the standstill friction
     # τsf = 50 N·m exactly: i = τsf / (η n Kt) and ω = (G u − R i) / (Kb n) (actuator.steady_state).
-    plant = PLANT.with_values({"vehicle.cs1": 0.0})
+    # The linkage's inertia shape off (share 0): its Christoffel torque ½ Mω h' ω² would load the ramp.
+    plant = PLANT.with_values({"vehicle.cs1": 0.0, "vehicle.steer_wheel_share": 0.0})
     u = 3.0  # [V] → 7.2 V at the motor, 12 A < 25 A: no limit active, rate 0.48 rad/s < ω_max (governor off)
     res = simulate(plant, OpenLoop(0.01, (0.0, u)), STILL, t_final=2.5, effects=Effects.none(),
                    initial_state=np.zeros(N_STATE))

@@ -177,11 +177,11 @@ def test_simulation_kernel_takes_the_fast_path() -> None:
     """numba 0.60–0.69 has the runtime switch: the kernel must be compiled without the runtime (≈ 3× faster)."""
     import numba
 
-    from stablefuzzy.plant import agv
+    from stablefuzzy.plant import kernel
 
     major, minor = (int(x) for x in numba.__version__.split(".")[:2])
-    assert agv.RK4_WITHOUT_RUNTIME == ((major, minor) >= (0, 60))
-    assert agv.rk4_interval.targetoptions.get("_nrt", True) is (not agv.RK4_WITHOUT_RUNTIME)
+    assert kernel.RK4_WITHOUT_RUNTIME == ((major, minor) >= (0, 60))
+    assert kernel.rk4_interval.targetoptions.get("_nrt", True) is (not kernel.RK4_WITHOUT_RUNTIME)
 
 
 def test_standstill_weight_numpy_and_compiled_twins_agree() -> None:

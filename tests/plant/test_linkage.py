@@ -293,7 +293,10 @@ def test_bound_holds_for_other_linkages(arm_angle: float, arm_length: float, whe
 
 # ---- parameters -----------------------------------------------------------------------------------------------
 def test_default_linkage_agrees_with_the_plant_parameters() -> None:
+    from stablefuzzy.plant.steer_shape import vehicle_linkage
+
     plant = load_params()
+    assert vehicle_linkage(plant.vehicle) == K  # the plant's linkage fields are the linkage documented here
     assert K.wheelbase == plant.vehicle.wheelbase
     assert K.steer_inertia(0.0)[0] == pytest.approx(plant.vehicle.steer_inertia, rel=1e-15)  # defaults barely move
     assert K.steer_limit == SteerStops().angle

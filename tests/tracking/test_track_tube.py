@@ -24,7 +24,7 @@ STANLEY = Stanley(gain=2.5, softening=1.0)
 
 @pytest.fixture(scope="module")
 def sheet(suite, sampled):
-    return steer_datasheet("smc", suite.controllers["smc"], sampled["smc"], envelope=suite.spec.envelope,
+    return steer_datasheet("fsmc", suite.controllers["fsmc"], sampled["fsmc"], envelope=suite.spec.envelope,
                            plant=UNC.nominal)
 
 
@@ -47,7 +47,7 @@ def test_every_box_plant_stays_in_the_tube(suite, sheet) -> None:
     start = np.zeros((plants.size, 3))
     start[:, 1] = 0.95 * tube.width * np.where(np.arange(plants.size) % 2 == 0, 1.0, -1.0)  # front axle on y
     res = track(plants, Line(length=40.0), STANLEY, speed=1.0, t_final=12.0, initial_pose=start,
-                steer=PlantSteer(controller=suite.controllers["smc"]),
+                steer=PlantSteer(controller=suite.controllers["fsmc"]),
                 limits=SteerLimits(rate=sheet.reference_rate_max))
     worst = float(np.max(np.abs(res.front.lateral)))
     assert res.tracked_axle == "front"

@@ -210,6 +210,7 @@ class EnvelopeSection(_Model):
     steer_accel_ref_max: NonNegative = _default(OperatingEnvelope, "steer_accel_ref_max")
     steer_angle_error_max: Positive = _default(OperatingEnvelope, "steer_angle_error_max")
     steer_rate_ref_max: Positive = _default(OperatingEnvelope, "steer_rate_ref_max")
+    steer_angle_max: Positive = _default(OperatingEnvelope, "steer_angle_max")
 
 
 class DesignSection(_Model):
@@ -390,6 +391,11 @@ class Config(_Model):
             raise ValueError(f"scenario.profile ramps at {ramp:g} rad/s (|amplitude| / ramp_time or return_time), "
                              f"above design.envelope.steer_rate_ref_max = {ref:g} rad/s, which the certificates "
                              "assume: slow the ramps or raise the bound")
+        env = self.design.envelope
+        if abs(p.amplitude) + env.steer_angle_error_max > env.steer_angle_max:
+            raise ValueError(f"scenario.profile.amplitude = {p.amplitude:g} rad plus design.envelope."
+                             f"steer_angle_error_max = {env.steer_angle_error_max:g} rad exceeds design.envelope."
+                             f"steer_angle_max = {env.steer_angle_max:g} rad, over which the gains bound Mω(γ)")
         c, per_sample = self.claims, _FULL_FLOATS * 8
         batches = (  # the run's two largest batches: every population on the scenario, the long holds' plants
             (c.plants + c.outside_plants + 2, sc.t_final, "scenario.t_final", "claims.plants / claims.outside_plants"),

@@ -8,12 +8,19 @@ component" (section 4): this is the SMC the fuzzy SMC fuzzifies.
 
 Gains (:func:`smc_gains`), eq. (8): with M(θ̈ − u) = τ_smc − (W(θ, θ̇, u) ψ + d) (eq. (4)), ψ = Ω − Ω̂,
 
-    K₁ = max over ρ ∈ {ρ_min, ρ_max} of (Σⱼ W̄ⱼ ψ̄ⱼ + d̄ + δ + |ρ − 1| T̄_ct) / ρ + max (ē_emf / ρ),
-    K₂ = Σⱼ bound|Ṁ_sj|/2,
+    K₁ = max over ρ ∈ {ρ_min, ρ_max} of (Σⱼ W̄ⱼ ψ̄ⱼ + d̄ + δ + |ρ − 1| T̄_ct + S̄_ct) / ρ + max (ē_emf / ρ),
+    K₂ = bound|Ṁω| / (2 ρ_min),      bound|Ṁω| = max Mω · max|h'(γ)| · ω_max,
 
-- W̄ⱼ bounds |W_steer,j| over the declared :class:`OperatingEnvelope` (W's steer row is v̇, u_s, ω², vω and the
-  two friction columns sgn(ω)(1 − b(v)), sgn(ω) b(v), b the standstill weight; each entry is a product of
-  envelope variables, so its bound is the product of their bounds);
+- W̄ⱼ bounds |W_steer,j| over the declared :class:`OperatingEnvelope` (W's steer row is v̇, h(γ) u_s + ½ h'(γ) ω²,
+  ω², vω and the two friction columns sgn(ω)(1 − b(v)), sgn(ω) b(v), b the standstill weight; each entry is a
+  product or sum of products of envelope variables, so its bound follows from theirs; h, h' are the steering
+  linkage's inertia shape, bounded soundly over |γ| ≤ ``steer_angle_max`` by
+  :func:`~stablefuzzy.plant.steer_shape.shape_bounds`). The Mω column is split in the terms into
+  ``inertia Mω·u`` (h u_s) and its Christoffel part ``linkage ½Mω h'ω²``;
+- K₂: with V = ½ Mω(γ) s̄² (eq. (6)) V̇ = s̄ Mω ṡ̄ + ½ Ṁω s̄², and K₂|s̄| s̄ in τ (eq. (9)), delivered as ρ K₂|s̄| s̄,
+  dominates the second term; Ṁω = Mω h'(γ) ω is the only entry of Ṁ that is not 0 (the drive–steer coupling N
+  is constant; :func:`inertia_rate_bound`). The paper's K₂ = Σ bound|Ṁ|/2 is this with an exact motor (ρ = 1);
+  :func:`~stablefuzzy.stability.reaching.certify_reaching` proves the resulting reaching condition for a law;
 - ψ̄ⱼ = max over the uncertainty box of |Ω_j − Ω̂_j| with computed torque, of |Ω_j| without (Ω̂ = 0);
 - the steer friction, which the regressor's sgn(ω) does not describe inside the stick band, is bounded over
   *every* ω, the band included (:func:`_friction_bound`): hi(v) without computed torque, hi(v) + τ̂sf(v) with
@@ -32,7 +39,9 @@ Gains (:func:`smc_gains`), eq. (8): with M(θ̈ − u) = τ_smc − (W(θ, θ̇,
 - with integral action (the P(I+D)'s surface s̄_I = ė + λe + kᵢλ∫e) ṡ_I has the extra kᵢλe, so the
   inertia term's u_s = γ̈_d + λ ė + kᵢ λ e is bounded by γ̈_d + λ|ė| + kᵢ λ |e| (the integral clamp and the
   conditional integration only ever stop the integral, which removes the term);
-- K₂ = 0 for the default model, whose M is constant (Ṁ = 0).
+- S̄_ct: with computed torque, the bracket's M̂ω u_s misses the shape: the mismatch of the Mω column is
+  (Mω − M̂ω)(h u_s + ½ h' ω²) + M̂ω ((h − 1) u_s + ½ h' ω²), whose second part is S̄_ct (0 without computed torque,
+  where the whole column is in W̄ψ̄).
 
 Not in the bound (assumptions): the servo's electrical lag (the inverse is quasi-static; the sampled-data
 certificate, :mod:`stablefuzzy.stability.sampled`, models it exactly) and the rate governor (inactive while
@@ -51,9 +60,10 @@ from stablefuzzy.errors import ParameterError
 from stablefuzzy.plant.agv import OMEGA_DEPENDENCIES, OMEGA_NAMES, STEER, parameter_vector, standstill_weight
 from stablefuzzy.plant.effects import Effects
 from stablefuzzy.plant.params import VehicleParams
+from stablefuzzy.plant.steer_shape import shape_bounds
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
 
-__all__ = ["OperatingEnvelope", "SMCGains", "smc_gains", "standstill_weight"]
+__all__ = ["OperatingEnvelope", "SMCGains", "inertia_rate_bound", "smc_gains", "standstill_weight"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,6 +89,9 @@ class OperatingEnvelope:
         |ω_d| bound [rad/s] of the reference (the default trapezoid ramps at 0.175 rad/s). The sampled-data
         certificate assumes min(this, steer_rate_max − steer_rate_error_max): the viscous term Cs2·v·ω_d and
         the back-EMF the inverse misses of ω_d scale with it.
+    steer_angle_max : float
+        |γ| bound [rad] (0.5 by default: the steer stops): where the linkage's inertia shape h(γ) is bounded (K₂,
+        the Mω range of the certificates).
     """
 
     speed_min: float = 0.5
@@ -89,6 +102,7 @@ class OperatingEnvelope:
     steer_accel_ref_max: float = 0.5
     steer_angle_error_max: float = 0.1
     steer_rate_ref_max: float = 0.3
+    steer_angle_max: float = 0.5
 
     def __post_init__(self) -> None:
         check_finite("OperatingEnvelope", speed_min=self.speed_min)
@@ -100,6 +114,7 @@ class OperatingEnvelope:
             steer_rate_error_max=self.steer_rate_error_max,
             steer_angle_error_max=self.steer_angle_error_max,
             steer_rate_ref_max=self.steer_rate_ref_max,
+            steer_angle_max=self.steer_angle_max,
         )
         check_finite("OperatingEnvelope", steer_accel_ref_max=self.steer_accel_ref_max)
         if not 0 <= self.speed_min <= self.speed_max:
@@ -180,9 +195,12 @@ def smc_gains(
     u_s = (env.steer_accel_ref_max + lambda_ * env.steer_rate_error_max
            + integral_gain * lambda_ * env.steer_angle_error_max)
     friction = _friction_bound(uncertainty, env, computed_torque=computed_torque)
+    shape = shape_bounds(nominal.vehicle, env.steer_angle_max)
+    christoffel = 0.5 * shape.slope * env.steer_rate_max**2  # bound of ½ |h'| ω²
     terms = {
         "coupling N·v̇": env.drive_accel_max * psi[col["N"]],
-        "inertia Mω·u": u_s * psi[col["Mw"]],
+        "inertia Mω·u": shape.high * u_s * psi[col["Mw"]],
+        "linkage ½Mω h'ω²": christoffel * psi[col["Mw"]],
         "Cs1·ω²": env.steer_rate_max**2 * psi[col["Cs1"]],
         "Cs2·vω": env.speed_max * env.steer_rate_max * psi[col["Cs2"]],
         "steer friction": friction,
@@ -191,6 +209,9 @@ def smc_gains(
     terms["disturbance d̄"] = dbar
     terms["margin δ"] = float(delta)
     rho_min, rho_max, emf = _motor_mismatch(uncertainty, env)
+    if computed_torque:
+        spread = max(shape.high - 1.0, 1.0 - shape.low)
+        terms["linkage shape vs M̂ω (S̄_ct)"] = nominal.vehicle.steer_inertia * (spread * u_s + christoffel)
     total = sum(terms.values())
     ct = _bracket_bound(nominal.vehicle, env, u_s) if computed_torque else 0.0
     k1 = max((total + abs(rho - 1.0) * ct) / rho for rho in (rho_min, rho_max)) + emf
@@ -198,7 +219,18 @@ def smc_gains(
     terms["computed-torque bracket T̄_ct"] = ct
     terms["rho_min"] = rho_min
     terms["rho_max"] = rho_max
-    return SMCGains(k1=k1, k2=0.0, terms=terms)
+    k2 = 0.5 * inertia_rate_bound(uncertainty, env) / rho_min  # module docstring
+    return SMCGains(k1=k1, k2=k2, terms=terms)
+
+
+def inertia_rate_bound(uncertainty: ParameterUncertainty, envelope: OperatingEnvelope) -> float:
+    """A sound bound of |Ṁω| = Mω |h'(γ)| |ω| over the box and the envelope [kg·m²/s] (K₂ of eq. (8)).
+
+    max Mω over the box × the linkage shape's proven slope bound over |γ| ≤ ``steer_angle_max``
+    (:func:`~stablefuzzy.plant.steer_shape.shape_bounds`) × ω_max.
+    """
+    slope = shape_bounds(uncertainty.nominal.vehicle, envelope.steer_angle_max).slope
+    return float(uncertainty.interval("vehicle.steer_inertia")[1]) * slope * envelope.steer_rate_max
 
 
 def _motor_mismatch(uncertainty: ParameterUncertainty, env: OperatingEnvelope) -> tuple[float, float, float]:

@@ -5,7 +5,7 @@
     inputs the command voltages ``u_drive``, ``u_steer`` [V], outputs the measurements ``x`` [m], ``gamma``
     [rad], ``v`` [m/s], ``omega`` [rad/s] (quantised if the effects say so), parameters the
     :data:`~stablefuzzy.plant.params.PARAMETER_NAMES` of a :class:`~stablefuzzy.plant.params.PlantParams`.
-    Its right-hand side is :func:`stablefuzzy.plant.agv.state_derivative`, the one the simulator integrates.
+    Its right-hand side is :func:`stablefuzzy.plant.kernel.state_derivative`, the one the simulator integrates.
 :func:`controller_system`
     Any object of the controller protocol (``reset``, ``step``, ``control_period``; see
     :mod:`stablefuzzy.controllers.base`) as a discrete-time system with ``dt = control_period``: inputs the
@@ -39,8 +39,9 @@ except ImportError as exc:  # pragma: no cover - depends on the environment
 
 from stablefuzzy.controllers.base import Controller, Measurement
 from stablefuzzy.errors import ParameterError
-from stablefuzzy.plant.agv import N_STATE, POSITION, STATE_NAMES, VELOCITY, state_derivative
+from stablefuzzy.plant.agv import N_STATE, POSITION, STATE_NAMES, VELOCITY
 from stablefuzzy.plant.effects import DEFAULT_EFFECTS, Effects, MeasurementModel
+from stablefuzzy.plant.kernel import state_derivative
 from stablefuzzy.plant.params import PARAMETER_NAMES, PlantBatch, PlantParams
 from stablefuzzy.references import Reference, ReferenceTrajectory
 
@@ -82,7 +83,7 @@ def plant_system(plant: PlantParams, *, effects: Effects = DEFAULT_EFFECTS, seed
 
     Effects that draw random numbers in the loop (measurement noise) or change the loop (``delay``) are not
     blocks of this system and raise :class:`~stablefuzzy.errors.ParameterError`; disturbances and road grade
-    enter the right-hand side through :func:`~stablefuzzy.plant.agv.state_derivative` (``seed`` as there).
+    enter the right-hand side through :func:`~stablefuzzy.plant.kernel.state_derivative` (``seed`` as there).
     """
     if effects.noise is not None or effects.delay:
         raise ParameterError("plant_system: measurement noise and the computation delay are not supported "

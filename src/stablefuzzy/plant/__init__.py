@@ -31,7 +31,6 @@ from stablefuzzy.plant.agv import (
     kinetic_energy,
     parameter_vector,
     regressor,
-    state_derivative,
 )
 from stablefuzzy.plant.effects import (
     DEFAULT_EFFECTS,
@@ -44,6 +43,7 @@ from stablefuzzy.plant.effects import (
     RoadGrade,
     SteerStops,
 )
+from stablefuzzy.plant.kernel import state_derivative
 from stablefuzzy.plant.params import (
     PARAMETER_NAMES,
     DcMotorParams,

@@ -1,12 +1,18 @@
 """AGV dynamics, eq. (1) τ = M θ̈ + Q + d and its regressor form eq. (2) τ = W Ω + d.
 
-Generalised coordinates θ = (x, γ): distance travelled [m] and steer angle at the road wheels [rad];
-θ̇ = (v, ω). τ = (τd, τs): drive torque at the wheel axle [N·m] and steer torque about the steer axis [N·m].
-Channel order everywhere (θ, τ, voltages, references) is ``DRIVE, STEER``.
+Generalised coordinates θ = (x, γ): distance travelled [m] and steer angle at the road wheels [rad] (the mean
+of the two road-wheel angles of the steering linkage); θ̇ = (v, ω). τ = (τd, τs): drive torque at the wheel
+axle [N·m] and steer torque about the steer axis [N·m]. Channel order everywhere (θ, τ, voltages, references)
+is ``DRIVE, STEER``.
 
-    M = [[Mv r, N r], [N, Mω]]
-    Q = [(Cd1 ω² + Cd2 v ω + kv v + Fdf fric(v)) r,  Cs1 ω² + Cs2 v ω + τsf(v) fric(ω)]
+    M(γ) = [[Mv r, N r], [N, Mω h(γ)]]
+    Q = [(Cd1 ω² + Cd2 v ω + kv v + Fdf fric(v)) r,  ½ Mω h'(γ) ω² + Cs1 ω² + Cs2 v ω + τsf(v) fric(ω)]
     τsf(v) = τsf_roll + (τsf_stand − τsf_roll) b(v),  b = (1 − (v/v_b)²)² for |v| < v_b, else 0
+
+h(γ) is the steering linkage's inertia shape (:mod:`stablefuzzy.plant.steer_shape`, h(0) = 1): the steer
+inertia reflected through the Ackermann four-bar grows with |γ|, and ½ Mω h' ω² is its Christoffel term
+(the kinetic energy is ½ Mω h(γ) ω² + N v ω + ½ Mv v², N constant). Ω keeps Mω: its column of W is
+h(γ) ω̇ + ½ h'(γ) ω².
 
 **Dry friction** (stick/slip, after Karnopp 1985). Outside the stick band (|ω| ≥ ω_w, resp. |v| ≥ v_w) the
 friction is the Coulomb level times sgn — this is the ``fric`` of Q, :func:`coriolis_friction` and the
@@ -23,56 +29,22 @@ lands in the band (ω_w exceeds the rate change of one plant step) and stays the
 unless the backlash effect is on). ``state[:, POSITION]`` is θ and ``state[:, VELOCITY]`` is θ̇.
 
 The ``@njit`` row functions are the single source of the dynamics: the compiled RK4 kernel
-(:func:`rk4_interval`) and every NumPy-facing function here call them.
+(:func:`~stablefuzzy.plant.kernel.rk4_interval`) and every NumPy-facing function here call them. They take
+the plant's shape table ``sh`` (:func:`~stablefuzzy.plant.steer_shape.shape_tables`) next to its parameters.
 """
 
 from __future__ import annotations
-
-import math
-from typing import Any
 
 import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from stablefuzzy.errors import ParameterError
-from stablefuzzy.plant.actuator import current_rate_row, output_torque_row, terminal_voltage_row
-from stablefuzzy.plant.effects import (
-    D_CONST_D,
-    D_CONST_S,
-    D_GRADE_GAIN,
-    D_SINE_D,
-    D_SINE_PHASE,
-    D_SINE_S,
-    D_SINE_W,
-    D_SQUARE,
-    D_STEP_D,
-    D_STEP_S,
-    D_STEP_T,
-    DEFAULT_EFFECTS,
-    FX_BACKLASH,
-    FX_BACKLASH_C,
-    FX_BACKLASH_HALF,
-    FX_BACKLASH_K,
-    FX_RATE_GAIN,
-    FX_RATE_MAX,
-    FX_STOP_ANGLE,
-    FX_STOP_C,
-    FX_STOP_K,
-    FX_STOPS,
-    G_AMP,
-    G_PHASE,
-    G_WAVENUMBER,
-    Effects,
-    check_plant,
-    plant_arrays,
-)
 from stablefuzzy.plant.params import (
     DRIVE_MOTOR,
     M_ETA,
     M_GAIN,
     M_GEAR,
-    M_JM,
     M_KB,
     M_KT,
     M_R,
@@ -83,21 +55,21 @@ from stablefuzzy.plant.params import (
     P_CS2,
     P_FDF,
     P_KV,
-    P_MASS,
     P_MV,
     P_MW,
     P_N,
     P_R,
+    P_STEER_LIMIT,
     P_STICK_T,
     P_STICK_V,
     P_STICK_W,
     P_TSF_ROLL,
     P_TSF_STAND,
-    STEER_MOTOR,
     PlantBatch,
     PlantParams,
     as_batch,
 )
+from stablefuzzy.plant.steer_shape import shape, shape_row, shape_tables
 
 __all__ = [
     "DRIVE",
@@ -126,7 +98,6 @@ __all__ = [
     "parameter_vector",
     "regressor",
     "standstill_weight",
-    "state_derivative",
 ]
 
 DRIVE, STEER = 0, 1
@@ -156,9 +127,6 @@ OMEGA_DEPENDENCIES: tuple[tuple[str, ...], ...] = (
     ("vehicle.steer_friction_standstill",),
 )
 
-# Divergence codes of rk4_interval and the layout of its ``bounds`` argument.
-OK, NONFINITE, BEYOND_GAMMA, BEYOND_OMEGA, BEYOND_SPEED, BEYOND_CURRENT = range(6)
-B_GAMMA, B_OMEGA, B_SPEED, B_CURRENT = range(4)
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -189,10 +157,10 @@ def _standstill_weight(v, p):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def _q_smooth(v, w, p):  # pragma: no cover - compiled
-    """The velocity terms of Q without dry friction: (r(Cd1 ω² + Cd2 v ω + kv v), Cs1 ω² + Cs2 v ω)."""
+def _q_smooth(v, w, p, dm22):  # pragma: no cover - compiled
+    """The velocity terms of Q without dry friction: (r(Cd1 ω² + Cd2 v ω + kv v), (½ dMω/dγ + Cs1) ω² + Cs2 v ω)."""
     qd = p[P_R] * (p[P_CD1] * w * w + p[P_CD2] * v * w + p[P_KV] * v)
-    qs = p[P_CS1] * w * w + p[P_CS2] * v * w
+    qs = (0.5 * dm22 + p[P_CS1]) * w * w + p[P_CS2] * v * w
     return qd, qs
 
 
@@ -210,20 +178,21 @@ def _clip(f, level):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def _inertia(s, p):  # pragma: no cover - compiled
-    """M(θ) of eq. (1) as (M11, M12, M21, M22); constant here, the state is the hook for configuration dependence."""
+def _inertia(s, p, sh):  # pragma: no cover - compiled
+    """M(γ) of eq. (1) as (M11, M12, M21, M22) and dM22/dγ = Mω h'(γ) [kg·m²/rad] (the only γ-dependent entry)."""
     r = p[P_R]
-    return p[P_MV] * r, p[P_N] * r, p[P_N], p[P_MW]
+    h, dh = shape_row(s[GAMMA], sh, p[P_STEER_LIMIT])
+    return p[P_MV] * r, p[P_N] * r, p[P_N], p[P_MW] * h, p[P_MW] * dh
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def _accelerations(s, tau_d, tau_s, detached, d_d, d_s, p):  # pragma: no cover - compiled
+def _accelerations(s, tau_d, tau_s, detached, d_d, d_s, p, sh):  # pragma: no cover - compiled
     """θ̈ = (v̇, ω̇) from eq. (1) with stick/slip friction; ``detached`` [kg·m²] is steer inertia not moved by τs
     (the motor side when the backlash effect is on)."""
     v, w = s[V], s[OMEGA]
-    m11, m12, m21, m22 = _inertia(s, p)
+    m11, m12, m21, m22, dm22 = _inertia(s, p, sh)
     m22 -= detached
-    qd, qs = _q_smooth(v, w, p)
+    qd, qs = _q_smooth(v, w, p, dm22)
     lev_d, lev_s = _friction_levels(v, p)
     a_d = tau_d - qd - d_d  # every torque but dry friction
     a_s = tau_s - qs - d_s
@@ -264,163 +233,17 @@ def _accelerations(s, tau_d, tau_s, detached, d_d, d_s, p):  # pragma: no cover 
     return (m22 * b_d - m12 * b_s) / det, (m11 * b_s - m21 * b_d) / det
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
-def _disturbance(t, x, dist, grade):  # pragma: no cover - compiled
-    """d(t) of eq. (1): (drive [N·m], steer [N·m]) including the road grade r m g sin α(x)."""
-    d_d = dist[D_CONST_D]
-    d_s = dist[D_CONST_S]
-    if t >= dist[D_STEP_T]:
-        d_d += dist[D_STEP_D]
-        d_s += dist[D_STEP_S]
-    if dist[D_SINE_D] != 0.0 or dist[D_SINE_S] != 0.0:
-        sn = math.sin(dist[D_SINE_W] * t + dist[D_SINE_PHASE])
-        sn = (1.0 if sn >= 0.0 else -1.0) if dist[D_SQUARE] != 0.0 else sn  # the square wave: its sign
-        d_d += dist[D_SINE_D] * sn
-        d_s += dist[D_SINE_S] * sn
-    if dist[D_GRADE_GAIN] != 0.0:
-        alpha = 0.0
-        for k in range(grade.shape[0]):
-            alpha += grade[k, G_AMP] * math.sin(grade[k, G_WAVENUMBER] * x + grade[k, G_PHASE])
-        d_d += dist[D_GRADE_GAIN] * math.sin(alpha)
-    return d_d, d_s
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _derivative(s, u, p, fx, dist, grade, t, out):  # pragma: no cover - compiled
-    """ds/dt of one member: actuators, effects and eq. (1). ``u`` = command voltages (drive, steer) [V]."""
-    v = s[V]
-    w = s[OMEGA]
-    backlash = fx[FX_BACKLASH] > 0.0
-    w_motor = s[OMEGA_MOTOR] if backlash else w
-    # actuators (voltage -> current -> torque)
-    speed_d = v / p[P_R]
-    vm_d = terminal_voltage_row(p, DRIVE_MOTOR, u[DRIVE], speed_d, 0.0, 0.0)
-    out[I_DRIVE] = current_rate_row(p, DRIVE_MOTOR, vm_d, s[I_DRIVE], speed_d)
-    vm_s = terminal_voltage_row(p, STEER_MOTOR, u[STEER], w_motor, fx[FX_RATE_MAX], fx[FX_RATE_GAIN])
-    out[I_STEER] = current_rate_row(p, STEER_MOTOR, vm_s, s[I_STEER], w_motor)
-    tau_d = output_torque_row(p, DRIVE_MOTOR, s[I_DRIVE])
-    tau_m = output_torque_row(p, STEER_MOTOR, s[I_STEER])
-    # torque reaching the road wheels
-    rotor = 1.0
-    tau_c = 0.0
-    if backlash:
-        rotor = p[STEER_MOTOR + M_JM] * p[STEER_MOTOR + M_GEAR] ** 2
-        delta = s[GAMMA_MOTOR] - s[GAMMA]
-        half = fx[FX_BACKLASH_HALF]
-        if delta > half:
-            tau_c = max(fx[FX_BACKLASH_K] * (delta - half) + fx[FX_BACKLASH_C] * (s[OMEGA_MOTOR] - w), 0.0)
-        elif delta < -half:
-            tau_c = min(fx[FX_BACKLASH_K] * (delta + half) + fx[FX_BACKLASH_C] * (s[OMEGA_MOTOR] - w), 0.0)
-        tau_s = tau_c
-    else:
-        tau_s = tau_m
-    if fx[FX_STOPS] > 0.0:
-        g = s[GAMMA]
-        stop = fx[FX_STOP_ANGLE]
-        if g > stop:
-            tau_s += min(-(fx[FX_STOP_K] * (g - stop) + fx[FX_STOP_C] * w), 0.0)
-        elif g < -stop:
-            tau_s += max(-(fx[FX_STOP_K] * (g + stop) + fx[FX_STOP_C] * w), 0.0)
-    d_d, d_s = _disturbance(t, s[X], dist, grade)
-    vdot, wdot = _accelerations(s, tau_d, tau_s, rotor if backlash else 0.0, d_d, d_s, p)
-    out[X] = v
-    out[GAMMA] = w
-    out[V] = vdot
-    out[OMEGA] = wdot
-    if backlash:
-        out[GAMMA_MOTOR] = s[OMEGA_MOTOR]
-        out[OMEGA_MOTOR] = (tau_m - tau_c) / rotor
-    else:
-        out[GAMMA_MOTOR] = w
-        out[OMEGA_MOTOR] = wdot
-
-
-@nb.njit(cache=True, error_model="numpy", inline="always")
-def _status(s, bounds):  # pragma: no cover - compiled
-    for j in range(N_STATE):
-        if not math.isfinite(s[j]):
-            return NONFINITE
-    if abs(s[GAMMA]) > bounds[B_GAMMA]:
-        return BEYOND_GAMMA
-    if abs(s[OMEGA]) > bounds[B_OMEGA] or abs(s[OMEGA_MOTOR]) > bounds[B_OMEGA]:
-        return BEYOND_OMEGA
-    if abs(s[V]) > bounds[B_SPEED]:
-        return BEYOND_SPEED
-    if abs(s[I_DRIVE]) > bounds[B_CURRENT] or abs(s[I_STEER]) > bounds[B_CURRENT]:
-        return BEYOND_CURRENT
-    return OK
-
-
-def _rk4_options() -> dict[str, Any]:
-    """Options of :func:`rk4_interval`: without numba's reference-counted runtime where numba has the switch."""
-    from numba.core.cpu import CPUTargetOptions  # feature detection: the switch has no public name
-
-    return {"cache": True, "error_model": "numpy", **({"_nrt": False} if hasattr(CPUTargetOptions, "_nrt") else {})}
-
-
-#: Whether the simulation kernel runs without numba's reference-counted runtime (the fast path; a test checks).
-RK4_WITHOUT_RUNTIME = _rk4_options().get("_nrt") is False
-
-
-# Without the runtime the kernel allocates nothing (the RK4 stages come in ``work``) and the array views handed to
-# every right-hand-side call are not reference counted: that bookkeeping costs about three times the arithmetic
-# (4.8 → 1.4 ms per 10-step interval of 1,000 members). ``error_model="numpy"``: IEEE division, no zero checks.
-@nb.njit(**_rk4_options())
-def rk4_interval(states, voltage, params, fx, dist, grade, t0, dt, n_steps, bounds, status, fail_time, work):
-    """Advance every active member by ``n_steps`` classical RK4 steps of ``dt`` [s] under held voltages.
-
-    In place on ``states`` (batch, N_STATE); ``voltage`` (batch, 2) [V] is held (ZOH); ``work`` is (5, N_STATE)
-    scratch. A member whose new state is non-finite or beyond ``bounds`` (|γ| [rad], |ω| [rad/s], |v| [m/s],
-    |i| [A]) keeps its last valid state and gets ``status`` (a divergence code) and ``fail_time`` [s].
-    """  # pragma: no cover - compiled
-    k1 = work[0]
-    k2 = work[1]
-    k3 = work[2]
-    k4 = work[3]
-    tmp = work[4]
-    h2 = 0.5 * dt
-    h6 = dt / 6.0
-    for b in range(states.shape[0]):
-        if status[b] != OK:
-            continue
-        s = states[b]
-        u = voltage[b]
-        p = params[b]
-        dr = dist[b]
-        gr = grade[b]
-        for step in range(n_steps):
-            t = t0 + step * dt
-            _derivative(s, u, p, fx, dr, gr, t, k1)
-            for j in range(N_STATE):
-                tmp[j] = s[j] + h2 * k1[j]
-            _derivative(tmp, u, p, fx, dr, gr, t + h2, k2)
-            for j in range(N_STATE):
-                tmp[j] = s[j] + h2 * k2[j]
-            _derivative(tmp, u, p, fx, dr, gr, t + h2, k3)
-            for j in range(N_STATE):
-                tmp[j] = s[j] + dt * k3[j]
-            _derivative(tmp, u, p, fx, dr, gr, t + dt, k4)
-            for j in range(N_STATE):
-                tmp[j] = s[j] + h6 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
-            code = _status(tmp, bounds)
-            if code != OK:
-                status[b] = code
-                fail_time[b] = t + dt
-                break
-            for j in range(N_STATE):
-                s[j] = tmp[j]
-
-
 # ---- eq. (1) / (2) pieces, compiled once and called from NumPy ----------------------------------------
 @nb.njit(cache=True, error_model="numpy")
-def _model_batch(states, acc, params, m_out, q_out, w_out, o_out):  # pragma: no cover - compiled
+def _model_batch(states, acc, params, shapes, m_out, q_out, w_out, o_out):  # pragma: no cover - compiled
     for b in range(states.shape[0]):
         p = params[b]
         v = states[b, V]
         w = states[b, OMEGA]
         r = p[P_R]
-        m_out[b, 0, 0], m_out[b, 0, 1], m_out[b, 1, 0], m_out[b, 1, 1] = _inertia(states[b], p)
-        qd, qs = _q_smooth(v, w, p)
+        m_out[b, 0, 0], m_out[b, 0, 1], m_out[b, 1, 0], m_out[b, 1, 1], dm22 = _inertia(states[b], p, shapes[b])
+        h, dh = shape_row(states[b, GAMMA], shapes[b], p[P_STEER_LIMIT])
+        qd, qs = _q_smooth(v, w, p, dm22)
         lev_d, lev_s = _friction_levels(v, p)
         q_out[b, DRIVE] = qd + lev_d * _sgn(v)
         q_out[b, STEER] = qs + lev_s * _sgn(w)
@@ -436,7 +259,7 @@ def _model_batch(states, acc, params, m_out, q_out, w_out, o_out):  # pragma: no
         row[DRIVE, 4] = v
         row[DRIVE, 5] = _sgn(v)
         row[STEER, 6] = vd
-        row[STEER, 7] = wd
+        row[STEER, 7] = h * wd + 0.5 * dh * w * w
         row[STEER, 8] = w * w
         row[STEER, 9] = v * w
         row[STEER, 10] = _sgn(w) * (1.0 - bw)
@@ -457,10 +280,10 @@ def _model_batch(states, acc, params, m_out, q_out, w_out, o_out):  # pragma: no
 
 
 @nb.njit(cache=True, error_model="numpy")
-def inertia_batch(states, params, out):  # pragma: no cover - compiled
+def inertia_batch(states, params, shapes, out):  # pragma: no cover - compiled
     """M(state) for a batch into ``out`` (batch, 2, 2) — the simulator's per-sample path."""
     for b in range(states.shape[0]):
-        out[b, 0, 0], out[b, 0, 1], out[b, 1, 0], out[b, 1, 1] = _inertia(states[b], params[b])
+        out[b, 0, 0], out[b, 0, 1], out[b, 1, 0], out[b, 1, 1], _ = _inertia(states[b], params[b], shapes[b])
 
 
 def _prepare(state: ArrayLike, plant: PlantParams | PlantBatch) -> tuple[NDArray, NDArray]:
@@ -488,15 +311,15 @@ def _model(state: ArrayLike, plant: PlantParams | PlantBatch, acceleration: Arra
     n = s.shape[0]
     m, q = np.empty((n, 2, 2)), np.empty((n, 2))
     w, o = np.empty((n, 2, N_OMEGA)), np.empty((n, N_OMEGA))
-    _model_batch(s, _pair(acceleration, n, "acceleration"), values, m, q, w, o)
+    _model_batch(s, _pair(acceleration, n, "acceleration"), values, shape_tables(values), m, q, w, o)
     return m, q, w, o
 
 
 def inertia_matrix(state: ArrayLike, plant: PlantParams | PlantBatch) -> NDArray[np.float64]:
-    """M(state) of eq. (1), (batch, 2, 2) [[kg·m, kg·m], [kg·m, kg·m²]] (constant for this model)."""
+    """M(γ) of eq. (1), (batch, 2, 2) [[kg·m, kg·m], [kg·m, kg·m²]]; only M22 = Mω h(γ) depends on the state."""
     s, values = _prepare(state, plant)
     out = np.empty((s.shape[0], 2, 2))
-    inertia_batch(s, values, out)
+    inertia_batch(s, values, shape_tables(values), out)
     return out
 
 
@@ -508,9 +331,10 @@ def coriolis_friction(state: ArrayLike, plant: PlantParams | PlantBatch) -> NDAr
 def regressor(state: ArrayLike, acceleration: ArrayLike, plant: PlantParams | PlantBatch) -> NDArray[np.float64]:
     """W(state, θ̈) of eq. (2), (batch, 2, N_OMEGA), with W Ω = M θ̈ + Q.
 
-    Columns follow :data:`OMEGA_NAMES`. W depends on the state and θ̈ [(m/s², rad/s²)] only, except the
-    standstill weight b(v) = (1 − (v/v_b)²)² (|v| < v_b) of the two steer-friction columns, which uses the
-    structural constant ``friction_blend_speed`` of ``plant`` (never perturbed by the uncertainty model).
+    Columns follow :data:`OMEGA_NAMES`. W depends on the state and θ̈ [(m/s², rad/s²)] only, except through
+    structural constants of ``plant`` (never perturbed by the uncertainty model): the standstill weight
+    b(v) = (1 − (v/v_b)²)² (|v| < v_b) of the two steer-friction columns (``friction_blend_speed``) and the
+    linkage's inertia shape h(γ) of the Mω column, h(γ) ω̇ + ½ h'(γ) ω² (geometry and ``steer_wheel_share``).
     """
     return _model(state, plant, acceleration)[2]
 
@@ -522,22 +346,24 @@ def parameter_vector(plant: PlantParams | PlantBatch) -> NDArray[np.float64]:
 
 
 def kinetic_energy(state: ArrayLike, plant: PlantParams | PlantBatch) -> NDArray[np.float64]:
-    """T = ½ Mv v² + N v ω + ½ Mω ω² [J], (batch,).
+    """T = ½ Mv v² + N v ω + ½ Mω h(γ) ω² [J], (batch,).
 
-    With the drive coordinate x/r the inertia matrix of eq. (1) becomes the symmetric [[Mv r², N r], [N r, Mω]]
-    and T = ½ q̇ᵀ M_q q̇; rows of eq. (1) times (v/r, ω) give dT/dt = τd v/r + τs ω − (Q + d)·(v/r, ω).
+    With the drive coordinate x/r the inertia matrix of eq. (1) becomes the symmetric [[Mv r², N r], [N r, Mω h]]
+    and T = ½ q̇ᵀ M_q q̇; rows of eq. (1) times (v/r, ω) give dT/dt = τd v/r + τs ω − (Q + d)·(v/r, ω) (the
+    Christoffel term ½ Mω h' ω² of Q is what makes the γ-dependent inertia conserve energy).
     """
     s, values = _prepare(state, plant)
     v, w = s[:, V], s[:, OMEGA]
-    return 0.5 * values[:, P_MV] * v * v + values[:, P_N] * v * w + 0.5 * values[:, P_MW] * w * w
+    h = shape(s[:, GAMMA], values)[:, 0]
+    return 0.5 * values[:, P_MV] * v * v + values[:, P_N] * v * w + 0.5 * values[:, P_MW] * h * w * w
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _accelerations_batch(states, torque, dist, params, out):  # pragma: no cover - compiled
+def _accelerations_batch(states, torque, dist, params, shapes, out):  # pragma: no cover - compiled
     for b in range(states.shape[0]):
         p = params[b]
         out[b, DRIVE], out[b, STEER] = _accelerations(
-            states[b], torque[b, DRIVE], torque[b, STEER], 0.0, dist[b, DRIVE], dist[b, STEER], p)
+            states[b], torque[b, DRIVE], torque[b, STEER], 0.0, dist[b, DRIVE], dist[b, STEER], p, shapes[b])
 
 
 def accelerations(
@@ -551,32 +377,8 @@ def accelerations(
     s, values = _prepare(state, plant)
     n = s.shape[0]
     out = np.empty((n, 2))
-    _accelerations_batch(s, _pair(torque, n, "torque"), _pair(disturbance, n, "disturbance"), values, out)
-    return out
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _derivative_batch(states, voltage, params, fx, dist, grade, t, out):  # pragma: no cover - compiled
-    for b in range(states.shape[0]):
-        _derivative(states[b], voltage[b], params[b], fx, dist[b], grade[b], t, out[b])
-
-
-def state_derivative(
-    state: ArrayLike,
-    voltage: ArrayLike,
-    plant: PlantParams | PlantBatch,
-    *,
-    t: float = 0.0,
-    effects: Effects = DEFAULT_EFFECTS,
-    seed: int | None = None,
-) -> NDArray[np.float64]:
-    """ds/dt (batch, N_STATE) for command voltages (batch, 2) [V] at time ``t`` [s] — the simulator's RHS."""
-    s, values = _prepare(state, plant)
-    n = s.shape[0]
-    check_plant(effects, values)
-    fx, dist, grade = plant_arrays(effects, values[:, P_MASS], values[:, P_R], seed)
-    out = np.empty_like(s)
-    _derivative_batch(s, _pair(voltage, n, "voltage"), values, fx, dist, grade, float(t), out)
+    _accelerations_batch(s, _pair(torque, n, "torque"), _pair(disturbance, n, "disturbance"), values,
+                         shape_tables(values), out)
     return out
 
 

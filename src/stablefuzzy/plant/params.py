@@ -13,6 +13,7 @@ A batch of plants (:class:`PlantBatch`) is a ``(batch, N_PARAMS)`` array whose c
 from __future__ import annotations
 
 import dataclasses
+import functools
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -24,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from stablefuzzy.errors import ParameterError
+from stablefuzzy.plant.linkage import SteerLinkage
 
 __all__ = [
     "CONFIDENCE_LEVELS",
@@ -43,12 +45,13 @@ __all__ = [
     "read_parameter_file",
 ]
 
-_FINITE, _NONNEGATIVE, _POSITIVE, _FRACTION = "finite", "nonnegative", "positive", "fraction"
+_FINITE, _NONNEGATIVE, _POSITIVE, _FRACTION, _SHARE = "finite", "nonnegative", "positive", "fraction", "share"
 _REQUIREMENT = {
     _FINITE: "finite",
     _NONNEGATIVE: "finite and >= 0",
     _POSITIVE: "finite and > 0",
     _FRACTION: "in (0, 1]",
+    _SHARE: "in [0, 1)",
 }
 #: Confidence labels allowed in the parameter file (``derived`` = computed from other entries).
 CONFIDENCE_LEVELS = ("low", "low-med", "med", "med-high", "high", "derived")
@@ -70,6 +73,8 @@ def _check_columns(owner: str, names: Sequence[str], kinds: Sequence[str], value
                 bad |= ~(col > 0.0)
             elif kind == _FRACTION:
                 bad |= ~((col > 0.0) & (col <= 1.0))
+            elif kind == _SHARE:
+                bad |= ~((col >= 0.0) & (col < 1.0))
         if bad.any():
             i = int(np.argmax(bad))
             where = f" (batch member {i})" if values.shape[0] > 1 else ""
@@ -144,6 +149,19 @@ class VehicleParams:
         Half-width of the drive stick band |v| < v_w [m/s].
     stick_time_constant : float
         Time constant T_c with which a sticking coordinate is brought to rest inside its band [s].
+    kingpin_track : float
+        Distance T between the two kingpin axes of the Ackermann steering linkage [m].
+    steer_arm_length : float
+        Steering arm length a, kingpin to tie-rod joint [m].
+    steer_arm_angle : float
+        Base angle β of the steering trapezoid at straight ahead, in (0, π/2) [rad].
+    steer_wheel_share : float
+        Share of Mω(0) that is the two road wheels turning about their kingpins, 2 J_w / Mω(0), in [0, 1) [1]:
+        Mω(γ) = Mω (1 + share (g(γ) − 2)/2) with g the linkage's δ_L'² + δ_R'² (g(0) = 2;
+        :mod:`stablefuzzy.plant.steer_shape`). 0 makes Mω constant.
+    steer_angle_limit : float
+        Steer envelope |γ| ≤ γ_lim of the linkage [rad], in (0, π/2): the four-bar is checked to assemble with
+        transmission angles ≥ 20° up to it; the steer stops of the effects sit at the same angle by default.
     """
 
     mass: float = _p("kg", _POSITIVE)
@@ -164,6 +182,11 @@ class VehicleParams:
     steer_stick_rate: float = _p("rad/s", _POSITIVE)
     drive_stick_speed: float = _p("m/s", _POSITIVE)
     stick_time_constant: float = _p("s", _POSITIVE)
+    kingpin_track: float = _p("m", _POSITIVE)
+    steer_arm_length: float = _p("m", _POSITIVE)
+    steer_arm_angle: float = _p("rad", _POSITIVE)
+    steer_wheel_share: float = _p("1", _SHARE)
+    steer_angle_limit: float = _p("rad", _POSITIVE)
 
     def __post_init__(self) -> None:
         _validate(self, "vehicle.")
@@ -175,6 +198,8 @@ class VehicleParams:
             one(self.steer_inertia),
             one(self.wheel_radius),
         )
+        linkage_geometry(self.wheelbase, self.kingpin_track, self.steer_arm_length, self.steer_arm_angle,
+                         self.steer_angle_limit)
 
     @property
     def inertia_matrix(self) -> NDArray[np.float64]:
@@ -348,6 +373,14 @@ P_BLEND = _INDEX["vehicle.friction_blend_speed"]
 P_STICK_W = _INDEX["vehicle.steer_stick_rate"]
 P_STICK_V = _INDEX["vehicle.drive_stick_speed"]
 P_STICK_T = _INDEX["vehicle.stick_time_constant"]
+P_WHEELBASE = _INDEX["vehicle.wheelbase"]
+P_TRACK = _INDEX["vehicle.kingpin_track"]
+P_ARM = _INDEX["vehicle.steer_arm_length"]
+P_ARM_ANGLE = _INDEX["vehicle.steer_arm_angle"]
+P_WHEEL_SHARE = _INDEX["vehicle.steer_wheel_share"]
+P_STEER_LIMIT = _INDEX["vehicle.steer_angle_limit"]
+#: The columns that fix the steering linkage's geometry (:func:`linkage_geometry`).
+LINKAGE_COLUMNS = (P_WHEELBASE, P_TRACK, P_ARM, P_ARM_ANGLE, P_STEER_LIMIT)
 #: First column of the steer motor's block and of the drive motor's block.
 STEER_MOTOR = _INDEX["steer_motor.resistance"]
 DRIVE_MOTOR = _INDEX["drive_motor.resistance"]
@@ -367,9 +400,30 @@ M_KC = _MOTOR_FIELDS.index("current_loop_bandwidth")
 
 
 def validate_array(values: NDArray) -> None:
-    """Validate a (batch, N_PARAMS) parameter array: every field, then the inertia of eq. (1)."""
+    """Validate a (batch, N_PARAMS) parameter array: every field, the inertia of eq. (1), the linkage."""
     _check_columns("", PARAMETER_NAMES, _KINDS, values)
     check_inertia("vehicle.", values[:, P_MV], values[:, P_N], values[:, P_MW], values[:, P_R])
+    for row in np.unique(values[:, LINKAGE_COLUMNS], axis=0):
+        linkage_geometry(*map(float, row))
+
+
+@functools.lru_cache(maxsize=64)
+def linkage_geometry(
+    wheelbase: float, track: float, arm: float, arm_angle: float, steer_limit: float
+) -> SteerLinkage:
+    """The validated four-bar of a vehicle's linkage columns (unit inertias: only its shape is used).
+
+    Raises :class:`ParameterError` naming the ``vehicle.*`` values if the linkage does not assemble, or comes
+    within 20° of dead centre, over |γ| ≤ ``steer_limit`` (:class:`~stablefuzzy.plant.linkage.SteerLinkage`).
+    """
+    try:
+        return SteerLinkage(wheelbase=wheelbase, kingpin_track=track, arm_length=arm, arm_angle=arm_angle,
+                            wheel_inertia=1.0, column_inertia=1.0, steer_limit=steer_limit)
+    except ParameterError as exc:
+        raise ParameterError(
+            f"vehicle.kingpin_track = {track!r}, vehicle.steer_arm_length = {arm!r}, vehicle.steer_arm_angle = "
+            f"{arm_angle!r}, vehicle.steer_angle_limit = {steer_limit!r}: not a valid steering linkage ({exc})"
+        ) from None
 
 
 @dataclass(frozen=True, slots=True, eq=False)

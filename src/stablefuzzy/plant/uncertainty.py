@@ -14,11 +14,11 @@ intervals [low_k, high_k] ∋ p̂_k for some parameters (the others are exact). 
   the box), per channel (drive, steer) [N·m].
 
 Not covered by ψ̄ or d̄ (the SMC's margin δ must absorb them): the stick band of the friction, backlash,
-steer stops, the actuator dynamics and quantisation/noise. M is constant in this model, so the bound on
-|Ṁ_ij| of eq. (8) is 0.
+steer stops, the actuator dynamics and quantisation/noise. The bound on |Ṁ| of eq. (8) (K₂) comes from the
+steering linkage's shape, :func:`~stablefuzzy.plant.steer_shape.inertia_rate_bound`.
 
-Structural constants (the friction blend speed, stick band and time constant) cannot be perturbed: the
-regressor W uses them, and ψ̄ assumes W is exactly known.
+Structural constants (the friction blend speed, stick band and time constant, the steering linkage's geometry
+and wheel share) cannot be perturbed: the regressor W uses them, and ψ̄ assumes W is exactly known.
 
 **Tied parameters** (:data:`TIED_PARAMETERS`). A DC motor's back-EMF constant Kb [V·s/rad] and its torque
 constant Kt [N·m/A] are one constant in SI units (the power balance Kt i ω = Kb ω i). A box that varies Kt (magnet
@@ -58,6 +58,11 @@ STRUCTURAL_PARAMETERS = (
     "vehicle.steer_stick_rate",
     "vehicle.drive_stick_speed",
     "vehicle.stick_time_constant",
+    "vehicle.kingpin_track",
+    "vehicle.steer_arm_length",
+    "vehicle.steer_arm_angle",
+    "vehicle.steer_wheel_share",
+    "vehicle.steer_angle_limit",
 )
 #: Follower → leader: the follower is nominal_follower · leader / nominal_leader (module notes: Kb = Kt in SI).
 TIED_PARAMETERS = MappingProxyType({

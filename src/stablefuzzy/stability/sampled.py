@@ -44,6 +44,7 @@ from stablefuzzy.controllers.gains import OperatingEnvelope, smc_gains
 from stablefuzzy.controllers.laws import FuzzyPDLaw
 from stablefuzzy.controllers.steer import SteerController
 from stablefuzzy.plant.effects import Effects
+from stablefuzzy.plant.steer_shape import shape_bounds
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
 from stablefuzzy.stability.axis import AxisParams, SampledLoop, axis_params, discretise
 from stablefuzzy.stability.between import BetweenRows, between_rows, sample_bounds
@@ -162,15 +163,19 @@ def layer_of(controller: SteerController) -> float:
 
 def axis_vertices(uncertainty: ParameterUncertainty, envelope: OperatingEnvelope, nominal: AxisParams,
                   speed: float) -> list[tuple[dict[str, Any], AxisParams]]:
-    """The nominal axis and the vertices of the effective box (Mω, η, Kt, R, c = Cs2·v) [labelled].
+    """The nominal axis and the vertices of the effective box (Mω(γ), η, Kt, R, c = Cs2·v) [labelled].
 
     Kt sets k = η n Kt and, with it, the plant's back-EMF Kb n = K̂b n Kt/K̂t (one constant in SI units,
-    :data:`~stablefuzzy.plant.uncertainty.TIED_PARAMETERS`); the inverse keeps the nominal K̂b.
+    :data:`~stablefuzzy.plant.uncertainty.TIED_PARAMETERS`); the inverse keeps the nominal K̂b. The inertia's range
+    is that of Mω h(γ) over the box and |γ| ≤ ``steer_angle_max`` (the linkage's shape,
+    :func:`~stablefuzzy.plant.steer_shape.shape_bounds`), not Mω(0)'s; its Christoffel torque is in w̄.
     """
     def rng(name: str) -> tuple[float, float]:
         return uncertainty.interval(name)
 
-    mw, (r_lo, r_hi), cs2 = rng("vehicle.steer_inertia"), rng("steer_motor.resistance"), rng("vehicle.cs2")
+    (m_lo, m_hi), (r_lo, r_hi), cs2 = rng("vehicle.steer_inertia"), rng("steer_motor.resistance"), rng("vehicle.cs2")
+    shape = shape_bounds(uncertainty.nominal.vehicle, envelope.steer_angle_max)
+    mw = (m_lo * shape.low, m_hi * shape.high)
     motor = uncertainty.nominal.steer_motor
     n = motor.gear_ratio
     cs = (cs2[0] * envelope.speed_min, cs2[1] * envelope.speed_max)
@@ -193,10 +198,12 @@ def back_emf_offset(points: list[tuple[dict[str, Any], AxisParams]], reference_r
 
 def _disturbance_bound(uncertainty: ParameterUncertainty, envelope: OperatingEnvelope, lambda_: float,
                        effects: Effects | None, reference_rate: float) -> float:
-    """w̄ [N·m]: coupling N v̇, Cs1 ω², the disturbance d̄, c ω_d (from the terms of eq. (8), friction left out)."""
+    """w̄ [N·m]: coupling N v̇, Cs1 ω², the linkage's Christoffel torque ½ Mω h' ω², the disturbance d̄, c ω_d
+    (from the terms of eq. (8), friction left out)."""
     terms = smc_gains(uncertainty, envelope, lambda_=lambda_, computed_torque=False, effects=effects).terms
     c_max = uncertainty.interval("vehicle.cs2")[1] * envelope.speed_max
-    return float(terms["coupling N·v̇"] + terms["Cs1·ω²"] + terms["disturbance d̄"] + c_max * reference_rate)
+    return float(terms["coupling N·v̇"] + terms["Cs1·ω²"] + terms["linkage ½Mω h'ω²"] + terms["disturbance d̄"]
+                 + c_max * reference_rate)
 
 
 def _rows(controller: SteerController, loop: SampledLoop, y: float, edot_limit: float, current: float):

@@ -5,7 +5,7 @@ controllers (any :class:`~stablefuzzy.controllers.base.Controller`: the steer co
 PID), batched over plants. Every control sample t_k it does what :func:`stablefuzzy.simulate.simulate` does —
 the sensors read the true state, the controller maps measurement and reference to voltages, the voltages are
 held (ZOH; one sample late with ``Effects(delay=True)``) while the compiled RK4 kernel
-:func:`~stablefuzzy.plant.agv.rk4_interval` advances the plant — except that the reference is the outer loop's
+:func:`~stablefuzzy.plant.kernel.rk4_interval` advances the plant — except that the reference is the outer loop's
 command, known only online: γ_d(t_k) = the command, ω_d = its change over Ts, ω̇_d = 0, and the drive
 reference x_d = v t, v_d = v. The plant is stepped one RK4 step at a time so that the pose integrates the
 steer angle and the distance of every step (tan γ by the trapezoid rule).
@@ -27,9 +27,11 @@ from numpy.typing import NDArray
 from stablefuzzy._checks import check_positive
 from stablefuzzy.controllers.base import Controller, Measurement
 from stablefuzzy.errors import ParameterError, SimulationDiverged
-from stablefuzzy.plant.agv import GAMMA, GAMMA_MOTOR, N_STATE, POSITION, VELOCITY, V, X, cruise_state, rk4_interval
+from stablefuzzy.plant.agv import GAMMA, GAMMA_MOTOR, N_STATE, POSITION, VELOCITY, V, X, cruise_state
 from stablefuzzy.plant.effects import DEFAULT_EFFECTS, Effects, MeasurementModel, check_plant, plant_arrays
+from stablefuzzy.plant.kernel import rk4_interval
 from stablefuzzy.plant.params import P_MASS, P_R, PlantBatch
+from stablefuzzy.plant.steer_shape import shape_tables
 from stablefuzzy.references import Reference
 from stablefuzzy.simulate import StateBounds
 from stablefuzzy.tracking.response import Motion, ResponseState
@@ -42,7 +44,7 @@ class _PlantInner(NamedTuple):
     state: NDArray[np.float64]  # (batch, N_STATE), advanced in place by the kernel (a copy of the start's)
     controller: Any  # the controller's state
     measure: MeasurementModel
-    arrays: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]  # fx, dist, grade
+    arrays: tuple[NDArray[np.float64], ...]  # fx, dist, grade, shapes
     n_sub: int
     dt: float
     held: NDArray[np.float64] | None  # the previous sample's voltages (computation delay)
@@ -98,7 +100,8 @@ class PlantSteer:
         check_plant(self.effects, values)
         x = cruise_state(plant, float(v[0]))
         x[:, GAMMA] = x[:, GAMMA_MOTOR] = steer
-        arrays = plant_arrays(self.effects, values[:, P_MASS], values[:, P_R], self.seed, 0)
+        arrays = (*plant_arrays(self.effects, values[:, P_MASS], values[:, P_R], self.seed, 0),
+                  shape_tables(values))
         measure = MeasurementModel(self.effects, plant.size, self.seed, 0)
         inner = _PlantInner(values, np.ascontiguousarray(x), self.controller.reset(plant.size), measure, arrays,
                             n_sub, period / n_sub, None, float(v[0]))
@@ -132,7 +135,7 @@ class PlantSteer:
     def _advance(self, inner: _PlantInner, voltage: NDArray, t: float) -> Motion:
         x = inner.state
         batch = x.shape[0]
-        fx, dist, grade = inner.arrays
+        fx, dist, grade, shapes = inner.arrays
         status = np.zeros(batch, dtype=np.int64)
         fail_time = np.full(batch, np.nan)
         work = np.empty((5, N_STATE))
@@ -142,7 +145,7 @@ class PlantSteer:
         bounds = self.bounds.array()
         for j in range(inner.n_sub):
             start = x[:, X].copy()
-            rk4_interval(x, voltage, inner.values, fx, dist, grade, t + j * inner.dt, inner.dt, 1,
+            rk4_interval(x, voltage, inner.values, fx, dist, grade, shapes, t + j * inner.dt, inner.dt, 1,
                          bounds, status, fail_time, work)
             if status.any():
                 b = int(np.argmax(status != 0))

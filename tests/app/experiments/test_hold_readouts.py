@@ -53,7 +53,7 @@ def test_read_outs_must_increase_below_the_simulated_hold(readouts) -> None:
 
 
 def test_the_drift_bounds_come_from_the_encoder_and_the_law(suite) -> None:
-    """Closed forms: the SMC's command bound is the inverse motor at rest of K₁·sat(λq/Φ), i.e.
+    """Closed forms: the SMC's command bound is the inverse motor at rest of (K₁ + K₂λq)·sat(λq/Φ), i.e.
     R·τ/(η n Kt)/A; the FPD has no integral part; the FP(I+D)'s integral part equals its error part (kᵢ·1 s = 1
     makes ∫ê over the window equal ê, and Table 1 is symmetric in its two inputs); every error bound is q."""
     from stablefuzzy.app.experiments.population import STEER_ENCODER_RESOLUTION, drift_tolerances
@@ -62,7 +62,7 @@ def test_the_drift_bounds_come_from_the_encoder_and_the_law(suite) -> None:
     assert q == pytest.approx(2 * np.pi / 4096, rel=1e-15)
     smc = suite.controllers["smc"]
     m, law = smc.actuator.motor, smc.law
-    tau = law.k1 * min(1.0, smc.lambda_ * q / law.boundary_layer)
+    tau = (law.k1 + law.k2 * smc.lambda_ * q) * min(1.0, smc.lambda_ * q / law.boundary_layer)  # eq. (9) at s̄ = λq
     e_tol, u_tol = drift_tolerances(smc)
     assert e_tol == q
     assert u_tol == pytest.approx(m.resistance * tau / (m.efficiency * m.gear_ratio * m.torque_constant)

@@ -122,6 +122,14 @@ def test_metrics_json_shape_and_values(outputs):
         assert doc["certificates"][name]["min_margin"] >= 0.05 - 1e-6  # the synthesis margin
     for name in RUN_CONTROLLERS:  # every controller tracks the 20° trapezoid on the nominal plant within 3.5°
         assert doc["runs"]["nominal"][name]["rms_error_deg"] < 3.5, name
+    # K₂ of eq. (8) from the steering linkage's Ṁω (issue 25): > 0, and the closed form ½ bound|Ṁω| / ρ_min
+    from stablefuzzy.controllers.gains import OperatingEnvelope, inertia_rate_bound
+    from stablefuzzy.plant import ParameterUncertainty
+
+    gains = doc["design"]["smc_gains"]
+    k2 = 0.5 * inertia_rate_bound(ParameterUncertainty.load(), OperatingEnvelope()) / gains["smc"]["terms"]["rho_min"]
+    for name in ("smc", "smc_ct"):
+        assert gains[name]["k2"] == pytest.approx(k2, rel=1e-12) and k2 > 0.1
 
 
 def test_claims_follow_the_schema_and_each_verdict_agrees_with_its_interval(outputs):

@@ -43,7 +43,7 @@ def motor_facts(plant: PlantParams, effects: Effects) -> MotorFacts:
     rate = effects.rate_limit.max_rate if effects.rate_limit is not None else math.inf
     return MotorFacts(gear_ratio=m.gear_ratio, amplifier_gain=m.amplifier_gain, supply_voltage=m.supply_voltage,
                       current_limit=m.current_limit, rate_threshold=rate, blend_speed=v.friction_blend_speed,
-                      stick_rate=v.steer_stick_rate)
+                      stick_rate=v.steer_stick_rate, plant=plant)
 
 
 def identification_table(result: Identification) -> str:
