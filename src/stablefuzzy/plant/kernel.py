@@ -4,6 +4,11 @@
 (:mod:`stablefuzzy.plant.effects`: backlash, stops, rate governor, disturbance, road grade) and the dynamics
 rows of :mod:`stablefuzzy.plant.agv`. :func:`rk4_interval` integrates a batch under held voltages (the
 simulator's inner loop) and :func:`state_derivative` is the same right-hand side called from NumPy.
+
+Developers: numba's on-disk cache keys a compiled function on its own source file only. The rows of
+:mod:`~stablefuzzy.plant.agv` and :func:`~stablefuzzy.plant.steer_shape.shape_row` are compiled into the
+functions here (and into agv's), so after editing those modules clear ``src/stablefuzzy/plant/__pycache__``
+(or touch this file and agv.py) — and do not run an older checkout's processes on the same tree meanwhile.
 """
 
 from __future__ import annotations

@@ -41,7 +41,8 @@ from stablefuzzy.plant.params import (
 __all__ = ["N_SHAPE", "SHAPE_INTERVALS", "ShapeBounds", "shape", "shape_bounds", "shape_row", "shape_tables",
            "vehicle_linkage"]
 
-#: Pieces of the interpolant on [0, γ_lim]; the node table of one plant is (N_SHAPE, 2): h, h' at the nodes.
+#: Pieces of the interpolant on [0, γ_lim]. The kernel's table of one plant is (N_SHAPE, 4): per piece k the
+#: cubic's coefficients in t = γ/step − k (h = c₀ + c₁t + c₂t² + c₃t³), then a last row (h, h' at γ_lim, 1/step, 0).
 SHAPE_INTERVALS = 128
 N_SHAPE = SHAPE_INTERVALS + 1
 _PAD = 1e-12  # relative pad of the float evaluation of a bound (a few hundred ulp of h ≈ 1)
@@ -82,34 +83,49 @@ def _nodes(geometry: tuple[float, ...], share: float) -> NDArray[np.float64]:
     return table
 
 
+@functools.lru_cache(maxsize=64)
+def _kernel_table(geometry: tuple[float, ...], share: float) -> NDArray[np.float64]:
+    """(N_SHAPE, 4): the Hermite cubics of :func:`_nodes` as coefficients in t, and the end row (module notes)."""
+    nodes = _nodes(geometry, share)
+    step = geometry[-1] / SHAPE_INTERVALS  # geometry ends with γ_lim
+    y0, y1 = nodes[:-1, 0], nodes[1:, 0]
+    m0, m1 = nodes[:-1, 1] * step, nodes[1:, 1] * step
+    table = np.zeros((N_SHAPE, 4))
+    table[:-1] = np.column_stack([y0, m0, 3.0 * (y1 - y0) - 2.0 * m0 - m1, 2.0 * (y0 - y1) + m0 + m1])
+    table[-1, :3] = nodes[-1, 0], nodes[-1, 1], 1.0 / step
+    table.flags.writeable = False
+    return table
+
+
 def shape_tables(values: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The node tables of a parameter batch (batch, N_PARAMS): (batch, N_SHAPE, 2), C-contiguous."""
-    out = np.empty((values.shape[0], N_SHAPE, 2))
+    """The kernel's tables of a parameter batch (batch, N_PARAMS): (batch, N_SHAPE, 4), C-contiguous."""
+    out = np.empty((values.shape[0], N_SHAPE, 4))
     keys = values[:, [*LINKAGE_COLUMNS, P_WHEEL_SHARE]]
     for key in np.unique(keys, axis=0):
         rows = np.all(keys == key, axis=1)
-        out[rows] = _nodes(tuple(map(float, key[:-1])), float(key[-1]))
+        out[rows] = _kernel_table(tuple(map(float, key[:-1])), float(key[-1]))
     return out
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
 def shape_row(gamma, table, limit):  # pragma: no cover - compiled
-    """(H(γ), H'(γ)) of one plant: its node table (N_SHAPE, 2) on [0, ``limit``] (module notes)."""
+    """(H(γ), H'(γ)) of one plant: its kernel table (N_SHAPE, 4) on [0, ``limit``] (module notes).
+
+    One multiplication locates the piece (no division: this runs at every right-hand side).
+    """
     a = abs(gamma)
     n = table.shape[0] - 1  # the pieces (SHAPE_INTERVALS; read off the table, not a global the cache would freeze)
-    step = limit / n
+    end = table[n]
     if a >= limit:
-        h = table[n, 0] + table[n, 1] * (a - limit)
-        dh = table[n, 1]
+        h = end[0] + end[1] * (a - limit)
+        dh = end[1]
     else:
-        x = a / step
+        x = a * end[2]
         k = min(int(x), n - 1)
         t = x - k
-        y0, y1 = table[k, 0], table[k + 1, 0]
-        m0, m1 = table[k, 1] * step, table[k + 1, 1] * step
-        t2 = t * t
-        h = y0 + t * m0 + t2 * (3.0 * (y1 - y0) - 2.0 * m0 - m1) + t2 * t * (2.0 * (y0 - y1) + m0 + m1)
-        dh = (m0 + t * (6.0 * (y1 - y0) - 4.0 * m0 - 2.0 * m1) + 3.0 * t2 * (2.0 * (y0 - y1) + m0 + m1)) / step
+        c = table[k]
+        h = c[0] + t * (c[1] + t * (c[2] + t * c[3]))
+        dh = (c[1] + t * (2.0 * c[2] + 3.0 * t * c[3])) * end[2]
     return h, (dh if gamma >= 0.0 else -dh)
 
 
