@@ -11,8 +11,9 @@ asks E ≤ 3 × the worst; with friction, the steer's hold error is what remains
 command would move faster than the datasheet covers) it says so.
 
 Run: ``.venv/bin/python benchmarks/lateral_tube.py [N] [CONTROLLERS] [A]`` (default 1000 plants, smc,fsmc,fpd,fpid,
-A = 1 N·m: at 3 N·m the P(I+D)'s K₁ with the margin exceeds the actuator; the design and certificates with the
-disturbance take a few minutes once, then the result cache holds them).
+A = 1 N·m; a law that cannot be designed with the disturbance is reported and skipped — since the linkage's K₁
+terms (issue 25) the P(I+D)'s K₁ with the margin exceeds the actuator already at 1 N·m; the design and
+certificates with the disturbance take a few minutes once, then the result cache holds them).
 """
 
 from __future__ import annotations
@@ -51,7 +52,15 @@ def main(n: int, names: tuple[str, ...], amplitude: float) -> None:
     unc = sf.ParameterUncertainty.load()
     cache = ResultCache.default()
     fx = Effects(disturbance=Disturbance(amplitude=(0.0, amplitude), frequency=0.5, square=True))
-    suite = design_controllers(unc, effects=fx, cache=cache)
+    designable = []
+    for name in names:  # the laws this disturbance leaves a design for
+        try:
+            design_controllers(unc, effects=fx, cache=cache, only=(name,))
+            designable.append(name)
+        except ParameterError as exc:
+            print(f"{name:6s} no design with a {amplitude:g} N·m disturbance: {exc}")
+    names = tuple(designable)
+    suite = design_controllers(unc, effects=fx, cache=cache, only=names)
     certs = sampled_certificates(suite, uncertainty=unc, effects=fx, workers=2, cache=cache)
     plants = sf.PlantBatch(np.vstack([unc.nominal.to_array(), unc.sample(n, seed=8).values]))
     stanley, lw = Stanley(gain=2.5, softening=1.0), unc.nominal.vehicle.wheelbase

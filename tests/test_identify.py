@@ -118,7 +118,7 @@ def test_a_clean_log_gives_back_the_plant(clean_log: VehicleLog) -> None:
     assert out.ratios["vehicle.steer_friction_rolling"].value == pytest.approx(v.steer_friction_rolling / k, rel=0.01)
     assert out.ratios["vehicle.steer_friction_standstill"].value == pytest.approx(
         v.steer_friction_standstill / k, rel=0.03)
-    assert 1.0 <= out.condition["mechanical"] < 1e3 and out.samples["mechanical"] > 100  # 0.2-s windows
+    assert 1.0 <= out.condition["mechanical"] < 1e3 and out.samples["mechanical"] > 60  # 0.3-s windows (≥ 10 a column)
     assert "steer_motor.efficiency" not in out.unidentified  # supplied
 
 

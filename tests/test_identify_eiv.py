@@ -127,3 +127,25 @@ def test_a_short_log_falls_back_to_half_second_windows() -> None:
     assert not set(servo) & set(out.unidentified) and out.samples["electrical windows"] >= 40
     r = out.estimates["steer_motor.resistance"]
     assert r.low <= unc.nominal.steer_motor.resistance <= r.high
+
+
+def test_the_steer_row_takes_the_longest_windows_a_log_gives_enough_of() -> None:
+    """ROW_WINDOWS: 0.3-s windows where the log gives ≥ 10 per column (60), else 0.2 s. A 30-s log of the exciting
+    profile has 46 of 0.3 s (72 of 0.2 s): the default falls back to 0.2 s and identifies the row; forced to 0.3 s
+    the same log names the row's parameters as not identified, saying why."""
+    from stablefuzzy.app.experiments.vehicle_logs import simulated_logs
+    from stablefuzzy.excitation import excitation_reference
+    from stablefuzzy.identify import MECHANICAL, ROW_WINDOWS, identify
+
+    unc = sf.ParameterUncertainty.load()
+    ctrl = sf.design_controllers(unc, only=("smc",)).controllers["smc"]
+    [log] = simulated_logs(sf.PlantBatch.from_params([unc.nominal]), ctrl, excitation_reference(duration=30.0),
+                           t_final=30.0, effects=Effects(), seed=0)
+    facts = motor_facts(unc.nominal, Effects())
+    assert ROW_WINDOWS == (0.3, 0.2)
+    forced = identify([log], facts, efficiency=(0.8, 0.8), row_window=0.3)
+    assert forced.samples["mechanical"] < 60 and set(MECHANICAL) <= set(forced.unidentified)
+    assert all("windows of 0.3 s" in forced.estimates[n].reason for n in MECHANICAL)
+    out = identify([log], facts, efficiency=(0.8, 0.8))
+    assert out.samples["mechanical"] >= 60
+    assert "vehicle.steer_inertia" not in out.unidentified

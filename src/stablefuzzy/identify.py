@@ -2,9 +2,9 @@
 
 **Status** (``benchmarks/identification.py`` measures it and docs/vehicle.md quotes it): on 200 simulated logs
 with noise, quantisation and the computation delay the joint intervals hold the truth on ≥ 94 % of the logs for
-every quantity it identifies, with median errors within 0.16 σ. :func:`identified_uncertainty` turns the estimates
-into the box the rest of the tool reads (``stablefuzzy identify``), refusing to invent a bound for what the logs do
-not identify.
+every quantity it identifies, with median errors within 0.15 σ, and K₁ and K₂ of the identified box cover what
+the plant needs on 200 of 200 logs. :func:`identified_uncertainty` turns the estimates into the box the rest of the
+tool reads (``stablefuzzy identify``), refusing to invent a bound for what the logs do not identify.
 
 **Errors in variables.** The angle and the speed are measured (noise, quantisation); a regressor measured with
 error biases plain least squares towards zero. Two remedies: (a) every window's
@@ -97,6 +97,11 @@ END_AVERAGE = 10
 #: ≈ ±0.25 σ at 0.5 s on 40 benchmark logs, within ±0.13 σ at 1 s on 200), but a log shorter than ≈ 45 s has too
 #: few 1-s windows.
 WINDOWS = (1.0, 0.5)
+#: The steer row's window lengths [s] tried, longest first: Δv, the coupling N's column, is measured with an error
+#: the correction cannot remove (the speed loop acts on the measured speed), and its attenuation falls as the
+#: window's change grows against the error at its ends — N's median error on 200 benchmark logs −0.27 σ at 0.2 s,
+#: −0.15 σ at 0.3 s — at the price of fewer windows (τsf,stand's interval ×4); a short log falls back to 0.2 s.
+ROW_WINDOWS = (0.3, 0.2)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -148,7 +153,7 @@ class Identification:
 def identify(logs: Sequence[VehicleLog], facts: MotorFacts, *, efficiency: tuple[float, float] | None = None,
              level: float = 0.95, cutoff: float = 4.0, rate_cutoff: float = 8.0, stick_margin: float = 0.05,
              guard: float = 0.3, lag: int | None = None, block: float = 2.0, window: float | None = None,
-             row_window: float = 0.2, seed: int = 0) -> Identification:
+             row_window: float | None = None, seed: int = 0) -> Identification:
     """Estimate the steer axis's parameters from ``logs`` (module docstring).
 
     Parameters
@@ -167,8 +172,8 @@ def identify(logs: Sequence[VehicleLog], facts: MotorFacts, *, efficiency: tuple
     stick_margin, guard : float
         Left out: |ω| < ω_w + stick_margin [rad/s], and within ``guard`` [s] of it.
     window, row_window : float
-        Window lengths [s] of the electrical integral (R, Kb) and of the steer row's; ``window`` None: the
-        longest of :data:`WINDOWS` the logs give enough rows of.
+        Window lengths [s] of the electrical integral (R, Kb) and of the steer row's; None: the longest of
+        :data:`WINDOWS`, :data:`ROW_WINDOWS` the logs give enough rows of.
     lag : int, optional
         Newey–West lag [samples]; default 3 × the filter's time constant in samples.
     block : float
@@ -206,8 +211,12 @@ def identify(logs: Sequence[VehicleLog], facts: MotorFacts, *, efficiency: tuple
     kb = _servo_from_windows(win, facts, out)
     _inductance(elec, win, ts, out[ELECTRICAL[0]], out)
     servo = (out[ELECTRICAL[0]].value, out[ELECTRICAL[1]].value, out[ELECTRICAL[2]].value * facts.gear_ratio)
-    parts = [_mechanical_rows(log, facts, cutoff, stick_margin, guard, servo, row_window) for log in logs]
-    y_m, x_m = _stack([(p[0], p[1]) for p in parts])
+    for row_length in (ROW_WINDOWS if row_window is None else (row_window,)):  # the longest with enough rows
+        parts = [_mechanical_rows(log, facts, cutoff, stick_margin, guard, servo, row_length) for log in logs]
+        y_m, x_m = _stack([(p[0], p[1]) for p in parts])
+        if y_m.size >= _ROWS_PER_PARAMETER * x_m.shape[1]:
+            break
+    row_window = row_length
     noise = (np.concatenate([p[2] for p in parts]), np.concatenate([p[3] for p in parts]))
     samples["mechanical"] = y_m.size
     if y_m.size < _ROWS_PER_PARAMETER * x_m.shape[1]:  # too little slipping one way: nothing of the row is known

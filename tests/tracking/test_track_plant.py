@@ -40,7 +40,7 @@ def test_the_steer_bias_formula_holds_on_the_full_plant(setup) -> None:
               steer=PlantSteer(controller=controller), initial_pose=[0.0, -0.1, 0.0], record_every=10)
     bias = r.steer[:, -1] - r.command[:, -1]
     predicted = (SOFTENING + r.speed[:, -1]) * np.tan(bias) / GAIN
-    # measured: b = −0.754°, −0.613°; e_f = −10.5 mm, −8.6 mm (≈ 1 cm at 1 m/s, as issue 27 says). The residual
+    # measured: b = −0.751°, −0.610°; e_f = −10.5 mm, −8.5 mm (≈ 1 cm at 1 m/s, as issue 27 says). The residual
     # of the formula decays with the loop's last motion: 7e-8 m at 15 s (γ still moves 2e-5 rad in the last
     # second), 3e-9 m at 20 s
     np.testing.assert_allclose(r.front.lateral[:, -1], predicted, atol=1e-6)

@@ -1,8 +1,9 @@
 """The Ackermann steering linkage: wheel angles, the steer inertia Mω(γ) and its Coriolis term (issue 25).
 
-Groundwork for a configuration-dependent inertia matrix M(γ) of eq. (1); the simulated plant
-(:mod:`stablefuzzy.plant.agv`) does not use this module yet. ``derivations/steer_linkage.py`` derives the same
-quantities with sympy (offline) and a test checks this module against its output.
+The configuration-dependent inertia M(γ) of eq. (1): the simulated plant (:mod:`stablefuzzy.plant.agv`) runs this
+four-bar's shape through :mod:`stablefuzzy.plant.steer_shape` (the vehicle's linkage fields). ``derivations/
+steer_linkage.py`` derives the same quantities with sympy (offline) and a test checks this module against its
+output.
 
 **Geometry** (x forward, y to the left, angles counter-clockwise = turning left). The kingpins stand at
 K_L = (0, T/2) and K_R = (0, −T/2). Each knuckle carries a steering arm of length a behind the axle, at the
@@ -380,7 +381,7 @@ class _Balls:
     def __init__(self, linkage: SteerLinkage) -> None:
         try:
             from flint import arb
-        except ModuleNotFoundError as exc:  # an optional dependency (the test extra) until K₂ uses it
+        except ModuleNotFoundError as exc:  # optional (the test extra): K₂ uses steer_shape's exact bounds
             raise ModuleNotFoundError(
                 "SteerLinkage.inertia_rate_bound and .inertia_range need python-flint (pip install python-flint)"
             ) from exc

@@ -247,7 +247,7 @@ def certify_fpd(
     domain: tuple[tuple[float, float], tuple[float, float]] = ((-1.0, 1.0), (-1.0, 1.0)),
     origin_tol: float | None = None,
     box_tol: float | None = None,
-    max_boxes: int = 2_000_000,
+    max_boxes: int = 8_000_000,
     margin: float = 0.0,
 ) -> Certificate:
     """Certify eq. (14) for a two-input fuzzy PD (or P(I+D)) over a box of its normalised inputs.
@@ -268,7 +268,10 @@ def certify_fpd(
     box_tol : float, optional
         Smallest box side before a box is reported undecided [-]; default 1e-3·origin_tol.
     max_boxes : int
-        Budget of boxes; when exhausted the remaining boxes make the verdict undecided.
+        Budget of boxes; when exhausted the remaining boxes make the verdict undecided. 8·10⁶ (was 2·10⁶): the
+        boxes along the anti-diagonal must be narrower than the band, and a P(I+D) synthesised for an identified
+        box (docs/vehicle.md's chain, issue 25) needed 7.9·10⁶ to decide — ≈ 20 s; the default designs decide
+        with far fewer (a budget only bounds the work of an undecided case).
     margin : float
         The relative margin to prove, r ≥ ``margin`` ≥ 0 [-] (see :func:`certify_fsmc`).
     """
