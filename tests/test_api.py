@@ -21,10 +21,18 @@ def test_newcomer_snippet_runs_as_written() -> None:
     res = sf.simulate(unc.nominal, fpd, sf.default_reference(), t_final=12.0)
     print(cert.verdict, res.metrics()["rms_error_deg"])  # one line to a number
     assert cert.verdict == sf.Verdict.HOLDS == "holds" and cert.condition is sf.Condition.EQ14
-    # K₁ by hand from the default box (docs/controllers.md): Σ W̄ψ̄ + δ = 51.85 N·m over ρ_min = 0.6058 (|u_s| ≤
-    # 0.5 + 5·0.4 rad/s², Mω ≤ 7.5), plus the back-EMF mismatch over ρ, (0.8·100·0.052/0.39)·100·(0.1·0.0521)·1.
+    # K₁ by hand from the default box (docs/controllers.md): Σ W̄ψ̄ + δ = 52.09 N·m over ρ_min = 0.6058 (|u_s| ≤
+    # 0.5 + 5·0.4 rad/s², Mω ≤ 7.5 times the linkage's shape, largest with its slope at the stops, plus its
+    # Christoffel torque), plus the back-EMF mismatch over ρ, (0.8·100·0.052/0.39)·100·(0.1·0.0521)·1;
+    # K₂ = ½·7.5·|h'|max·1/ρ_min. h from the four-bar (the plant runs its interpolant: within 1e-6 of its slope).
+    from stablefuzzy.plant.steer_shape import vehicle_linkage
+
+    link, rho = vehicle_linkage(unc.nominal.vehicle), 0.6057692307692308
+    h_max, slope = link.steer_inertia(0.5)[0] / 5.0, link.steer_inertia_derivative(0.5)[0] / 5.0
     emf = (0.8 * 100 * 0.052 / 0.39) * 100 * (0.1 * 0.0521) * 1.0
-    assert smc.k1 == pytest.approx((4.0 + 18.75 + 0.1 + 4.5 + 22.5 + 2.0) / 0.6057692307692308 + emf, rel=1e-12)
+    inertia = 2.5 * 7.5 * h_max + 0.5 * slope * 7.5
+    assert smc.k1 == pytest.approx((4.0 + inertia + 0.1 + 4.5 + 22.5 + 2.0) / rho + emf, rel=1e-8)
+    assert smc.k2 == pytest.approx(0.5 * 7.5 * slope / rho, rel=1e-6)
     # res.metrics() is the metrics module's RMS of the recorded steer error (trapezoid rule), in degrees.
     e = res.error[0, :, 1]
     trap = (np.sum(e * e) - 0.5 * (e[0] ** 2 + e[-1] ** 2)) * 0.01

@@ -191,21 +191,21 @@ def test_every_controller_ranked_with_intervals_on_the_figure_eight(tmp_path: Pa
 
 @pytest.mark.slow  # end to end (make test measured 6:08 on a slow day, over its 5-min goal)
 def test_the_line_draws_the_proven_tube_and_the_runs_end_inside_it(tmp_path: Path) -> None:
-    """The straight line, started 0.5 m off it: the certified SMC gets Lemma T's tube at 1 m/s (the PID, which has
-    no certificate, none), every plant's error after the settling window lies inside it, and the report shows
-    it (docs/tracking.md)."""
+    """The straight line, started 0.5 m off it: the certified fuzzy SMC gets Lemma T's tube at 1 m/s (the PID, which
+    has no certificate, none; the SMC's command-rate bound, 0.305 rad/s since issue 25's K₂, leaves it none either),
+    every plant's error after the settling window lies inside it, and the report shows it (docs/tracking.md)."""
     from stablefuzzy.app.report.path_figures import write_path_tracking_report
 
-    doc = path_tracking.path_tracking_study(Config(), out_dir=tmp_path, controllers=("smc", "pid"),
+    doc = path_tracking.path_tracking_study(Config(), out_dir=tmp_path, controllers=("fsmc", "pid"),
                                            outer_loops=("stanley",), paths=("line",), speeds=(1.0,), plants=2,
                                            seed=4, t_final=12.0, render=write_path_tracking_report)
     [tube] = doc["tubes"]
     assert tube["path"] == "line"
-    assert tube["controller"] == "smc" and tube["width_m"] is not None and tube["reason"] == ""
+    assert tube["controller"] == "fsmc" and tube["width_m"] is not None and tube["reason"] == ""
     # the tube is the steady-bias formula at the deviation δ̄ ≥ ε: at least (k_s + v) tan ε / k
     assert tube["width_m"] >= (1.0 + 1.0) * math.tan(tube["epsilon_rad"]) / 2.5
-    row = cell(doc, "smc")
+    row = cell(doc, "fsmc")
     assert row["lateral_max_m"]["plants"] == 2 and row["nominal"]["lateral_max_m"] <= tube["width_m"]
-    assert members(tmp_path)["smc_stanley_line_1.0"][:, 1].max() <= tube["width_m"]
+    assert members(tmp_path)["fsmc_stanley_line_1.0"][:, 1].max() <= tube["width_m"]
     html = (tmp_path / "results" / "path_tracking.html").read_text(encoding="utf-8")
     assert "Proven tubes" in html and (tmp_path / "results" / "path_line_1.0.png").exists()

@@ -162,6 +162,7 @@ def _piece_extrema(y0, y1, m0, m1, t_end):
     return np.minimum.reduce(candidates_h), np.maximum.reduce(candidates_h), np.maximum.reduce(slopes)
 
 
+@functools.lru_cache(maxsize=256)  # the gains ask for it at every design and certificate: computed once per vehicle
 def shape_bounds(vehicle: VehicleParams, gamma_max: float) -> ShapeBounds:
     """Sound bounds of H and |H'| of the plant that runs over |γ| ≤ ``gamma_max`` [rad] (module notes).
 
