@@ -39,16 +39,29 @@ def test_the_fit_recovers_a_lag_and_a_delay(tau: float, delay_samples: int) -> N
     assert rms < 1e-5
 
 
-@pytest.mark.parametrize("name", ["smc", "fsmc"])
-def test_the_contract_holds_on_the_full_plant_at_the_box_vertices(name: str, suite, sampled) -> None:
-    """The S1 (smc) and S2 (fsmc) datasheets: on the paper's trapezoid, at the 64 vertices of the certified box
-    with the highest rolling friction among them and the plant's own couplings, max |γ − γ_d| after the settling
-    time (1 s for S2's limsup) stays within ε, and |γ − G∗γ_d| within ε_G."""
+NO_FRICTION = {"vehicle.steer_friction_rolling": 0.0, "vehicle.steer_friction_standstill": 0.0}
+
+
+@pytest.mark.parametrize(("name", "friction"), [
+    ("smc", False), ("fsmc", False), ("fsmc", True),
+    pytest.param("smc", True, marks=pytest.mark.xfail(strict=True, reason=(
+        "issue 21 item 1: friction is not in Theorem S; S1 on the whole box proves the SMC with a tighter band "
+        "(0.112 rad/s), and with the box's highest friction |γ − γ_d| exceeds the contract's ε it gives")))])
+def test_the_contract_holds_on_the_full_plant_at_the_box_vertices(name: str, friction: bool, suite,
+                                                                   sampled) -> None:
+    """The S1 (smc) and S2 (fsmc) datasheets: on the paper's trapezoid, at the vertices of the certified box — with
+    the friction the certificate leaves out switched off (what is proven), and with the box's rolling friction at
+    both ends (what runs) — and the plant's own couplings, max |γ − γ_d| after the settling time (1 s for S2's
+    limsup) stays within ε, and |γ − G∗γ_d| within ε_G."""
     sheet = steer_datasheet(name, suite.controllers[name], sampled[name], envelope=suite.spec.envelope,
                             plant=UNC.nominal)
     assert sheet.epsilon > sheet.band_e > 0 and sheet.epsilon_lag >= sheet.epsilon
     assert sheet.reference_rate_max == suite.spec.envelope.reference_rate_max
-    plants = UNC.vertices(BOX)
+    if friction:
+        plants = UNC.vertices(BOX)
+    else:
+        box = UNC.vertices(BOX[:-1])
+        plants = sf.PlantBatch.from_params([box.member(i).with_values(NO_FRICTION) for i in range(len(box))])
     res = sf.simulate(plants, suite.controllers[name], default_reference(), t_final=12.0, record="full")
     t, gamma, gamma_d = res.t, res.states[:, :, 1], res.reference.position[0, :, 1]
     after = t >= max(1.0, sheet.settle_time or 0.0)

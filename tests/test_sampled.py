@@ -326,9 +326,10 @@ def _friction_vertex() -> sf.PlantParams:
 
 #: Issue 21, item 1 (open): dry friction is not in Theorem S. On the friction vertex the ramps' friction bias
 #: (22.5 N·m, 3.3× w̄) holds |s̄| above the proven band: measured max |s̄| 0.19 / 0.18 / 0.20 rad/s against the
-#: bands 0.147 / 0.134 / 0.177 (smc / fsmc / fpid; before the linkage, now 0.150 / 0.138 / 0.175); the fuzzy PD's
-#: band (0.222, now 0.223) happens to cover its 0.175.
-FRICTION_NOT_PROVEN = ("smc", "fsmc", "fpid")
+#: bands 0.147 / 0.134 / 0.177 (smc / fsmc / fpid; before the linkage). The fuzzy PD's S2 band (0.223) used to
+#: cover its 0.175 by chance; S1 on the whole box (issue 21 item 4) proves it with a tighter band (0.173), which
+#: the friction bias exceeds too. Every current band: docs/controllers.md.
+FRICTION_NOT_PROVEN = ("smc", "fsmc", "fpd", "fpid")
 
 
 @pytest.mark.parametrize("name", [

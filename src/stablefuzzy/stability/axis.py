@@ -38,7 +38,7 @@ from scipy.linalg import expm
 from stablefuzzy._checks import check_nonnegative, check_positive
 from stablefuzzy.plant.params import DcMotorParams, PlantParams
 
-__all__ = ["AxisParams", "SampledLoop", "axis_params", "discretise"]
+__all__ = ["AxisParams", "SampledLoop", "axis_params", "discretise", "hull_remainder"]
 
 #: Indices of the continuous state (e, ė, i).
 E, EDOT, CUR = 0, 1, 2
@@ -233,3 +233,22 @@ def discretise(
         lift[4, EDOT], lift_b[3] = 1.0, 1.0
     return SampledLoop(a=a, b=b, c=c, continuous=f[:3, :3].copy(), disturbance=w, embed=embed, period=float(period),
                        names=tuple(names), augmented=f, lift=lift, lift_b=lift_b)
+
+
+def hull_remainder(loop: SampledLoop, r_phi: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Entrywise bounds of what A and B of ``loop``'s layout miss when e^{F Ts} misses at most ``r_phi`` (5, 5).
+
+    A and B take e^{F Ts}'s blocks as :func:`discretise` assembles them — copies and sums, coefficients + 1 —
+    so the same assembly of the bounds bounds theirs (:mod:`.box`); the constant entries (the integral's row,
+    the delay's shift) miss nothing.
+    """
+    n = len(loop.names)
+    r_a, r_b = np.zeros((n, n)), np.zeros(n)
+    r_a[:3, :3] = r_phi[:3, :3]
+    if "tau_prev" in loop.names:
+        r_a[:3, loop.names.index("tau_prev")] = r_phi[:3, 3]
+        r_a[:3, loop.names.index("edot_prev")] = r_phi[:3, 4]
+    else:
+        r_a[:3, EDOT] += r_phi[:3, 4]
+        r_b[:3] = r_phi[:3, 3]
+    return r_a, r_b

@@ -38,11 +38,12 @@ from scipy.linalg import expm
 
 from stablefuzzy.stability.axis import SampledLoop
 
-__all__ = ["Invariance", "check", "disturbance_columns", "invariance", "with_columns"]
+__all__ = ["SUB_INTERVALS", "Invariance", "centre_columns", "check", "disturbance_columns", "invariance",
+           "with_columns", "with_level"]
 
 #: Contraction factors a of V per sample tried, as rates σ [1/s]: a = exp(−2σ Ts).
 RATES = (0.5, 1.5, 3.0)
-_SUB = 4  # sub-intervals of the disturbance
+SUB_INTERVALS = _SUB = 4  # sub-intervals of the disturbance
 _GRID = 100  # grid points per sub-interval for the error bound ε
 
 
@@ -92,13 +93,25 @@ def _columns(loop: SampledLoop) -> tuple[NDArray[np.float64], NDArray[np.float64
     nf = float(np.linalg.norm(f, 2))
     cell = h / _GRID
     grow = np.expm1(nf * cell) * np.linalg.norm(e)
-    centres = expm(f[None] * (ts - (np.arange(_SUB) + 0.5) * h)[:, None, None]) @ e  # (m, 3)
-    d = loop.embed @ (h * centres).T
+    centres, d = _centres(loop)
     # Φ = e^{F(Ts − t)} at the end t = (j + 1) h − i·cell of each grid cell i of each sub-interval j (one batch)
     ends = ts - (np.arange(_SUB)[:, None] + 1) * h + np.arange(_GRID)[None, :] * cell
     phi = expm(f[None] * ends.reshape(-1)[:, None, None]).reshape(_SUB, _GRID, 3, 3)
     eps = cell * (np.abs(phi @ e - centres[:, None, :]) + np.linalg.norm(phi, axis=3) * grow).sum(axis=(0, 1))
     return d, eps
+
+
+def _centres(loop: SampledLoop) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """e^{F(Ts − t_c)} E at the sub-intervals' centres (m, 3), and D = the sub-interval columns (n, m)."""
+    h = loop.period / _SUB
+    times = loop.period - (np.arange(_SUB) + 0.5) * h
+    centres = expm(loop.continuous[None] * times[:, None, None]) @ loop.disturbance
+    return centres, loop.embed @ (h * centres).T
+
+
+def centre_columns(loop: SampledLoop) -> NDArray[np.float64]:
+    """D (n, m): the disturbance's sub-interval columns at their centres (module docstring)."""
+    return _centres(loop)[1]
 
 
 def _m_matrix(p, a_k, dt, contraction, mu):
@@ -140,25 +153,25 @@ def _basis(n: int) -> NDArray[np.float64]:
     return e
 
 
-def _lmi_block(a_k, dt, contraction, basis, n_mu):
-    """The S-procedure LMI [[diag(aP, μ), Gᵀ P], [P G, P]] ⪰ 0 (G = [A_κ D̃]) as its matrices per variable
-    (P's basis, then μ; t absent), (variables, N, N)."""
+def _lmi_block(a_k, dt, contraction, basis, n_mu, margin=0.0):
+    """The S-procedure LMI [[(1 − θ) diag(aP, μ), Gᵀ P], [P G, P]] ⪰ 0 (G = [A_κ D̃], θ = ``margin``) as its
+    matrices per variable (P's basis, then μ; t absent), (variables, N, N)."""
     n, m = a_k.shape[0], dt.shape[1]
     g = np.hstack((a_k, dt))
     size = n + m + n
     nb = basis.shape[0]
     mats = np.zeros((nb + n_mu, size, size))
     pg = basis @ g  # E_k G, (nb, n, n + m)
-    mats[:nb, :n, :n] = contraction * basis
+    mats[:nb, :n, :n] = (1.0 - margin) * contraction * basis
     mats[:nb, n + m:, :n + m] = pg
     mats[:nb, :n + m, n + m:] = pg.transpose(0, 2, 1)
     mats[:nb, n + m:, n + m:] = basis
     idx = np.arange(n_mu)
-    mats[nb + idx, n + idx, n + idx] = 1.0
+    mats[nb + idx, n + idx, n + idx] = 1.0 - margin
     return mats
 
 
-def _solve(loops, kappas, rows, dts, contraction):
+def _solve(loops, kappas, rows, dts, contraction, margin=0.0):
     """The SDP of the module docstring, handed to Clarabel as its conic form (variables p, μ, t).
 
     Every constraint is a PSD cone M(x) = M₀ + Σ x_v M_v ⪰ 0 (Clarabel: s = b − A x with b = svec M₀,
@@ -192,7 +205,7 @@ def _solve(loops, kappas, rows, dts, contraction):
     psd(-1e-9 * np.eye(n), basis, 0)
     for loop, dt in zip(loops, dts, strict=True):
         for k in kappas:
-            mats = _lmi_block(loop.closed(k), dt, contraction, basis, n_mu)
+            mats = _lmi_block(loop.closed(k), dt, contraction, basis, n_mu, margin)
             psd(-1e-9 * np.eye(mats.shape[1]), mats, 0)
     for c, b in rows:
         psd(-1.0001 * np.outer(c, c) / b**2, basis, 0)
@@ -235,16 +248,23 @@ def _verify(loops, kappas, rows, dts, contraction, p, mu, more_rows=()) -> Invar
         bs = np.array([b for _, b in more_rows])
         c_max = min(c_max, float(np.min(np.where(bs > 0, bs, 0.0) ** 2 / np.einsum("ri,ij,rj->r", cs, p_inv, cs))))
     loop = loops[0]
-    s_ext = np.sqrt(float(loop.c @ p_inv @ loop.c))
+    return Invariance(proven=bool(worst < 0 and c_max > 1), contraction=contraction,
+                      band=float(np.sqrt(float(loop.c @ p_inv @ loop.c))), c_max=float(c_max),
+                      extents=_extents(p_inv, loop, c_max), band_extents=_extents(p_inv, loop, 1.0),
+                      worst_eigenvalue=worst, p=p, mu=mu)
 
-    def ext(level: float) -> dict[str, float]:
-        out = {name: float(np.sqrt(level * p_inv[j, j])) for j, name in enumerate(loop.names)}
-        out["s_bar"] = float(np.sqrt(level) * s_ext)
-        return out
 
-    return Invariance(proven=bool(worst < 0 and c_max > 1), contraction=contraction, band=float(s_ext),
-                      c_max=float(c_max), extents=ext(c_max), band_extents=ext(1.0), worst_eigenvalue=worst, p=p,
-                      mu=mu)
+def _extents(p_inv: NDArray[np.float64], loop: SampledLoop, level: float) -> dict[str, float]:
+    """Largest |state| and |s̄| on V ≤ level."""
+    out = {name: float(np.sqrt(level * p_inv[j, j])) for j, name in enumerate(loop.names)}
+    out["s_bar"] = float(np.sqrt(level * float(loop.c @ p_inv @ loop.c)))
+    return out
+
+
+def with_level(inv: Invariance, c_max: float, loop: SampledLoop) -> Invariance:
+    """``inv`` with its region's level c_max replaced (a smaller one proven elsewhere, :mod:`.lmi_box`)."""
+    return dataclasses.replace(inv, c_max=float(c_max), proven=bool(inv.worst_eigenvalue < 0 and c_max > 1),
+                               extents=_extents(np.asarray(np.linalg.inv(inv.p), dtype=np.float64), loop, c_max))
 
 
 def check(
@@ -261,7 +281,7 @@ def check(
 def invariance(
     loops: list[SampledLoop], *, kappas: tuple[float, float], rows: list[tuple[NDArray[np.float64], float]],
     w_bar: float, nu_bar: float, rates: tuple[float, ...] = RATES,
-    more_rows: Sequence[tuple[NDArray[np.float64], float]] = (),
+    more_rows: Sequence[tuple[NDArray[np.float64], float]] = (), margin: float = 0.0,
 ) -> Invariance | None:
     """The verified invariant ellipsoid common to the plant points ``loops`` with the smallest band, or None.
 
@@ -279,12 +299,15 @@ def invariance(
         σ [1/s] tried, a = exp(−2σ Ts).
     more_rows : list of (row, bound)
         Constraints that enter c_max only, not the SDP (the rows between samples, :mod:`.between`).
+    margin : float
+        θ: the search asks for Gᵀ P G ⪯ (1 − θ) diag(aP, μ), room for what lies between the plant points
+        (:mod:`.lmi_box`); the verification is the plain LMI.
     """
     dts = [_disturbance(loop, w_bar, nu_bar)[0] for loop in loops]
     best: Invariance | None = None
     for sigma in rates:
         a = float(np.exp(-2.0 * sigma * loops[0].period))
-        p, mu = _solve(loops, kappas, rows, dts, a)
+        p, mu = _solve(loops, kappas, rows, dts, a, margin)
         if p is None:
             continue
         got = _verify(loops, kappas, rows, dts, a, p, mu, more_rows)

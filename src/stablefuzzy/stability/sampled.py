@@ -48,10 +48,13 @@ from stablefuzzy.plant.steer_shape import shape_bounds
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
 from stablefuzzy.stability.axis import AxisParams, SampledLoop, axis_params, discretise
 from stablefuzzy.stability.between import BetweenRows, between_rows, sample_bounds
+from stablefuzzy.stability.box import AxisFamily, ParamBox, remainder
 from stablefuzzy.stability.certificate import FrozenDict, Verdict
 from stablefuzzy.stability.lmi import Invariance, check, invariance, with_columns
+from stablefuzzy.stability.lmi_box import BoxProof, box_invariance
 from stablefuzzy.stability.peak import PeakBound, PointRows, peak_bound
 from stablefuzzy.stability.region import BoxRegion, EllipsoidRegion
+from stablefuzzy.stability.sampled_text import ASSUMPTIONS, COVERAGE, peak_region, region_of, sector_dict
 from stablefuzzy.stability.slope import (
     LawSector,
     clipped_excess_floor,
@@ -69,6 +72,12 @@ __all__ = ["SampledCertificate", "axis_vertices", "back_emf_offset", "certify_sa
 
 #: Sector intervals tried, as multiples of the law's layer (|s̄| ≤ Y = m·layer), smallest first.
 LAYER_MULTIPLES = (1.0, 1.5, 2.0, 3.0)
+#: θ of the whole-box search (:mod:`.lmi_box`): the vertices' LMIs are asked to hold with GᵀPG ⪯ (1 − θ) diag(aP, μ),
+#: leaving 1 − √(1 − θ) of the gain for the hull's remainder. Larger: fewer sub-boxes, a wider band.
+BOX_MARGIN = 0.02
+_VERTICES = {"coverage": "vertices"}
+#: Largest number of sub-boxes of the whole-box proof before S1 on the box counts as failed.
+BOX_BUDGET = 64
 #: Two-input laws: (Y as a multiple of the layer, [α, β] as multiples of the slope at s̄ = 0) tried after the law's
 #: own secant ranges, with the ripple outside [α, β] as the bounded torque ν
 #: (:func:`~stablefuzzy.stability.slope.clipped_sector`). The last, narrower one is where S2 proves the P(I+D).
@@ -143,7 +152,13 @@ class SampledCertificate:
     @property
     def coverage(self) -> dict[str, str]:
         """What the verdict covers, in words (``certificates.json``): the plant box, time, friction, inputs."""
-        return dict(COVERAGE)
+        out = dict(COVERAGE)
+        box = self.region.get("plant_box")
+        if box is not None and box["coverage"] == "whole box":
+            out["plant_box"] = (f"every point of the box of (Mω, η, Kt, R, Cs2·v), Kb moving with Kt: the vertices "
+                                f"of {box['sub_boxes']} sub-boxes with a sound bound of what their hull misses "
+                                "(Lemma H, stability.box)")
+        return out
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form (``certificates.json``: the ``sampled`` entry of each law)."""
@@ -342,25 +357,28 @@ def certify_sampled(
         return first_sector[0]
 
     radius, witness = _witness(loops, labels, slope0)
-    base: dict[str, Any] = {"period": controller.control_period, "spectral_radius": radius, "assumptions": _ASSUMPTIONS}
+    base: dict[str, Any] = {"period": controller.control_period, "spectral_radius": radius, "assumptions": ASSUMPTIONS}
     if witness is not None:
         return SampledCertificate(verdict=Verdict.SMALL_SIGNAL_UNSTABLE, band=float("nan"),
-                                  sector=_sector_dict(first()), region={}, witness=witness,
+                                  sector=sector_dict(first()), region={}, witness=witness,
                                   method="friction-free loop linearised at s̄ = 0 (law's slope there): eigenvalue "
                                          "outside |z| = 1 (small-signal instability, not a witness of the loop "
                                          "with friction)",
                                   **base)
     kc = motor.current_loop_bandwidth
+    family = AxisFamily(nominal=points[0][1], gear_ratio=uncertainty.nominal.steer_motor.gear_ratio,
+                        back_emf_per_torque_constant=points[1][1].back_emf / points[1][0]["torque_constant"])
     problem = _Problem(controller=controller, loops=loops, points=points, w_bar=w_bar, rate_max=rate_max,
                        ref_rate=ref_rate, offset=back_emf_offset(points, ref_rate), base=base,
-                       between=[between_rows(loop, current_loop_bandwidth=kc) for loop in loops])
+                       between=[between_rows(loop, current_loop_bandwidth=kc) for loop in loops], family=family,
+                       full_box=family.box(labels[1:]), delay=fx.delay)
     attempt, edot_bound = problem.attempt, problem.edot_bound
     for law_model in _models(controller, first, slope0, layer, multiples, usable=lambda tau: edot_bound(tau) > 0,
                              promising=lambda m: attempt(m) is not None):
         got = attempt(law_model)
         if got is not None:
             return got
-    return SampledCertificate(verdict=Verdict.UNDECIDED, band=float("nan"), sector=_sector_dict(first()), region={},
+    return SampledCertificate(verdict=Verdict.UNDECIDED, band=float("nan"), sector=sector_dict(first()), region={},
                               witness=None, method="neither S1 (invariant ellipsoid) nor S2 (ℓ1 small gain) for the "
                                                    "sector intervals tried", **base)
 
@@ -378,6 +396,29 @@ class _Problem:
     offset: float  # τ_b [N·m]
     base: dict[str, Any]
     between: list[BetweenRows]  # the rows between samples of each plant point (:mod:`.between`)
+    family: AxisFamily  # the axes of the box (:mod:`.box`)
+    full_box: ParamBox  # the declared box in the coordinates of :mod:`.box`
+    delay: bool  # Effects.delay
+
+    def loop_at(self, q: tuple[float, ...]) -> SampledLoop:
+        """The exact ZOH loop of the plant point q of :mod:`.box` (no disturbance columns yet)."""
+        ctl = self.controller
+        ns = ctl.law.input_scale if ctl.law.wiring.integral else 1.0
+        return discretise(self.family.axis(q), period=ctl.control_period, lambda_=ctl.lambda_, delay=self.delay,
+                          integral_gain=ctl.integral_gain, input_scale=ns)
+
+    def box_s1(self, model: _Model, rows, limits: dict[str, float], torque: float) -> BoxProof | None:
+        """S1 on the whole box (Lemma S1-box, :mod:`.lmi_box`), searched from its fastest and slowest corners."""
+        kc = self.controller.actuator.motor.current_loop_bandwidth
+        fam, period = self.family, self.controller.control_period
+        corners = self.full_box.vertices()
+        speed = [fam.axis(q).torque_per_amp / (fam.axis(q).inertia * fam.axis(q).resistance) for q in corners]
+        first = [q for q, v in zip(corners, speed, strict=True) if v in (max(speed), min(speed))]
+        return box_invariance(self.full_box, make_loop=self.loop_at,
+                              make_rows=lambda loop: between_rows(loop, current_loop_bandwidth=kc),
+                              make_remainder=lambda b: remainder(fam, b, period=period, current_loop_bandwidth=kc),
+                              first=first, kappas=model.kappas, rows=rows, w_bar=self.w_bar, nu_bar=model.nu_bar,
+                              limits=limits, torque_max=torque, margin=BOX_MARGIN, max_boxes=BOX_BUDGET)
 
     def edot_bound(self, torque_max: float) -> float:
         """|ė| allowed [rad/s] (:func:`edot_allowance`)."""
@@ -397,13 +438,25 @@ class _Problem:
                    "disturbance_n_m": self.w_bar}
         limits = {"edot": self.rate_max - self.ref_rate, "i": motor.current_limit, "limiter": motor.current_limit}
         torque = model.torque_max + self.offset
+        whole = self.box_s1(model, rows, limits, torque)
+        if whole is not None:
+            plant_box = {"coverage": "whole box", "sub_boxes": len(whole.boxes), "box": self.full_box.describe(),
+                         "search_margin": BOX_MARGIN, "largest_gain": max(whole.gains), "held_torque_max_n_m": torque}
+            return SampledCertificate(verdict=Verdict.HOLDS, band=whole.invariance.band, sector=model.described,
+                                      region={**region_of(whole.invariance, assumed, self.ref_rate, lam=ctl.lambda_,
+                                                          names=loops[0].names), "plant_box": plant_box},
+                                      witness=None,
+                                      method=f"{model.kind} + S1: common quadratic invariant ellipsoid (SDP, verified "
+                                             f"with numpy) on the whole box ({len(whole.boxes)} sub-boxes, Lemma H)",
+                                      **self.base)
         more = sample_bounds(self.between, limits, kappas=model.kappas, c=loops[0].c, nu_bar=model.nu_bar,
                              torque_max=torque, w_bar=self.w_bar)
         inv = _invariance(loops, model.kappas, model.nu_bar, rows, self.w_bar, _extremes(self.points), more)
         if inv is not None:
             return SampledCertificate(verdict=Verdict.HOLDS, band=inv.band, sector=model.described,
-                                      region=_region(inv, assumed, self.ref_rate, lam=ctl.lambda_,
-                                                     names=loops[0].names), witness=None,
+                                      region={**region_of(inv, assumed, self.ref_rate, lam=ctl.lambda_,
+                                                          names=loops[0].names), "plant_box": _VERTICES},
+                                      witness=None,
                                       method=f"{model.kind} + S1: common quadratic invariant ellipsoid (SDP, "
                                              "verified with numpy) over the plant vertices", **self.base)
         centre = 0.5 * sum(model.kappas)
@@ -413,8 +466,9 @@ class _Problem:
         peak = _peak(loops, model, rows, self.w_bar, point_rows)
         if peak is not None:
             return SampledCertificate(verdict=Verdict.HOLDS, band=peak.band, sector=model.described,
-                                      region=_peak_region(peak, assumed, self.ref_rate, lam=ctl.lambda_,
-                                                          names=loops[0].names), witness=None,
+                                      region={**peak_region(peak, assumed, self.ref_rate, lam=ctl.lambda_,
+                                                            names=loops[0].names), "plant_box": _VERTICES},
+                                      witness=None,
                                       method=f"{model.kind} + S2: ℓ1 small gain about the sector's centre "
                                              f"(loop gain {peak.loop_gain:.3g}) over the plant vertices", **self.base)
         return None
@@ -490,7 +544,7 @@ def _models(controller: SteerController, first: Callable[[], LawSector], slope0:
             continue  # its torque bound β·Y + ν̄ ≥ the floor already leaves no rate margin: no branch and bound
         sec = first() if m == multiples[0] else law_sector(controller.law, s_max=m * layer)
         yield _Model("sector", (sec.alpha, sec.beta), sec.band_torque, sec.beta * sec.s_max + sec.band_torque,
-                     sec.s_max, sec.alpha, _sector_dict(sec))
+                     sec.s_max, sec.alpha, sector_dict(sec))
     if controller.law.n_inputs == 1:
         return
     law = cast(FuzzyPDLaw, controller.law)
@@ -503,68 +557,4 @@ def _models(controller: SteerController, first: Callable[[], LawSector], slope0:
             continue  # fails with the least ν̄ it can have: it fails with the bound the branch and bound gives
         sec = clipped_sector(law, alpha=lo * slope0, beta=hi * slope0, s_max=m * layer)
         yield _Model("clipped sector (ripple as ν)", (sec.alpha, sec.beta), sec.band_torque,
-                     sec.beta * sec.s_max + sec.band_torque, sec.s_max, sec.alpha, _sector_dict(sec))
-
-
-def _sector_dict(s: LawSector) -> dict[str, float]:
-    return {"alpha_n_m_s_per_rad": s.alpha, "beta_n_m_s_per_rad": s.beta, "s_max_rad_per_s": s.s_max,
-            "origin_band_rad_per_s": s.band, "band_torque_n_m": s.band_torque,
-            "slope_at_origin_n_m_s_per_rad": s.slope_at_origin}
-
-
-def _region(inv: Invariance, assumed: dict[str, float], ref_rate: float, *, lam: float,
-            names: tuple[str, ...]) -> dict[str, Any]:
-    ext, band = inv.extents, inv.band_extents
-    return {
-        "condition": "S1", "state_names": list(names), "lyapunov_matrix": inv.p.tolist(),
-        "e_max_rad": ext["e"], "edot_max_rad_per_s": ext["edot"], "s_bar_max_rad_per_s": ext["s_bar"],
-        "current_max_a": ext["i"], "band_e_rad": band["e"], "band_edot_rad_per_s": band["edot"],
-        "lyapunov_level": inv.c_max, "contraction_per_sample": inv.contraction,
-        "assumed": assumed, "lambda_per_s": lam,
-        "text": f"ellipsoid with |e| ≤ {ext['e']:.3g} rad, |ė| ≤ {ext['edot']:.3g} rad/s, |s̄| ≤ {ext['s_bar']:.3g} "
-                f"rad/s, |i| ≤ {ext['i']:.3g} A (|ω_d| ≤ {ref_rate:g} rad/s, no dry friction in w)",
-    }
-
-
-def _peak_region(peak: PeakBound, assumed: dict[str, float], ref_rate: float, *, lam: float,
-                 names: tuple[str, ...]) -> dict[str, Any]:
-    box, top, band = peak.initial_box, peak.peaks, peak.band_peaks
-    return {
-        "condition": "S2", "state_names": list(names), "initial_box": box,
-        "e_max_rad": top["e"], "edot_max_rad_per_s": top["edot"], "s_bar_max_rad_per_s": top["s_bar"],
-        "current_max_a": top["i"], "band_e_rad": band["e"], "band_edot_rad_per_s": band["edot"],
-        "loop_gain": peak.loop_gain, "sector_centre_n_m_s_per_rad": peak.centre, "assumed": assumed,
-        "lambda_per_s": lam,
-        "text": f"from |e| ≤ {box['e']:.2g} rad, |ė| ≤ {box['edot']:.2g} rad/s, |i| ≤ {box['i']:.2g} A"
-                + (f", |z| ≤ {box['z']:.2g}" if "z" in box else "")
-                + f" the state stays in |e| ≤ {top['e']:.3g} rad, |ė| ≤ {top['edot']:.3g} rad/s, |s̄| ≤ "
-                  f"{top['s_bar']:.3g} rad/s, |i| ≤ {top['i']:.3g} A (|ω_d| ≤ {ref_rate:g} rad/s, no dry friction "
-                  "in w)",
-    }
-
-
-#: What a sampled-data verdict covers (issue 21: stated, so that "holds" is read for what it proves).
-COVERAGE = {
-    "plant_box": "the nominal point and the 32 vertices of (Mω, η, Kt, R, Cs2·v), Kb moving with Kt; not the "
-                 "points between the vertices",
-    "time": "continuous: at and between the sampling instants the rate governor and the current limiter stay "
-            "inactive (|ė| ≤ ω_max − |ω_d|, |i| ≤ I_max and the limiter's own condition |i + i'/k_c| ≤ I_max, on a "
-            "grid of 40 per period with a sound allowance between its points, stability.between)",
-    "friction": "not included: the friction-free loop (on the ramps the plant's dry friction is a bias of up to "
-                "the box's largest level)",
-    "inputs": "any disturbance waveform with |w| ≤ w̄ (region.assumed.disturbance_n_m) and the reference with "
-              "γ̈_d = 0, |ω_d| ≤ region.assumed.reference_rate_max_rad_per_s",
-}
-
-_ASSUMPTIONS = (
-    "linear region of the servo: |i| ≤ I_max, |ω| ≤ ω_max (rate governor off), command unsaturated — checked on "
-    "the region",
-    "dry friction left out of w: the proof is of the friction-free loop (on the ramps the plant's friction is a "
-    "bias of up to the box's largest level, not covered)",
-    "reference with γ̈_d = 0 (holds and ramps of the trapezoid), |ω_d| ≤ envelope ω_max − |ė| bound",
-    "plant box checked at the vertices of (Mω, η, Kt, R, Cs2·v) — the plant's Kb moving with Kt, the reference "
-    "rate's back-EMF the inverse misses carried as a bounded held torque — and at the nominal point",
-    "the P(I+D)'s integral clamp and its input clipping inactive on the region — checked",
-    "the rate, the current and the current limiter's condition |i + i'/k_c| ≤ I_max checked at every instant "
-    "(Lemma B, stability.between); the fuzzy inputs and the sector only at the samples, where the law is evaluated",
-)
+                     sec.beta * sec.s_max + sec.band_torque, sec.s_max, sec.alpha, sector_dict(sec))
