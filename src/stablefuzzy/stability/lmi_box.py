@@ -33,6 +33,7 @@ from stablefuzzy.stability.axis import SampledLoop, hull_remainder
 from stablefuzzy.stability.between import BetweenRows
 from stablefuzzy.stability.box import ParamBox, Remainder
 from stablefuzzy.stability.lmi import (
+    RATES,
     SUB_INTERVALS,
     Invariance,
     centre_columns,
@@ -174,7 +175,8 @@ def box_invariance(
 ) -> BoxProof | None:
     """Search P with the margin θ on a few plant points, then prove Lemma S1-box on sub-boxes of ``full``.
 
-    A sub-box that fails at a vertex (the vertex's gain beyond √(1 − θ)) adds that vertex to the search; one
+    The contraction rate is chosen among :data:`~stablefuzzy.stability.lmi.RATES` on the first search and kept
+    when points are added. A sub-box that fails at a vertex (its gain beyond √(1 − θ)) adds that vertex; one
     that fails only by its remainder is halved along the axis that costs most, up to ``max_boxes`` sub-boxes.
     The disturbance's sub-interval error is the whole box's bound at every vertex (:func:`box_columns`).
     """
@@ -191,11 +193,14 @@ def box_invariance(
 
     chosen = list(first)
     boxes = [full]
+    rates: tuple[float, ...] = RATES
     for _ in range(4 * max_boxes):
         inv = invariance([loop_at(q) for q in chosen], kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar,
-                         margin=margin)
+                         margin=margin, rates=rates)
         if inv is None:
             return None
+        period = loops[chosen[0]].period
+        rates = (min(RATES, key=lambda r: abs(np.exp(-2.0 * r * period) - inv.contraction)),)  # the rate found
         parts = []
         for b in boxes:
             if b not in rems:

@@ -341,7 +341,6 @@ def certify_sampled(
                         f"{type(controller).__name__}")
     env = OperatingEnvelope() if envelope is None else envelope
     fx = Effects() if effects is None else effects
-    motor = controller.actuator.motor
     rate_max = env.steer_rate_max if fx.rate_limit is None else min(env.steer_rate_max, fx.rate_limit.max_rate)
     ref_rate = env.reference_rate_max
     points, loops = _vertex_loops(controller, uncertainty, env, fx, speed)
@@ -365,12 +364,11 @@ def certify_sampled(
                                          "outside |z| = 1 (small-signal instability, not a witness of the loop "
                                          "with friction)",
                                   **base)
-    kc = motor.current_loop_bandwidth
     family = AxisFamily(nominal=points[0][1], gear_ratio=uncertainty.nominal.steer_motor.gear_ratio,
                         back_emf_per_torque_constant=points[1][1].back_emf / points[1][0]["torque_constant"])
     problem = _Problem(controller=controller, loops=loops, points=points, w_bar=w_bar, rate_max=rate_max,
                        ref_rate=ref_rate, offset=back_emf_offset(points, ref_rate), base=base,
-                       between=[between_rows(loop, current_loop_bandwidth=kc) for loop in loops], family=family,
+                       family=family,
                        full_box=family.box(labels[1:]), delay=fx.delay)
     attempt, edot_bound = problem.attempt, problem.edot_bound
     for law_model in _models(controller, first, slope0, layer, multiples, usable=lambda tau: edot_bound(tau) > 0,
@@ -395,10 +393,18 @@ class _Problem:
     ref_rate: float  # |ω_d| max [rad/s]
     offset: float  # τ_b [N·m]
     base: dict[str, Any]
-    between: list[BetweenRows]  # the rows between samples of each plant point (:mod:`.between`)
+    cache: dict[str, Any] = dataclasses.field(default_factory=dict)  # what is built once, when first needed
     family: AxisFamily  # the axes of the box (:mod:`.box`)
     full_box: ParamBox  # the declared box in the coordinates of :mod:`.box`
     delay: bool  # Effects.delay
+
+    @property
+    def between(self) -> list[BetweenRows]:
+        """The rows between samples of each plant point (:mod:`.between`); not built where the whole box holds."""
+        if "between" not in self.cache:
+            kc = self.controller.actuator.motor.current_loop_bandwidth
+            self.cache["between"] = [between_rows(loop, current_loop_bandwidth=kc) for loop in self.loops]
+        return cast(list[BetweenRows], self.cache["between"])
 
     def loop_at(self, q: tuple[float, ...]) -> SampledLoop:
         """The exact ZOH loop of the plant point q of :mod:`.box` (no disturbance columns yet)."""
