@@ -103,8 +103,8 @@ def grid_table(doc: dict[str, Any]) -> str:
 def certificates_table(doc: dict[str, Any]) -> str:
     """Per certified law: eq. (12)/(14) (verdict, proven margin), Theorem S (verdict, condition, band) and the
     share of the nominal / perturbed run inside each certified region."""
-    rows = ["| law | eq. (12)/(14) | proven margin | inside, nom / pert | Theorem S (Ts) | condition | band of s̄ "
-            "[rad/s] | inside, nom / pert |", "|---|---|---|---|---|---|---|---|"]
+    rows = ["| law | eq. (12)/(14) | proven margin | inside, nom / pert | Theorem S (Ts) | condition, plant box "
+            "| band of s̄ [rad/s] | inside, nom / pert |", "|---|---|---|---|---|---|---|---|"]
 
     def share(d: dict[str, Any] | None) -> str:
         if not d:
@@ -117,6 +117,10 @@ def certificates_table(doc: dict[str, Any]) -> str:
         eq = f"{cond} **{c['verdict']}**" if "verdict" in c else "—"
         margin = _sig(c["certified_lower_bound"]) if "certified_lower_bound" in c else "—"
         which = samp["region"].get("condition", "—") if samp["region"] else "—"
+        if samp["region"]:
+            from stablefuzzy.stability.sampled_text import box_words
+
+            which += f", {box_words(samp['region'])}"
         rows.append(f"| {LABELS[n]} | {eq} | {margin} | {share(inside.get('continuous'))} | "
                     f"**{samp['verdict']}** ({_sig(samp['period'] * 1e3)} ms) | {which} | {_sig(samp['band'])} | "
                     f"{share(inside.get('sampled'))} |")

@@ -8,13 +8,14 @@ the verdict covers — the plant box (its vertices, or every point of it with th
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 from stablefuzzy.stability.lmi import Invariance
 from stablefuzzy.stability.peak import PeakBound
 from stablefuzzy.stability.slope import LawSector
 
-__all__ = ["ASSUMPTIONS", "COVERAGE", "peak_region", "region_of", "sector_dict"]
+__all__ = ["ASSUMPTIONS", "COVERAGE", "box_words", "peak_region", "region_of", "sector_dict"]
 
 
 def sector_dict(s: LawSector) -> dict[str, float]:
@@ -82,3 +83,11 @@ ASSUMPTIONS = (
     "the rate, the current and the current limiter's condition |i + i'/k_c| ≤ I_max checked at every instant "
     "(Lemma B, stability.between); the fuzzy inputs and the sector only at the samples, where the law is evaluated",
 )
+
+
+def box_words(region: Mapping[str, Any]) -> str:
+    """The plant box a verdict covers, in a few words (tables): "every point (k sub-boxes)", "vertices" or "—"."""
+    box = region.get("plant_box")
+    if box is None:
+        return "—"
+    return f"every point ({box['sub_boxes']} sub-boxes)" if box["coverage"] == "whole box" else "vertices"

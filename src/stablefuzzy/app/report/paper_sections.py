@@ -20,6 +20,7 @@ from stablefuzzy.app.report.html import ClaimsTable, Image, Paragraph, Section, 
 from stablefuzzy.metrics import CHATTER_HF_FRACTION
 from stablefuzzy.metrics.hold import COMMAND_DRIFT_TOL, ERROR_DRIFT_TOL
 from stablefuzzy.stability import Certificate
+from stablefuzzy.stability.sampled_text import box_words
 from stablefuzzy.suite import RECIPES
 
 __all__ = ["METRIC_COLUMNS", "METRIC_DEFINITIONS", "sections"]
@@ -241,12 +242,14 @@ def _certificates(result: PaperResult, pngs: Mapping[str, bytes]) -> Section:
         *_region_paragraphs(result),
         Paragraph("What runs is the law sampled every Ts through the inverse motor, holding a voltage on the R–L "
                   "servo. The sampled-data certificate (Theorem S, docs/stability.md) proves that loop over the "
-                  "plant vertices of the declared box: holds (with the ultimate band of |s̄| and the certified "
+                  "declared box — at every point of it where its ellipsoid condition S1 holds (on sub-boxes, with a "
+                  "sound bound of what the vertices' hull misses), at the vertices where only S2 does (the column "
+                  "'plant box'): holds (with the ultimate band of |s̄| and the certified "
                   "region), small-signal unstable (a vertex where the friction-free loop linearised at s̄ = 0 has an "
                   "eigenvalue outside the unit circle: a small cycle, which dry friction may quench) or undecided "
                   "(nothing proven either way). It covers every instant, between the samples too (the servo's rate "
-                  "governor and current limiter inactive), but not the points between the vertices, and dry "
-                  "friction is not in the theorem: it proves the friction-free loop. The last columns give the "
+                  "governor and current limiter inactive); dry friction is not in the theorem: it proves the "
+                  "friction-free loop. The last columns give the "
                   "share of this run's samples inside each certified region "
                   "(nominal / perturbed plant; for the P(I+D) the continuous region's integral input is not "
                   "recorded, so its share is an upper bound)."),
@@ -275,6 +278,7 @@ def _sampled_rows(result: PaperResult) -> list[dict[str, Any]]:
         rows.append({"controller": name, "sampled verdict": samp.verdict.value,
                      "band |s̄| ≤ [rad/s]": samp.band if samp.holds else "—",
                      "spectral radius at s̄ = 0": samp.spectral_radius,
+                     "plant box": box_words(samp.region),
                      "certified region (Theorem S)": samp.region.get("text", samp.method + witness),
                      "inside it, nominal / perturbed": _share(inside, "sampled"),
                      "eq. (12)/(14) region": "—" if cert is None or cert.region is None else cert.region["text"],
