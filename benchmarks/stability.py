@@ -3,8 +3,10 @@
 Table 1, per stage: the sampled-data certificate (Theorem S, :func:`stablefuzzy.stability.certify_sampled`) of
 every default law (the default design, its synthesis read from the result cache when there), one process,
 timed by wrapping the stage functions of :mod:`stablefuzzy.stability.sampled`: the exact ZOH discretisation and
-the disturbance columns, the law's sector branch and bound, the clipped sectors' branch and bound, the S1 SDP
-(Clarabel) and its NumPy verification, the S2 ℓ1 sums; and the eq. (12)/(14) certificate of each fuzzy law.
+the disturbance columns, the law's sector branch and bound, the clipped sectors' branch and bound, S1 on the
+whole box (its SDP rounds, vertex loops and rows between samples; of which the ball-arithmetic remainders of
+Lemma H), the S1 SDP at the vertices (Clarabel) and its NumPy verification, the S2 ℓ1 sums; and the eq. (12)/(14)
+certificate of each fuzzy law.
 Goals (issue 23, quiet 2-core machine): each sampled certificate ≤ 2 s, each eq. (12)/(14) certificate ≤ 1 s.
 
 Table 2, for a representative SMC law:
@@ -65,7 +67,8 @@ def row(table: Table, name: str, t_synth: float, t_cert: float, result: Synthesi
 
 
 STAGES = {"discretise": "discretise", "with_columns": "columns", "law_sector": "sector B&B",
-          "clipped_sector": "clipped B&B", "_invariance": "S1 (SDP + check)", "_peak": "S2"}
+          "clipped_sector": "clipped B&B", "box_invariance": "S1 whole box", "remainder": "of which ball remainders",
+          "_invariance": "S1 vertices (SDP + check)", "_peak": "S2"}
 
 
 @contextmanager

@@ -1,7 +1,7 @@
 """The lateral-error tube (issue 27 item 4, Lemma T of stablefuzzy.tracking.tube) against the full plant.
 
 Stanley commands the suite's fuzzy SMC (its sampled-data certificate → the datasheet's ε) on a straight path and
-on a turn (the SMC's command rate bound, 0.305 and 0.329 rad/s there, exceeds the datasheet's 0.3 rad/s: no tube);
+on a turn (the SMC's tube, 21 mm since S1 on the whole box tightened its band, sits at the friction's hold error);
 plants from the certified box, dry friction on (the certificate leaves it out: the test holds the tube to the
 plant that runs), started at the tube's edge with the steer at rest. Independent of the code: the tube's invariance is a
 statement about every instant of the simulated trajectories.
@@ -57,10 +57,9 @@ def test_every_box_plant_stays_in_the_tube(suite, sheet) -> None:
 
 
 def test_every_box_plant_stays_in_the_tube_on_a_turn(suite, sampled) -> None:
-    """The fuzzy SMC (the SMC's ε leaves no tube on this turn: its command rate bound 0.329 > 0.3 rad/s) on the
-    circle R = 10 m (curvature exactly 1/R): 12 box plants and the nominal start at Stanley's steady state
-    of the turn (front axle on the path, rear axle on √(R² − L²), steer atan(L/r)) shifted radially so that
-    e_f = ±0.95 E; 12 s at 1 m/s, friction on: max |e_f| ≤ E at every recorded instant, and the steer stays in
+    """The fuzzy SMC on the circle R = 10 m (curvature exactly 1/R): 12 box plants and the nominal start at
+    Stanley's steady state of the turn (front axle on the path, rear axle on √(R² − L²), steer atan(L/r))
+    shifted radially so that e_f = ±0.95 E; 12 s at 1 m/s, friction on: max |e_f| ≤ E at every recorded instant, and the steer stays in
     the tube's steer range."""
     radius, lw = 10.0, UNC.nominal.vehicle.wheelbase
     sheet = steer_datasheet("fsmc", suite.controllers["fsmc"], sampled["fsmc"], envelope=suite.spec.envelope,

@@ -6,7 +6,9 @@ discrete loop unstable (a limit cycle: chatter), whatever the continuous conditi
 (or refutes) stability of the sampled loop over the declared uncertainty box (docs/stability.md, *Theorem S*):
 
 1. the axis in the linear region, discretised exactly over Ts (:mod:`.axis`), at every vertex of its effective
-   parameter box (Mω, k = η n Kt, R, c = Cs2·v) and at the nominal point;
+   parameter box (Mω, k = η n Kt, R, c = Cs2·v) and at the nominal point — and, for S1, at the vertices of
+   sub-boxes with a sound bound of what their hull misses, which covers every point of the box (:mod:`.box`,
+   :mod:`.lmi_box`; tried first, ``region["plant_box"]`` says which);
 2. the law replaced by its sound sector τ = κ s̄ + ν, κ ∈ [α, β] on |s̄| ≤ Y (:mod:`.slope`);
 3. condition S1: a common quadratic V = xᵀPx found by an SDP and verified with NumPy (:mod:`.lmi`): the level
    set V ≤ c_max stays in the region where 1-2 are valid and is attracted to V ≤ 1, whose |s̄| extent is the
