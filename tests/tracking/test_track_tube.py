@@ -59,8 +59,8 @@ def test_every_box_plant_stays_in_the_tube(suite, sheet) -> None:
 def test_every_box_plant_stays_in_the_tube_on_a_turn(suite, sampled) -> None:
     """The fuzzy SMC on the circle R = 10 m (curvature exactly 1/R): 12 box plants and the nominal start at
     Stanley's steady state of the turn (front axle on the path, rear axle on √(R² − L²), steer atan(L/r))
-    shifted radially so that e_f = ±0.95 E; 12 s at 1 m/s, friction on: max |e_f| ≤ E at every recorded instant, and the steer stays in
-    the tube's steer range."""
+    shifted radially so that e_f = ±0.95 E; 12 s at 1 m/s, friction on: max |e_f| ≤ E at every recorded
+    instant, and the steer stays in the tube's steer range."""
     radius, lw = 10.0, UNC.nominal.vehicle.wheelbase
     sheet = steer_datasheet("fsmc", suite.controllers["fsmc"], sampled["fsmc"], envelope=suite.spec.envelope,
                             plant=UNC.nominal)
