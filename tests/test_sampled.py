@@ -122,9 +122,17 @@ def test_verdict_moves_with_the_sample_rate(ts: float) -> None:
 def test_default_design_holds_and_does_not_chatter(name: str, suite, sampled) -> None:
     ctrl, cert = suite.controllers[name], sampled[name]
     assert cert.holds and cert.region["e_max_rad"] > 0 and cert.to_dict()["verdict"] == "holds"
-    # What "holds" covers is stated with it (issue 21): not the friction, not between vertices; every instant.
+    # What "holds" covers is stated with it (issue 21): not the friction; every instant; the whole box where S1
+    # holds on it (its sub-boxes counted), else the vertices.
     coverage = cert.to_dict()["coverage"]
     assert coverage["friction"].startswith("not included") and coverage["time"].startswith("continuous")
+    box = cert.region["plant_box"]
+    if box["coverage"] == "whole box":
+        assert cert.region["condition"] == "S1" and coverage["plant_box"].startswith("every point of the box")
+        assert cert.box_coverage == f"every point ({box['sub_boxes']} sub-boxes)" and 1 <= box["sub_boxes"] <= 64
+    else:
+        assert box == {"coverage": "vertices"} and cert.box_coverage == "vertices"
+        assert coverage["plant_box"].startswith("the nominal point and the 32 vertices")
     for plant in (NOM, _fast_vertex()):
         assert _hf(ctrl, plant, 0.01) < 0.3
 

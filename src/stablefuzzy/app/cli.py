@@ -457,15 +457,13 @@ def verify(config_path: Path | None, out: Path | None, no_cache: bool) -> int:
     for c in ("controller", "condition", "verdict", "proven margin", "least margin seen", "region",
               f"sampled Ts = {suite.spec.control_period:g} s", "band |s̄| ≤ [rad/s]", "plant box", "sampled region"):
         table.add_column(escape(c), justify="right")  # escaped: rich took "[rad/s]" for markup (issue 19)
-    from stablefuzzy.stability.sampled_text import box_words
-
     certs = suite.certificates
     for name in SAMPLED_LAWS:
         cert, samp = certs.get(name), sampled[name]
         cols = ("-", "-", "-", "-", "-") if cert is None else (
             cert.condition, cert.verdict, f"{cert.certified_lower_bound:.3g}", f"{cert.min_margin:.4g}",
             escape(cert.region["text"]) if cert.region is not None else escape(str(dict(cert.domain))))
-        table.add_row(name, *cols, samp.verdict, f"{samp.band:.3g}", box_words(samp.region),
+        table.add_row(name, *cols, samp.verdict, f"{samp.band:.3g}", samp.box_coverage,
                       escape(samp.region.get("text", witness_text(samp))))
     console.print(table)
     if out is not None:

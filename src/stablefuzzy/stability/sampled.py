@@ -56,7 +56,14 @@ from stablefuzzy.stability.lmi import Invariance, check, invariance, with_column
 from stablefuzzy.stability.lmi_box import BoxProof, box_invariance
 from stablefuzzy.stability.peak import PeakBound, PointRows, peak_bound
 from stablefuzzy.stability.region import BoxRegion, EllipsoidRegion
-from stablefuzzy.stability.sampled_text import ASSUMPTIONS, COVERAGE, peak_region, region_of, sector_dict
+from stablefuzzy.stability.sampled_text import (
+    ASSUMPTIONS,
+    COVERAGE,
+    box_words,
+    peak_region,
+    region_of,
+    sector_dict,
+)
 from stablefuzzy.stability.slope import (
     LawSector,
     clipped_excess_floor,
@@ -161,6 +168,11 @@ class SampledCertificate:
                                 f"of {box['sub_boxes']} sub-boxes with a sound bound of what their hull misses "
                                 "(Lemma H, stability.box)")
         return out
+
+    @property
+    def box_coverage(self) -> str:
+        """The plant box the verdict covers, in a few words: "every point (k sub-boxes)", "vertices" or "—"."""
+        return box_words(self.region)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form (``certificates.json``: the ``sampled`` entry of each law)."""

@@ -20,7 +20,6 @@ from stablefuzzy.app.report.html import ClaimsTable, Image, Paragraph, Section, 
 from stablefuzzy.metrics import CHATTER_HF_FRACTION
 from stablefuzzy.metrics.hold import COMMAND_DRIFT_TOL, ERROR_DRIFT_TOL
 from stablefuzzy.stability import Certificate
-from stablefuzzy.stability.sampled_text import box_words
 from stablefuzzy.suite import RECIPES
 
 __all__ = ["METRIC_COLUMNS", "METRIC_DEFINITIONS", "sections"]
@@ -278,7 +277,7 @@ def _sampled_rows(result: PaperResult) -> list[dict[str, Any]]:
         rows.append({"controller": name, "sampled verdict": samp.verdict.value,
                      "band |s̄| ≤ [rad/s]": samp.band if samp.holds else "—",
                      "spectral radius at s̄ = 0": samp.spectral_radius,
-                     "plant box": box_words(samp.region),
+                     "plant box": samp.box_coverage,
                      "certified region (Theorem S)": samp.region.get("text", samp.method + witness),
                      "inside it, nominal / perturbed": _share(inside, "sampled"),
                      "eq. (12)/(14) region": "—" if cert is None or cert.region is None else cert.region["text"],
