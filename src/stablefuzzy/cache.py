@@ -39,7 +39,7 @@ T = TypeVar("T")
 
 _PACKAGE = Path(__file__).resolve().parent
 #: Libraries whose releases can move a computed bound or an optimiser's end point.
-_LIBRARIES = ("numpy", "scipy", "numba", "clarabel")
+_LIBRARIES = ("numpy", "scipy", "numba", "clarabel", "python-flint")  # python-flint: the box remainders
 _DIGEST = hashlib.sha256().digest_size * 2  # hex characters of the payload's checksum line
 
 
