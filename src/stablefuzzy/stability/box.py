@@ -49,7 +49,7 @@ __all__ = ["COORDINATES", "AxisFamily", "ParamBox", "Remainder", "remainder"]
 
 #: The box's coordinates, in which the axis's matrices are multilinear (module docstring).
 COORDINATES = ("inverse_inertia", "efficiency", "torque_constant", "resistance", "damping")
-_U, _ETA, _KT, _R, _C = range(5)
+_U = 0  # the coordinate 1/Mω
 _T_PIECES = 8  # [0, Ts] as 8 balls for the flow between samples: a tighter enclosure than one ball
 
 

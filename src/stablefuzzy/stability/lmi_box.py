@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.linalg import expm
 
 from stablefuzzy.stability.axis import SampledLoop, hull_remainder
 from stablefuzzy.stability.between import BetweenRows
@@ -137,7 +138,7 @@ def _rows_level(bl: BoxLoops, ph_inv: NDArray[np.float64], *, kappas: tuple[floa
     fam = bl.between[0].family
     delta = loop.period / (len(fam) // 3 - 1)
     f_abs = rem.f_abs
-    curv = delta**2 / 8.0 * (rem.r_abs @ f_abs @ f_abs) @ _expm_abs(f_abs * delta)
+    curv = delta**2 / 8.0 * (rem.r_abs @ f_abs @ f_abs) @ expm(f_abs * delta)
     big = np.array([0.0, limits["edot"], limits["i"], torque_max, limits["edot"]])
     bound_f = np.array([limits[f] for f in ("edot", "i", "limiter")]) - curv @ big
     kernel = np.max([b.kernel for b in bl.between], axis=0) + loop.period * rem.kernel[fam]
@@ -150,12 +151,6 @@ def _rows_level(bl: BoxLoops, ph_inv: NDArray[np.float64], *, kappas: tuple[floa
         ext = ext + np.linalg.norm(spread @ np.abs(ph_inv), axis=1)
         level = min(level, float(np.min(np.where(bound > 0, bound, 0.0) ** 2 / ext**2)))
     return level
-
-
-def _expm_abs(m: NDArray[np.float64]) -> NDArray[np.float64]:
-    from scipy.linalg import expm
-
-    return expm(m)
 
 
 @dataclass(frozen=True, slots=True)
