@@ -147,3 +147,19 @@ def test_the_default_regions_hold_between_samples(sampled) -> None:
                         worst["limiter"] = max(worst["limiter"], np.abs(cur + rate / KC).max() / IMAX)
     assert max(worst.values()) <= 1.0, worst
     assert plant is not None
+
+
+@pytest.mark.parametrize("count", [1, 41, 400])
+def test_the_grid_exponentials_are_those_of_each_instant(count: int) -> None:
+    """e^{F k h}, k < count, built from two exponentials and their powers, equal scipy's expm at each instant
+    (the stiff augmented F of the fast vertex, whose current pole is ≈ R/L = 185 1/s)."""
+    from scipy.linalg import expm
+
+    from stablefuzzy.stability.between import _uniform_exponentials
+
+    f = discretise(_fast_vertex_axis()[1], period=0.01, lambda_=5.0).augmented
+    h = 0.01 / 400
+    got = _uniform_exponentials(f, h, count)
+    want = np.array([expm(f * (k * h)) for k in range(count)])
+    assert got.shape == want.shape
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12 * np.abs(want).max())

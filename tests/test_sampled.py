@@ -254,6 +254,26 @@ def test_peak_bound_is_the_exact_peak_gain_of_the_fixed_gain_loop() -> None:
     assert loop.c @ x == pytest.approx(got.band, rel=1e-8)
 
 
+@pytest.mark.parametrize("spread", [0.0, 0.2])
+def test_the_sums_stop_early_only_where_the_rest_is_bounded(spread: float, monkeypatch) -> None:
+    """The horizon stops at the first K with ‖A₀ᴷ‖₂ ≤ 10⁻¹⁶: γ, η, φ with their tail bound are ≥ the sums taken
+    to 3,000 samples (the old horizon) and within 10⁻¹⁰ of them."""
+    from stablefuzzy.stability import peak
+
+    loop, kappas, rows, d = _peak_setup(spread)
+    out = np.vstack([loop.c, *(r for r, _ in rows), np.eye(4)])
+    a0 = loop.closed(0.5 * sum(kappas))
+    short = peak._sums(loop, a0, out, d)
+    monkeypatch.setattr(peak, "_TAIL_NORM", 0.0)
+    full = peak._sums(loop, a0, out, d)
+    assert short is not None and full is not None
+    assert short.powers.shape[0] < full.powers.shape[0] == 3000
+    half = np.array([0.1, 1.0, 10.0, 0.01])
+    for got, ref in ((short.g, full.g), (short.eta, full.eta), (short.phi(out, half), full.phi(out, half))):
+        assert np.all(got >= ref * (1 - 1e-14))
+        np.testing.assert_allclose(got, ref, rtol=1e-10, atol=0)
+
+
 @pytest.mark.parametrize("seed", [0, 1])
 def test_peak_bound_holds_under_a_switching_gain_and_bang_bang_inputs(seed: int) -> None:
     """δ̄ > 0: a gain switching in [α, β] every sample and ±1 inputs, from the corners of the initial box,

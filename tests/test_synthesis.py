@@ -193,3 +193,23 @@ def test_certify_proves_the_margin_the_law_was_designed_for() -> None:
     bare = certify(dataclasses.replace(result.law, design_margin=0.0), against=SMC)
     assert bare.domain["margin"] == 0.0 and bare.holds
     assert certify(result.law, against=SMC, margin=0.0).domain["margin"] == 0.0
+
+
+@pytest.mark.parametrize("spacing", [1.0, 2.0])
+def test_the_lifted_law_is_proven_by_the_boxes_of_its_first_certificate(spacing: float) -> None:
+    """prove_margin maps the r ≥ 0 certificate to the lifted law (Certificate.scaled) instead of a second branch
+    and bound. Certified afresh, the lifted law gives the same verdict, proven bound and boxes, and a dense
+    evaluation never falls below the mapped bound; a factor that would not reach the margin is refused."""
+    from stablefuzzy.stability import certify_fsmc
+
+    result = synthesised_fsmc(spacing)
+    mapped = result.certificate
+    fresh = certify_fsmc(SMC, result.law, domain=FSMC_DOMAIN, margin=MARGIN)
+    assert "output scale ×" in mapped.method and fresh.holds
+    assert (mapped.verdict, mapped.n_boxes, mapped.domain["margin"]) == (fresh.verdict, fresh.n_boxes, MARGIN)
+    assert mapped.certified_lower_bound == pytest.approx(fresh.certified_lower_bound, rel=1e-12)
+    assert mapped.min_margin == pytest.approx(fresh.min_margin, rel=1e-12)
+    s = dense_s_bar(mapped.domain["s_bar_min"], FSMC_DOMAIN, extra=(SMC.boundary_layer,))
+    assert fsmc_margins(SMC, result.law, s).min() >= mapped.certified_lower_bound - MARGIN_TOL
+    with pytest.raises(ValueError, match="does not prove"):
+        mapped.scaled(1.0, margin=2 * mapped.certified_lower_bound + 1.0)

@@ -19,6 +19,7 @@ output centres; centres following a saturated SMC law crowd together and the gai
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -200,8 +201,10 @@ def prove_margin(law_at, certify_at, scale: float, margin: float, who: str):
     G → f·G maps r to f·(1 + r) − 1 at every point and every box's lower bound (whose enclosure is positive)
     likewise. So from a certificate of r ≥ 0 with proven lower bound L, the law scaled by
     f = (1 + margin)/(1 + L) has every certified box's bound ≥ margin; this is *verified* by certifying it with
-    ``margin`` as the target (the same boxes then decide). A violated certificate (a dip below the target
-    between grid points) lifts by the least margin seen instead.
+    ``margin`` as the target (the same boxes then decide) — or, where the lifted law differs from the certified
+    one only in its output scale, by mapping each box's bound of that very certificate (:meth:`Certificate.scaled
+    <stablefuzzy.stability.Certificate.scaled>`: one branch and bound instead of two). A violated certificate (a dip
+    below the target between grid points) lifts by the least margin seen instead.
 
     Parameters
     ----------
@@ -230,11 +233,20 @@ def prove_margin(law_at, certify_at, scale: float, margin: float, who: str):
         if cert.verdict is Verdict.UNDECIDED:
             break
         reached = cert.certified_lower_bound if cert.holds else cert.min_margin
-        scale *= (1.0 + margin) / (1.0 + reached) * _LIFT
+        factor = (1.0 + margin) / (1.0 + reached) * _LIFT
+        scale *= factor
         target = margin
+        if cert.holds and _rescaled_only(law, lifted := law_at(scale)):
+            return lifted, cert.scaled(factor, margin=margin)  # the same boxes prove it (Certificate.scaled)
     raise SynthesisError(f"{who}: could not prove the margin {margin:g} (last certificate {cert.verdict.value}, "
                          f"proven lower bound {cert.certified_lower_bound:.3g}, least seen {cert.min_margin:.3g}, "
                          f"output scale {scale:.4g} N·m)")
+
+
+def _rescaled_only(law: object, other: object) -> bool:
+    """``other`` is ``law`` with only its output scale changed (the same fuzzy system, input scale, wiring)."""
+    return (type(law) is type(other) and isinstance(law, (FuzzySMCLaw, FuzzyPDLaw))
+            and dataclasses.replace(law, output_scale=other.output_scale) == other)  # type: ignore[attr-defined]
 
 
 def check_margin(smc: SwitchingLaw, margin: float, torque_limit: float | None, who: str) -> None:

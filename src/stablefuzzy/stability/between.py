@@ -83,11 +83,29 @@ def _family_rows(f: NDArray[np.float64], current_loop_bandwidth: float) -> NDArr
     return rows
 
 
+def _uniform_exponentials(f: NDArray[np.float64], step: float, count: int) -> NDArray[np.float64]:
+    """e^{F k h} for k = 0 … count−1 (count, n, n), as products of e^{F h}'s powers in two batched stages
+    ((e^{F h m})ʲ e^{F h b}, m ≈ √count): two matrix exponentials instead of ``count``."""
+    n = f.shape[0]
+    m = max(1, int(np.ceil(np.sqrt(count))))
+    small = np.empty((m, n, n))
+    small[0] = np.eye(n)
+    one = expm(f * step)
+    for b in range(1, m):
+        small[b] = small[b - 1] @ one
+    stride = expm(f * (step * m))
+    big = np.empty((-(-count // m), n, n))
+    big[0] = np.eye(n)
+    for j in range(1, big.shape[0]):
+        big[j] = big[j - 1] @ stride
+    return np.einsum("jik,bkl->jbil", big, small).reshape(-1, n, n)[:count]
+
+
 def _kernel_integral(f: NDArray[np.float64], e: NDArray[np.float64], rows: NDArray[np.float64],
                      period: float) -> NDArray[np.float64]:
     """Sound upper bounds of ∫₀^Ts |r e^{F u} E| du per row (module docstring)."""
     cell = period / _CELLS
-    starts = expm(f[None] * (np.arange(_CELLS) * cell)[:, None, None])  # (cells, 5, 5)
+    starts = _uniform_exponentials(f, cell, _CELLS)  # (cells, 5, 5)
     value = np.abs(np.einsum("ri,cij,j->cr", rows, starts, e))
     slope = np.einsum("ri,cij->crj", np.abs(rows @ f), np.abs(starts)) @ (expm(np.abs(f) * cell) @ np.abs(e))
     return cell * (value + cell * slope).sum(axis=0)
@@ -102,7 +120,7 @@ def between_rows(loop: SampledLoop, *, current_loop_bandwidth: float, grid: int 
     fam = _family_rows(f, current_loop_bandwidth)
     e = np.zeros(5)
     e[EDOT] = loop.disturbance[EDOT]
-    rho = np.einsum("ri,qij->qrj", fam, expm(f[None] * (np.arange(grid + 1) * delta)[:, None, None]))
+    rho = np.einsum("ri,qij->qrj", fam, _uniform_exponentials(f, delta, grid + 1))
     rho = rho.reshape(-1, 5)
     curv = delta**2 / 8.0 * np.abs(fam @ f @ f) @ expm(np.abs(f) * delta)
     curv[:, 0] = 0.0  # F's column of e is zero: no bound of e enters (module docstring)

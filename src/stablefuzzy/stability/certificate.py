@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from dataclasses import dataclass
 from enum import StrEnum
@@ -106,6 +107,31 @@ class Certificate:
     def holds(self) -> bool:
         """True when the condition is proven on the whole domain."""
         return self.verdict is Verdict.HOLDS
+
+    def scaled(self, factor: float, *, margin: float) -> Certificate:
+        """The certificate of the same law with its output scaled by ``factor`` > 0, now proving r ≥ ``margin``.
+
+        For eq. (12)/(14) r = sign(s̄)·G·u/|τ_smc| − 1, and every box's bound is G times a bound of the
+        normalised system's centroid over |τ_smc|'s range: with G → f·G each point's r and each box's bound map
+        to f·(1 + r) − 1 exactly (the enclosures, the boxes and their decisions do not depend on G). The boxes
+        of this certificate, each with its bound ≥ L, therefore prove the scaled law's r ≥ f·(1 + L) − 1, up to
+        the few roundings of one division (relative 10⁻¹⁵); the caller's factor must leave room over
+        ``margin`` for those (:func:`stablefuzzy.synthesis.prove_margin` overshoots by 10⁻⁹).
+
+        Raises
+        ------
+        ValueError
+            The certificate does not hold, or f·(1 + L) − 1 < ``margin``.
+        """
+        lifted = factor * (1.0 + self.certified_lower_bound) - 1.0
+        if not (self.holds and factor > 0 and lifted >= margin):
+            raise ValueError(f"Certificate.scaled: a {self.verdict.value} certificate with proven bound "
+                             f"{self.certified_lower_bound!r} scaled by {factor!r} does not prove r ≥ {margin!r}")
+        return dataclasses.replace(
+            self, min_margin=factor * (1.0 + self.min_margin) - 1.0, certified_lower_bound=lifted,
+            domain={**self.domain, "margin": margin},
+            method=f"{self.method}; the law's output scale ×{factor:.12g} from the certificate of r ≥ "
+                   f"{self.domain.get('margin', 0.0):g} (each box's bound maps to f·(1 + r) − 1)")
 
     def typed_region(self) -> PolytopeRegion | None:
         """The certified region as an object (:mod:`.region`): the polytope of eq. (12)/(14); None without one."""

@@ -25,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -167,6 +168,7 @@ def box_invariance(
     make_rows: Callable[[SampledLoop], BetweenRows], make_remainder: Callable[[ParamBox], Remainder],
     first: list[tuple[float, ...]], kappas: tuple[float, float], rows, w_bar: float, nu_bar: float,
     limits: dict[str, float], torque_max: float, margin: float, max_boxes: int = 64,
+    memo: dict[str, Any] | None = None,
 ) -> BoxProof | None:
     """Search P with the margin θ on a few plant points, then prove Lemma S1-box on sub-boxes of ``full``.
 
@@ -174,11 +176,16 @@ def box_invariance(
     when points are added. A sub-box that fails at a vertex (its gain beyond √(1 − θ)) adds that vertex; one
     that fails only by its remainder is halved along the axis that costs most, up to ``max_boxes`` sub-boxes.
     The disturbance's sub-interval error is the whole box's bound at every vertex (:func:`box_columns`).
+    ``memo``: where the plant points' loops, rows and the sub-boxes' remainders are kept between calls on the
+    same box, Ts and plant family (they depend on nothing else: another law model reuses them).
     """
-    rem_full = make_remainder(full)
-    loops: dict[tuple[float, ...], SampledLoop] = {}
-    between: dict[tuple[float, ...], BetweenRows] = {}
-    rems: dict[ParamBox, Remainder] = {full: rem_full}
+    memo = {} if memo is None else memo
+    rems: dict[ParamBox, Remainder] = memo.setdefault("remainders", {})
+    if full not in rems:
+        rems[full] = make_remainder(full)
+    rem_full = rems[full]
+    loops: dict[tuple[float, ...], SampledLoop] = memo.setdefault("loops", {})
+    between: dict[tuple[float, ...], BetweenRows] = memo.setdefault("between", {})
 
     def loop_at(q: tuple[float, ...]) -> SampledLoop:
         if q not in loops:

@@ -18,8 +18,8 @@ every admissible κ, d, as long as the model holds,
 and limsup |s̄_k| ≤ Δ = η_C / (1 − γ_C δ̄). *Proof:* the convolution sum of the LTI loop bounds the first N
 samples' peak S_N ≤ θφ_C + γ_C δ̄ S_N + η_C for every N (causality), so S_N ≤ S(θ); the same sum bounds every
 row. If every row's bound is ≤ its region bound bⱼ the model holds at step N too: by induction, for all k.
-The sums are taken to K = 3000 samples (the powers A₀ᵏ built as (A₀⁵⁰)ʲ A₀ᵇ and summed in one batch); the
-rest is bounded by ‖r‖ ‖·‖ T q / (1 − q) with q = ‖A₀ᴷ‖₂ < 1
+The sums are taken to the first K = 50 j with ‖A₀ᴷ‖₂ ≤ 10⁻¹⁶, at most 3000 samples (the powers A₀ᵏ built as
+(A₀⁵⁰)ʲ A₀ᵇ and summed in one batch); the rest is bounded by ‖r‖ ‖·‖ T q / (1 − q) with q = ‖A₀ᴷ‖₂ < 1
 and T = Σ_{t<K} ‖A₀ᵗ‖_F (A₀^{jK+t} = (A₀ᴷ)ʲ A₀ᵗ); a relative allowance of 10⁻⁹ covers the rounding of the sums.
 
 Where the common quadratic Lyapunov function (:mod:`.lmi`, condition S1) must hold one ellipsoid against
@@ -42,6 +42,7 @@ __all__ = ["PeakBound", "PointRows", "peak_bound"]
 _HORIZON = 3000
 _BLOCK = 50  # A₀ᵏ = (A₀ᴮ)ʲ A₀ᵇ: the K powers in two batched stages
 _ROUNDING = 1e-9
+_TAIL_NORM = 1e-16  # ‖A₀ᴷ‖₂ at which the sums stop (the rest is bounded, :func:`_sums`)
 
 
 @dataclass(frozen=True, slots=True)
@@ -76,47 +77,63 @@ class PeakBound:
 
 
 def _powers(a0: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """A₀ᵏ for k = 0 … K−1 (K, n, n), as A₀^(jB) A₀^b (B = 50 blocks of B), and A₀ᴷ."""
+    """A₀ᵏ for k = 0 … K−1 (K, n, n), as A₀^(jB) A₀^b (B = 50 blocks of B), and A₀ᴷ.
+
+    K is the first multiple of B with ‖A₀ᴷ‖₂ ≤ :data:`_TAIL_NORM` (the tail's share of every sum is then below
+    that), at most :data:`_HORIZON`: a fast loop needs a few hundred samples, not 3,000.
+    """
     n = a0.shape[0]
     small = np.empty((_BLOCK, n, n))
     small[0] = np.eye(n)
     for b in range(1, _BLOCK):
         small[b] = small[b - 1] @ a0
     step = small[-1] @ a0
-    big = np.empty((_HORIZON // _BLOCK, n, n))
-    big[0] = np.eye(n)
-    for j in range(1, big.shape[0]):
-        big[j] = big[j - 1] @ step
-    return np.einsum("jik,bkl->jbil", big, small).reshape(_HORIZON, n, n), big[-1] @ step
+    big = [np.eye(n)]
+    last = step
+    while len(big) < _HORIZON // _BLOCK and not np.linalg.norm(last, 2) <= _TAIL_NORM:
+        big.append(last)
+        last = last @ step
+    return np.einsum("jik,bkl->jbil", np.array(big), small).reshape(len(big) * _BLOCK, n, n), last
 
 
-def _sums(loop: SampledLoop, a0: NDArray[np.float64], rows: NDArray[np.float64], d: NDArray[np.float64],
-          half: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...] | None:
-    """γ, η, φ per row (module docstring), with the sound tail; None when ‖A₀ᴷ‖ ≥ 1/2."""
+@dataclass(frozen=True, slots=True)
+class _Sums:
+    """γ and η per output row of one plant point, with what φ needs (the powers and the tail's factor)."""
+
+    g: NDArray[np.float64]
+    eta: NDArray[np.float64]
+    powers: NDArray[np.float64]
+    tail: NDArray[np.float64]  # ‖r‖ T q/(1 − q) per row
+
+    def phi(self, rows: NDArray[np.float64], half: NDArray[np.float64]) -> NDArray[np.float64]:
+        """φ per row for the half-widths ``half``, with the sound tail."""
+        n, nr = half.size, len(rows)
+        phi = (np.abs(rows @ self.powers.transpose(1, 0, 2).reshape(n, -1)).reshape(nr, -1, n) @ half).max(axis=1)
+        return (phi + self.tail * np.linalg.norm(half)) * (1 + _ROUNDING)
+
+
+def _sums(loop: SampledLoop, a0: NDArray[np.float64], rows: NDArray[np.float64],
+          d: NDArray[np.float64]) -> _Sums | None:
+    """γ, η per row (module docstring), with the sound tail; None when ‖A₀ᴷ‖ ≥ 1/2."""
     powers, last = _powers(a0)
     q = float(np.linalg.norm(last, 2))
     if not q < 0.5:
         return None
-    n, nr = a0.shape[0], len(rows)
+    n = a0.shape[0]
 
     def by_rows(cols: NDArray[np.float64]) -> NDArray[np.float64]:  # rows A₀ᵏ cols for every k: one product
         return rows @ (powers @ cols).transpose(1, 0, 2).reshape(n, -1)
 
-    g = np.abs(by_rows(loop.b[:, None])).sum(axis=1)
-    eta = np.abs(by_rows(d)).sum(axis=1)
-    phi = (np.abs(rows @ powers.transpose(1, 0, 2).reshape(n, -1)).reshape(nr, -1, n) @ half).max(axis=1)
     frob = float(np.linalg.norm(powers, axis=(1, 2)).sum())
-    tail = frob * q / (1.0 - q)
-    r = np.linalg.norm(rows, axis=1)
-    g += r * np.linalg.norm(loop.b) * tail
-    eta += r * np.linalg.norm(d, axis=0).sum() * tail
-    phi += r * np.linalg.norm(half) * tail
-    return g * (1 + _ROUNDING), eta * (1 + _ROUNDING), phi * (1 + _ROUNDING)
+    tail = np.linalg.norm(rows, axis=1) * frob * q / (1.0 - q)
+    g = np.abs(by_rows(loop.b[:, None])).sum(axis=1) + tail * np.linalg.norm(loop.b)
+    eta = np.abs(by_rows(d)).sum(axis=1) + tail * np.linalg.norm(d, axis=0).sum()
+    return _Sums(g * (1 + _ROUNDING), eta * (1 + _ROUNDING), powers, tail)
 
 
 def peak_bound(
     loops: list[SampledLoop], *, kappas: tuple[float, float], rows: list[tuple[NDArray[np.float64], float]],
-    w_bar: float, nu_bar: float, half_widths: NDArray[np.float64],
+    w_bar: float, nu_bar: float, half_widths: NDArray[np.float64] | None = None,
     point_rows: list[PointRows] | None = None,
 ) -> PeakBound:
     """Condition S2 over the plant points ``loops`` (module docstring).
@@ -131,8 +148,9 @@ def peak_bound(
         The region |row·x| ≤ bound where the sector and the linear model hold.
     w_bar, nu_bar : float
         Bounds of w and of the band torque ν [N·m].
-    half_widths : ndarray (n,)
-        The initial box's half-widths at θ = 1, per state [state units].
+    half_widths : ndarray (n,), optional
+        The initial box's half-widths at θ = 1, per state [state units]; default: shaped like the ultimate
+        bounds (the states' bounds at θ = 0, which do not depend on the box).
     point_rows : list of PointRows, optional
         Per plant point, more rows |row·x_k| + feed·|q_k| ≤ bound (q = (κ − κ₀) s̄, |q| ≤ δ̄ |s̄|): the rows between
         samples (:mod:`.between`), whose value also depends on the torque τ_k = κ₀ s̄_k + q_k + ν_k of the sample.
@@ -140,7 +158,6 @@ def peak_bound(
     alpha, beta = kappas
     centre, spread = 0.5 * (alpha + beta), 0.5 * (beta - alpha)
     n = loops[0].a.shape[0]
-    theta, gain = 1.0, 0.0
     per_point = []
     for j, loop in enumerate(loops):
         extra = point_rows[j] if point_rows is not None else PointRows(np.zeros((0, n)), np.zeros(0), np.zeros(0))
@@ -148,34 +165,37 @@ def peak_bound(
         bounds = np.concatenate([[b for _, b in rows], extra.bounds])
         feed = np.concatenate([np.zeros(len(rows)), extra.feed])
         nr = bounds.size
-        sums = _sums(loop, loop.closed(centre), out, disturbance_columns(loop, w_bar, nu_bar), half_widths)
-        if sums is None or sums[0][0] * spread >= 1.0:
+        sums = _sums(loop, loop.closed(centre), out, disturbance_columns(loop, w_bar, nu_bar))
+        if sums is None or sums.g[0] * spread >= 1.0:
             return _failed(centre, loops[0].names)
-        g, eta, phi = sums
-        gain = max(gain, g[0] * spread)
+        g, eta = sums.g, sums.eta
         amp = 1.0 / (1.0 - g[0] * spread)
         coupling = (g[1:nr + 1] + feed) * spread * amp  # per unit of the s̄ peak's θ = 1 and θ = 0 parts
-        fixed = coupling * eta[0] + eta[1:nr + 1]  # row bounds at θ = 0
-        slope = phi[1:nr + 1] + coupling * phi[0]
-        room = bounds - fixed
+        room = bounds - (coupling * eta[0] + eta[1:nr + 1])  # row bounds less their θ = 0 part
         if np.any(room <= 0):
             return _failed(centre, loops[0].names)
-        theta = min(theta, float(np.min(room / np.maximum(slope, 1e-300))))
-        per_point.append((g, eta, phi, amp, nr))
+        per_point.append((sums, out, amp, nr, coupling, room))
     names = (*loops[0].names, "s_bar")
 
-    def state_bounds(th: float) -> dict[str, float]:
+    def state_bounds(th: float, phis: list[NDArray[np.float64]]) -> dict[str, float]:
         worst = np.zeros(n + 1)
-        for g, eta, phi, amp, nr in per_point:
-            s = (th * phi[0] + eta[0]) * amp
-            states = th * phi[nr + 1:] + g[nr + 1:] * spread * s + eta[nr + 1:]
+        for (sums, _, amp, nr, _, _), phi in zip(per_point, phis, strict=True):
+            s = (th * phi[0] + sums.eta[0]) * amp
+            states = th * phi[nr + 1:] + sums.g[nr + 1:] * spread * s + sums.eta[nr + 1:]
             worst = np.maximum(worst, np.append(states, s))
         return {k: float(v) for k, v in zip(names, worst, strict=True)}
 
-    ult = state_bounds(0.0)
+    ult = state_bounds(0.0, [np.zeros(p[1].shape[0]) for p in per_point])
+    half = np.array([ult[k] for k in loops[0].names]) if half_widths is None else np.asarray(half_widths, float)
+    phis = [sums.phi(out, half) for sums, out, *_ in per_point]
+    theta = 1.0
+    for (_, _, _, nr, coupling, room), phi in zip(per_point, phis, strict=True):
+        slope = phi[1:nr + 1] + coupling * phi[0]
+        theta = min(theta, float(np.min(room / np.maximum(slope, 1e-300))))
+    gain = max(p[0].g[0] * spread for p in per_point)
     return PeakBound(proven=theta > 0, band=ult["s_bar"], loop_gain=gain, centre=centre, scale=theta,
-                     initial_box={k: float(theta * h) for k, h in zip(loops[0].names, half_widths, strict=True)},
-                     peaks=state_bounds(theta), band_peaks=ult)
+                     initial_box={k: float(theta * h) for k, h in zip(loops[0].names, half, strict=True)},
+                     peaks=state_bounds(theta, phis), band_peaks=ult)
 
 
 @dataclass(frozen=True, slots=True)

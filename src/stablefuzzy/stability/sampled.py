@@ -438,7 +438,8 @@ class _Problem:
                               make_rows=lambda loop: between_rows(loop, current_loop_bandwidth=kc),
                               make_remainder=lambda b: remainder(fam, b, period=period, current_loop_bandwidth=kc),
                               first=first, kappas=model.kappas, rows=rows, w_bar=self.w_bar, nu_bar=model.nu_bar,
-                              limits=limits, torque_max=torque, margin=BOX_MARGIN, max_boxes=BOX_BUDGET)
+                              limits=limits, torque_max=torque, margin=BOX_MARGIN, max_boxes=BOX_BUDGET,
+                              memo=self.cache.setdefault("box", {}))
 
     def edot_bound(self, torque_max: float) -> float:
         """|ė| allowed [rad/s] (:func:`edot_allowance`)."""
@@ -495,15 +496,9 @@ class _Problem:
 
 
 def _peak(loops: list[SampledLoop], model: _Model, rows, w_bar: float, point_rows: list[PointRows]) -> PeakBound | None:
-    """Condition S2, its initial box shaped like the ultimate bounds (a first pass gives them)."""
-    first = peak_bound(loops, kappas=model.kappas, rows=rows, w_bar=w_bar, nu_bar=model.nu_bar,
-                       half_widths=np.ones(len(loops[0].names)), point_rows=point_rows)
-    if not first.proven:
-        return None
-    shape = np.array([first.band_peaks[n] for n in loops[0].names])
-    got = peak_bound(loops, kappas=model.kappas, rows=rows, w_bar=w_bar, nu_bar=model.nu_bar, half_widths=shape,
-                     point_rows=point_rows)
-    return got if got.proven else first
+    """Condition S2, its initial box shaped like the ultimate bounds (:func:`.peak.peak_bound`'s default)."""
+    got = peak_bound(loops, kappas=model.kappas, rows=rows, w_bar=w_bar, nu_bar=model.nu_bar, point_rows=point_rows)
+    return got if got.proven else None
 
 
 def _extremes(points: list[tuple[dict[str, Any], AxisParams]]) -> list[int]:
