@@ -343,6 +343,20 @@ def test_certificates_in_two_processes_are_those_of_one() -> None:
         k: json.dumps(v.to_dict(), sort_keys=True) for k, v in one.items()}
 
 
+@pytest.mark.slow  # two syntheses in each of two designs
+def test_syntheses_in_two_processes_are_those_of_one() -> None:
+    """design_controllers(workers=2) synthesises and certifies the fuzzy laws in spawned processes at once: the
+    laws and their certificates are those of one process, byte for byte (as JSON)."""
+    spec = DesignSpec(n_terms=5)
+    one = design_controllers(UNC, spec, only=("fsmc", "fpd"))
+    two = design_controllers(UNC, spec, only=("fsmc", "fpd"), workers=2)
+    assert set(two.syntheses) == set(one.syntheses) == {"fsmc", "fpd"}
+    for name, got in two.syntheses.items():
+        assert got.law == one.syntheses[name].law, name
+        assert json.dumps(got.certificate.to_dict(), sort_keys=True) == json.dumps(
+            one.syntheses[name].certificate.to_dict(), sort_keys=True), name
+
+
 def _friction_vertex() -> sf.PlantParams:
     """The weak motor (R high, Kt — and Kb with it — and η low) with the highest steer friction of the box."""
     i = UNC.interval

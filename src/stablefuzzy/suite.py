@@ -28,6 +28,7 @@ import numpy as np
 
 from stablefuzzy._checks import check_nonnegative, check_positive
 from stablefuzzy._constants import CONTROLLER_NAMES, SAMPLED_LAWS, SPACING_LAWS
+from stablefuzzy._pool import quiet_pool
 from stablefuzzy.cache import ResultCache
 from stablefuzzy.controllers.actuation import SpeedLoop, SteerMotorInverse
 from stablefuzzy.controllers.base import Controller
@@ -199,29 +200,50 @@ class _Design:
     def synthesis(self, name: str) -> SynthesisResult:
         """The certified fuzzy law ``fsmc``, ``fpd`` or ``fpid``: the given one (certified) or a new synthesis."""
         if name not in self.syntheses:
-            smc = self.switching(RECIPES[name].against)
-            inputs = (name, smc, self.laws.get(name), self.spec, self.torque_limit)
-            self.syntheses[name] = (self._synthesise(name, smc) if self.cache is None else
-                                    self.cache.get_or_compute("synthesis", inputs, lambda: self._synthesise(name, smc)))
+            job = self.synthesis_job(name)
+            self.syntheses[name] = (_synthesise(job) if self.cache is None else
+                                    self.cache.get_or_compute("synthesis", job, lambda: _synthesise(job)))
         return self.syntheses[name]
 
-    def _synthesise(self, name: str, smc: SwitchingLaw) -> SynthesisResult:
-        spec = self.spec
-        if name in self.laws:
-            law = self.laws[name]
-            if RECIPES[name].integral:  # a given P(I+D) law: the fuzzy PD's function fed (ê, ê̇ + kᵢ∫ê)
-                law = cast(FuzzyPDLaw, law).rewired(PI_D, *_PI_D_NAMES)
-            nan = float("nan")
-            # proven to the margin the law was designed for (its design_margin; issue 21)
-            return SynthesisResult(law, certify(law, against=smc), law.design_margin, nan, nan, nan, 0)
-        recipe = RECIPES[name]
-        if recipe.condition is Condition.EQ12:
-            return synthesize_fsmc(smc, domain=spec.envelope.s_bar_max(spec.lambda_), n_terms=spec.n_terms,
-                                   spacing=spec.spacing, margin=spec.margin, torque_limit=self.torque_limit,
-                                   first_target=spec.first_target)
-        names, wiring = (_PI_D_NAMES, PI_D) if recipe.integral else (("edot", "e"), PD)
-        return synthesize_fpd(smc, n_terms=spec.n_terms, spacing=spec.spacing, margin=spec.margin, names=names,
-                              torque_limit=self.torque_limit, wiring=wiring)
+    def synthesis_job(self, name: str) -> tuple[Any, ...]:
+        """What :func:`_synthesise` needs for ``name`` (also the synthesis's cache key)."""
+        return (name, self.switching(RECIPES[name].against), self.laws.get(name), self.spec, self.torque_limit)
+
+    def prefetch(self, names: set[str], workers: int) -> None:
+        """The syntheses ``names`` not yet done nor cached, computed in ``workers`` spawned processes at once (each
+        is deterministic: the same as :meth:`synthesis` computes in this one)."""
+        jobs = {n: self.synthesis_job(n) for n in sorted(names) if n not in self.syntheses}
+        if self.cache is not None:
+            self.syntheses.update({n: c for n in jobs if (c := self.cache.lookup("synthesis", jobs[n])) is not None})
+        todo = [n for n in jobs if n not in self.syntheses]
+        if workers <= 1 or len(todo) <= 1:
+            return  # done one by one by synthesis(), when the recipes ask
+        with quiet_pool(min(workers, len(todo))) as pool:
+            done = dict(zip(todo, pool.map(_synthesise, [jobs[n] for n in todo], chunksize=1), strict=True))
+        for n in todo:
+            self.syntheses[n] = done[n]
+            if self.cache is not None:
+                self.cache.store("synthesis", jobs[n], done[n])
+
+
+def _synthesise(job: tuple[Any, ...]) -> SynthesisResult:
+    """The certified law of a :meth:`_Design.synthesis_job`: the given law certified, or a new synthesis."""
+    name, smc, given, spec, torque_limit = job
+    if given is not None:
+        law = given
+        if RECIPES[name].integral:  # a given P(I+D) law: the fuzzy PD's function fed (ê, ê̇ + kᵢ∫ê)
+            law = cast(FuzzyPDLaw, law).rewired(PI_D, *_PI_D_NAMES)
+        nan = float("nan")
+        # proven to the margin the law was designed for (its design_margin; issue 21)
+        return SynthesisResult(law, certify(law, against=smc), law.design_margin, nan, nan, nan, 0)
+    recipe = RECIPES[name]
+    if recipe.condition is Condition.EQ12:
+        return synthesize_fsmc(smc, domain=spec.envelope.s_bar_max(spec.lambda_), n_terms=spec.n_terms,
+                               spacing=spec.spacing, margin=spec.margin, torque_limit=torque_limit,
+                               first_target=spec.first_target)
+    names, wiring = (_PI_D_NAMES, PI_D) if recipe.integral else (("edot", "e"), PD)
+    return synthesize_fpd(smc, n_terms=spec.n_terms, spacing=spec.spacing, margin=spec.margin, names=names,
+                          torque_limit=torque_limit, wiring=wiring)
 
 
 def _pid(kind: str) -> Callable[[_Design], Controller]:
@@ -299,6 +321,7 @@ def design_controllers(
     only: tuple[str, ...] | None = None,
     laws: Mapping[str, FuzzySMCLaw | FuzzyPDLaw] | None = None,
     cache: ResultCache | None = None,
+    workers: int = 1,
 ) -> ControllerSuite:
     """Design the suite for the nominal plant of ``uncertainty`` (module docstring).
 
@@ -318,6 +341,9 @@ def design_controllers(
     cache : ResultCache, optional
         Where syntheses (and the certificates of given laws) already computed from the same inputs by the same
         code are read from and kept (:mod:`stablefuzzy.cache`); None computes afresh.
+    workers : int
+        > 1: the syntheses (and the certificates of given laws) computed in that many spawned processes at once;
+        the results are those of one process.
     """
     spec = DesignSpec() if spec is None else spec
     unknown = sorted(set(only or ()) - set(RECIPES))
@@ -339,6 +365,7 @@ def design_controllers(
     synthesised = {r for n in want if (r := RECIPES[n].synthesis) is not None} - set(design.laws)
     _check_deliverable(spec, {n: design.switching(RECIPES[n].against) for n in synthesised},
                        design.actuator)
+    design.prefetch({r for n in want if (r := RECIPES[n].synthesis) is not None}, workers)
     controllers = {name: RECIPES[name].build(design) for name in want}
     syntheses = {k: dataclasses.replace(v, certificate=_with_regions(design, k, v))
                  for k, v in design.syntheses.items()}
@@ -408,33 +435,6 @@ def _certify_jobs(jobs: dict[str, dict[str, Any]], workers: int) -> dict[str, Sa
 
 #: The cache kind of a sampled-data certificate (its inputs: :func:`~stablefuzzy.stability.certify_sampled`'s).
 _SAMPLED = "sampled-certificate"
-
-
-def quiet_pool(workers: int) -> Any:
-    """A pool of ``workers`` spawned processes that ignore SIGINT from their very start.
-
-    The processes are started with SIGINT ignored in this (main) thread: an ignored signal stays ignored across
-    exec, and Python then installs no KeyboardInterrupt handler, so even a Ctrl-C while a worker still imports
-    prints nothing there. (A Ctrl-C in the few milliseconds of the start is lost; the next one counts.)
-    """
-    import multiprocessing
-    import signal
-    import threading
-
-    context = multiprocessing.get_context("spawn")
-    if threading.current_thread() is not threading.main_thread():  # signal.signal works in the main thread only
-        return context.Pool(workers, initializer=_ignore_sigint)
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        return context.Pool(workers, initializer=_ignore_sigint)
-    finally:
-        signal.signal(signal.SIGINT, previous)
-
-
-def _ignore_sigint() -> None:
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _certify_job(job: dict[str, Any]) -> SampledCertificate:

@@ -450,7 +450,7 @@ def verify(config_path: Path | None, out: Path | None, no_cache: bool) -> int:
     console, cache = _console(), result_cache(no_cache)
     with console.status("designing and certifying"):
         suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build(),
-                                   only=SAMPLED_LAWS, laws=config.fixed_laws(), cache=cache)
+                                   only=SAMPLED_LAWS, laws=config.fixed_laws(), cache=cache, workers=CERTIFY_WORKERS)
         sampled = sampled_certificates(suite, uncertainty=config.uncertainty(), effects=config.effects.build(),
                                        workers=CERTIFY_WORKERS, cache=cache)
     table = Table(title="Stability certificates (margin = proven lower bound of the relative margin)")
@@ -517,7 +517,7 @@ def synth(config_path: Path | None, out: Path, tightest: bool, rtol: float, laws
                    f"design.spacing = {spec.spacing:.4g}{spacing_bound}; {found.evaluations} designs certified")
     with _console().status("synthesising"):
         suite = design_controllers(config.uncertainty(), spec, effects=fx, only=("fsmc", "fpd", "fpid"),
-                                   cache=result_cache(no_cache))
+                                   cache=result_cache(no_cache), workers=CERTIFY_WORKERS)
     doc["controllers"] = {name: law_section(suite.syntheses[name].law) for name in ("fsmc", "fpd", "fpid")}
     sampled = sampled_certificates(suite, uncertainty=config.uncertainty(), effects=config.effects.build(),
                                    workers=CERTIFY_WORKERS, cache=result_cache(no_cache))

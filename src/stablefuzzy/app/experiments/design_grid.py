@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from stablefuzzy._pool import quiet_pool
 from stablefuzzy.app.config import Config
 from stablefuzzy.app.experiments.claims import DOES_NOT_HOLD, HOLDS, INCONCLUSIVE
 from stablefuzzy.app.experiments.population import Population, measure, run_scenario
@@ -36,7 +37,7 @@ from stablefuzzy.errors import ParameterError, SynthesisError
 from stablefuzzy.plant.effects import Effects
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
-from stablefuzzy.suite import ControllerSuite, DesignSpec, design_controllers, quiet_pool
+from stablefuzzy.suite import ControllerSuite, DesignSpec, design_controllers
 
 __all__ = ["DEPENDS", "GRID_CONTROLLERS", "KNOBS", "GridPoint", "grid_rows", "grid_specs", "grid_verdict",
            "run_design_grid"]

@@ -248,7 +248,7 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None,
 
     note("designing the controllers (SMC gains from the bounds; fuzzy syntheses and certificates)")
     suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build(),
-                               laws=config.fixed_laws(), cache=cache)
+                               laws=config.fixed_laws(), cache=cache, workers=CERTIFY_WORKERS)
     lap("design")
     note("certifying the sampled loops (Theorem S) at the configured Ts")
     sampled = sampled_certificates(suite, uncertainty=config.uncertainty(), effects=config.effects.build(),
