@@ -196,11 +196,15 @@ def box_invariance(
     chosen = list(first)
     boxes = [full]
     rates: tuple[float, ...] = RATES
+    solved: tuple[list[tuple[float, ...]], Invariance] | None = None  # the last search and its points
     for _ in range(4 * max_boxes):
-        inv = invariance([loop_at(q) for q in chosen], kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar,
-                         margin=margin, rates=rates)
-        if inv is None:
-            return None
+        if solved is None or solved[0] != chosen:  # only split boxes since: the same SDP, the same P
+            got = invariance([loop_at(q) for q in chosen], kappas=kappas, rows=rows, w_bar=w_bar, nu_bar=nu_bar,
+                             margin=margin, rates=rates)
+            if got is None:
+                return None
+            solved = (list(chosen), got)
+        inv = solved[1]
         period = loops[chosen[0]].period
         rates = (min(RATES, key=lambda r: abs(np.exp(-2.0 * r * period) - inv.contraction)),)  # the rate found
         parts = []

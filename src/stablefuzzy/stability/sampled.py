@@ -484,7 +484,9 @@ class _Problem:
         point_rows = [PointRows(r.x + centre * np.outer(r.b, loops[0].c),
                                 r.reduced(limits, torque_max=torque, w_bar=self.w_bar) - np.abs(r.b) * model.nu_bar,
                                 np.abs(r.b)) for r in self.between]
-        peak = _peak(loops, model, rows, self.w_bar, point_rows)
+        first = _extremes(self.points)  # where a model fails soonest: the same bound in any order (max over points)
+        order = first + [j for j in range(len(loops)) if j not in first]
+        peak = _peak([loops[j] for j in order], model, rows, self.w_bar, [point_rows[j] for j in order])
         if peak is not None:
             return SampledCertificate(verdict=Verdict.HOLDS, band=peak.band, sector=model.described,
                                       region={**peak_region(peak, assumed, self.ref_rate, lam=ctl.lambda_,
