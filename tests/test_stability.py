@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import itertools
 
 import numpy as np
 import pytest
@@ -383,6 +384,49 @@ def test_enclose_shrinks_to_the_value_on_small_boxes(system: FuzzySystem, seed: 
     b_lo, b_hi = enclose(system, x - 5e-8, x + 5e-8)
     assert np.all(b_lo <= y) and np.all(y <= b_hi)
     assert np.all(y - b_lo <= 1e-5) and np.all(b_hi - y <= 1e-5)
+
+
+@st.composite
+def grid_systems(draw) -> FuzzySystem:
+    """Random complete or partial AND grids (Table 1's kind: no NOT, no don't-care), rules in a random order, over
+    overlapping terms (up to all of them active at once), every operator combination."""
+    n_in, n_out = draw(st.integers(1, 2)), draw(st.integers(1, 2))
+    inputs = tuple(LinguisticVariable(f"x{i}", (-1.0, 1.0), _terms(draw, f"a{i}_", draw(st.integers(2, 5)), 0.0))
+                   for i in range(n_in))
+    outputs = tuple(LinguisticVariable(f"y{o}", (-1.0, 1.0), _terms(draw, f"b{o}_", 3, 0.05)) for o in range(n_out))
+    combos = list(itertools.product(*(range(v.n_terms) for v in inputs)))
+    chosen = draw(st.lists(st.sampled_from(combos), min_size=1, max_size=len(combos), unique=True))
+    rules = []
+    for ant in chosen:
+        con = [draw(st.one_of(st.none(), st.integers(0, 2))) for _ in outputs]
+        con[0] = 0 if all(c is None for c in con) else con[0]
+        rules.append(Rule(antecedent=ant, consequent=tuple(con), weight=draw(st.floats(0.1, 1.0))))
+    return FuzzySystem(inputs, outputs, tuple(rules), and_method=draw(st.sampled_from(["min", "prod"])),
+                       implication=draw(st.sampled_from(["min", "prod"])),
+                       aggregation=draw(st.sampled_from(["max", "sum", "probor"])), no_fire="midpoint")
+
+
+@settings(max_examples=60)
+@given(grid_systems(), st.integers(0, 2**32 - 1), st.floats(0.0, 1.0))
+def test_enclose_visits_only_the_grid_rules_that_may_fire(system: FuzzySystem, seed: int, width: float) -> None:
+    """On a rule grid the enclosure visits only the combinations of terms non-zero on the box; it equals the
+    enclosure of the same rules with one more rule (weight 0, NOT) that keeps the grid from being used, and
+    contains every point of the box."""
+    assert system.uses_rule_grid
+    filler = Rule(antecedent=(0,) * system.n_inputs, consequent=(0,) * len(system.outputs),
+                  negated=(True,) * system.n_inputs, weight=0.0)
+    plain = dataclasses.replace(system, rules=(*system.rules, filler))
+    assert not plain.uses_rule_grid
+    rng = np.random.default_rng(seed)
+    centre = rng.uniform(-1.3, 1.3, (20, system.n_inputs))
+    lo = centre - width / 2 * rng.uniform(0, 1, centre.shape)
+    hi = centre + width / 2 * rng.uniform(0, 1, centre.shape)
+    got, want = enclose(system, lo, hi), enclose(plain, lo, hi)
+    for g, w in zip(got, want, strict=True):  # the sets' order may differ: rounding only
+        np.testing.assert_allclose(g, w, rtol=0, atol=1e-13)
+    x = rng.uniform(lo[0], hi[0], (200, system.n_inputs))
+    y = system.evaluate(x)
+    assert np.all(y >= got[0][0]) and np.all(y <= got[1][0])
 
 
 def test_enclose_rejects_curved_terms() -> None:

@@ -74,8 +74,8 @@ def mamdani_enclose(lo, hi, fl, it):
     monotone in the firing strengths, so A, M₊ and M₋ at the lower and upper strengths bound them, and the
     centroid (M₋ + M₊)/A is enclosed by interval division. Where nothing may fire, the output range is returned.
     """
-    in_p, in_n, in_rng, ant, neg, is_or, wt, con, _, _, out_p, out_rng, ops, gl_x, gl_w = _unpack(fl, it)
-    mu, _, _, sets_t, sets_h, counts, bp, fa, fb, ts, tx = _scratch(
+    in_p, in_n, in_rng, ant, neg, is_or, wt, con, grid, strides, out_p, out_rng, ops, gl_x, gl_w = _unpack(fl, it)
+    mu, act, nact, sets_t, sets_h, counts, bp, fa, fb, ts, tx = _scratch(
         in_n.shape[0], in_p.shape[1], out_p.shape[0], ant.shape[0]
     )
     mu_hi = np.empty_like(mu)
@@ -99,7 +99,41 @@ def mamdani_enclose(lo, hi, fl, it):
         for side in range(2):
             for o in range(n_out):
                 counts[o] = 0
-            for r in range(n_rules):
+            if grid.shape[0] > 0:
+                # A complete AND grid (no NOT): only the combinations of terms that may fire on the box, in the
+                # rules' own order (a mixed-radix counter, as the point kernel).
+                total = 1
+                for i in range(n_in):
+                    nact[i] = 0
+                    for t in range(in_n[i]):
+                        if (mu[i, t] if side == 0 else mu_hi[i, t]) > 0.0:
+                            act[i, nact[i]] = t
+                            nact[i] += 1
+                    total *= nact[i]
+                for combo in range(total):
+                    rem = combo
+                    idx = 0
+                    acc = 1.0
+                    for i in range(n_in - 1, -1, -1):
+                        k = rem % nact[i]
+                        rem //= nact[i]
+                        t = act[i, k]
+                        idx += t * strides[i]
+                        v = mu[i, t] if side == 0 else mu_hi[i, t]
+                        if and_prod:
+                            acc *= v
+                        elif v < acc:
+                            acc = v
+                    r = grid[idx]
+                    if r < 0:
+                        continue
+                    level = acc * wt[r]
+                    if level > 0.0:
+                        for o in range(n_out):
+                            t = con[r, o]
+                            if t >= 0:
+                                _add_set(o, t, level, merge_agg, sets_t, sets_h, counts)
+            for r in range(n_rules if grid.shape[0] == 0 else 0):
                 # Lower strengths use the lower memberships (upper ones under NOT), and vice versa.
                 if is_or[r]:
                     acc = 0.0
