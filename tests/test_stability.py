@@ -4,8 +4,8 @@ excluded neighbourhood of the origin, the JSON form, and V̇ along trajectories.
 from __future__ import annotations
 
 import dataclasses
-import json
 import itertools
+import json
 
 import numpy as np
 import pytest
