@@ -30,7 +30,12 @@ from numpy.typing import ArrayLike, NDArray
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SwitchingLaw
 from stablefuzzy.controllers.wiring import Wiring
 from stablefuzzy.errors import ParameterError, SynthesisError
-from stablefuzzy.fuzzy.partitions import STANDARD_TERM_NAMES, dense_partition, partition_from_centres
+from stablefuzzy.fuzzy.partitions import (
+    STANDARD_TERM_NAMES,
+    LinguisticVariable,
+    dense_partition,
+    partition_from_centres,
+)
 from stablefuzzy.fuzzy.rules import Rule, diagonal_rule_table, rules_from_table
 from stablefuzzy.fuzzy.system import FuzzySystem
 from stablefuzzy.stability import Certificate, Verdict, certify_fpd, certify_fsmc
@@ -136,13 +141,23 @@ def fpd_law(
     ``input_peaks``, shared by both inputs); ``wiring`` :data:`~stablefuzzy.controllers.wiring.PI_D` makes it the
     P(I+D)'s (default: the fuzzy PD's)."""
     c_pos = np.asarray(output_centres, dtype=np.float64)
-    n = 2 * c_pos.size + 1
+    return _fpd_law(_fpd_parts(2 * c_pos.size + 1, spacing, input_peaks, names), c_pos, input_scale=input_scale,
+                    output_scale=output_scale, design_margin=design_margin, wiring=wiring)
+
+
+def _fpd_parts(n: int, spacing: float, input_peaks: ArrayLike | None,
+               names: tuple[str, str]) -> tuple[LinguisticVariable, LinguisticVariable, tuple[Rule, ...]]:
+    """What a Table-1 law's output centres do not change: its two input partitions and its n × n rules."""
     term_names = _names(n)
-    in1 = _input_partition(names[0], n, spacing, input_peaks, term_names)
-    in2 = _input_partition(names[1], n, spacing, input_peaks, term_names)
-    system = FuzzySystem(
-        (in1, in2), (_odd_partition(c_pos, term_names),), rules_from_table(diagonal_rule_table(n)), name="fpd"
-    )
+    return (_input_partition(names[0], n, spacing, input_peaks, term_names),
+            _input_partition(names[1], n, spacing, input_peaks, term_names), rules_from_table(diagonal_rule_table(n)))
+
+
+def _fpd_law(parts: tuple[LinguisticVariable, LinguisticVariable, tuple[Rule, ...]], c_pos: NDArray[np.float64], *,
+             input_scale: float, output_scale: float, design_margin: float, wiring: Wiring | None) -> FuzzyPDLaw:
+    """:func:`fpd_law` from its :func:`_fpd_parts` (built once where only the output centres move)."""
+    in1, in2, rules = parts
+    system = FuzzySystem((in1, in2), (_odd_partition(c_pos, _names(2 * c_pos.size + 1)),), rules, name="fpd")
     return FuzzyPDLaw(system=system, input_scale=float(input_scale), output_scale=float(output_scale),
                       design_margin=float(design_margin), wiring=wiring)  # type: ignore[arg-type]
 
@@ -400,9 +415,10 @@ def synthesize_fpd(
     tight_from = float(peaks[half + 1])
     outer = s_hat >= tight_from
 
+    parts = _fpd_parts(n_terms, spacing, None, names)
+
     def law_for(c_pos: NDArray[np.float64], scale: float) -> FuzzyPDLaw:
-        return fpd_law(c_pos, spacing=spacing, input_scale=ns, output_scale=scale, names=names,
-                       design_margin=margin, wiring=wiring)
+        return _fpd_law(parts, c_pos, input_scale=ns, output_scale=scale, design_margin=margin, wiring=wiring)
 
     def ratio_of(c_pos: NDArray[np.float64]) -> tuple[float, float]:
         r = law_for(c_pos, 1.0).torque(x) / tau
