@@ -9,7 +9,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from stablefuzzy.fuzzy._pl_integrate import integrate
+from stablefuzzy.fuzzy._pl_integrate import integrate_split
 from stablefuzzy.fuzzy._pl_kernel import _add_set, _decode_ops, _scratch, _trap, _unpack
 
 
@@ -23,14 +23,9 @@ def _split_moments_into(dest, o, sets_t, sets_h, counts, out_p, out_rng, imp_pro
     lo = out_rng[o, 0]
     hi = out_rng[o, 1]
     split = min(max(0.0, lo), hi)
-    if split > lo:
-        dest[0], dest[1] = integrate(
-            sets_t[o], sets_h[o], counts[o], out_p[o], lo, split, imp_prod, agg, gl_x, gl_w, bp, fa, fb, ts, tx
-        )
-    if hi > split:
-        dest[2], dest[3] = integrate(
-            sets_t[o], sets_h[o], counts[o], out_p[o], split, hi, imp_prod, agg, gl_x, gl_w, bp, fa, fb, ts, tx
-        )
+    dest[0], dest[1], dest[2], dest[3] = integrate_split(
+        sets_t[o], sets_h[o], counts[o], out_p[o], lo, split, hi, imp_prod, agg, gl_x, gl_w, bp, fa, fb, ts, tx
+    )
 
 
 @nb.njit(cache=True)

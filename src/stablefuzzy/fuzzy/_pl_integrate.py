@@ -54,7 +54,19 @@ def integrate(terms, levels, m, p, lo, hi, imp_prod, agg, gl_x, gl_w, bp, fa, fb
 
     Each implied set is a trapezoid of height h: with min implication the term clipped at h, vertices
     (a, a + h(b − a), d − h(d − c), d); with prod implication the term scaled by h, vertices (a, b, c, d).
-    ``bp``, ``fa``, ``fb``, ``ts``, ``tx`` are scratch buffers (≥ 2 + 4m, ≥ m, ≥ m, ≥ m(m−1)/2 + 2, (m, 4)).
+    ``bp``, ``fa``, ``fb``, ``ts``, ``tx`` are scratch buffers (≥ 3 + 4m, ≥ m, ≥ m, ≥ m(m−1)/2 + 2, (m, 4)).
+    """
+    area, moment, _, _ = integrate_split(terms, levels, m, p, lo, hi, hi, imp_prod, agg, gl_x, gl_w, bp, fa, fb, ts,
+                                         tx)
+    return area, moment
+
+
+@nb.njit(cache=True, inline="always")
+def integrate_split(terms, levels, m, p, lo, split, hi, imp_prod, agg, gl_x, gl_w, bp, fa, fb, ts, tx):
+    """(∫μ, ∫yμ over [lo, split], ∫μ, ∫yμ over [split, hi]) in one pass (lo ≤ split ≤ hi; see :func:`integrate`).
+
+    ``split`` is one more breakpoint: each side's pieces, and the order they are summed in, are those of
+    :func:`integrate` over that side alone (the same numbers), with the sets and breakpoints prepared once.
     """
     for k in range(m):
         t = terms[k]
@@ -72,15 +84,24 @@ def integrate(terms, levels, m, p, lo, hi, imp_prod, agg, gl_x, gl_w, bp, fa, fb
     moment = 0.0
     if agg == AGG_SUM or agg == AGG_SUM_PER_RULE or m == 1:
         # Linear in the sets: the sum of the closed-form integrals of the three edges of each trapezoid.
+        right_a = 0.0
+        right_m = 0.0
         for k in range(m):
             h = levels[k]
             x0, x1, x2, x3 = tx[k, 0], tx[k, 1], tx[k, 2], tx[k, 3]
-            a1, m1 = _segment_moments(x0, 0.0, x1, h, lo, hi)
-            a2, m2 = _segment_moments(x1, h, x2, h, lo, hi)
-            a3, m3 = _segment_moments(x2, h, x3, 0.0, lo, hi)
-            area += a1 + a2 + a3
-            moment += m1 + m2 + m3
-        return area, moment
+            if split > lo:
+                a1, m1 = _segment_moments(x0, 0.0, x1, h, lo, split)
+                a2, m2 = _segment_moments(x1, h, x2, h, lo, split)
+                a3, m3 = _segment_moments(x2, h, x3, 0.0, lo, split)
+                area += a1 + a2 + a3
+                moment += m1 + m2 + m3
+            if hi > split:
+                a1, m1 = _segment_moments(x0, 0.0, x1, h, split, hi)
+                a2, m2 = _segment_moments(x1, h, x2, h, split, hi)
+                a3, m3 = _segment_moments(x2, h, x3, 0.0, split, hi)
+                right_a += a1 + a2 + a3
+                right_m += m1 + m2 + m3
+        return area, moment, right_a, right_m
 
     # Breakpoints: the range ends and every vertex inside; then insertion sort (nearly sorted input).
     nb_ = 0
@@ -92,6 +113,9 @@ def integrate(terms, levels, m, p, lo, hi, imp_prod, agg, gl_x, gl_w, bp, fa, fb
             if lo < v < hi and (j == 0 or v > tx[k, j - 1]):
                 bp[nb_] = v
                 nb_ += 1
+    if lo < split < hi:
+        bp[nb_] = split
+        nb_ += 1
     bp[nb_] = hi
     nb_ += 1
     for i in range(1, nb_):
@@ -102,9 +126,14 @@ def integrate(terms, levels, m, p, lo, hi, imp_prod, agg, gl_x, gl_w, bp, fa, fb
             j -= 1
         bp[j + 1] = v
 
+    left_a = 0.0
+    left_m = 0.0
+    switched = False
     for i in range(nb_ - 1):
         xa = bp[i]
         xb = bp[i + 1]
+        if not switched and xa >= split:  # the first piece right of the split: the left side is done
+            left_a, left_m, area, moment, switched = area, moment, 0.0, 0.0, True
         if xb <= xa:
             continue
         active = 0
@@ -173,4 +202,6 @@ def integrate(terms, levels, m, p, lo, hi, imp_prod, agg, gl_x, gl_w, bp, fa, fb
                 x = xa + w * t
                 area += w * gl_w[n_gl - 1, q] * y
                 moment += w * gl_w[n_gl - 1, q] * x * y
-    return area, moment
+    if not switched:  # every piece left of the split
+        return area, moment, 0.0, 0.0
+    return left_a, left_m, area, moment

@@ -244,7 +244,7 @@ def _scratch(n_in, max_in_terms, n_out, max_sets):
         np.empty((n_out, max_sets), dtype=np.int64),
         np.empty((n_out, max_sets)),
         np.empty(n_out, dtype=np.int64),
-        np.empty(2 + 4 * max_sets),
+        np.empty(3 + 4 * max_sets),
         np.empty(max_sets),
         np.empty(max_sets),
         np.empty(max_sets * (max_sets - 1) // 2 + 2),
