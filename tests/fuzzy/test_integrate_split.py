@@ -49,8 +49,10 @@ def test_one_pass_equals_one_integral_per_side(sets, agg: int, imp_prod: bool) -
         return (np.empty(3 + 4 * m), np.empty(m), np.empty(m), np.empty(m * (m - 1) // 2 + 2), np.empty((m, 4)))
 
     got = integrate_split(terms, levels, m, p, -1.0, split, 1.0, imp_prod, agg, GL_X, GL_W, *scratch())
-    left = integrate(terms, levels, m, p, -1.0, split, imp_prod, agg, GL_X, GL_W, *scratch()) if split > -1.0 else (0, 0)
-    right = integrate(terms, levels, m, p, split, 1.0, imp_prod, agg, GL_X, GL_W, *scratch()) if split < 1.0 else (0, 0)
+    def side(lo: float, hi: float) -> tuple[float, float]:
+        return integrate(terms, levels, m, p, lo, hi, imp_prod, agg, GL_X, GL_W, *scratch()) if hi > lo else (0, 0)
+
+    left, right = side(-1.0, split), side(split, 1.0)
     assert got == (*left, *right)  # the same pieces summed in the same order: the same numbers
     whole = integrate(terms, levels, m, p, -1.0, 1.0, imp_prod, agg, GL_X, GL_W, *scratch())
     np.testing.assert_allclose([got[0] + got[2], got[1] + got[3]], whole, rtol=1e-12, atol=1e-15)
