@@ -30,7 +30,8 @@ def implied_sets(draw):
     p = np.zeros((m, 4))
     for k in range(m):
         a = draw(st.floats(-1.5, 1.0))
-        rise, top, fall = (draw(st.floats(0.0, 1.0)) for _ in range(3))
+        # each edge vertical (0) or at least 1e-9 wide (a subnormal width overflows the slope, in both paths)
+        rise, top, fall = (draw(st.one_of(st.just(0.0), st.floats(1e-9, 1.0))) for _ in range(3))
         p[k] = (a, a + rise, a + rise + top, a + rise + top + fall)
     levels = np.array([draw(st.floats(0.01, 1.0)) for _ in range(m)])
     split = draw(st.one_of(st.floats(-1.0, 1.0), st.sampled_from([-1.0, 1.0, 0.0]),
