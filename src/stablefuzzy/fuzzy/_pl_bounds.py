@@ -96,7 +96,8 @@ def mamdani_enclose(lo, hi, fl, it):
                 counts[o] = 0
             if grid.shape[0] > 0:
                 # A complete AND grid (no NOT): only the combinations of terms that may fire on the box, in the
-                # rules' own order (a mixed-radix counter, as the point kernel).
+                # rules' own order (a mixed-radix counter, as the point kernel; written out here: the two sharing
+                # one inlined helper measured 20 % slower per box).
                 total = 1
                 for i in range(n_in):
                     nact[i] = 0

@@ -35,6 +35,15 @@ def _segment_moments(x0, y0, x1, y1, lo, hi):
 
 
 @nb.njit(cache=True, inline="always")
+def _trapezoid_moments(x0, x1, x2, x3, h, lo, hi):
+    """∫y and ∫t·y over [lo, hi] of the trapezoid (x0, x1, x2, x3) of height h: its three edges."""
+    a1, m1 = _segment_moments(x0, 0.0, x1, h, lo, hi)
+    a2, m2 = _segment_moments(x1, h, x2, h, lo, hi)
+    a3, m3 = _segment_moments(x2, h, x3, 0.0, lo, hi)
+    return a1 + a2 + a3, m1 + m2 + m3
+
+
+@nb.njit(cache=True, inline="always")
 def _set_value(xa, xb, x0, x1, x2, x3, h):
     """Values at xa and xb of the implied trapezoid (x0, x1, x2, x3; height h) on a breakpoint interval.
 
@@ -90,17 +99,13 @@ def integrate_split(terms, levels, m, p, lo, split, hi, imp_prod, agg, gl_x, gl_
             h = levels[k]
             x0, x1, x2, x3 = tx[k, 0], tx[k, 1], tx[k, 2], tx[k, 3]
             if split > lo:
-                a1, m1 = _segment_moments(x0, 0.0, x1, h, lo, split)
-                a2, m2 = _segment_moments(x1, h, x2, h, lo, split)
-                a3, m3 = _segment_moments(x2, h, x3, 0.0, lo, split)
-                area += a1 + a2 + a3
-                moment += m1 + m2 + m3
+                da, dm = _trapezoid_moments(x0, x1, x2, x3, h, lo, split)
+                area += da
+                moment += dm
             if hi > split:
-                a1, m1 = _segment_moments(x0, 0.0, x1, h, split, hi)
-                a2, m2 = _segment_moments(x1, h, x2, h, split, hi)
-                a3, m3 = _segment_moments(x2, h, x3, 0.0, split, hi)
-                right_a += a1 + a2 + a3
-                right_m += m1 + m2 + m3
+                da, dm = _trapezoid_moments(x0, x1, x2, x3, h, split, hi)
+                right_a += da
+                right_m += dm
         return area, moment, right_a, right_m
 
     # Breakpoints: the range ends and every vertex inside; then insertion sort (nearly sorted input).
