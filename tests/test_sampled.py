@@ -350,7 +350,7 @@ def test_syntheses_in_two_processes_are_those_of_one() -> None:
     spec = DesignSpec(n_terms=5)
     one = design_controllers(UNC, spec, only=("fsmc", "fpd"))
     two = design_controllers(UNC, spec, only=("fsmc", "fpd"), workers=2)
-    assert set(two.syntheses) == set(one.syntheses) == {"fsmc", "fpd"}
+    assert list(two.syntheses) == list(one.syntheses) == ["fsmc", "fpd"]  # in the order the recipes ask
     for name, got in two.syntheses.items():
         assert got.law == one.syntheses[name].law, name
         assert json.dumps(got.certificate.to_dict(), sort_keys=True) == json.dumps(

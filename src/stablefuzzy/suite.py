@@ -183,6 +183,7 @@ class _Design:
     drive: SpeedLoop
     actuator: SteerMotorInverse
     cache: ResultCache | None = None
+    ready: dict[str, SynthesisResult] = dataclasses.field(default_factory=dict)  # prefetched, not yet asked for
 
     def switching(self, name: str) -> SwitchingLaw:
         g = self.gains[name]
@@ -199,7 +200,11 @@ class _Design:
 
     def synthesis(self, name: str) -> SynthesisResult:
         """The certified fuzzy law ``fsmc``, ``fpd`` or ``fpid``: the given one (certified) or a new synthesis."""
-        if name not in self.syntheses:
+        if name in self.syntheses:
+            return self.syntheses[name]
+        if name in self.ready:  # computed by prefetch
+            self.syntheses[name] = self.ready.pop(name)
+        else:
             job = self.synthesis_job(name)
             self.syntheses[name] = (_synthesise(job) if self.cache is None else
                                     self.cache.get_or_compute("synthesis", job, lambda: _synthesise(job)))
@@ -209,21 +214,20 @@ class _Design:
         """What :func:`_synthesise` needs for ``name`` (also the synthesis's cache key)."""
         return (name, self.switching(RECIPES[name].against), self.laws.get(name), self.spec, self.torque_limit)
 
-    def prefetch(self, names: set[str], workers: int) -> None:
+    def prefetch(self, names: list[str], workers: int) -> None:
         """The syntheses ``names`` not yet done nor cached, computed in ``workers`` spawned processes at once (each
-        is deterministic: the same as :meth:`synthesis` computes in this one)."""
-        jobs = {n: self.synthesis_job(n) for n in sorted(names) if n not in self.syntheses}
-        if self.cache is not None:
-            self.syntheses.update({n: c for n in jobs if (c := self.cache.lookup("synthesis", jobs[n])) is not None})
-        todo = [n for n in jobs if n not in self.syntheses]
+        is deterministic: the same as :meth:`synthesis` computes in this one), handed out by :meth:`synthesis` (in
+        the order the recipes ask, as without them)."""
+        jobs = {n: self.synthesis_job(n) for n in names if n not in self.syntheses}
+        cached = [] if self.cache is None else [n for n in jobs if self.cache.lookup("synthesis", jobs[n]) is not None]
+        todo = [n for n in jobs if n not in cached]
         if workers <= 1 or len(todo) <= 1:
-            return  # done one by one by synthesis(), when the recipes ask
+            return  # synthesis() computes them (or reads the cache) when the recipes ask
         with quiet_pool(min(workers, len(todo))) as pool:
-            done = dict(zip(todo, pool.map(_synthesise, [jobs[n] for n in todo], chunksize=1), strict=True))
-        for n in todo:
-            self.syntheses[n] = done[n]
-            if self.cache is not None:
-                self.cache.store("synthesis", jobs[n], done[n])
+            self.ready.update(zip(todo, pool.map(_synthesise, [jobs[n] for n in todo], chunksize=1), strict=True))
+        if self.cache is not None:
+            for n in todo:
+                self.cache.store("synthesis", jobs[n], self.ready[n])
 
 
 def _synthesise(job: tuple[Any, ...]) -> SynthesisResult:
@@ -365,7 +369,7 @@ def design_controllers(
     synthesised = {r for n in want if (r := RECIPES[n].synthesis) is not None} - set(design.laws)
     _check_deliverable(spec, {n: design.switching(RECIPES[n].against) for n in synthesised},
                        design.actuator)
-    design.prefetch({r for n in want if (r := RECIPES[n].synthesis) is not None}, workers)
+    design.prefetch(list(dict.fromkeys(r for n in want if (r := RECIPES[n].synthesis) is not None)), workers)
     controllers = {name: RECIPES[name].build(design) for name in want}
     syntheses = {k: dataclasses.replace(v, certificate=_with_regions(design, k, v))
                  for k, v in design.syntheses.items()}
