@@ -79,8 +79,9 @@ class PeakBound:
 def _powers(a0: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """A₀ᵏ for k = 0 … K−1 (K, n, n), as A₀^(jB) A₀^b (B = 50 blocks of B), and A₀ᴷ.
 
-    K is the first multiple of B with ‖A₀ᴷ‖₂ ≤ :data:`_TAIL_NORM` (the tail's share of every sum is then below
-    that), at most :data:`_HORIZON`: a fast loop needs a few hundred samples, not 3,000.
+    K is the first multiple of B with ‖A₀ᴷ‖₂ ≤ :data:`_TAIL_NORM`, at most :data:`_HORIZON`: a fast loop needs a few
+    hundred samples, not 3,000; the sound tail then moves the sums by < 10⁻¹⁰ relative against 3,000 samples
+    (``tests/test_sampled.py``), the default bands by 2·10⁻¹¹.
     """
     n = a0.shape[0]
     small = np.empty((_BLOCK, n, n))
