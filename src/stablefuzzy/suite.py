@@ -215,19 +215,25 @@ class _Design:
         return (name, self.switching(RECIPES[name].against), self.laws.get(name), self.spec, self.torque_limit)
 
     def prefetch(self, names: list[str], workers: int) -> None:
-        """The syntheses ``names`` not yet done nor cached, computed in ``workers`` spawned processes at once (each
-        is deterministic: the same as :meth:`synthesis` computes in this one), handed out by :meth:`synthesis` (in
-        the order the recipes ask, as without them)."""
+        """The syntheses ``names`` read from the cache, and those not there computed in ``workers`` spawned processes
+        at once (each is deterministic: the same as :meth:`synthesis` computes in this one); :meth:`synthesis` hands
+        them out in the order the recipes ask (as without them)."""
         jobs = {n: self.synthesis_job(n) for n in names if n not in self.syntheses}
-        cached = [] if self.cache is None else [n for n in jobs if self.cache.lookup("synthesis", jobs[n]) is not None]
-        todo = [n for n in jobs if n not in cached]
-        if workers <= 1 or len(todo) <= 1:
-            return  # synthesis() computes them (or reads the cache) when the recipes ask
-        with quiet_pool(min(workers, len(todo))) as pool:
-            self.ready.update(zip(todo, pool.map(_synthesise, [jobs[n] for n in todo], chunksize=1), strict=True))
-        if self.cache is not None:
-            for n in todo:
+        if self.cache is None:
+            self._compute(jobs, workers)
+            return
+        with self.cache.locked([("synthesis", job) for job in jobs.values()]):  # another process on them: wait
+            self.ready.update({n: c for n in jobs if (c := self.cache.lookup("synthesis", jobs[n])) is not None})
+            for n in self._compute({n: j for n, j in jobs.items() if n not in self.ready}, workers):
                 self.cache.store("synthesis", jobs[n], self.ready[n])
+
+    def _compute(self, jobs: dict[str, tuple[Any, ...]], workers: int) -> list[str]:
+        """The jobs computed into ``ready`` in a pool when there are several (else left to :meth:`synthesis`)."""
+        if workers <= 1 or len(jobs) <= 1:
+            return []
+        with quiet_pool(min(workers, len(jobs))) as pool:
+            self.ready.update(zip(jobs, pool.map(_synthesise, list(jobs.values()), chunksize=1), strict=True))
+        return list(jobs)
 
 
 def _synthesise(job: tuple[Any, ...]) -> SynthesisResult:
