@@ -129,32 +129,33 @@ def mamdani_enclose(lo, hi, fl, it):
                             t = con[r, o]
                             if t >= 0:
                                 _add_set(o, t, level, merge_agg, sets_t, sets_h, counts)
-            for r in range(n_rules if grid.shape[0] == 0 else 0):
-                # Lower strengths use the lower memberships (upper ones under NOT), and vice versa.
-                if is_or[r]:
-                    acc = 0.0
-                else:
-                    acc = 1.0
-                for i in range(n_in):
-                    t = ant[r, i]
-                    if t < 0:
-                        continue
-                    if neg[r, i]:
-                        v = 1.0 - (mu_hi[i, t] if side == 0 else mu[i, t])
-                    else:
-                        v = mu[i, t] if side == 0 else mu_hi[i, t]
+            else:
+                for r in range(n_rules):
+                    # Lower strengths use the lower memberships (upper ones under NOT), and vice versa.
                     if is_or[r]:
-                        acc = acc + v - acc * v if or_probor else (v if v > acc else acc)
-                    elif and_prod:
-                        acc *= v
-                    elif v < acc:
-                        acc = v
-                level = acc * wt[r]
-                if level > 0.0:
-                    for o in range(n_out):
-                        t = con[r, o]
-                        if t >= 0:
-                            _add_set(o, t, level, merge_agg, sets_t, sets_h, counts)
+                        acc = 0.0
+                    else:
+                        acc = 1.0
+                    for i in range(n_in):
+                        t = ant[r, i]
+                        if t < 0:
+                            continue
+                        if neg[r, i]:
+                            v = 1.0 - (mu_hi[i, t] if side == 0 else mu[i, t])
+                        else:
+                            v = mu[i, t] if side == 0 else mu_hi[i, t]
+                        if is_or[r]:
+                            acc = acc + v - acc * v if or_probor else (v if v > acc else acc)
+                        elif and_prod:
+                            acc *= v
+                        elif v < acc:
+                            acc = v
+                    level = acc * wt[r]
+                    if level > 0.0:
+                        for o in range(n_out):
+                            t = con[r, o]
+                            if t >= 0:
+                                _add_set(o, t, level, merge_agg, sets_t, sets_h, counts)
             for o in range(n_out):
                 _split_moments_into(
                     mom[side, o],
