@@ -25,7 +25,7 @@ from rich.console import Console
 from rich.table import Table
 
 from stablefuzzy.fuzzy import FuzzySystem, diagonal_rule_table, rules_from_table, uniform_partition
-from stablefuzzy.fuzzy._strong import strong_serial
+from stablefuzzy.fuzzy._strong import _rows
 from stablefuzzy.io.fll import save_fll
 
 try:  # run as a script (benchmarks/ on sys.path) or as a module
@@ -73,7 +73,8 @@ def bench_ours(xs_single, x_batch):
     single = min(median_single_us(system.evaluate, xs_single) for _ in range(3))
     rate = _best_rate(lambda: system.evaluate(x_batch), N_BATCH)
     c = system.compiled
-    serial = _best_rate(lambda: strong_serial(x_batch, c.strong_f, c.strong_i), N_BATCH)
+    out = np.empty((x_batch.shape[0], 1))
+    serial = _best_rate(lambda: _rows(x_batch, out, 0, x_batch.shape[0], c.strong_f, c.strong_i), N_BATCH)  # 1 thread
     return single, rate, serial, system
 
 

@@ -1,8 +1,15 @@
 """Compile (and cache on disk) every numba kernel once, at installation: ``python -m stablefuzzy._compile``.
 
-The kernels use ``cache=True``; their first call in a fresh environment compiles them (minutes on a small machine;
-the last measurement is in docs/timings.md). The Makefile runs this module right after ``pip install`` so that the first
-``stablefuzzy run`` does not pay for it.
+The kernels use ``cache=True``; their first call in a fresh environment compiles them (tens of seconds on a small
+machine; the last measurement is in docs/timings.md). The Makefile runs this module right after ``pip install`` so that
+the first ``stablefuzzy run`` does not pay for it.
+
+Each kernel is compiled for one signature: the wrappers pass C-contiguous arrays, writeable where the caller's data
+may be either (a copy) and read-only where they are the system's or the plant's own (issue 23;
+``tests/test_compile_signatures.py`` checks that nothing the library runs needs another). What makes the compile
+cheap: numba inlines (``inline="always"``) only small helpers that take arrays inside a hot loop — inlining a large
+helper copied its whole IR into each caller and was ¾ of a 139 s compile — and there are no ``parallel=True`` twins
+(large batches run one ``nogil`` row kernel on threads, :mod:`stablefuzzy.fuzzy._chunks`).
 """
 
 from __future__ import annotations
@@ -19,7 +26,6 @@ def compile_kernels() -> float:
     from stablefuzzy.controllers.base import SteerPD
     from stablefuzzy.fuzzy import (
         FuzzySystem,
-        GaussMF,
         LinguisticVariable,
         Rule,
         Term,
@@ -37,17 +43,12 @@ def compile_kernels() -> float:
         (uniform_partition("a", 9), uniform_partition("b", 9)), (uniform_partition("u", 9),),
         rules_from_table(diagonal_rule_table(9)),
     )
-    fpd.evaluate(np.zeros(2))  # strong-partition kernels: one row, serial, parallel
-    fpd.evaluate(np.zeros((1, 2)))
-    fpd.evaluate(np.zeros((5000, 2)))
+    fpd.evaluate(np.zeros((1, 2)))  # strong-partition kernel (one row kernel serves every batch size)
     fpd.split_moments(fpd.firing_strengths(np.zeros((1, 2))))
     enclose(fpd, np.zeros((1, 2)), np.full((1, 2), 0.1))
     trap = [LinguisticVariable(n, (0.0, 1.0), (Term("t", TrapMF((0.0, 0.2, 0.6, 1.0))),)) for n in "ab"]
     general = FuzzySystem(tuple(trap), (uniform_partition("y", 3),), (Rule((0, 0), (1,)),))  # not strong
-    general.evaluate(np.full((1, 2), 0.5))  # general piecewise-linear kernels, serial and parallel
-    general.evaluate(np.full((5000, 2), 0.5))
-    curved = LinguisticVariable("x", (0.0, 1.0), (Term("g", GaussMF((0.3, 0.5))),))
-    FuzzySystem((curved,), (uniform_partition("y", 3),), (Rule((0,), (1,)),)).evaluate([0.5])  # from firing
+    general.evaluate(np.full((1, 2), 0.5))  # the general piecewise-linear kernel (also from firing strengths)
     plant = load_params()
     simulate(plant, SteerPD(0.01, kp=10.0, kd=1.0), default_reference(), t_final=0.02)
     _plant_functions(plant)

@@ -1,8 +1,10 @@
 """FuzzySystem: exact centroid against independent integration, closed forms, properties, policies."""
 
+import unittest.mock
+
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from stablefuzzy.errors import NoRuleFiredError, ParameterError
@@ -20,6 +22,7 @@ from stablefuzzy.fuzzy import (
     rules_from_table,
     uniform_partition,
 )
+from stablefuzzy.fuzzy._chunks import PARALLEL_THRESHOLD, run_rows
 
 
 def table1_fpd(n: int = 9, **kw) -> FuzzySystem:
@@ -90,12 +93,40 @@ def test_properties_range_odd_batch_equals_loop(points, spacing):
     np.testing.assert_array_equal(y, loop)  # the same kernel per row: bit-identical
 
 
-def test_parallel_kernel_equals_serial():
-    fpd = table1_fpd()
-    x = np.random.default_rng(2).uniform(-1, 1, (5000, 2))  # above the parallel threshold
-    big = fpd.evaluate(x)
-    small = np.vstack([fpd.evaluate(x[k : k + 1000]) for k in range(0, 5000, 1000)])
+def _overlapping_fpd() -> FuzzySystem:
+    """Table 1 on wider triangles (not a strong partition): the general piecewise-linear kernel."""
+    centres = np.linspace(-1.0, 1.0, 9)
+    wide = tuple(LinguisticVariable(n, (-1.0, 1.0), tuple(Term(f"t{i}", TriMF((c - 0.4, c, c + 0.4)))
+                                                         for i, c in enumerate(centres))) for n in "ab")
+    return FuzzySystem(wide, (uniform_partition("u", 9),), rules_from_table(diagonal_rule_table(9)))
+
+
+@pytest.mark.parametrize("make", [table1_fpd, _overlapping_fpd], ids=["strong", "general"])
+@pytest.mark.parametrize("threads", [2, 3])
+def test_threaded_batch_equals_row_by_row(make, threads):
+    """Above the threshold the rows run on threads (:mod:`stablefuzzy.fuzzy._chunks`): the same bytes."""
+    system = make()
+    assert system.uses_strong_partitions == (make is table1_fpd)
+    x = np.random.default_rng(2).uniform(-1, 1, (PARALLEL_THRESHOLD + 1001, 2))
+    with unittest.mock.patch("numba.get_num_threads", return_value=threads):
+        big = system.evaluate(x)
+    small = np.vstack([system.evaluate(x[k : k + 1000]) for k in range(0, x.shape[0], 1000)])
     np.testing.assert_array_equal(big, small)
+
+
+@settings(max_examples=60, deadline=None)
+@given(batch=st.integers(0, 3 * PARALLEL_THRESHOLD), threads=st.integers(1, 9))
+def test_run_rows_visits_every_row_once(batch, threads):
+    seen = np.zeros(batch, dtype=np.int64)
+
+    def rows(start, stop):
+        seen[start:stop] += 1
+        return 1 if start <= 7 < stop else 0  # the status of the chunk holding row 7
+
+    with unittest.mock.patch("numba.get_num_threads", return_value=threads):
+        status = run_rows(rows, batch)
+    assert np.all(seen == 1)
+    assert status == (1 if batch > 7 else 0)
 
 
 def _random_pl_variable(rng, name, n_terms, lo=-1.0, hi=1.0):

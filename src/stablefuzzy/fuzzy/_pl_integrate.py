@@ -18,7 +18,7 @@ AGG_PROBOR = 2
 AGG_SUM_PER_RULE = 3
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _segment_moments(x0, y0, x1, y1, lo, hi):
     """∫y and ∫t·y over [x0, x1] ∩ [lo, hi] of the line through (x0, y0), (x1, y1)."""
     if x1 <= x0:
@@ -34,7 +34,7 @@ def _segment_moments(x0, y0, x1, y1, lo, hi):
     return 0.5 * w * (yl + yr), w / 6.0 * (xl * (2.0 * yl + yr) + xr * (yl + 2.0 * yr))
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _trapezoid_moments(x0, x1, x2, x3, h, lo, hi):
     """∫y and ∫t·y over [lo, hi] of the trapezoid (x0, x1, x2, x3) of height h: its three edges."""
     a1, m1 = _segment_moments(x0, 0.0, x1, h, lo, hi)
@@ -43,7 +43,7 @@ def _trapezoid_moments(x0, x1, x2, x3, h, lo, hi):
     return a1 + a2 + a3, m1 + m2 + m3
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _set_value(xa, xb, x0, x1, x2, x3, h):
     """Values at xa and xb of the implied trapezoid (x0, x1, x2, x3; height h) on a breakpoint interval.
 
@@ -57,7 +57,7 @@ def _set_value(xa, xb, x0, x1, x2, x3, h):
     return h * (x3 - xa) / (x3 - x2), h * (x3 - xb) / (x3 - x2)
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def integrate(terms, levels, m, p, lo, hi, imp_prod, agg, gl_x, gl_w, bp, fa, fb, ts, tx):
     """∫μ and ∫yμ over [lo, hi] of the aggregate of m implied sets (term index, level).
 

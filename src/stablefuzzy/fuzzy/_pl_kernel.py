@@ -39,6 +39,7 @@ import functools
 import numba as nb
 import numpy as np
 
+from stablefuzzy.fuzzy._chunks import PARALLEL_THRESHOLD, run_rows
 from stablefuzzy.fuzzy._pl_integrate import AGG_MAX, AGG_SUM, AGG_SUM_PER_RULE, integrate
 
 
@@ -114,7 +115,7 @@ def _decode_ops(ops):
     return ops[0] != 0, ops[1] != 0, imp_prod, agg, merge_agg
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _one(
     xrow,
     wrow,
@@ -369,82 +370,34 @@ def pack(**arrays):
     return np.ascontiguousarray(fl), np.ascontiguousarray(it)
 
 
-@nb.njit(cache=True)
-def mamdani_serial(x, w, have_firing, fl, it):
-    """Exact Mamdani outputs ``(batch, n_out)`` (NaN where nothing fired), one thread.
+@nb.njit(cache=True, nogil=True)
+def mamdani_rows(x, w, have_firing, start, stop, fl, it, out):
+    """Exact Mamdani outputs of rows start … stop − 1 into ``out`` (batch, n_out) (NaN where nothing fired).
 
     ``x`` is ``(batch, n_in)`` (inputs) unless ``have_firing``, when ``w`` is ``(batch, n_rules)`` (firing
     strengths computed elsewhere, e.g. for curved input terms) and ``x`` a ``(1, n_in)`` dummy.
-    ``fl``, ``it``: the system packed by :func:`pack`.
+    ``fl``, ``it``: the system packed by :func:`pack`. Returns 0 (a status, for :func:`run_rows`).
     """
     in_p, in_n, in_rng, ant, neg, is_or, wt, con, grid, strides, out_p, out_rng, ops, gl_x, gl_w = _unpack(fl, it)
+    _run(x, w, have_firing, start, stop, in_p, in_n, in_rng, ant, neg, is_or, wt, con, grid, strides, out_p,
+         out_rng, ops, gl_x, gl_w, out)
+    return 0
+
+
+def mamdani_evaluate(x, w, have_firing: bool, fl, it):
+    """As :func:`mamdani_rows` over the whole batch, large batches on several threads; returns (batch, n_out).
+
+    Every array C-contiguous, writeable float64 (int64 ``it``): one compiled signature.
+    """
     batch = w.shape[0] if have_firing else x.shape[0]
-    out = np.empty((batch, out_p.shape[0]))
-    _run(
-        x,
-        w,
-        have_firing,
-        0,
-        batch,
-        in_p,
-        in_n,
-        in_rng,
-        ant,
-        neg,
-        is_or,
-        wt,
-        con,
-        grid,
-        strides,
-        out_p,
-        out_rng,
-        ops,
-        gl_x,
-        gl_w,
-        out,
-    )
+    out = np.empty((batch, int(it[2])))
+    if batch < PARALLEL_THRESHOLD:
+        mamdani_rows(x, w, have_firing, 0, batch, fl, it, out)
+    else:
+        run_rows(lambda start, stop: mamdani_rows(x, w, have_firing, start, stop, fl, it, out), batch)
     return out
 
 
-@nb.njit(cache=True, parallel=True)
-def mamdani_parallel(x, w, have_firing, fl, it, n_chunks):
-    """As :func:`mamdani_serial`, the batch split into ``n_chunks`` chunks run on the available threads."""
-    in_p, in_n, in_rng, ant, neg, is_or, wt, con, grid, strides, out_p, out_rng, ops, gl_x, gl_w = _unpack(fl, it)
-    batch = w.shape[0] if have_firing else x.shape[0]
-    out = np.empty((batch, out_p.shape[0]))
-    n_chunks = max(1, min(batch, n_chunks))
-    size = (batch + n_chunks - 1) // n_chunks
-    for ch in nb.prange(n_chunks):
-        start = ch * size
-        stop = min(batch, start + size)
-        _run(
-            x,
-            w,
-            have_firing,
-            start,
-            stop,
-            in_p,
-            in_n,
-            in_rng,
-            ant,
-            neg,
-            is_or,
-            wt,
-            con,
-            grid,
-            strides,
-            out_p,
-            out_rng,
-            ops,
-            gl_x,
-            gl_w,
-            out,
-        )
-    return out
-
-
-#: Batch size from which the parallel kernel is used.
-PARALLEL_THRESHOLD = 4096
 
 
 @functools.lru_cache(maxsize=64)

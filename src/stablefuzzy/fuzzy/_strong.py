@@ -47,6 +47,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
+from stablefuzzy.fuzzy._chunks import PARALLEL_THRESHOLD, run_rows
 from stablefuzzy.fuzzy._pl_integrate import _segment_moments
 from stablefuzzy.fuzzy.membership import TriMF
 
@@ -54,7 +55,7 @@ if TYPE_CHECKING:
     from stablefuzzy.fuzzy.partitions import LinguisticVariable
     from stablefuzzy.fuzzy.system import FuzzySystem
 
-__all__ = ["KernelRefused", "strong_breakpoints", "strong_layout", "strong_one", "strong_parallel", "strong_serial"]
+__all__ = ["KernelRefused", "strong_breakpoints", "strong_evaluate", "strong_layout"]
 
 _HEAD = 11
 #: Cells of the lookup table that starts the search for an input's piece, per piece of the partition.
@@ -298,9 +299,10 @@ def _triangle_moments(a, b, c, h, imp_prod, lo, hi):
     return a1 + a2 + a3, m1 + m2 + m3
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, nogil=True, error_model="numpy")
 def _rows(x, out, start, stop, fl, it):
-    """Evaluate rows start … stop − 1 of x into out; returns 0, or 1 where the checked path must take over.
+    """Evaluate rows start … stop − 1 of x into out; returns 0, or 1 where the checked path must take over (also
+    for a wrong number of inputs).
 
     One function body for the whole loop: arrays passed to a helper, even an inlined one, cost two
     reference-count calls each per row (≈ 40 % of the kernel's time), so the helpers take numbers only. Per
@@ -313,6 +315,8 @@ def _rows(x, out, start, stop, fl, it):
     (in_n, in_term, strides, grid, con, out_n, out_pos, in_tab, in_rng, in_e, wt, out_rng, out_e, fill, in_scale,
      out_tl, out_th) = _unpack(fl, it)
     n_in, n_out, max_in, max_out, agg = it[0], it[1], it[2], it[3], it[5]
+    if x.shape[1] != n_in:  # the checked path names the shape
+        return 1
     and_prod, imp_prod, fill_on, n_tab = it[6] != 0, it[7] != 0, it[8] != 0, it[10]
     ne, me, n_combo = max_in + 2, max_out + 2, 1 << n_in
     scratch = np.zeros(2 * n_in + n_combo + n_out * me)  # one allocation each for floats and integers
@@ -415,41 +419,24 @@ def _rows(x, out, start, stop, fl, it):
     return status
 
 
-@nb.njit(cache=True, error_model="numpy")
-def strong_one(x, fl, it):
-    """One evaluation: x (n_in,) → (n_out,)."""
-    if x.shape[0] != it[0]:
+def strong_evaluate(x: NDArray[np.float64], fl: NDArray[np.float64], it: NDArray[np.int64]) -> NDArray[np.float64]:
+    """Outputs for x (n_in,) → (n_out,) or (batch, n_in) → (batch, n_out); x C-contiguous, writeable float64.
+
+    Raises :class:`KernelRefused` for a wrong shape or where the checked path must take over. Large batches run
+    on several threads (:func:`~stablefuzzy.fuzzy._chunks.run_rows`).
+    """
+    if x.ndim == 1:
+        rows = x[None]
+    elif x.ndim == 2:
+        rows = x
+    else:
         raise KernelRefused("shape")
-    out = np.empty((1, it[1]))
-    if _rows(x.reshape((1, x.shape[0])), out, 0, 1, fl, it):
-        raise KernelRefused("checked path")
-    return out[0]
-
-
-@nb.njit(cache=True, error_model="numpy")
-def strong_serial(x, fl, it):
-    """A batch on one thread: x (batch, n_in) → (batch, n_out)."""
-    if x.shape[1] != it[0]:
-        raise KernelRefused("shape")
-    out = np.empty((x.shape[0], it[1]))
-    if _rows(x, out, 0, x.shape[0], fl, it):
-        raise KernelRefused("checked path")
-    return out
-
-
-@nb.njit(cache=True, parallel=True, error_model="numpy")
-def strong_parallel(x, fl, it, n_chunks):
-    """As :func:`strong_serial`, the batch split into ``n_chunks`` chunks run on the available threads."""
-    if x.shape[1] != it[0]:
-        raise KernelRefused("shape")
-    batch = x.shape[0]
+    batch = rows.shape[0]
     out = np.empty((batch, it[1]))
-    n_chunks = max(1, min(batch, n_chunks))
-    size = (batch + n_chunks - 1) // n_chunks
-    status = np.zeros(n_chunks, dtype=np.int64)
-    for ch in nb.prange(n_chunks):
-        start = ch * size
-        status[ch] = _rows(x, out, start, min(batch, start + size), fl, it)
-    if status.any():
+    if batch < PARALLEL_THRESHOLD:  # the common case, without the closure
+        status = _rows(rows, out, 0, batch, fl, it)
+    else:
+        status = run_rows(lambda start, stop: _rows(rows, out, start, stop, fl, it), batch)
+    if status:
         raise KernelRefused("checked path")
-    return out
+    return out[0] if x.ndim == 1 else out

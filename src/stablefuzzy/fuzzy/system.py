@@ -19,10 +19,9 @@ The detection looks at the terms and rules themselves, so a system loaded from a
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any, NamedTuple
 
-import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -30,10 +29,11 @@ from stablefuzzy._jit import notice_first_compilation
 from stablefuzzy.errors import NoRuleFiredError, ParameterError
 from stablefuzzy.fuzzy import _pl_kernel as kernel
 from stablefuzzy.fuzzy import inference
+from stablefuzzy.fuzzy._chunks import c_writeable
 from stablefuzzy.fuzzy._exact import exact_defuzzify
 from stablefuzzy.fuzzy._pl_bounds import mamdani_split_moments
 from stablefuzzy.fuzzy._pl_integrate import AGG_MAX, AGG_PROBOR, AGG_SUM, AGG_SUM_PER_RULE
-from stablefuzzy.fuzzy._strong import KernelRefused, strong_layout, strong_one, strong_parallel, strong_serial
+from stablefuzzy.fuzzy._strong import KernelRefused, strong_evaluate, strong_layout
 from stablefuzzy.fuzzy.defuzzify import MAMDANI_METHODS, SUGENO_METHODS, defuzzify_sampled
 from stablefuzzy.fuzzy.partitions import MAX_MAGNITUDE, LinguisticVariable, unique_names
 from stablefuzzy.fuzzy.rules import Rule
@@ -83,10 +83,7 @@ def _trapezoids(variables: tuple[LinguisticVariable, ...], pl: bool) -> NDArray[
 
 
 def _run_kernel(c: Compiled, x: NDArray[np.float64], w: NDArray[np.float64], have_firing: bool) -> NDArray[np.float64]:
-    batch = w.shape[0] if have_firing else x.shape[0]
-    if batch >= kernel.PARALLEL_THRESHOLD:
-        return kernel.mamdani_parallel(x, w, have_firing, c.packed_f, c.packed_i, 8 * numba.get_num_threads())
-    return kernel.mamdani_serial(x, w, have_firing, c.packed_f, c.packed_i)
+    return kernel.mamdani_evaluate(c_writeable(x), c_writeable(w), have_firing, c.packed_f, c.packed_i)
 
 
 @dataclass(frozen=True, slots=True)
@@ -141,6 +138,14 @@ class FuzzySystem:
         object.__setattr__(self, "rules", tuple(self.rules))
         self._validate()
         object.__setattr__(self, "compiled", self._compile())
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """Pickle the definition only; unpickling builds the compiled arrays again, read-only.
+
+        (Pickle hands arrays back writeable, and numba compiles a new signature of every kernel for a writeable
+        packed system: minutes in each worker process of a parallel design.)
+        """
+        return (_from_fields, ({f.name: getattr(self, f.name) for f in fields(self) if f.init},))
 
     # ------------------------------------------------------------------ validation and compilation
     def _validate(self) -> None:
@@ -346,16 +351,8 @@ class FuzzySystem:
         notice_first_compilation()
         c = self.compiled
         if c.strong and resolution is None:
-            arr = np.asarray(x, dtype=np.float64)
-            if not (arr.flags.c_contiguous and arr.flags.writeable):  # the layout the kernels are compiled for
-                arr = np.array(arr, order="C")
             try:
-                if arr.ndim == 1:
-                    return strong_one(arr, c.strong_f, c.strong_i)
-                if arr.ndim == 2:
-                    if arr.shape[0] >= kernel.PARALLEL_THRESHOLD:
-                        return strong_parallel(arr, c.strong_f, c.strong_i, 8 * numba.get_num_threads())
-                    return strong_serial(arr, c.strong_f, c.strong_i)
+                return strong_evaluate(c_writeable(np.asarray(x, dtype=np.float64)), c.strong_f, c.strong_i)
             except KernelRefused:
                 pass  # the checked path below names the culprit (shape, non-finite input, nothing fired)
         arr, single = self._prepare(x)
@@ -424,7 +421,7 @@ class FuzzySystem:
         w = np.ascontiguousarray(np.atleast_2d(np.asarray(firing, dtype=np.float64)))
         if w.shape[1] != len(self.rules):
             raise ParameterError(f"system {self.name!r}: firing must have {len(self.rules)} columns, got {w.shape}")
-        return mamdani_split_moments(w, self.compiled.packed_f, self.compiled.packed_i)
+        return mamdani_split_moments(c_writeable(w), self.compiled.packed_f, self.compiled.packed_i)
 
     # ------------------------------------------------------------------ introspection
     def firing_strengths(self, x: ArrayLike) -> NDArray[np.float64]:
@@ -445,3 +442,8 @@ class FuzzySystem:
         y = np.linspace(lo, hi, resolution)
         mu = inference.aggregate(self, w, output, y)
         return y, (mu[0] if single else mu)
+
+
+def _from_fields(values: dict[str, Any]) -> FuzzySystem:
+    """The system of these init fields (what :meth:`FuzzySystem.__reduce__` pickles)."""
+    return FuzzySystem(**values)

@@ -97,8 +97,8 @@ def terminal_voltage(
     """
     u, w = np.broadcast_arrays(np.asarray(command, dtype=float), np.asarray(speed, dtype=float))
     out = np.empty(u.size)
-    _terminal_voltage_batch(_row(motor), np.ascontiguousarray(u).ravel(), np.ascontiguousarray(w).ravel(),
-                            float(rate_max), float(rate_gain), out)
+    _terminal_voltage_batch(_row(motor), np.array(u, order="C").ravel(), np.array(w, order="C").ravel(),  # copies:
+                            float(rate_max), float(rate_gain), out)  # writeable whatever the input, one signature
     return out.reshape(u.shape)
 
 

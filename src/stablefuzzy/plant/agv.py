@@ -287,7 +287,7 @@ def inertia_batch(states, params, shapes, out):  # pragma: no cover - compiled
 
 
 def _prepare(state: ArrayLike, plant: PlantParams | PlantBatch) -> tuple[NDArray, NDArray]:
-    s = np.ascontiguousarray(np.atleast_2d(np.asarray(state, dtype=float)))
+    s = np.array(state, dtype=float, ndmin=2, order="C")  # a writeable copy: one compiled signature
     if s.ndim != 2 or s.shape[1] != N_STATE:
         raise ParameterError(f"state must have shape (batch, {N_STATE}), got {np.shape(state)}")
     values = as_batch(plant).values
@@ -295,13 +295,16 @@ def _prepare(state: ArrayLike, plant: PlantParams | PlantBatch) -> tuple[NDArray
         values = np.repeat(values, s.shape[0], axis=0)
     elif values.shape[0] != s.shape[0]:
         raise ParameterError(f"state batch {s.shape[0]} does not match plant batch {values.shape[0]}")
+    if values.flags.writeable:  # read-only, as a batch's own values: one compiled signature
+        values = values.view()
+        values.flags.writeable = False
     return s, values
 
 
 def _pair(x: ArrayLike, batch: int, what: str) -> NDArray:
     a = np.asarray(x, dtype=float)
     try:
-        return np.ascontiguousarray(np.broadcast_to(a, (batch, 2)))
+        return np.array(np.broadcast_to(a, (batch, 2)), order="C")  # a writeable copy: one compiled signature
     except ValueError:
         raise ParameterError(f"{what} must broadcast to (batch, 2), got shape {a.shape}") from None
 

@@ -449,12 +449,13 @@ class PlantBatch:
         arr.flags.writeable = False
         object.__setattr__(self, "values", arr)
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (PlantBatch, (np.array(self.values),))  # unpickled read-only (else numba compiles anew per worker)
+
     @classmethod
     def from_params(cls, members: PlantParams | Sequence[PlantParams]) -> PlantBatch:
         """Stack one or several :class:`PlantParams`."""
-        if isinstance(members, PlantParams):
-            members = [members]
-        return cls(np.stack([m.to_array() for m in members]))
+        return cls(np.stack([m.to_array() for m in ([members] if isinstance(members, PlantParams) else members)]))
 
     @property
     def size(self) -> int:

@@ -98,15 +98,18 @@ def _kernel_table(geometry: tuple[float, ...], share: float) -> NDArray[np.float
 
 
 def shape_tables(values: NDArray[np.float64]) -> NDArray[np.float64]:
-    """The kernel's tables of a parameter batch (batch, N_PARAMS): (batch, N_SHAPE, 4), C-contiguous."""
+    """The kernel's tables of a parameter batch (batch, N_PARAMS): (batch, N_SHAPE, 4), C-contiguous, read-only
+    (whatever the batch: one compiled signature of each kernel)."""
     keys = values[:, [*LINKAGE_COLUMNS, P_WHEEL_SHARE]]
     if np.all(keys == keys[0]):  # one vehicle (the usual case: the box never perturbs the linkage) — no np.unique
         table = _kernel_table(tuple(map(float, keys[0, :-1])), float(keys[0, -1]))
-        return np.ascontiguousarray(np.broadcast_to(table, (values.shape[0], *table.shape)))
-    out = np.empty((values.shape[0], N_SHAPE, 4))
-    for key in np.unique(keys, axis=0):
-        rows = np.all(keys == key, axis=1)
-        out[rows] = _kernel_table(tuple(map(float, key[:-1])), float(key[-1]))
+        out = np.array(np.broadcast_to(table, (values.shape[0], *table.shape)), order="C")
+    else:
+        out = np.empty((values.shape[0], N_SHAPE, 4))
+        for key in np.unique(keys, axis=0):
+            rows = np.all(keys == key, axis=1)
+            out[rows] = _kernel_table(tuple(map(float, key[:-1])), float(key[-1]))
+    out.flags.writeable = False
     return out
 
 

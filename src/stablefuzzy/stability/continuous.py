@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 from stablefuzzy._jit import notice_first_compilation
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SwitchingLaw
 from stablefuzzy.errors import ParameterError
+from stablefuzzy.fuzzy._chunks import c_writeable
 from stablefuzzy.fuzzy._pl_bounds import mamdani_enclose
 from stablefuzzy.fuzzy.system import FuzzySystem
 from stablefuzzy.stability.certificate import Certificate, Condition, Verdict
@@ -67,9 +68,7 @@ def enclose(
         raise ParameterError(f"system {system.name!r}: certificates need piecewise-linear input and output terms")
     notice_first_compilation()
     c = system.compiled
-    box = mamdani_enclose(
-        np.ascontiguousarray(lo, dtype=np.float64), np.ascontiguousarray(hi, dtype=np.float64), c.packed_f, c.packed_i
-    )
+    box = mamdani_enclose(c_writeable(np.asarray(lo)), c_writeable(np.asarray(hi)), c.packed_f, c.packed_i)
     width = c.out_rng[:, 1] - c.out_rng[:, 0]
     return box[..., 0] - _ROUND * width, box[..., 1] + _ROUND * width
 
