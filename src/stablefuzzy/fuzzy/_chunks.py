@@ -8,6 +8,8 @@ compilation. Rows are independent, so the bytes do not depend on the number of t
 
 from __future__ import annotations
 
+import functools
+import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
@@ -19,21 +21,30 @@ __all__ = ["PARALLEL_THRESHOLD", "c_writeable", "run_rows"]
 
 #: Batch size from which the rows are split over threads.
 PARALLEL_THRESHOLD = 4096
+#: Chunks per thread: a thread slowed by other work on the machine leaves its later chunks to the others.
+CHUNKS_PER_THREAD = 4
 
 
 def run_rows(rows: Callable[[int, int], int], batch: int) -> int:
     """Run ``rows(start, stop)`` over ``0 … batch − 1``; returns the largest status the calls returned.
 
     Below :data:`PARALLEL_THRESHOLD` rows, or with one thread (``numba.get_num_threads()``: ``NUMBA_NUM_THREADS``
-    or ``numba.set_num_threads``), one call on this thread; otherwise one contiguous chunk per thread.
+    or ``numba.set_num_threads``), one call on this thread; otherwise :data:`CHUNKS_PER_THREAD` contiguous chunks
+    per thread, taken in turn by the threads.
     """
     threads = numba.get_num_threads()
     if batch < PARALLEL_THRESHOLD or threads <= 1:
         return int(rows(0, batch))
-    size = -(-batch // threads)
+    size = -(-batch // (CHUNKS_PER_THREAD * threads))
     spans = [(start, min(batch, start + size)) for start in range(0, batch, size)]
-    with ThreadPoolExecutor(len(spans)) as pool:
-        return max(int(s) for s in pool.map(lambda span: rows(*span), spans))
+    return max(int(s) for s in _pool(os.getpid(), threads).map(lambda span: rows(*span), spans))
+
+
+@functools.cache
+def _pool(pid: int, threads: int) -> ThreadPoolExecutor:
+    """The threads of this process (keyed by its id: a forked child gets its own; starting threads per call cost
+    ≈ 0.5 ms, a sixth of a 20,000-row batch). They hold no state between calls."""
+    return ThreadPoolExecutor(threads, thread_name_prefix=f"stablefuzzy-rows-{pid}")
 
 
 def c_writeable(a: NDArray[np.float64]) -> NDArray[np.float64]:
