@@ -82,7 +82,7 @@ def measure(keep: Path, skip_compile: bool) -> dict[str, object]:
     if not skip_compile:
         with tempfile.TemporaryDirectory() as cache:
             wall, cpu, _ = _timed([py, "-m", "stablefuzzy._compile"], env={"NUMBA_CACHE_DIR": cache})
-            rows["numba kernels, first compile (python -m stablefuzzy._compile)"] = (wall, cpu)
+            rows["numba kernels, first compile (python -m stablefuzzy._compile, 2 processes)"] = (wall, cpu)
     _timed([py, "-m", "stablefuzzy._compile"])  # the normal cache is warm for what follows
     wall, cpu, _ = _timed([*cli, "--version"])
     rows["stablefuzzy --version"] = (wall, cpu)

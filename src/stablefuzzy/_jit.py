@@ -58,7 +58,7 @@ def notice_first_compilation() -> None:
     _STATE["checked"] = True
     if compiled_marker().exists():
         return
-    print("stablefuzzy: compiling the numerical kernels on first use (minutes on a small machine, once; cached "
+    print("stablefuzzy: compiling the numerical kernels on first use (up to a minute on a small machine, once; cached "
           "afterwards) …",
           file=sys.stderr, flush=True)
     atexit.register(mark_compiled)
