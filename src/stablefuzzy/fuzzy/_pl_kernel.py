@@ -387,7 +387,8 @@ def mamdani_rows(x, w, have_firing, start, stop, fl, it, out):
 def mamdani_evaluate(x, w, have_firing: bool, fl, it):
     """As :func:`mamdani_rows` over the whole batch, large batches on several threads; returns (batch, n_out).
 
-    Every array C-contiguous, writeable float64 (int64 ``it``): one compiled signature.
+    ``x`` and ``w`` C-contiguous, writeable float64 and ``fl``, ``it`` the system's read-only packed arrays: the
+    one signature the kernel is compiled for.
     """
     batch = w.shape[0] if have_firing else x.shape[0]
     out = np.empty((batch, int(it[2])))
@@ -396,8 +397,6 @@ def mamdani_evaluate(x, w, have_firing: bool, fl, it):
     else:
         run_rows(lambda start, stop: mamdani_rows(x, w, have_firing, start, stop, fl, it, out), batch)
     return out
-
-
 
 
 @functools.lru_cache(maxsize=64)
