@@ -143,7 +143,7 @@ class FuzzySystem:
         """Pickle the definition only; unpickling builds the compiled arrays again, read-only.
 
         (Pickle hands arrays back writeable, and numba compiles a new signature of every kernel for a writeable
-        packed system: minutes in each worker process of a parallel design.)
+        packed system: 15–25 s in each worker process of a parallel design on a fresh installation.)
         """
         return (_from_fields, ({f.name: getattr(self, f.name) for f in fields(self) if f.init},))
 
