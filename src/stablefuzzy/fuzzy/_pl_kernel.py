@@ -39,7 +39,7 @@ import functools
 import numba as nb
 import numpy as np
 
-from stablefuzzy.fuzzy._chunks import PARALLEL_THRESHOLD, run_rows
+from stablefuzzy.fuzzy._chunks import run_rows
 from stablefuzzy.fuzzy._pl_integrate import AGG_MAX, AGG_SUM, AGG_SUM_PER_RULE, integrate
 
 
@@ -392,10 +392,7 @@ def mamdani_evaluate(x, w, have_firing: bool, fl, it):
     """
     batch = w.shape[0] if have_firing else x.shape[0]
     out = np.empty((batch, int(it[2])))
-    if batch < PARALLEL_THRESHOLD:
-        mamdani_rows(x, w, have_firing, 0, batch, fl, it, out)
-    else:
-        run_rows(lambda start, stop: mamdani_rows(x, w, have_firing, start, stop, fl, it, out), batch)
+    run_rows(lambda start, stop: mamdani_rows(x, w, have_firing, start, stop, fl, it, out), batch)
     return out
 
 
