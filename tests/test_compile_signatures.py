@@ -33,6 +33,7 @@ from stablefuzzy.plant.uncertainty import ParameterUncertainty
 from stablefuzzy.references import default_reference
 from stablefuzzy.simulate import simulate
 from stablefuzzy.stability import enclose
+from stablefuzzy.stability.monotone import slopes, supports_slopes
 
 
 def _signatures() -> dict[str, int]:
@@ -69,6 +70,8 @@ def _fuzzy_paths(rng: np.random.Generator) -> None:
         system.evaluate(big[::2])  # strided, above the threshold: the threads
         lo = _read_only(big[:10] - 0.01)
         enclose(system, lo, _read_only(big[:10] + 0.01))
+        if supports_slopes(system):
+            slopes(system, lo, _read_only(big[:10] + 0.01))
         system.split_moments(_read_only(system.firing_strengths(big[:4])))
     for system in (curved, pickle.loads(pickle.dumps(curved))):
         system.evaluate(_read_only(np.array([[0.4], [0.6]])))

@@ -68,15 +68,18 @@ def _evaluation_kernels() -> None:
 
 
 def _certificate_and_plant_kernels() -> None:
-    """The certificates' enclosure kernel, the simulator and the plant's batch functions."""
+    """The certificates' enclosure and slope kernels, the simulator and the plant's batch functions."""
     from stablefuzzy.controllers.base import SteerPD
     from stablefuzzy.plant import agv, kernel, load_params
     from stablefuzzy.plant.actuator import terminal_voltage
     from stablefuzzy.references import default_reference
     from stablefuzzy.simulate import simulate
     from stablefuzzy.stability import enclose
+    from stablefuzzy.stability.monotone import slopes
 
-    enclose(_table1(), np.zeros((1, 2)), np.full((1, 2), 0.1))
+    lo, hi = np.zeros((1, 2)), np.full((1, 2), 0.1)
+    centroid = enclose(_table1(), lo, hi)
+    slopes(_table1(), lo, hi, centroid=centroid)  # the slope enclosure of the eq. (14) certificate
     plant = load_params()
     simulate(plant, SteerPD(0.01, kp=10.0, kd=1.0), default_reference(), t_final=0.02)
     state = agv.cruise_state(plant, 1.0)  # the batch functions outside the simulator (python-control, gains, tests)

@@ -183,6 +183,22 @@ class SwitchingLaw:
         s = np.asarray(s_bar, dtype=np.float64)
         return np.clip(s / self.boundary_layer, -1.0, 1.0) * (self.k1 + self.k2 * np.abs(s))
 
+    def slope_range(self, s_lo: ArrayLike, s_hi: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Bounds of dτ/ds̄ over each interval [s_lo, s_hi] [N·m·s/rad] (its Clarke hull at the kink s̄ = ±Φ).
+
+        Even in s̄: (K₁ + 2K₂|s̄|)/Φ inside the layer (increasing in |s̄|), K₂ outside; the slope test of the
+        eq. (14) certificate (:mod:`stablefuzzy.stability.monotone`) uses it.
+        """
+        lo, hi = np.asarray(s_lo, dtype=np.float64), np.asarray(s_hi, dtype=np.float64)
+        a = np.where(lo >= 0, lo, np.where(hi <= 0, -hi, 0.0))  # the interval of |s̄|
+        b = np.maximum(np.abs(lo), np.abs(hi))
+        phi, k1, k2 = self.boundary_layer, self.k1, self.k2
+        inside_lo = (k1 + 2 * k2 * np.minimum(a, phi)) / phi
+        inside_hi = (k1 + 2 * k2 * np.minimum(b, phi)) / phi
+        low = np.where(a >= phi, k2, np.where(b > phi, np.minimum(inside_lo, k2), inside_lo))
+        high = np.where(a >= phi, k2, np.where(b > phi, np.maximum(inside_hi, k2), inside_hi))
+        return low, high
+
     def inverse(self, torque: ArrayLike) -> NDArray[np.float64]:
         """The s̄ at which the law reaches a torque of the given magnitude (≥ 0) [rad/s].
 

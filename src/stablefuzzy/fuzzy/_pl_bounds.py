@@ -13,7 +13,7 @@ from stablefuzzy.fuzzy._pl_integrate import integrate_split
 from stablefuzzy.fuzzy._pl_kernel import _add_set, _decode_ops, _scratch, _trap, _unpack
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _split_moments_into(dest, o, sets_t, sets_h, counts, out_p, out_rng, imp_prod, agg, gl_x, gl_w, bp, fa, fb, ts, tx):
     """dest[0:4] = (A₋, M₋, A₊, M₊) of output o's aggregate, split at 0 (clamped to the range)."""
     for q in range(4):

@@ -40,6 +40,7 @@ from stablefuzzy.fuzzy._chunks import c_writeable
 from stablefuzzy.fuzzy._pl_bounds import mamdani_enclose
 from stablefuzzy.fuzzy.system import FuzzySystem
 from stablefuzzy.stability.certificate import Certificate, Condition, Verdict
+from stablefuzzy.stability.monotone import corner_lower, edge_lower, slopes, supports_slopes
 
 __all__ = ["certify_fpd", "certify_fsmc", "enclose", "margin_1d", "margin_2d"]
 
@@ -248,6 +249,7 @@ def certify_fpd(
     box_tol: float | None = None,
     max_boxes: int = 8_000_000,
     margin: float = 0.0,
+    slope_test: bool = True,
 ) -> Certificate:
     """Certify eq. (14) for a two-input fuzzy PD (or P(I+D)) over a box of its normalised inputs.
 
@@ -273,6 +275,10 @@ def certify_fpd(
         with far fewer (a budget only bounds the work of an undecided case).
     margin : float
         The relative margin to prove, r ≥ ``margin`` ≥ 0 [-] (see :func:`certify_fsmc`).
+    slope_test : bool
+        Decide the boxes the enclosure leaves open by the mean-value form of (1 + m)τ_smc − τ_fuzzy
+        (:mod:`.monotone`; needs min implication, max aggregation and ``smc.slope_range``). False: the
+        enclosure alone, as before issue 23's fourth round (the same verdicts, ≈ 30 times the boxes).
     """
     if not margin >= 0:
         raise ParameterError(f"certify_fpd: margin must be ≥ 0, got {margin}")
@@ -307,12 +313,54 @@ def certify_fpd(
         "origin_tol": float(origin_tol),
         "origin": f"|x1 + x2| < {origin_tol:.3g} excluded (both sides vanish on the anti-diagonal)",
     }
+    test = None
+    if slope_test and hasattr(smc, "slope_range") and supports_slopes(system):
+        def law_slope(a: NDArray[np.float64], b: NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
+            d_lo, d_hi = smc.slope_range(ns * a, ns * b)
+            return ns * d_lo, ns * d_hi
+
+        test = _SlopeTest(system, g, law, law_slope, float(margin), origin_tol)
     return _branch_and_bound_2d(boxes, fuzzy, law, system, g=g, origin_tol=origin_tol, box_tol=box_tol,
-                                max_boxes=max_boxes, condition=Condition.EQ14, dom=dom, margin=float(margin))
+                                max_boxes=max_boxes, condition=Condition.EQ14, dom=dom, margin=float(margin),
+                                slope_test=test)
 
 
-def _branch_and_bound_2d(boxes, fuzzy, law, system, *, g, origin_tol, box_tol, max_boxes, condition, dom, margin):
-    """Eq. (14) over boxes (x1_lo, x1_hi, x2_lo, x2_hi) (:func:`certify_fpd`)."""
+class _SlopeTest:
+    """Eq. (14) on boxes the enclosure leaves open: φ = σ(τ_fuzzy − (1 + m)τ_smc) ≥ 0 by :mod:`.monotone`."""
+
+    def __init__(self, system, g, law, law_slope, margin, origin_tol):
+        self.system, self.g, self.law, self.law_slope = system, g, law, law_slope
+        self.c, self.tol = 1.0 + margin, origin_tol
+        self.width = float(system.compiled.out_rng[0, 1] - system.compiled.out_rng[0, 0])
+
+    def __call__(self, bx: NDArray[np.float64], positive: NDArray[np.bool_], s_lo: NDArray[np.float64],
+                 s_hi: NDArray[np.float64], centroid: tuple[NDArray[np.float64], NDArray[np.float64]]
+                 ) -> NDArray[np.float64]:
+        """φ's lower bound over the part of each box outside the band (decided where ≥ 0); ``centroid`` the
+        enclosure of the output over the boxes."""
+        lo, hi = bx[:, [0, 2]], bx[:, [1, 3]]
+        u_lo, u_hi = slopes(self.system, lo, hi, centroid=centroid)
+        d_lo, d_hi = self.law_slope(s_lo, s_hi)
+        sign = np.where(positive, 1.0, -1.0)
+        f_lo = self.g * u_lo[:, 0, :] - self.c * d_hi[:, None]
+        f_hi = self.g * u_hi[:, 0, :] - self.c * d_lo[:, None]
+        p_lo = np.where(positive[:, None], f_lo, -f_hi)
+        p_hi = np.where(positive[:, None], f_hi, -f_lo)
+        clear = np.where(positive, s_lo >= self.tol, s_hi <= -self.tol)
+        v_c, loss_c = corner_lower(p_lo, p_hi, lo, hi)
+        v_e, loss_e = edge_lower(p_lo, p_hi, lo, hi, side=sign, edge=self.tol)
+        v = np.where(clear[:, None], v_c, v_e)
+        loss = np.where(clear, loss_c, loss_e)
+        law_v = self.c * self.law(v.sum(axis=1))
+        tau_v = self.g * self.system.evaluate(v)[:, 0]
+        slack = _ROUND * (self.g * self.width + np.abs(law_v))
+        return sign * (tau_v - law_v) + loss - slack
+
+
+def _branch_and_bound_2d(boxes, fuzzy, law, system, *, g, origin_tol, box_tol, max_boxes, condition, dom, margin,
+                         slope_test=None):
+    """Eq. (14) over boxes (x1_lo, x1_hi, x2_lo, x2_hi) (:func:`certify_fpd`); ``slope_test`` for the boxes the
+    enclosure leaves open (:class:`_SlopeTest`)."""
     best_r, best_x, lower, n_boxes = np.inf, (0.0, 0.0), np.inf, 0
     while boxes.size:
         n_boxes += boxes.shape[0]
@@ -346,6 +394,12 @@ def _branch_and_bound_2d(boxes, fuzzy, law, system, *, g, origin_tol, box_tol, m
             sb = np.where(positive, s_hi[one_side], np.minimum(s_hi[one_side], -origin_tol))
             r_lo = _box_margin_lower(g * f_lo[:, 0], g * f_hi[:, 0], law(sa), law(sb), positive)
             ok = r_lo >= margin
+            if slope_test is not None and not ok.all():
+                j = np.flatnonzero(~ok)
+                phi_lo = slope_test(bx[j], positive[j], s_lo[one_side][j], s_hi[one_side][j], (f_lo[j], f_hi[j]))
+                good = phi_lo >= 0
+                r_lo[j[good]] = margin + phi_lo[good] / np.abs(law(sb[j[good]]))
+                ok[j[good]] = True
             if ok.any():
                 lower = min(lower, float(r_lo[ok].min()))
             done[np.flatnonzero(one_side)[ok]] = True
@@ -369,4 +423,5 @@ def _branch_and_bound_2d(boxes, fuzzy, law, system, *, g, origin_tol, box_tol, m
         right[~split1, 2] = m2[~split1]
         boxes = np.vstack((left, right))
     return _finish((best_r, best_x, lower, n_boxes), condition, Verdict.HOLDS, dom,
-                   "2-D branch and bound with interval enclosures of the exact centroid (sound)")
+                   "2-D branch and bound with interval enclosures of the exact centroid"
+                   + ("" if slope_test is None else " and mean-value bounds on its slope enclosure") + " (sound)")
