@@ -66,11 +66,10 @@ from stablefuzzy.stability.sampled_text import (
 )
 from stablefuzzy.stability.slope import (
     LawSector,
-    clipped_excess_floor,
     clipped_sector,
     law_sector,
     origin_slope,
-    torque_floor,
+    secant_floor,
 )
 
 _P = ParamSpec("_P")
@@ -385,8 +384,7 @@ def certify_sampled(
                        family=family,
                        full_box=family.box(labels[1:]), delay=fx.delay)
     attempt, edot_bound = problem.attempt, problem.edot_bound
-    for law_model in _models(controller, first, slope0, layer, multiples, usable=lambda tau: edot_bound(tau) > 0,
-                             promising=lambda m: attempt(m) is not None):
+    for law_model in _models(controller, first, slope0, layer, multiples, usable=lambda tau: edot_bound(tau) > 0):
         got = attempt(law_model)
         if got is not None:
             return got
@@ -548,30 +546,33 @@ class _Model:
 
 
 def _models(controller: SteerController, first: Callable[[], LawSector], slope0: float, layer: float,
-            multiples: tuple[float, ...], *, usable: Callable[[float], bool],
-            promising: Callable[[_Model], bool]):
-    """The law's sectors on |s̄| ≤ m·layer, then (two-input laws) the clipped sectors of :data:`CLIPPED_SECTORS`.
+            multiples: tuple[float, ...], *, usable: Callable[[float], bool]):
+    """The law's sectors on |s̄| ≤ m·layer; for two-input laws first the clipped sectors of
+    :data:`CLIPPED_SECTORS`, then the law's own (issue 23, fourth round: the ripple of a Table-1 law makes its
+    own sector fail where a clipped one holds, and its branch and bound costs more than a clipped sector's).
 
-    A branch and bound costs seconds for a two-input law, so a model is only built where a necessary condition
-    holds: its torque bound (≥ |τ| at a grid of points) is ``usable``, and a clipped sector is ``promising``
-    (S1 or S2 hold) with the least ν̄ it can have, the largest excess at a grid of points (S1 and S2 only get
-    harder as ν̄ grows: the LMI's ν-column and S2's η grow with it, the rate bound shrinks)."""
-    for m in multiples:
-        if controller.law.n_inputs > 1 and not usable(torque_floor(cast(FuzzyPDLaw, controller.law), m * layer)):
-            continue  # its torque bound β·Y + ν̄ ≥ the floor already leaves no rate margin: no branch and bound
-        sec = first() if m == multiples[0] else law_sector(controller.law, s_max=m * layer)
-        yield _Model("sector", (sec.alpha, sec.beta), sec.band_torque, sec.beta * sec.s_max + sec.band_torque,
-                     sec.s_max, sec.alpha, sector_dict(sec))
+    A model is only built where its torque bound (≥ |τ| and ≥ (τ/s̄)·Y at a grid of points and along the band's
+    edges, :func:`~stablefuzzy.stability.slope.secant_floor`) is ``usable``. (Until issue 23's fourth round a
+    clipped sector's branch and bound cost ≈ 3 s and was only run where S1 or S2 held with the least ν̄ it can
+    have; with the slope bounds it costs ≈ 0.2 s, less than that attempt.)"""
+    def law_sectors():
+        for m in multiples:
+            if controller.law.n_inputs > 1:
+                _, hi_k, tau_max = secant_floor(cast(FuzzyPDLaw, controller.law), m * layer)
+                if not usable(max(tau_max, hi_k * m * layer)):
+                    continue  # its torque bound β·Y + ν̄ ≥ this floor leaves no rate margin: no branch and bound
+            sec = first() if m == multiples[0] else law_sector(controller.law, s_max=m * layer)
+            yield _Model("sector", (sec.alpha, sec.beta), sec.band_torque, sec.beta * sec.s_max + sec.band_torque,
+                         sec.s_max, sec.alpha, sector_dict(sec))
+
     if controller.law.n_inputs == 1:
+        yield from law_sectors()
         return
     law = cast(FuzzyPDLaw, controller.law)
-    for m, (lo, hi) in CLIPPED_SECTORS:  # ~3 s each
+    for m, (lo, hi) in CLIPPED_SECTORS:
         if not usable(hi * slope0 * m * layer):
             continue
-        floor = clipped_excess_floor(law, alpha=lo * slope0, beta=hi * slope0, s_max=m * layer)
-        if not promising(_Model("clipped sector, ν̄ ≥ its floor", (lo * slope0, hi * slope0), floor,
-                                hi * slope0 * m * layer + floor, m * layer, lo * slope0, {})):
-            continue  # fails with the least ν̄ it can have: it fails with the bound the branch and bound gives
         sec = clipped_sector(law, alpha=lo * slope0, beta=hi * slope0, s_max=m * layer)
         yield _Model("clipped sector (ripple as ν)", (sec.alpha, sec.beta), sec.band_torque,
                      sec.beta * sec.s_max + sec.band_torque, sec.s_max, sec.alpha, sector_dict(sec))
+    yield from law_sectors()  # a Table-1 law's ripple rarely leaves its own sector usable: tried last

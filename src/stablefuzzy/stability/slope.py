@@ -35,8 +35,10 @@ from stablefuzzy._checks import check_positive
 from stablefuzzy.controllers.laws import ClosedFormLaw, FuzzyPDLaw, FuzzySMCLaw, SteerLaw
 from stablefuzzy.errors import ParameterError
 from stablefuzzy.stability.continuous import enclose
+from stablefuzzy.stability.monotone import corner_lower, slopes, supports_slopes
 
-__all__ = ["LawSector", "clipped_excess_floor", "clipped_sector", "law_sector", "origin_slope", "torque_floor"]
+__all__ = ["LawSector", "clipped_excess_floor", "clipped_sector", "law_sector", "origin_slope", "secant_floor",
+           "torque_floor"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -141,6 +143,7 @@ def _sector_2d(law: FuzzyPDLaw, s_max: float, band: float, rtol: float, max_boxe
     """Sector on the box [−1, 1]² ∩ {|ŝ| ≤ Y/N_s}; boxes reaching into |ŝ| < s₀/N_s go to the band torque."""
     ns, g = law.input_scale, law.output_scale
     y_hat, b_hat = s_max / ns, band / ns
+    use_slopes = supports_slopes(law.system)
     grid = np.linspace(-1.0, 1.0, 65)
     g1, g2 = np.meshgrid(np.arange(64), np.arange(64), indexing="ij")
     boxes = np.stack((grid[g1.ravel()], grid[g1.ravel() + 1], grid[g2.ravel()], grid[g2.ravel() + 1]), axis=1)
@@ -152,8 +155,8 @@ def _sector_2d(law: FuzzyPDLaw, s_max: float, band: float, rtol: float, max_boxe
         if not boxes.size:
             break
         n_boxes += boxes.shape[0]
-        f_lo, f_hi = enclose(law.system, boxes[:, [0, 2]], boxes[:, [1, 3]])
-        f_lo, f_hi = g * f_lo[:, 0], g * f_hi[:, 0]
+        u_box = enclose(law.system, boxes[:, [0, 2]], boxes[:, [1, 3]])
+        f_lo, f_hi = g * u_box[0][:, 0], g * u_box[1][:, 0]
         pos, neg = s_lo >= b_hat, s_hi <= -b_hat
         side = pos | neg
         a = np.where(pos, s_lo, -s_hi)
@@ -168,7 +171,21 @@ def _sector_2d(law: FuzzyPDLaw, s_max: float, band: float, rtol: float, max_boxe
         width = np.maximum(boxes[:, 1] - boxes[:, 0], boxes[:, 3] - boxes[:, 2])
         inside = (s_lo > -b_hat) & (s_hi < b_hat)
         small = (width < 1e-4) | (n_boxes >= max_boxes) | inside
-        split = ~small & (~side | _refine(np.where(side, lo, np.inf), np.where(side, hi, -np.inf), r_mid, rtol))
+        loose = _refine(np.where(side, lo, np.inf), np.where(side, hi, -np.inf), r_mid, rtol)
+        open_ = np.flatnonzero(side & loose)
+        if use_slopes and open_.size:
+            # The refinement's targets (or the box's own midpoint ratio ± rtol beyond them): where the slope
+            # bounds prove τ/s̄ within them they replace the enclosure's (loose next to the band, where they
+            # would split the box to its end).
+            r_own = law.torque(mid[open_]) / s_mid[open_]
+            a_t = np.minimum(float(r_mid.min()), r_own) * (1 - rtol)
+            b_t = np.maximum(float(r_mid.max()), r_own) * (1 + rtol)
+            above, below = _secant_uppers(law, boxes[open_], (u_box[0][open_], u_box[1][open_]), pos[open_],
+                                          ((b_t, 1.0), (a_t, -1.0)))
+            lo[open_] = np.where(below <= 0, np.maximum(lo[open_], a_t), lo[open_])
+            hi[open_] = np.where(above <= 0, np.minimum(hi[open_], b_t), hi[open_])
+            loose = _refine(np.where(side, lo, np.inf), np.where(side, hi, -np.inf), r_mid, rtol)
+        split = ~small & (~side | loose)
         fin_side = side & ~split
         alpha = min(alpha, float(lo[fin_side].min(initial=np.inf)))
         beta = max(beta, float(hi[fin_side].max(initial=-np.inf)))
@@ -212,7 +229,8 @@ def law_sector(
 
 
 def clipped_sector(law: FuzzyPDLaw, *, alpha: float, beta: float, s_max: float, nu_tol: float = 0.02,
-                   nu_rtol: float = 0.02, min_width: float = 1e-5, max_boxes: int = 2_000_000) -> LawSector:
+                   nu_rtol: float = 0.02, min_width: float = 1e-5, max_boxes: int = 2_000_000,
+                   slope_test: bool = True) -> LawSector:
     """A two-input law in a *given* sector: τ = κ s̄ + ν, κ ∈ [α, β], with a sound bound ν̄ of what leaves it.
 
     The sector of :func:`law_sector` is the law's whole secant range, which the ripple of a Table-1 law along
@@ -225,12 +243,17 @@ def clipped_sector(law: FuzzyPDLaw, *, alpha: float, beta: float, s_max: float, 
     far and (1 + ``nu_rtol``) × the largest excess at an evaluated midpoint (a lower bound of the true supremum)
     are split (longer side) down to ``min_width`` or the budget; ν̄ (``band_torque``) is the largest bound over the
     final boxes — sound, and within ``nu_rtol`` of the supremum where the budget is not reached.
+
+    ``slope_test``: a box on one side of s̄ = 0 that this bound would split is first bounded by the mean-value
+    form of σ(τ − β s̄) and σ(α s̄ − τ) on the slope enclosure of the centroid (:mod:`.monotone`), of second
+    order in the box; the smaller of the two sound bounds is kept (False: the enclosure alone).
     """
     check_positive("clipped_sector", alpha=alpha, s_max=s_max, nu_tol=nu_tol)
     if not beta >= alpha:
         raise ParameterError(f"clipped_sector: need beta ≥ alpha, got {alpha}, {beta}")
     ns, g = law.input_scale, law.output_scale
     y_hat = s_max / ns
+    use_slopes = slope_test and supports_slopes(law.system)
     grid = np.linspace(-1.0, 1.0, 65)
     g1, g2 = np.meshgrid(np.arange(64), np.arange(64), indexing="ij")
     boxes = np.stack((grid[g1.ravel()], grid[g1.ravel() + 1], grid[g2.ravel()], grid[g2.ravel() + 1]), axis=1)
@@ -243,8 +266,8 @@ def clipped_sector(law: FuzzyPDLaw, *, alpha: float, beta: float, s_max: float, 
         if not boxes.size:
             break
         n_boxes += boxes.shape[0]
-        f_lo, f_hi = enclose(law.system, boxes[:, [0, 2]], boxes[:, [1, 3]])
-        f_lo, f_hi = g * f_lo[:, 0], g * f_hi[:, 0]
+        u_box = enclose(law.system, boxes[:, [0, 2]], boxes[:, [1, 3]])
+        f_lo, f_hi = g * u_box[0][:, 0], g * u_box[1][:, 0]
         pos, neg = s_lo > 0, s_hi < 0
         a, b = np.where(pos, s_lo, -s_hi), np.where(pos, s_hi, -s_lo)
         top, bottom = np.where(pos, f_hi, -f_lo), np.where(pos, f_lo, -f_hi)  # sign(s̄)·τ ∈ [bottom, top]
@@ -256,11 +279,45 @@ def clipped_sector(law: FuzzyPDLaw, *, alpha: float, beta: float, s_max: float, 
         # the largest excess at an evaluated midpoint (ν̄ ≥ the true supremum ≥ that) is not split.
         excess = max(excess, _midpoint_excess(law, boxes, alpha, beta))
         floor = max(nu_tol, nu, (1.0 + nu_rtol) * excess)
+        open_ = np.flatnonzero((viol > floor) & (pos | neg))
+        if use_slopes and open_.size:  # the mean-value bound, where the enclosure's would split the box
+            viol[open_] = np.minimum(viol[open_], _slope_excess(
+                law, boxes[open_], (u_box[0][open_], u_box[1][open_]), pos[open_], alpha, beta))
         split = (viol > floor) & (width > min_width) & (n_boxes < max_boxes)
         nu = max(nu, float(viol[~split].max(initial=0.0)))
         boxes = _halves(boxes[split])
     return LawSector(alpha=float(alpha), beta=float(beta), s_max=float(s_max), band=0.0, band_torque=nu,
                      slope_at_origin=origin_slope(law, s_max=s_max), n_boxes=n_boxes)
+
+
+def _secant_uppers(law: FuzzyPDLaw, boxes: NDArray[np.float64], centroid: tuple[NDArray[np.float64], ...],
+                   positive: NDArray[np.bool_], gains: tuple[tuple[NDArray[np.float64] | float, float], ...]
+                   ) -> list[NDArray[np.float64]]:
+    """Upper bounds of ψ = ρ·σ(τ − k s̄) over boxes on one side σ of s̄ = 0, for each (k, ρ) of ``gains``, by
+    :func:`~stablefuzzy.stability.monotone.corner_lower` on the slope enclosure (ψ ≤ ψ(v) − loss of −ψ)."""
+    ns, g = law.input_scale, law.output_scale
+    lo, hi = boxes[:, [0, 2]], boxes[:, [1, 3]]
+    u_lo, u_hi = slopes(law.system, lo, hi, centroid=(centroid[0], centroid[1]))
+    sign = np.where(positive, 1.0, -1.0)
+    width = g * float(np.ptp(law.system.compiled.out_rng[0]))
+    out = []
+    for k, rho in gains:
+        kk = np.broadcast_to(np.asarray(k, dtype=np.float64), sign.shape)[:, None]
+        flip = (rho * sign)[:, None]
+        d_lo, d_hi = g * u_lo[:, 0, :] - kk * ns, g * u_hi[:, 0, :] - kk * ns
+        p_lo, p_hi = np.where(flip > 0, d_lo, -d_hi), np.where(flip > 0, d_hi, -d_lo)
+        v, loss = corner_lower(-p_hi, -p_lo, lo, hi)
+        lin = kk[:, 0] * ns * v.sum(axis=1)
+        psi = flip[:, 0] * (law.torque(v) - lin)
+        out.append(psi - loss + 1e-12 * (width + np.abs(lin)))
+    return out
+
+
+def _slope_excess(law: FuzzyPDLaw, boxes: NDArray[np.float64], centroid: tuple[NDArray[np.float64], ...],
+                  positive: NDArray[np.bool_], alpha: float, beta: float) -> NDArray[np.float64]:
+    """Upper bounds of |ν| = max(0, σ(τ − β s̄), σ(α s̄ − τ)) over boxes on one side σ of s̄ = 0."""
+    above, below = _secant_uppers(law, boxes, centroid, positive, ((beta, 1.0), (alpha, -1.0)))
+    return np.maximum(0.0, np.maximum(above, below))
 
 
 def _midpoint_excess(law: FuzzyPDLaw, boxes: NDArray[np.float64], alpha: float, beta: float) -> float:
@@ -289,15 +346,32 @@ def clipped_excess_floor(law: FuzzyPDLaw, *, alpha: float, beta: float, s_max: f
     return _excess(law, _region_grid(law, s_max, points), alpha, beta)
 
 
-def torque_floor(law: FuzzyPDLaw, s_max: float, *, points: int = 129) -> float:
-    """A lower bound of the torque bound β·Y + ν̄ of :func:`law_sector` on |s̄| ≤ Y = ``s_max`` (default band):
-    the largest |τ| and the largest (τ/s̄)·Y (s̄ outside the band, where τ/s̄ ≤ β) at a grid of points of
-    [−1, 1]² ∩ {|s̄| ≤ Y}, by exact evaluation."""
+def secant_floor(law: FuzzyPDLaw, s_max: float, *, points: int = 129) -> tuple[float, float, float]:
+    """At a grid of points of [−1, 1]² ∩ {|s̄| ≤ Y = ``s_max``}, by exact evaluation: the least and the largest
+    τ/s̄ outside the default band of :func:`law_sector` (so α ≤ the first, β ≥ the second) and the largest |τ|.
+
+    The grid also holds 2049 points along each edge of the band, where the ripple makes the secant range
+    widest (a grid alone misses it: for the default fuzzy PD 470 N·m·s/rad instead of the 661 the branch and
+    bound proves)."""
     x = _region_grid(law, s_max, points)
+    edge = 2e-3 * s_max / law.input_scale * (1 + 1e-9)
+    x1 = np.linspace(-1.0, 1.0, 2049)
+    for t in (edge, -edge):
+        on = np.stack((x1, t - x1), axis=1)
+        x = np.vstack((x, on[np.abs(on[:, 1]) <= 1.0]))
     s = x.sum(axis=1) * law.input_scale
     tau = law.torque(x)
     out = np.abs(s) >= 2e-3 * s_max
-    return float(max(np.abs(tau).max(initial=0.0), (tau[out] / s[out]).max(initial=0.0) * s_max))
+    ratio = tau[out] / s[out]
+    return float(ratio.min(initial=np.inf)), float(ratio.max(initial=0.0)), float(np.abs(tau).max(initial=0.0))
+
+
+def torque_floor(law: FuzzyPDLaw, s_max: float, *, points: int = 129) -> float:
+    """A lower bound of the torque bound β·Y + ν̄ of :func:`law_sector` on |s̄| ≤ Y = ``s_max`` (default band):
+    the largest |τ| and the largest (τ/s̄)·Y (s̄ outside the band, where τ/s̄ ≤ β) at a grid of points of
+    [−1, 1]² ∩ {|s̄| ≤ Y}, by exact evaluation (:func:`secant_floor`)."""
+    _, hi, tau_max = secant_floor(law, s_max, points=points)
+    return max(tau_max, hi * s_max)
 
 
 def _halves(rest: NDArray[np.float64]) -> NDArray[np.float64]:
