@@ -22,7 +22,8 @@ from stablefuzzy.fuzzy import FuzzySystem, LinguisticVariable, Rule, dense_parti
 from stablefuzzy.fuzzy.rules import diagonal_rule_table, rules_from_table
 from stablefuzzy.stability import certify_fpd
 from stablefuzzy.stability.monotone import corner_lower, edge_lower, slopes, supports_slopes
-from test_stability import random_systems
+from stablefuzzy.stability.slope import clipped_sector, law_sector, origin_slope, secant_floor
+from test_stability import PHI, _random_fpd, _terms, random_systems
 
 
 def _min_max(system: FuzzySystem) -> FuzzySystem:
@@ -129,8 +130,6 @@ def test_slopes_bound_the_difference_of_any_two_points_of_the_box(system, seed, 
 @st.composite
 def two_clause_systems(draw) -> FuzzySystem:
     """Two inputs, every rule with both clauses (AND or OR, NOT drawn): where the ties of :func:`_tie_point` bite."""
-    from test_stability import _terms
-
     inputs = tuple(LinguisticVariable(f"x{i}", (-1.0, 1.0), _terms(draw, f"a{i}_", draw(st.integers(1, 3)), 0.05))
                    for i in range(2))
     out = LinguisticVariable("y", (-1.0, 1.0), _terms(draw, "b_", draw(st.integers(2, 3)), 0.05))
@@ -213,8 +212,6 @@ def _scaled(law, factor):
 def test_eq14_threshold_is_where_the_exact_margin_says() -> None:
     """The slope test decides the boxes next to the band; scaled just below the exact least margin the law
     must not be certified, just above it must be."""
-    from test_stability import _random_fpd
-
     law = _random_fpd(1.0, [0.5, 0.3, 0.2], [0.5, 0.3, 0.2], 1.3)
     cert = certify_fpd(SMC, law, margin=0.05)
     assert cert.verdict == "holds"
@@ -229,8 +226,6 @@ def test_eq14_threshold_is_where_the_exact_margin_says() -> None:
 
 @pytest.mark.parametrize("factor", [0.9, 1.0, 1.3])
 def test_eq14_with_and_without_the_slope_test_agree(factor: float) -> None:
-    from test_stability import _random_fpd
-
     law = _random_fpd(1.4, [0.5, 0.3, 0.2], [0.4, 0.4, 0.2], factor)
     fast = certify_fpd(SMC, law, margin=0.02)
     plain = certify_fpd(SMC, law, margin=0.02, slope_test=False, max_boxes=2_000_000)
@@ -238,3 +233,54 @@ def test_eq14_with_and_without_the_slope_test_agree(factor: float) -> None:
     if fast.verdict == "holds":
         assert fast.certified_lower_bound >= 0.02 and plain.certified_lower_bound >= 0.02
         assert fast.n_boxes <= plain.n_boxes
+
+
+def _dense(law, s_max: float, n: int = 801) -> tuple[np.ndarray, np.ndarray]:
+    g = np.linspace(-1.0, 1.0, n)
+    x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    s = x.sum(axis=1) * law.input_scale
+    keep = (np.abs(s) <= s_max) & (s != 0)
+    return law.torque(x[keep]), s[keep]
+
+
+def _cone_distance(tau: np.ndarray, s: np.ndarray, alpha: float, beta: float) -> np.ndarray:
+    """dist(τ, [α s̄, β s̄]) (the clipped sector's |ν|), written out from its definition."""
+    t, a = np.sign(s) * tau, np.abs(s)
+    return np.maximum(0.0, np.maximum(t - beta * a, alpha * a - t))
+
+
+def test_clipped_sector_with_and_without_the_slope_test_bounds_the_dense_ripple() -> None:
+    law = _random_fpd(1.4, [0.5, 0.3, 0.2], [0.5, 0.3, 0.2], 1.1)
+    k0 = origin_slope(law, s_max=PHI)
+    tau, s = _dense(law, PHI)
+    dist = _cone_distance(tau, s, 0.8 * k0, 1.3 * k0)
+    fast = clipped_sector(law, alpha=0.8 * k0, beta=1.3 * k0, s_max=PHI)
+    plain = clipped_sector(law, alpha=0.8 * k0, beta=1.3 * k0, s_max=PHI, slope_test=False)
+    assert dist.max() <= fast.band_torque and dist.max() <= plain.band_torque
+    # The supremum, nearly: the grid refined 20-fold around its 40 largest excesses.
+    top = np.argsort(dist)[-40:]
+    g = np.linspace(-1.0, 1.0, 801)
+    grid = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    grid = grid[(np.abs(grid.sum(axis=1)) * law.input_scale <= PHI) & (grid.sum(axis=1) != 0)]
+    d = np.linspace(-1.0 / 400, 1.0 / 400, 41)
+    local = (grid[top][:, None, None, :] + np.stack(np.meshgrid(d, d, indexing="ij"), -1)[None]).reshape(-1, 2)
+    local = local[(np.abs(local.sum(axis=1)) * law.input_scale <= PHI) & (np.abs(local) <= 1).all(axis=1)]
+    sl, tl = local.sum(axis=1) * law.input_scale, law.torque(local)
+    sup = _cone_distance(tl, sl, 0.8 * k0, 1.3 * k0)
+    assert sup.max() <= fast.band_torque <= 1.03 * sup.max()  # nu_rtol = 2 % of an evaluated excess
+    assert fast.n_boxes < plain.n_boxes
+
+
+def test_law_sector_of_a_two_input_law_holds_every_dense_ratio() -> None:
+    law = _random_fpd(1.4, [0.5, 0.3, 0.2], [0.5, 0.3, 0.2], 1.1)
+    sec = law_sector(law, s_max=PHI)
+    tau, s = _dense(law, PHI)
+    out = np.abs(s) >= sec.band
+    r = tau[out] / s[out]
+    assert sec.alpha <= r.min() and r.max() <= sec.beta
+    assert np.abs(tau[~out]).max(initial=0.0) <= sec.band_torque
+    lo, hi, _ = secant_floor(law, PHI)  # the grid and the band's edges: inside the proven sector
+    assert sec.alpha <= lo and hi <= sec.beta
+    # Not loose: the enclosures alone gave [60, 1433] N·m·s/rad here, a third and 2.3 times the dense extremes
+    # (the budget ends the refinement next to the band); the slope bounds [127, 766].
+    assert sec.alpha >= 0.6 * r.min() and sec.beta <= 1.3 * r.max()

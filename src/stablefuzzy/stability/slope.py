@@ -277,7 +277,7 @@ def clipped_sector(law: FuzzyPDLaw, *, alpha: float, beta: float, s_max: float, 
         width = np.maximum(boxes[:, 1] - boxes[:, 0], boxes[:, 3] - boxes[:, 2])
         # A box whose bound is below what ν̄ will be anyway (the largest final bound so far) or within nu_rtol of
         # the largest excess at an evaluated midpoint (ν̄ ≥ the true supremum ≥ that) is not split.
-        excess = max(excess, _midpoint_excess(law, boxes, alpha, beta))
+        excess = max(excess, _midpoint_excess(law, boxes, alpha, beta, s_max))
         floor = max(nu_tol, nu, (1.0 + nu_rtol) * excess)
         open_ = np.flatnonzero((viol > floor) & (pos | neg))
         if use_slopes and open_.size:  # the mean-value bound, where the enclosure's would split the box
@@ -320,9 +320,12 @@ def _slope_excess(law: FuzzyPDLaw, boxes: NDArray[np.float64], centroid: tuple[N
     return np.maximum(0.0, np.maximum(above, below))
 
 
-def _midpoint_excess(law: FuzzyPDLaw, boxes: NDArray[np.float64], alpha: float, beta: float) -> float:
-    """The largest |ν| = dist(τ, [α s̄, β s̄]) at the boxes' midpoints (exact evaluation): a lower bound of ν̄."""
-    return _excess(law, np.stack((boxes[:, [0, 1]].mean(axis=1), boxes[:, [2, 3]].mean(axis=1)), axis=1), alpha, beta)
+def _midpoint_excess(law: FuzzyPDLaw, boxes: NDArray[np.float64], alpha: float, beta: float, s_max: float) -> float:
+    """The largest |ν| = dist(τ, [α s̄, β s̄]) at the boxes' midpoints in the region |s̄| ≤ Y (exact evaluation): a
+    lower bound of the supremum there. (A midpoint beyond Y, of a box that straddles it, may exceed it: counting
+    those stopped the refinement up to 5 % above the supremum before issue 23's fourth round.)"""
+    mid = np.stack((boxes[:, [0, 1]].mean(axis=1), boxes[:, [2, 3]].mean(axis=1)), axis=1)
+    return _excess(law, mid[np.abs(mid.sum(axis=1)) * law.input_scale <= s_max], alpha, beta)
 
 
 def _excess(law: FuzzyPDLaw, x: NDArray[np.float64], alpha: float, beta: float) -> float:
