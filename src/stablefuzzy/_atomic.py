@@ -10,12 +10,16 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import ctypes.util
+import json
+import math
 import os
 import shutil
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
+
+import numpy as np
 
 __all__ = ["atomic_directory", "atomic_write"]
 
@@ -116,3 +120,22 @@ def atomic_directory(path: str | os.PathLike[str]) -> Iterator[Path]:
     os.replace(target, old)
     os.replace(staging, target)
     shutil.rmtree(old, ignore_errors=True)
+
+
+def _jsonable(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.generic):
+        x = x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None  # JSON has no inf/NaN: null (e.g. a settling time that never settles)
+    return x
+
+
+def write_json_atomic(path: Path, document: Any) -> None:
+    """Write JSON through a temporary file in the same directory and rename it (never a partial file)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_write(path) as fh:
+        json.dump(_jsonable(document), fh, indent=2, allow_nan=False)

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
-__all__ = ["quiet_pool"]
+__all__ = ["CERTIFY_WORKERS", "quiet_pool"]
+
+#: Processes that synthesise the laws and certify the sampled loops (:func:`~stablefuzzy.suite.sampled_certificates`).
+CERTIFY_WORKERS = min(2, os.cpu_count() or 1)
 
 
 def quiet_pool(workers: int) -> Any:

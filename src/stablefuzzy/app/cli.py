@@ -41,9 +41,10 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
     from numpy.typing import NDArray
 
-    from stablefuzzy._atomic import atomic_directory, atomic_write
+    from stablefuzzy._atomic import atomic_directory, atomic_write, write_json_atomic
+    from stablefuzzy._pool import CERTIFY_WORKERS
     from stablefuzzy.app.config import DEFAULT_CONFIG_TOML, law_section, load_config
-    from stablefuzzy.app.experiments.paper import CERTIFY_WORKERS, PaperResult, run_paper, write_json_atomic
+    from stablefuzzy.app.experiments.paper import PaperResult, run_paper
     from stablefuzzy.app.report.fuzzy_figures import plot_curve, plot_surface, plot_terms
     from stablefuzzy.app.report.paper_report import metric_rows, write_outputs
     from stablefuzzy.app.report.paper_sections import METRIC_DEFINITIONS
@@ -59,9 +60,9 @@ _DEFERRED = {
     "load_config": ("stablefuzzy.app.config", "load_config"),
     "law_section": ("stablefuzzy.app.config", "law_section"),
     "ResultCache": ("stablefuzzy.cache", "ResultCache"),
-    "CERTIFY_WORKERS": ("stablefuzzy.app.experiments.paper", "CERTIFY_WORKERS"),
+    "CERTIFY_WORKERS": ("stablefuzzy._pool", "CERTIFY_WORKERS"),
     "run_paper": ("stablefuzzy.app.experiments.paper", "run_paper"),
-    "write_json_atomic": ("stablefuzzy.app.experiments.paper", "write_json_atomic"),
+    "write_json_atomic": ("stablefuzzy._atomic", "write_json_atomic"),
     "plot_curve": ("stablefuzzy.app.report.fuzzy_figures", "plot_curve"),
     "plot_surface": ("stablefuzzy.app.report.fuzzy_figures", "plot_surface"),
     "plot_terms": ("stablefuzzy.app.report.fuzzy_figures", "plot_terms"),
@@ -77,11 +78,11 @@ _DEFERRED = {
 }
 
 
-def _load() -> None:
-    """Bind the names of :data:`_DEFERRED` in this module (a name already bound, e.g. by a test, is kept)."""
+def _load(*only: str) -> None:
+    """Bind the names of :data:`_DEFERRED` (or ``only`` these) here; a name already bound (by a test) is kept."""
     names = globals()
     for name, (module, attribute) in _DEFERRED.items():
-        if name not in names:
+        if name not in names and (not only or name in only):
             loaded = importlib.import_module(module)
             names[name] = loaded if attribute is None else getattr(loaded, attribute)
 
@@ -443,7 +444,7 @@ _FAILED = ("violated", "small_signal_unstable")
 def verify(config_path: Path | None, out: Path | None, no_cache: bool) -> int:
     """Certify eq. 12 / eq. 14 and the sampled loop (Theorem S). Exit 0: eq. 12 / 14 hold and no sampled loop is
     small-signal unstable; 1 otherwise."""
-    _load()  # the modules this command needs (not loaded for --help / --version)
+    _load("load_config", "design_controllers", "sampled_certificates", "CERTIFY_WORKERS", "write_json_atomic")
     config = load_config(config_path)
     if out is not None:
         check_writable(out, directory=True)

@@ -13,19 +13,16 @@ trajectories as CSV and the self-contained ``report.html``.
 from __future__ import annotations
 
 import dataclasses
-import json
-import math
-import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from stablefuzzy._atomic import atomic_write
+from stablefuzzy._atomic import _jsonable, write_json_atomic
+from stablefuzzy._pool import CERTIFY_WORKERS
 from stablefuzzy.app.config import Config
 from stablefuzzy.app.experiments.design_grid import run_design_grid
 from stablefuzzy.app.experiments.paper_claims import paper_claims
@@ -56,8 +53,6 @@ __all__ = ["RUN_CONTROLLERS", "PaperResult", "comparison_plants", "evaluate_run"
 #: Controllers of the comparison, in report order (the whole suite).
 RUN_CONTROLLERS = CONTROLLER_NAMES
 PLANTS = ("nominal", "perturbed")
-#: Processes that certify the sampled loops (:func:`~stablefuzzy.suite.sampled_certificates`).
-CERTIFY_WORKERS = min(2, os.cpu_count() or 1)
 #: The phases of :func:`run_paper`, in order (the keys of ``PaperResult.timings`` and of its ``steps`` callback).
 PHASES = ("design", "sampled certificates", "simulations", "design grid", "sweeps", "long holds", "claims")
 
@@ -170,25 +165,6 @@ class PaperResult:
 RUN_KEYS = ("rms_error_deg", "max_error_deg", "iae_deg_s", "hold_error_deg", "overshoot_deg", "settling_time_s",
             "voltage_tv_per_s", "voltage_hf_fraction", "energy_v2s", "saturated_fraction", *HOLD_KEYS,
             "vdot_positive_fraction")
-
-
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.generic):
-        x = x.item()
-    if isinstance(x, float) and not math.isfinite(x):
-        return None  # JSON has no inf/NaN: null (e.g. a settling time that never settles)
-    return x
-
-
-def write_json_atomic(path: Path, document: Any) -> None:
-    """Write JSON through a temporary file in the same directory and rename it (never a partial file)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_write(path) as fh:
-        json.dump(_jsonable(document), fh, indent=2, allow_nan=False)
 
 
 def evaluate_run(config: Config, result: SimulationResult, *, boundary_layer: float) -> list[dict[str, Any]]:
