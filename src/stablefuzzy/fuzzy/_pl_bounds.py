@@ -10,7 +10,7 @@ import numba as nb
 import numpy as np
 
 from stablefuzzy.fuzzy._pl_integrate import integrate_split
-from stablefuzzy.fuzzy._pl_kernel import _add_set, _decode_ops, _scratch, _trap, _unpack
+from stablefuzzy.fuzzy._pl_kernel import _add_set, _box_membership, _decode_ops, _scratch, _unpack
 
 
 @nb.njit(cache=True)
@@ -87,10 +87,7 @@ def mamdani_enclose(lo, hi, fl, it):
             xh = min(max(hi[b, i], in_rng[i, 0]), in_rng[i, 1])
             for t in range(in_n[i]):
                 pa, pb, pc, pd = in_p[i, t, 0], in_p[i, t, 1], in_p[i, t, 2], in_p[i, t, 3]
-                vl = _trap(xl, pa, pb, pc, pd)
-                vh = _trap(xh, pa, pb, pc, pd)
-                mu[i, t] = min(vl, vh)
-                mu_hi[i, t] = 1.0 if (xl <= pc and xh >= pb) else max(vl, vh)
+                mu[i, t], mu_hi[i, t] = _box_membership(xl, xh, pa, pb, pc, pd)
         for side in range(2):
             for o in range(n_out):
                 counts[o] = 0

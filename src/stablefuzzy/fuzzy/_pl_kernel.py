@@ -56,6 +56,15 @@ def _trap(x, a, b, c, d):
 
 
 @nb.njit(cache=True, inline="always")
+def _box_membership(xl, xh, a, b, c, d):
+    """Bounds of a trapezoid's membership over [xl, xh]: unimodal, so between its values at the ends (1 where the
+    interval meets the plateau)."""
+    vl = _trap(xl, a, b, c, d)
+    vh = _trap(xh, a, b, c, d)
+    return min(vl, vh), (1.0 if (xl <= c and xh >= b) else max(vl, vh))
+
+
+@nb.njit(cache=True, inline="always")
 def _and_or(ant, neg, is_or, r, mu, n_in, and_prod, or_probor):
     """Firing strength of rule r (without its weight) from the membership degrees mu[i, term]."""
     if is_or[r]:

@@ -34,7 +34,7 @@ import numpy as np
 
 from stablefuzzy.fuzzy._pl_bounds import _split_moments_into
 from stablefuzzy.fuzzy._pl_integrate import AGG_MAX
-from stablefuzzy.fuzzy._pl_kernel import _decode_ops, _scratch, _trap, _unpack
+from stablefuzzy.fuzzy._pl_kernel import _box_membership, _decode_ops, _scratch, _unpack
 
 _WIDEN = 1e-12  # relative widening of every slope bound, far above the rounding of these few operations
 
@@ -287,10 +287,7 @@ def mamdani_slopes(lo, hi, centroid, fl, it):
             beyond = lo[b, i] < in_rng[i, 0] or hi[b, i] > in_rng[i, 1]
             for t in range(in_n[i]):
                 pa, pb, pc, pd = in_p[i, t, 0], in_p[i, t, 1], in_p[i, t, 2], in_p[i, t, 3]
-                vl = _trap(xl, pa, pb, pc, pd)
-                vh = _trap(xh, pa, pb, pc, pd)
-                mu[i, t] = min(vl, vh)
-                mu_hi[i, t] = 1.0 if (xl <= pc and xh >= pb) else max(vl, vh)
+                mu[i, t], mu_hi[i, t] = _box_membership(xl, xh, pa, pb, pc, pd)
                 if xh > xl:
                     sl, sh = _trap_slopes(xl, xh, pa, pb, pc, pd)
                     if beyond:  # the clipped part of the box: slope 0
