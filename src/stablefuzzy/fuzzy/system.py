@@ -193,19 +193,20 @@ class FuzzySystem:
                         f"system {self.name!r}: output {label!r} term {term_label!r} is "
                         f"{term.mf.matlab_name}, not allowed in a {self.kind} system"
                     )
-        for k, rule in enumerate(self.rules):
-            where = f"system {self.name!r}: rule {k + 1}"
-            if len(rule.antecedent) != len(self.inputs) or len(rule.consequent) != len(self.outputs):
+        n_in, n_out = len(self.inputs), len(self.outputs)
+        sizes_in, sizes_out = [v.n_terms for v in self.inputs], [v.n_terms for v in self.outputs]
+        for k, rule in enumerate(self.rules):  # (a synthesis builds ≈ 10³ systems of 81 rules: kept lean)
+            if len(rule.antecedent) != n_in or len(rule.consequent) != n_out:
                 raise ParameterError(
-                    f"{where}: {len(rule.antecedent)} antecedent / {len(rule.consequent)} consequent entries "
-                    f"for {len(self.inputs)} inputs / {len(self.outputs)} outputs"
+                    f"system {self.name!r}: rule {k + 1}: {len(rule.antecedent)} antecedent / "
+                    f"{len(rule.consequent)} consequent entries for {n_in} inputs / {n_out} outputs"
                 )
-            for t, var in zip(rule.antecedent, self.inputs, strict=True):
-                if t is not None and t >= var.n_terms:
-                    raise ParameterError(f"{where}: input {var.name!r} has {var.n_terms} terms, rule names {t + 1}")
-            for t, var in zip(rule.consequent, self.outputs, strict=True):
-                if t is not None and t >= var.n_terms:
-                    raise ParameterError(f"{where}: output {var.name!r} has {var.n_terms} terms, rule names {t + 1}")
+            for side, entries, sizes, variables in (("input", rule.antecedent, sizes_in, self.inputs),
+                                                    ("output", rule.consequent, sizes_out, self.outputs)):
+                for t, n, var in zip(entries, sizes, variables, strict=True):
+                    if t is not None and t >= n:
+                        raise ParameterError(f"system {self.name!r}: rule {k + 1}: {side} {var.name!r} has {n} "
+                                             f"terms, rule names {t + 1}")
 
     def _compile(self) -> Compiled:
         n_in, n_rules = len(self.inputs), len(self.rules)

@@ -15,7 +15,10 @@ boundary layer (eq. (6)-(8)). We check it **soundly**, by branch and bound over 
    bounded by its values at the ends of the box's range of s̄ (or ŝ).
 2. *Decision.* The margin is relative, r = sign(s̄)·τ_fuzzy / |τ_smc| − 1, and the condition is r ≥ 0
    (which also demands the same sign). A box whose enclosure gives r ≥ 0 is certified; a box whose midpoint,
-   evaluated exactly, gives r < −ε_round is a *witness* of violation; any other box is bisected (1-D) or split
+   evaluated exactly, gives r < −ε_round is a *witness* of violation; for the fuzzy PD a box the enclosure
+   leaves open is tried by the slope test (:class:`_SlopeTest`: a lower bound of σ(τ_fuzzy − (1 + m)τ_smc) from
+   one exact evaluation and the slope enclosure of the centroid, :mod:`.monotone` — of second order, so the
+   boxes next to the band need not be narrower than a fraction of it); any other box is bisected (1-D) or split
    along its longer side (2-D). A box smaller than ``box_tol`` that is neither is reported *undecided*.
 3. *The origin.* At s̄ = 0 both sides vanish; the relative condition is undefined there. The certificate
    covers ``origin_tol ≤ |s̄|`` (``|ŝ| ≥ origin_tol`` for the fuzzy PD: a thin band along the anti-diagonal is

@@ -16,7 +16,9 @@ The bounds are **sound**, as for eq. (12)/(14):
   τ/s̄ ∈ [f_lo/b or f_lo/a, f_hi/a or f_hi/b] (by the signs); the negative side likewise. Boxes whose bounds are
   looser than ``rtol`` against the exact ratio at the midpoints are split, within a budget; the final α, β are
   the extremes over all boxes — an outer bound, never a sample. Boxes that reach into the band (or are too
-  small to split) contribute |τ| + β|s̄| to ν̄.
+  small to split) contribute |τ| + β|s̄| to ν̄. For the two-input laws a box those bounds would split is first
+  tried by the mean-value bounds on the slope enclosure of the centroid (:mod:`.monotone`): τ − k s̄ as one
+  function, of second order in the box.
 
 ``slope_at_origin`` is the law's small-signal gain dτ/ds̄ at 0 (closed form for the SMC, the secant at
 10⁻⁹·Φ by exact evaluation for the fuzzy laws): the gain of the loop linearised at the equilibrium, used for
