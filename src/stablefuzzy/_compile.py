@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 #: The groups of kernels, balanced for two processes (name → function of this module).
-GROUPS = ("_evaluation_kernels", "_certificate_and_plant_kernels")
+GROUPS = ("_inference_and_plant_kernels", "_certificate_kernels")
 
 
 def compile_kernels(*, workers: int = 1) -> float:
@@ -55,31 +55,20 @@ def _table1() -> Any:
     )
 
 
-def _evaluation_kernels() -> None:
-    """The strong-partition and the general piecewise-linear inference kernels, and the split moments."""
-    from stablefuzzy.fuzzy import FuzzySystem, LinguisticVariable, Rule, Term, TrapMF, uniform_partition
-
-    fpd = _table1()
-    fpd.evaluate(np.zeros((1, 2)))  # strong-partition kernel (one row kernel serves every batch size)
-    fpd.split_moments(fpd.firing_strengths(np.zeros((1, 2))))
-    trap = [LinguisticVariable(n, (0.0, 1.0), (Term("t", TrapMF((0.0, 0.2, 0.6, 1.0))),)) for n in "ab"]
-    general = FuzzySystem(tuple(trap), (uniform_partition("y", 3),), (Rule((0, 0), (1,)),))  # not strong
-    general.evaluate(np.full((1, 2), 0.5))  # the general piecewise-linear kernel (also from firing strengths)
-
-
-def _certificate_and_plant_kernels() -> None:
-    """The certificates' enclosure and slope kernels, the simulator and the plant's batch functions."""
+def _inference_and_plant_kernels() -> None:
+    """The strong-partition and the general piecewise-linear inference kernels, the simulator and the plant's
+    batch functions."""
     from stablefuzzy.controllers.base import SteerPD
+    from stablefuzzy.fuzzy import FuzzySystem, LinguisticVariable, Rule, Term, TrapMF, uniform_partition
     from stablefuzzy.plant import agv, kernel, load_params
     from stablefuzzy.plant.actuator import terminal_voltage
     from stablefuzzy.references import default_reference
     from stablefuzzy.simulate import simulate
-    from stablefuzzy.stability import enclose
-    from stablefuzzy.stability.monotone import slopes
 
-    lo, hi = np.zeros((1, 2)), np.full((1, 2), 0.1)
-    centroid = enclose(_table1(), lo, hi)
-    slopes(_table1(), lo, hi, centroid=centroid)  # the slope enclosure of the eq. (14) certificate
+    trap = [LinguisticVariable(n, (0.0, 1.0), (Term("t", TrapMF((0.0, 0.2, 0.6, 1.0))),)) for n in "ab"]
+    general = FuzzySystem(tuple(trap), (uniform_partition("y", 3),), (Rule((0, 0), (1,)),))  # not strong
+    general.evaluate(np.full((1, 2), 0.5))  # the general piecewise-linear kernel (also from firing strengths)
+    _table1().evaluate(np.zeros((1, 2)))  # strong-partition kernel (one row kernel serves every batch size)
     plant = load_params()
     simulate(plant, SteerPD(0.01, kp=10.0, kd=1.0), default_reference(), t_final=0.02)
     state = agv.cruise_state(plant, 1.0)  # the batch functions outside the simulator (python-control, gains, tests)
@@ -90,6 +79,18 @@ def _certificate_and_plant_kernels() -> None:
     agv.accelerations(state, np.zeros((1, 2)), plant)
     kernel.state_derivative(state, np.zeros((1, 2)), plant)
     terminal_voltage(np.zeros(3), np.zeros(3), plant.steer_motor)
+
+
+def _certificate_kernels() -> None:
+    """The certificates' kernels: split moments, enclosure and slopes (they share the compiled split-moment
+    integrals)."""
+    from stablefuzzy.stability import enclose
+    from stablefuzzy.stability.monotone import slopes
+
+    fpd = _table1()
+    fpd.split_moments(fpd.firing_strengths(np.zeros((1, 2))))
+    lo, hi = np.zeros((1, 2)), np.full((1, 2), 0.1)
+    slopes(fpd, lo, hi, centroid=enclose(fpd, lo, hi))  # the enclosure, then the slope enclosure of eq. (14)
 
 
 if __name__ == "__main__":  # pragma: no cover - run by the Makefile

@@ -355,11 +355,12 @@ def secant_floor(law: FuzzyPDLaw, s_max: float, *, points: int = 129) -> tuple[f
     """At a grid of points of [−1, 1]² ∩ {|s̄| ≤ Y = ``s_max``}, by exact evaluation: the least and the largest
     τ/s̄ outside the default band of :func:`law_sector` (so α ≤ the first, β ≥ the second) and the largest |τ|.
 
-    The grid also holds 2049 points along each edge of the band, where the ripple makes the secant range
-    widest (a grid alone misses it: for the default fuzzy PD 470 N·m·s/rad instead of the 661 the branch and
-    bound proves)."""
+    The grid also holds 2049 points along each of the lines |s̄| = 2 s₀ next to the band, where the ripple makes
+    the secant range widest (a grid alone misses it: for the default fuzzy PD it gave 470 N·m·s/rad where the
+    enclosures alone proved 661 and the slope bounds 501); at twice the band, so that they stay outside it where
+    the branch and bound widens it by its straddling boxes."""
     x = _region_grid(law, s_max, points)
-    edge = 2e-3 * s_max / law.input_scale * (1 + 1e-9)
+    edge = 4e-3 * s_max / law.input_scale
     x1 = np.linspace(-1.0, 1.0, 2049)
     for t in (edge, -edge):
         on = np.stack((x1, t - x1), axis=1)
