@@ -349,11 +349,11 @@ class _SlopeTest:
         f_hi = self.g * u_hi[:, 0, :] - self.c * d_lo[:, None]
         p_lo = np.where(positive[:, None], f_lo, -f_hi)
         p_hi = np.where(positive[:, None], f_hi, -f_lo)
-        clear = np.where(positive, s_lo >= self.tol, s_hi <= -self.tol)
-        v_c, loss_c = corner_lower(p_lo, p_hi, lo, hi)
-        v_e, loss_e = edge_lower(p_lo, p_hi, lo, hi, side=sign, edge=self.tol)
-        v = np.where(clear[:, None], v_c, v_e)
-        loss = np.where(clear, loss_c, loss_e)
+        v, loss = corner_lower(p_lo, p_hi, lo, hi)
+        edge = np.flatnonzero(~np.where(positive, s_lo >= self.tol, s_hi <= -self.tol))  # boxes reaching the band
+        if edge.size:
+            v[edge], loss[edge] = edge_lower(p_lo[edge], p_hi[edge], lo[edge], hi[edge], side=sign[edge],
+                                             edge=self.tol)
         law_v = self.c * self.law(v.sum(axis=1))
         tau_v = self.g * self.system.evaluate(v)[:, 0]
         slack = _ROUND * (self.g * self.width + np.abs(law_v))
