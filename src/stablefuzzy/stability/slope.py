@@ -39,8 +39,7 @@ from stablefuzzy.errors import ParameterError
 from stablefuzzy.stability.continuous import enclose
 from stablefuzzy.stability.monotone import corner_lower, slopes, supports_slopes
 
-__all__ = ["LawSector", "clipped_excess_floor", "clipped_sector", "law_sector", "origin_slope", "secant_floor",
-           "torque_floor"]
+__all__ = ["LawSector", "clipped_sector", "law_sector", "origin_slope", "secant_floor"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -345,12 +344,6 @@ def _region_grid(law: FuzzyPDLaw, s_max: float, points: int) -> NDArray[np.float
     return x[np.abs(x.sum(axis=1)) * law.input_scale <= s_max]
 
 
-def clipped_excess_floor(law: FuzzyPDLaw, *, alpha: float, beta: float, s_max: float, points: int = 129) -> float:
-    """The largest |ν| = dist(τ, [α s̄, β s̄]) at a grid of points of [−1, 1]² ∩ {|s̄| ≤ Y}: a lower bound of the
-    ν̄ of :func:`clipped_sector` (which bounds the supremum)."""
-    return _excess(law, _region_grid(law, s_max, points), alpha, beta)
-
-
 def secant_floor(law: FuzzyPDLaw, s_max: float, *, points: int = 129) -> tuple[float, float, float]:
     """At a grid of points of [−1, 1]² ∩ {|s̄| ≤ Y = ``s_max``}, by exact evaluation: the least and the largest
     τ/s̄ outside the default band of :func:`law_sector` (so α ≤ the first, β ≥ the second) and the largest |τ|.
@@ -370,14 +363,6 @@ def secant_floor(law: FuzzyPDLaw, s_max: float, *, points: int = 129) -> tuple[f
     out = np.abs(s) >= 2e-3 * s_max
     ratio = tau[out] / s[out]
     return float(ratio.min(initial=np.inf)), float(ratio.max(initial=0.0)), float(np.abs(tau).max(initial=0.0))
-
-
-def torque_floor(law: FuzzyPDLaw, s_max: float, *, points: int = 129) -> float:
-    """A lower bound of the torque bound β·Y + ν̄ of :func:`law_sector` on |s̄| ≤ Y = ``s_max`` (default band):
-    the largest |τ| and the largest (τ/s̄)·Y (s̄ outside the band, where τ/s̄ ≤ β) at a grid of points of
-    [−1, 1]² ∩ {|s̄| ≤ Y}, by exact evaluation (:func:`secant_floor`)."""
-    _, hi, tau_max = secant_floor(law, s_max, points=points)
-    return max(tau_max, hi * s_max)
 
 
 def _halves(rest: NDArray[np.float64]) -> NDArray[np.float64]:
