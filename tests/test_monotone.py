@@ -284,3 +284,28 @@ def test_law_sector_of_a_two_input_law_holds_every_dense_ratio() -> None:
     # Not loose: the enclosures alone gave [60, 1433] N·m·s/rad here, a third and 2.3 times the dense extremes
     # (the budget ends the refinement next to the band); the slope bounds [127, 766].
     assert sec.alpha >= 0.6 * r.min() and sec.beta <= 1.3 * r.max()
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(1.0, 100.0), st.floats(0.0, 20.0), st.floats(0.05, 2.0), st.floats(-3.0, 3.0),
+       st.one_of(st.just(0.0), st.floats(1e-6, 3.0)), st.booleans())
+def test_switching_law_slope_range_holds_every_difference_quotient(k1, k2, phi, a, width, at_kink) -> None:
+    # τ(s̄) = sat(s̄/Φ)(K₁ + K₂|s̄|): every difference quotient over [s_lo, s_hi] lies in the slope range (mean
+    # value), and the range is reached (the ends of each smooth piece): the eq. (14) slope test relies on both.
+    from stablefuzzy.controllers.laws import SwitchingLaw
+
+    law = SwitchingLaw(k1=k1, k2=k2, boundary_layer=phi)
+    lo_s = phi - width / 2 if at_kink else a  # straddling the kink at Φ, or anywhere (0 and −Φ included)
+    hi_s = lo_s + width
+    d_lo, d_hi = law.slope_range(np.array([lo_s]), np.array([hi_s]))
+    assert d_lo[0] <= d_hi[0]
+    if width == 0.0:
+        return
+    s = np.linspace(lo_s, hi_s, 2001)
+    tau = law.torque(s)
+    q = np.diff(tau) / np.diff(s)
+    tol = 1e-9 * (k1 / phi + k2) + 8 * np.finfo(float).eps * np.abs(tau).max() / (width / 2000)  # rounding
+    assert np.all(q >= d_lo[0] - tol) and np.all(q <= d_hi[0] + tol)
+    # Within a grid cell the slope moves by at most 2K₂/Φ per unit of s̄ (inside the layer): the range is reached.
+    reach = 4 * k2 / phi * (width / 2000) + tol  # (two cells: the grid need not meet the kink at Φ)
+    assert q.min() <= d_lo[0] + reach and q.max() >= d_hi[0] - reach
