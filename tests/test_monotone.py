@@ -14,7 +14,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from _stability_designs import SMC, default_fpd_band, dense_fpd_grid, fpd_margins
@@ -289,6 +289,7 @@ def test_law_sector_of_a_two_input_law_holds_every_dense_ratio() -> None:
 @settings(max_examples=200, deadline=None)
 @given(st.floats(1.0, 100.0), st.floats(0.0, 20.0), st.floats(0.05, 2.0), st.floats(-3.0, 3.0),
        st.one_of(st.just(0.0), st.floats(1e-6, 3.0)), st.booleans())
+@example(1.0, 0.0, 1.0, 1e-6, 1.0, False)  # a sliver of 1e-6 beyond Φ: in the range, narrower than the grid's cells
 def test_switching_law_slope_range_holds_every_difference_quotient(k1, k2, phi, a, width, at_kink) -> None:
     # τ(s̄) = sat(s̄/Φ)(K₁ + K₂|s̄|): every difference quotient over [s_lo, s_hi] lies in the slope range (mean
     # value), and the range is reached (the ends of each smooth piece): the eq. (14) slope test relies on both.
@@ -306,6 +307,9 @@ def test_switching_law_slope_range_holds_every_difference_quotient(k1, k2, phi, 
     q = np.diff(tau) / np.diff(s)
     tol = 1e-9 * (k1 / phi + k2) + 8 * np.finfo(float).eps * np.abs(tau).max() / (width / 2000)  # rounding
     assert np.all(q >= d_lo[0] - tol) and np.all(q <= d_hi[0] + tol)
-    # Within a grid cell the slope moves by at most 2K₂/Φ per unit of s̄ (inside the layer): the range is reached.
-    reach = 4 * k2 / phi * (width / 2000) + tol  # (two cells: the grid need not meet the kink at Φ)
-    assert q.min() <= d_lo[0] + reach and q.max() >= d_hi[0] - reach
+    # Within a grid cell the slope moves by at most 2K₂/Φ per unit of s̄ (inside the layer): the range is reached —
+    # where each smooth piece holds a few cells (a sliver beyond the kink at ±Φ is in the range, not in the grid).
+    cell = width / 2000
+    if all(min(k - lo_s, hi_s - k) >= 3 * cell for k in (-phi, phi) if lo_s < k < hi_s):
+        reach = 4 * k2 / phi * cell + tol  # (two cells: the grid need not meet the kink)
+        assert q.min() <= d_lo[0] + reach and q.max() >= d_hi[0] - reach
