@@ -420,9 +420,9 @@ def run(config_path: Path | None, out: Path, no_cache: bool) -> None:
         except OSError as exc:
             raise click.ClickException(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
         with phase_progress(previous_timings(out)) as steps:
-            result = run_paper(config, steps=steps, cache=result_cache(no_cache))
+            result = run_paper(config, steps=steps, cache=(cache := result_cache(no_cache)))
             steps("writing figures and the report", 0, 1)
-            write_outputs(result, staging)
+            write_outputs(result, staging, cache=cache)
     _print_run(console, result, out / "report.html", out, time.perf_counter() - t0)
 
 

@@ -6,7 +6,10 @@ import math
 
 import numpy as np
 import pytest
-from scipy.stats import spearmanr
+from hypothesis import given
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+from scipy.stats import rankdata, spearmanr
 
 from stablefuzzy.app.experiments.claims import (
     DOES_NOT_HOLD,
@@ -15,6 +18,7 @@ from stablefuzzy.app.experiments.claims import (
     bootstrap,
     claim_record,
     mean_ratio,
+    average_ranks,
     rank_correlation,
     trend,
     verdict,
@@ -153,3 +157,17 @@ def test_a_chatter_trend_with_fewer_than_three_proven_points_is_inconclusive() -
     assert got["verdict"] == INCONCLUSIVE and got["holds"] is None
     assert got["evidence"].startswith("only 1 sweep point(s)")
     assert "1.2 (undecided)" in got["evidence"] and "2 (violated)" in got["evidence"]
+
+
+@given(arrays(np.float64, st.tuples(st.integers(1, 5), st.integers(1, 9)),
+              elements=st.sampled_from([-1.5, 0.0, 0.25, 2.0, 1e300, -0.0])))  # few values: ties everywhere
+def test_average_ranks_equal_scipy_rankdata_with_ties(a: np.ndarray) -> None:
+    """The ranks behind the trend claims are scipy's average ranks, row by row, ties (±0 too) included."""
+    np.testing.assert_array_equal(average_ranks(a), rankdata(a, axis=-1))
+    np.testing.assert_array_equal(average_ranks(a[0]), rankdata(a[0]))
+
+
+def test_average_ranks_of_a_row_with_a_nan_are_nan() -> None:
+    got = average_ranks(np.array([[1.0, np.nan, 0.0], [3.0, 1.0, 1.0]]))
+    assert np.isnan(got[0]).all()
+    np.testing.assert_array_equal(got[1], [3.0, 1.5, 1.5])

@@ -8,7 +8,7 @@ import numpy as np
 
 from stablefuzzy.app.config import Config
 from stablefuzzy.app.experiments.population import measure, run_scenario
-from stablefuzzy.app.experiments.sweeps import SWEEP_KEYS, StackedLaw, _run_stacked
+from stablefuzzy.app.experiments.sweeps import SWEEP_KEYS, StackedLaw, _stacked_job
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.suite import design_controllers
 
@@ -25,7 +25,7 @@ def test_stacked_law_gives_each_block_its_own_law() -> None:
     np.testing.assert_array_equal(StackedLaw(tuple(laws), 2).torque(s),
                                   np.concatenate([laws[0].torque(s[:2]), laws[1].torque(s[2:])]))
     plants = config.uncertainty().sample(3, seed=4)
-    stacked = _run_stacked(config, plants, smc, laws, 0.4)
+    stacked = _stacked_job((config, plants, smc, laws, 0.4))
     for j, law in enumerate(laws):  # each point measured with its own Φ (the V̇ > 0 share is outside *its* layer)
         alone = measure(config, run_scenario(config, PlantBatch(plants.values), dataclasses.replace(smc, law=law),
                                              record="metrics"), boundary_layer=law.boundary_layer)

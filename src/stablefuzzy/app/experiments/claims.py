@@ -21,10 +21,9 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.stats import rankdata
 
 __all__ = ["DOES_NOT_HOLD", "HOLDS", "INCONCLUSIVE", "MIN_PLANTS", "bootstrap", "claim_record", "combined",
-           "mean_ratio", "rank_correlation", "trend", "verdict"]
+           "average_ranks", "mean_ratio", "rank_correlation", "trend", "verdict"]
 
 HOLDS = "holds"
 DOES_NOT_HOLD = "does not hold"
@@ -103,13 +102,32 @@ def mean_ratio(numerator: ArrayLike, denominator: ArrayLike, *, seed: int, n_boo
                      level=level)
 
 
+def average_ranks(a: ArrayLike) -> NDArray[np.float64]:
+    """The ranks 1 … n along the last axis, tied values sharing the mean of their ranks (``scipy.stats.rankdata``'s
+    ``"average"``, without importing ``scipy.stats``: a second of a cached run); a row with a NaN is all NaN."""
+    a = np.asarray(a, dtype=np.float64)
+    order = np.argsort(a, axis=-1, kind="stable")
+    s = np.take_along_axis(a, order, axis=-1)
+    n = a.shape[-1]
+    idx = np.broadcast_to(np.arange(n), a.shape)
+    starts = np.ones(a.shape, dtype=bool)
+    starts[..., 1:] = s[..., 1:] != s[..., :-1]
+    ends = np.ones(a.shape, dtype=bool)
+    ends[..., :-1] = starts[..., 1:]
+    first = np.maximum.accumulate(np.where(starts, idx, 0), axis=-1)  # where each sorted value's tie group begins
+    last = np.flip(np.minimum.accumulate(np.flip(np.where(ends, idx, n - 1), -1), axis=-1), -1)  # … and ends
+    ranks = np.empty(a.shape)
+    np.put_along_axis(ranks, order, 0.5 * (first + last) + 1.0, axis=-1)
+    return np.where(np.isnan(a).any(axis=-1, keepdims=True), np.nan, ranks)
+
+
 def rank_correlation(x: ArrayLike, y: ArrayLike) -> NDArray[np.float64] | float:
     """Spearman's ρ of ``x`` (n,) with each row of ``y`` (…, n): Pearson's correlation of the ranks (ties averaged).
 
     A constant row gives NaN. Equals ``scipy.stats.spearmanr`` for one row.
     """
-    rx = rankdata(np.asarray(x, dtype=np.float64))
-    ry = rankdata(np.asarray(y, dtype=np.float64), axis=-1)
+    rx = average_ranks(x)
+    ry = average_ranks(y)
     rx = rx - rx.mean()
     ry = ry - ry.mean(axis=-1, keepdims=True)
     with np.errstate(invalid="ignore", divide="ignore"):

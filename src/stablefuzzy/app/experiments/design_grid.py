@@ -28,9 +28,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from stablefuzzy._pool import quiet_pool
 from stablefuzzy.app.config import Config
 from stablefuzzy.app.experiments.claims import DOES_NOT_HOLD, HOLDS, INCONCLUSIVE
+from stablefuzzy.app.experiments.jobs import Jobs
 from stablefuzzy.app.experiments.population import Population, measure, run_scenario
 from stablefuzzy.cache import ResultCache
 from stablefuzzy.errors import ParameterError, SynthesisError
@@ -96,44 +96,42 @@ def grid_specs(config: Config) -> list[tuple[dict[str, float], DesignSpec]]:
 #: What each controller's design depends on among :data:`KNOBS` (the others are set to the run's design, so that
 #: points differing only there share one design and one simulation).
 _DEPENDS_ON = {"smc": ("boundary_layer",), "fsmc": KNOBS, "fpd": ("margin", "boundary_layer", "spacing")}
-Job = tuple[str, ParameterUncertainty, DesignSpec, Effects | None, ResultCache | None]
+Job = tuple[str, ParameterUncertainty, DesignSpec, Effects | None, ResultCache | None, Config, PlantBatch]
 
 
-def _design(job: Job) -> Any:
-    """One controller of the grid at one spec, or the reason it cannot be designed (run in a worker process)."""
-    name, uncertainty, spec, effects, cache = job
+def _design_and_rms(job: Job) -> NDArray[np.float64] | str:
+    """One controller of the grid designed at one spec and simulated on the grid's plants: their RMS errors
+    [deg], or the reason it cannot be designed (run in a worker process)."""
+    name, uncertainty, spec, effects, cache, config, plants = job
     try:
         suite = design_controllers(uncertainty, spec, effects=effects, only=(name,), cache=cache)
     except (SynthesisError, ParameterError) as err:
         return str(err)
-    return suite.controllers[name]
+    res = run_scenario(config, plants, suite.controllers[name], record="metrics", on_divergence="stop")
+    with np.errstate(all="ignore"):
+        m = measure(config, res, boundary_layer=spec.boundary_layer)
+    return np.asarray(np.where(res.success, m["rms_error_deg"], np.nan), dtype=np.float64)
 
 
-def _designs(jobs: list[Job], workers: int) -> list[Any]:
-    if workers <= 1 or len(jobs) <= 1:
-        return [_design(job) for job in jobs]
-    with quiet_pool(workers) as pool:  # spawned, ignoring SIGINT (a Ctrl-C stops the run, not the workers)
-        return list(pool.map(_design, jobs, chunksize=1))
-
-
-def run_design_grid(config: Config, suite: ControllerSuite, box: Population, *, workers: int = 1,
-                    cache: ResultCache | None = None,
+def run_design_grid(config: Config, suite: ControllerSuite, box: Population, *, jobs: Jobs | None = None,
                     progress: Callable[[str], None] | None = None) -> list[GridPoint]:
     """The grid of the module notes: each design's SMC, fuzzy SMC and fuzzy PD on the grid's plants.
 
     The run's own design (``suite``, already simulated on ``box``) is read off ``box``'s metrics. Every other
     controller is designed once per distinct value of the knobs it depends on (:data:`_DEPENDS_ON`: the SMC on Φ
-    only, the fuzzy PD not on the fuzzy SMC's first target), in ``workers`` processes (syntheses read from
-    ``cache`` where computed before), and simulated once on the grid's plants.
+    only, the fuzzy PD not on the fuzzy SMC's first target) and simulated once on the grid's plants, as the
+    run's ``jobs`` (:class:`~.jobs.Jobs`: read from its cache where computed before — syntheses too — the rest
+    in its worker processes).
     """
+    jobs = jobs or Jobs()
     n = config.claims.grid_plants()
     plants = PlantBatch(np.asarray(box.values[:n]))
     base = suite.spec
-    specs = grid_specs(config)
 
     def key(name: str, spec: DesignSpec) -> DesignSpec:
         return dataclasses.replace(spec, **{k: getattr(base, k) for k in KNOBS if k not in _DEPENDS_ON[name]})
 
+    specs = grid_specs(config)
     rms: dict[tuple[str, DesignSpec], NDArray[np.float64] | str] = {
         (c, base): np.asarray(box.metrics[c]["rms_error_deg"][:n]) for c in GRID_CONTROLLERS}
     todo = [job for job in dict.fromkeys((c, key(c, spec)) for _, spec in specs for c in GRID_CONTROLLERS)
@@ -141,9 +139,9 @@ def run_design_grid(config: Config, suite: ControllerSuite, box: Population, *, 
     todo.sort(key=lambda job: job[0] != "fpd")  # the fuzzy PDs first: their proofs are the longest jobs
     if progress is not None and todo:
         progress(f"designing {len(todo)} controllers for the {len(specs) - 1} more designs of the design grid")
-    built = _designs([(c, config.uncertainty(), spec, config.effects.build(), cache) for c, spec in todo], workers)
-    for (c, spec), controller in zip(todo, built, strict=True):
-        rms[(c, spec)] = controller if isinstance(controller, str) else _rms(config, plants, controller, spec)
+    work = [(c, config.uncertainty(), spec, config.effects.build(), jobs.cache, config, plants) for c, spec in todo]
+    built = jobs.map("design-grid-rms", _design_and_rms, work, keys=[(*w[:4], *w[5:]) for w in work])
+    rms.update(zip(todo, built, strict=True))
     points = []
     for knobs, spec in specs:
         got = {c: rms[(c, key(c, spec))] for c in GRID_CONTROLLERS}
@@ -151,13 +149,6 @@ def run_design_grid(config: Config, suite: ControllerSuite, box: Population, *, 
         points.append(GridPoint(knobs, not knobs, {c: v for c, v in got.items() if not isinstance(v, str)},
                                 failed or None))
     return points
-
-
-def _rms(config: Config, plants: PlantBatch, controller: Any, spec: DesignSpec) -> NDArray[np.float64]:
-    res = run_scenario(config, plants, controller, record="metrics", on_divergence="stop")
-    with np.errstate(all="ignore"):
-        m = measure(config, res, boundary_layer=spec.boundary_layer)
-    return np.asarray(np.where(res.success, m["rms_error_deg"], np.nan), dtype=np.float64)
 
 
 def grid_verdict(verdicts: Sequence[str | None]) -> str:

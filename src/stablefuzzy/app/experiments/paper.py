@@ -25,6 +25,7 @@ from stablefuzzy._atomic import _jsonable, write_json_atomic
 from stablefuzzy._pool import CERTIFY_WORKERS
 from stablefuzzy.app.config import Config
 from stablefuzzy.app.experiments.design_grid import run_design_grid
+from stablefuzzy.app.experiments.jobs import Jobs
 from stablefuzzy.app.experiments.paper_claims import paper_claims
 from stablefuzzy.app.experiments.population import (
     POPULATION_LABELS,
@@ -32,10 +33,10 @@ from stablefuzzy.app.experiments.population import (
     box_plants,
     box_position,
     drift_tolerances,
-    hold_readouts,
     measure,
     outside_fraction,
     outside_plants,
+    settle_readouts,
     simulate_sets,
 )
 from stablefuzzy.app.experiments.sweeps import Sweep, run_sweeps
@@ -233,25 +234,26 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None,
     box = box_plants(config)
     sets = {"runs": comparison_plants(config), "box": box,
             "outside": outside_plants(config)}
-    measured, results = simulate_sets(config, suite, sets, controllers=RUN_CONTROLLERS, keep="runs", progress=note)
-    runs = run_rows(measured["runs"])
-    populations = {n: Population(n, np.asarray(sets[n].values, dtype=np.float64), measured[n])
-                   for n in ("box", "outside")}
-    lap("simulations")
-    grid = run_design_grid(config, suite, populations["box"], workers=CERTIFY_WORKERS, cache=cache, progress=note)
-    lap("design grid")
-    note("sweeping boundary layer and membership density for the trend claims")
-    few = PlantBatch(box.values[: config.claims.sweep_plants])
-    sweeps = run_sweeps(config, suite, few, uncertainty=config.uncertainty(), effects=config.effects.build(),
-                        workers=CERTIFY_WORKERS, cache=cache)
-    lap("sweeps")
-    note(f"fpd and fp(i+d) on {few.size} plants with {config.claims.settle_hold:g}-s holds (the hold-error claim)")
-    settle_config = config.settle_scenario()
-    _, settle_runs = simulate_sets(settle_config, suite, {"settle": few}, controllers=("fpd", "fpid"),
-                                   keep="settle")
-    drift = {c: drift_tolerances(suite.controllers[c]) for c in ("fpd", "fpid")}
-    readouts = hold_readouts(settle_config, settle_runs, lengths=config.claims.hold_lengths(),
-                             boundary_layer=suite.spec.boundary_layer, drift=drift)
+    with Jobs(CERTIFY_WORKERS, cache) as jobs:  # one pool for every simulation of the run, started if needed
+        measured, results = simulate_sets(config, suite, sets, controllers=_longest_first(RUN_CONTROLLERS),
+                                          keep="runs", progress=note, jobs=jobs)
+        results = {c: results[c] for c in RUN_CONTROLLERS}
+        runs = run_rows({n: measured["runs"][n] for n in RUN_CONTROLLERS})
+        populations = {n: Population(n, np.asarray(sets[n].values, dtype=np.float64),
+                                     {c: measured[n][c] for c in RUN_CONTROLLERS}) for n in ("box", "outside")}
+        lap("simulations")
+        grid = run_design_grid(config, suite, populations["box"], jobs=jobs, progress=note)
+        lap("design grid")
+        note("sweeping boundary layer and membership density for the trend claims")
+        few = PlantBatch(box.values[: config.claims.sweep_plants])
+        sweeps = run_sweeps(config, suite, few, uncertainty=config.uncertainty(), effects=config.effects.build(),
+                            workers=CERTIFY_WORKERS, cache=cache, jobs=jobs)
+        lap("sweeps")
+        note(f"fpd and fp(i+d) on {few.size} plants with {config.claims.settle_hold:g}-s holds (the hold-error claim)")
+        settle_config = config.settle_scenario()
+        drift = {c: drift_tolerances(suite.controllers[c]) for c in ("fpd", "fpid")}
+        readouts = settle_readouts(settle_config, suite, few, controllers=("fpd", "fpid"),
+                                   lengths=config.claims.hold_lengths(), drift=drift, jobs=jobs)
     # the settle population's metrics: the whole long holds, judged with the controllers' own drift bounds
     populations["settle"] = Population("settle", np.asarray(few.values, dtype=np.float64),
                                        readouts[config.claims.settle_hold])
@@ -264,6 +266,15 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None,
     inside = {n: _inside(results[n], certs.get(n), sampled.get(n)) for n in CONTROLLER_NAMES
               if n in certs or n in sampled}
     return PaperResult(config, suite, results, runs, populations, sweeps, claims, timings, sampled, inside)
+
+
+#: The comparison's controllers that simulate longest (the computed-torque SMC's regressor, the fuzzy laws):
+#: given to the workers first, so that the last job to finish is a short one.
+_SLOW = ("smc_ct", "smc", "fpid", "fpd", "fsmc")
+
+
+def _longest_first(names: tuple[str, ...]) -> tuple[str, ...]:
+    return tuple(sorted(names, key=lambda n: _SLOW.index(n) if n in _SLOW else len(_SLOW)))
 
 
 def _inside(result: SimulationResult, continuous: Certificate | None,

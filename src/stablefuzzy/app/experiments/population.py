@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stablefuzzy.app.config import Config
+from stablefuzzy.app.experiments.jobs import Jobs
 from stablefuzzy.errors import ParameterError
 from stablefuzzy.metrics import steering_metrics
 from stablefuzzy.plant.agv import STEER
@@ -37,7 +38,7 @@ from stablefuzzy.suite import ControllerSuite
 
 __all__ = ["POPULATION_LABELS", "STEER_ENCODER_RESOLUTION", "Population", "box_plants", "box_position",
            "drift_tolerances", "measure", "outside_plants",
-           "run_scenario", "select_members", "simulate_sets"]
+           "run_scenario", "select_members", "settle_readouts", "simulate_sets"]
 
 #: Name → description of the two populations (module notes).
 POPULATION_LABELS = {
@@ -266,30 +267,72 @@ def simulate_sets(
     controllers: Sequence[str],
     keep: str,
     progress: Callable[[str], None] | None = None,
+    jobs: Jobs | None = None,
 ) -> tuple[dict[str, dict[str, dict[str, NDArray[np.float64]]]], dict[str, SimulationResult]]:
     """Every controller on the union of the plant ``sets`` in one batched simulation per controller.
 
     Returns set → controller → :func:`measure`'s metrics of that set's members (NaN for a member that
     diverged), and controller → the recorded result of set ``keep`` only (``record="full"``: the figures and
-    the trajectories). Each member's arithmetic is the same whether it runs alone or in the batch.
+    the trajectories). Each member's arithmetic is the same whether it runs alone or in the batch. ``jobs``: the
+    run's :class:`~.jobs.Jobs` (its cache and worker processes; default: here, uncached).
     """
     names = list(sets)
     if keep not in sets:
         raise ParameterError(f"keep = {keep!r} is none of the sets {names}")
     sizes = np.cumsum([0, *(sets[n].size for n in names)])
+    cuts = tuple((n, int(sizes[i]), int(sizes[i + 1])) for i, n in enumerate(names))
     union = PlantBatch(np.concatenate([np.asarray(sets[n].values) for n in names]))
+    todo = [(config, suite.controllers[c], union, cuts, keep, suite.spec.boundary_layer) for c in controllers]
+
+    def done(i: int) -> None:
+        if progress is not None and i + 1 < len(controllers):
+            progress(f"simulating {controllers[i + 1]} on {union.size} plants "
+                     f"({', '.join(f'{sets[n].size} {n}' for n in names)})")
+
+    if progress is not None and controllers:
+        progress(f"simulating {controllers[0]} on {union.size} plants "
+                 f"({', '.join(f'{sets[n].size} {n}' for n in names)})")
+    results = (jobs or Jobs()).map("simulate-sets", _simulate_sets_job, todo, done=done)
     metrics_out: dict[str, dict[str, dict[str, NDArray[np.float64]]]] = {n: {} for n in names}
     kept: dict[str, SimulationResult] = {}
-    for c in controllers:
-        if progress is not None:
-            progress(f"simulating {c} on {union.size} plants ({', '.join(f'{sets[n].size} {n}' for n in names)})")
-        res = run_scenario(config, union, suite.controllers[c], record="full", on_divergence="stop")
-        with np.errstate(all="ignore"):  # a diverged member's NaN samples; its metrics are set to NaN below
-            m = measure(config, res, boundary_layer=suite.spec.boundary_layer)
-        m = {k: np.where(res.success, v, np.nan) for k, v in m.items()}
-        for i, n in enumerate(names):
-            part = slice(int(sizes[i]), int(sizes[i + 1]))
-            metrics_out[n][c] = {k: v[part] for k, v in m.items()}
-            if n == keep:
-                kept[c] = select_members(res, part)
+    for c, (per_set, kept_result) in zip(controllers, results, strict=True):
+        for n in names:
+            metrics_out[n][c] = per_set[n]
+        kept[c] = kept_result
     return metrics_out, kept
+
+
+SetsJob = tuple[Config, Any, PlantBatch, tuple[tuple[str, int, int], ...], str, float]
+
+
+def _simulate_sets_job(job: SetsJob) -> tuple[dict[str, dict[str, NDArray[np.float64]]], SimulationResult]:
+    """One controller of :func:`simulate_sets` (run in a worker process): per set its members' metrics, and the
+    recorded result of set ``keep``."""
+    config, controller, union, cuts, keep, boundary_layer = job
+    res = run_scenario(config, union, controller, record="full", on_divergence="stop")
+    with np.errstate(all="ignore"):  # a diverged member's NaN samples; its metrics are set to NaN below
+        m = measure(config, res, boundary_layer=boundary_layer)
+    m = {k: np.where(res.success, v, np.nan) for k, v in m.items()}
+    per_set = {n: {k: v[a:b] for k, v in m.items()} for n, a, b in cuts}
+    a, b = next((a, b) for n, a, b in cuts if n == keep)
+    return per_set, select_members(res, slice(a, b))
+
+
+def settle_readouts(config: Config, suite: ControllerSuite, plants: PlantBatch, *, controllers: Sequence[str],
+                    lengths: Sequence[float], drift: Mapping[str, tuple[float, float]],
+                    jobs: Jobs | None = None) -> dict[float, dict[str, dict[str, NDArray[np.float64]]]]:
+    """:func:`hold_readouts` of each controller simulated on ``plants`` in ``config``'s scenario (the long holds):
+    length → controller → metrics; ``drift``: controller → its drift bounds (:func:`drift_tolerances`);
+    ``jobs`` as in :func:`simulate_sets`."""
+    todo = [(config, c, suite.controllers[c], plants, tuple(lengths), suite.spec.boundary_layer, drift[c])
+            for c in controllers]
+    per_controller = (jobs or Jobs()).map("settle-readouts", _settle_job, todo)
+    return {length: {c: got[length][c] for c, got in zip(controllers, per_controller, strict=True)}
+            for length in lengths}
+
+
+def _settle_job(job: tuple[Config, str, Any, PlantBatch, tuple[float, ...], float, tuple[float, float]],
+                ) -> dict[float, dict[str, dict[str, NDArray[np.float64]]]]:
+    config, name, controller, plants, lengths, boundary_layer, drift = job
+    res = run_scenario(config, plants, controller, record="metrics", on_divergence="stop")
+    return hold_readouts(config, {name: res}, lengths=lengths, boundary_layer=boundary_layer, drift={name: drift})

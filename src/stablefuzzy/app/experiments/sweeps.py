@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from stablefuzzy.app.config import Config
+from stablefuzzy.app.experiments.jobs import Jobs
 from stablefuzzy.app.experiments.population import measure, run_scenario, select_members
 from stablefuzzy.cache import ResultCache
 from stablefuzzy.controllers.laws import FuzzySMCLaw, SwitchingLaw
@@ -115,10 +116,11 @@ class Sweep:
         return rows
 
 
-def _run_stacked(config: Config, plants: PlantBatch, base: SteerController, laws: Sequence[Any],
-                 boundary_layer: float) -> dict[str, NDArray[np.float64]]:
-    """Every law on ``plants`` in one batch; each block measured with its own law's Φ (an SMC point's swept
-    layer; a fuzzy SMC has none of its own: ``boundary_layer``, the design's)."""
+def _stacked_job(job: tuple[Config, PlantBatch, SteerController, Sequence[Any], float],
+                 ) -> dict[str, NDArray[np.float64]]:
+    """Every law on ``plants`` in one batch (run in a worker process); each block measured with its own law's Φ
+    (an SMC point's swept layer; a fuzzy SMC has none of its own: ``boundary_layer``, the design's)."""
+    config, plants, base, laws, boundary_layer = job
     n = plants.size
     stacked = PlantBatch(np.tile(plants.values, (len(laws), 1)))
     ctrl = dataclasses.replace(base, law=StackedLaw(tuple(laws), n))  # type: ignore[arg-type]  # duck-typed law
@@ -129,10 +131,12 @@ def _run_stacked(config: Config, plants: PlantBatch, base: SteerController, laws
 
 
 def run_sweeps(config: Config, suite: ControllerSuite, plants: PlantBatch, *, uncertainty: ParameterUncertainty,
-               effects: Effects | None = None, workers: int = 1, cache: ResultCache | None = None) -> dict[str, Sweep]:
+               effects: Effects | None = None, workers: int = 1, cache: ResultCache | None = None,
+               jobs: Jobs | None = None) -> dict[str, Sweep]:
     """The two sweeps of the module notes on ``plants`` (the eq. (12) certificates of the density sweep's laws
     and every point's sampled-data certificate over ``uncertainty``'s box read from ``cache`` where the same code
-    certified the same controller before; ``workers`` processes certify the rest)."""
+    certified the same controller before; ``workers`` processes certify the rest). The two stacked simulations
+    are the run's ``jobs`` (:class:`~.jobs.Jobs`; default: here, uncached)."""
     smc, fsmc = cast(SteerController, suite.controllers["smc"]), cast(SteerController, suite.controllers["fsmc"])
     widths = tuple(config.claims.boundary_layers)
     smc_law, base = cast(SwitchingLaw, smc.law), cast(FuzzySMCLaw, fsmc.law)
@@ -152,10 +156,12 @@ def run_sweeps(config: Config, suite: ControllerSuite, plants: PlantBatch, *, un
     certs = certify_controllers(variants, spec=suite.spec, uncertainty=uncertainty, effects=effects,
                                 workers=workers, cache=cache)
     sampled = {k: c.verdict.value for k, c in certs.items()}
-    bl = Sweep("boundary_layer", "smc", widths, _run_stacked(config, plants, smc, laws_bl, suite.spec.boundary_layer),
-               (None,) * len(widths), tuple(sampled[f"bl{j}"] for j in range(len(widths))))
+    phi = suite.spec.boundary_layer
+    runs = (jobs or Jobs()).map("sweep", _stacked_job, [(config, plants, smc, tuple(laws_bl), phi),
+                                                       (config, plants, fsmc, tuple(laws_mf), phi)])
+    bl = Sweep("boundary_layer", "smc", widths, runs[0], (None,) * len(widths),
+               tuple(sampled[f"bl{j}"] for j in range(len(widths))))
     certified = tuple(verdict(law) for law in laws_mf)
-    mf = Sweep("input_spacing", "fsmc", spacings,
-               _run_stacked(config, plants, fsmc, laws_mf, suite.spec.boundary_layer), certified,
+    mf = Sweep("input_spacing", "fsmc", spacings, runs[1], certified,
                tuple(sampled[f"mf{j}"] for j in range(len(spacings))))
     return {"boundary_layer": bl, "input_spacing": mf}

@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import io
 import os
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -31,37 +33,65 @@ from stablefuzzy.app.report.fuzzy_figures import plot_surface
 from stablefuzzy.app.report.html import write_report
 from stablefuzzy.app.report.paper_sections import METRIC_COLUMNS, sections
 from stablefuzzy.app.report.stability_figures import plot_fpd_margin, plot_fsmc_margin
+from stablefuzzy.cache import ResultCache
 from stablefuzzy.plant.params import PARAMETER_NAMES
 
-__all__ = ["METRIC_COLUMNS", "figures", "metric_rows", "write_outputs"]
+__all__ = ["METRIC_COLUMNS", "figure_recipes", "figures", "metric_rows", "render_pngs", "write_outputs"]
 
 _DPI = 110
 
 
-def figures(result: PaperResult) -> dict[str, Figure]:
-    """file name → Figure, for the files of the module docstring."""
+#: How a figure is drawn: (plot function, positional args, keyword args).
+Recipe = tuple[Callable[..., Figure], tuple[Any, ...], dict[str, Any]]
+
+
+def figure_recipes(result: PaperResult) -> dict[str, Recipe]:
+    """file name → how to draw it (:data:`Recipe`), for the figures of the module docstring."""
     res = result.results
     suite = result.suite
     smc_law = suite.smc_law
+    bl, mf = result.sweeps["boundary_layer"].rows(), result.sweeps["input_spacing"].rows()
     return {
-        "fig2_smc.png": plot_response(res["smc"], title="Fig. 2 — sliding mode controller with boundary layer"),
-        "fig3_fsmc.png": plot_response(res["fsmc"], title="Fig. 3 — fuzzy sliding mode controller"),
-        "fig4_fpd.png": plot_response(res["fpd"], title="Fig. 4 — fuzzy PD controller"),
-        "fig5_fpd_vs_fpid.png": plot_two_responses(
-            res["fpd"], res["fpid"], labels=("fuzzy PD", "fuzzy P(I+D)"),
-            title="Fig. 5 — fuzzy PD (dotted) and fuzzy P(I+D) (solid)"),
-        "overlay.png": plot_overlay(res, title="All controllers, nominal plant"),
-        "overlay_perturbed.png": plot_overlay(res, title="All controllers, perturbed plant", member=1),
-        "fpd_surface.png": plot_surface(suite.syntheses["fpd"].law.system),
-        "cert_fsmc.png": plot_fsmc_margin(smc_law, suite.syntheses["fsmc"].law, suite.certificates["fsmc"]),
-        "cert_fpd.png": plot_fpd_margin(smc_law, suite.syntheses["fpd"].law, suite.certificates["fpd"]),
-        "sweep_boundary_layer.png": plot_study(result.sweeps["boundary_layer"].rows(), parameter="boundary_layer",
-                                               xlabel="boundary layer Φ [rad/s]", title="SMC: boundary-layer width",
-                                               log_x=True),
-        "sweep_input_spacing.png": plot_study(result.sweeps["input_spacing"].rows(), parameter="input_spacing",
-                                              xlabel="membership density exponent [1]",
-                                              title="Fuzzy SMC: membership density near zero"),
+        "fig2_smc.png": (plot_response, (res["smc"],),
+                         {"title": "Fig. 2 — sliding mode controller with boundary layer"}),
+        "fig3_fsmc.png": (plot_response, (res["fsmc"],), {"title": "Fig. 3 — fuzzy sliding mode controller"}),
+        "fig4_fpd.png": (plot_response, (res["fpd"],), {"title": "Fig. 4 — fuzzy PD controller"}),
+        "fig5_fpd_vs_fpid.png": (plot_two_responses, (res["fpd"], res["fpid"]),
+                                 {"labels": ("fuzzy PD", "fuzzy P(I+D)"),
+                                  "title": "Fig. 5 — fuzzy PD (dotted) and fuzzy P(I+D) (solid)"}),
+        "overlay.png": (plot_overlay, (res,), {"title": "All controllers, nominal plant"}),
+        "overlay_perturbed.png": (plot_overlay, (res,), {"title": "All controllers, perturbed plant", "member": 1}),
+        "fpd_surface.png": (plot_surface, (suite.syntheses["fpd"].law.system,), {}),
+        "cert_fsmc.png": (plot_fsmc_margin, (smc_law, suite.syntheses["fsmc"].law, suite.certificates["fsmc"]), {}),
+        "cert_fpd.png": (plot_fpd_margin, (smc_law, suite.syntheses["fpd"].law, suite.certificates["fpd"]), {}),
+        "sweep_boundary_layer.png": (plot_study, (bl,), {"parameter": "boundary_layer", "log_x": True,
+                                                         "xlabel": "boundary layer Φ [rad/s]",
+                                                         "title": "SMC: boundary-layer width"}),
+        "sweep_input_spacing.png": (plot_study, (mf,), {"parameter": "input_spacing",
+                                                        "xlabel": "membership density exponent [1]",
+                                                        "title": "Fuzzy SMC: membership density near zero"}),
     }
+
+
+def figures(result: PaperResult) -> dict[str, Figure]:
+    """file name → Figure, for the files of the module docstring."""
+    return {name: fn(*args, **kwargs) for name, (fn, args, kwargs) in figure_recipes(result).items()}
+
+
+def render_pngs(result: PaperResult, *, cache: ResultCache | None = None) -> dict[str, bytes]:
+    """file name → the PNG of each figure; with a ``cache``, a figure drawn before from the same data by the same
+    code, matplotlib release and rcParams is read from it (drawing the figures is most of a repeated run)."""
+    import matplotlib
+
+    style = (matplotlib.__version__, repr(sorted(matplotlib.rcParams.items())), _DPI)
+    out = {}
+    for name, (fn, args, kwargs) in figure_recipes(result).items():
+        def draw(fn: Callable[..., Figure] = fn, args: tuple[Any, ...] = args,
+                 kwargs: dict[str, Any] = kwargs) -> bytes:
+            return _png(fn(*args, **kwargs))
+
+        out[name] = draw() if cache is None else cache.get_or_compute("figure-png", (fn, args, kwargs, style), draw)
+    return out
 
 
 def metric_rows(result: PaperResult) -> list[dict[str, object]]:
@@ -95,15 +125,16 @@ def _write_monte_carlo(result: PaperResult, path: Path) -> None:
         np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]  # numpy's stub: savez(file, *arrays, ...)
 
 
-def write_outputs(result: PaperResult, out_dir: str | os.PathLike[str]) -> Path:
-    """Write every output file into ``out_dir`` (created); returns the report's path."""
+def write_outputs(result: PaperResult, out_dir: str | os.PathLike[str], *, cache: ResultCache | None = None) -> Path:
+    """Write every output file into ``out_dir`` (created); returns the report's path. ``cache``: where the
+    figures are read from where drawn before (:func:`render_pngs`)."""
     out = Path(out_dir)
     (out / "trajectories").mkdir(parents=True, exist_ok=True)
     write_json_atomic(out / "metrics.json", result.metrics_document())
     for name, res in result.results.items():
         res.save_csv(out / "trajectories" / f"{name}.csv")
     _write_monte_carlo(result, out / "monte_carlo.npz")
-    pngs = {fname: _png(fig) for fname, fig in figures(result).items()}
+    pngs = render_pngs(result, cache=cache)
     for fname, data in pngs.items():
         _write_bytes(out / fname, data)
     return write_report(
