@@ -7,14 +7,16 @@ Measured, each as a fresh process (wall time, and CPU time of the process and it
 - ``stablefuzzy verify`` (the eq. (12)/(14) and sampled-data certificates of the default design) with an empty
   result cache (:mod:`stablefuzzy.cache`), so everything computed, and again from that cache;
 - ``stablefuzzy run --no-cache`` with the default configuration and the kernels cached (and its own per-phase
-  times, ``timings_s`` of ``metrics.json``);
+  times, ``timings_s`` of ``metrics.json``); then ``stablefuzzy run`` on the result cache that ``verify`` filled
+  (its design and certificates read, its simulations computed and stored), and again (everything read: the
+  simulations, the design grid, the sweeps, the long holds and the figures' PNGs);
 - ``stablefuzzy --version`` (the command line's start-up);
 - 1,000 perturbed plants simulated for 20 s (``benchmarks/simulate.py``'s case, kernels warm).
 
 With the machine (CPU, cores), the load average before and after, the date and the package version. The run's
 ``metrics.json`` is kept in ``--keep DIR`` (default a temporary directory), for ``docs/generate_results.py``.
 
-Run: ``.venv/bin/python benchmarks/timings.py [--keep DIR] [--skip-compile]`` (≈ 10 min on 2 cores).
+Run: ``.venv/bin/python benchmarks/timings.py [--keep DIR] [--skip-compile]`` (≈ 12 min on 2 cores).
 """
 
 from __future__ import annotations
@@ -93,6 +95,11 @@ def measure(keep: Path, skip_compile: bool) -> dict[str, object]:
         wall, cpu, _ = _timed([*cli, "run", "--no-cache", "--out", str(keep)], env=cold)
         rows["stablefuzzy run (default configuration, kernels cached, --no-cache)"] = (wall, cpu)
         phases = json.loads((keep / "metrics.json").read_text(encoding="utf-8"))["timings_s"]
+        with tempfile.TemporaryDirectory() as run_out:
+            wall, cpu, _ = _timed([*cli, "run", "--out", run_out], env=cold)
+            rows["stablefuzzy run (the result cache holding verify's design and certificates)"] = (wall, cpu)
+            wall, cpu, _ = _timed([*cli, "run", "--out", run_out], env=cold)
+            rows["stablefuzzy run (again: everything from the result cache)"] = (wall, cpu)
         wall, cpu, _ = _timed([*cli, "verify"], env=cold)
         rows["stablefuzzy verify (again: from the result cache)"] = (wall, cpu)
     wall, cpu, out = _timed([py, "-c", SIMULATE_1000])
