@@ -330,6 +330,7 @@ def test_a_sampled_holds_is_never_contradicted_by_simulation(name: str, options:
 
 @pytest.mark.slow  # end to end (make test measured 6:08 on a slow day, over its 5-min goal)
 def test_certificates_in_two_processes_are_those_of_one() -> None:
+    from stablefuzzy._pool import SharedPool
     from stablefuzzy.suite import sampled_certificates
 
     # Five terms: a quick synthesis, and a fuzzy SMC whose certificate ends violated (with its witness) —
@@ -337,7 +338,12 @@ def test_certificates_in_two_processes_are_those_of_one() -> None:
     suite = design_controllers(UNC, DesignSpec(n_terms=5), only=("smc", "fsmc"))
     one = sampled_certificates(suite, uncertainty=UNC)
     two = sampled_certificates(suite, uncertainty=UNC, workers=2)
-    assert list(two) == ["smc", "fsmc"]
+    with SharedPool(2) as pool:  # a command's one pool: the design's, then the certificates'
+        shared = sampled_certificates(design_controllers(UNC, DesignSpec(n_terms=5), only=("smc", "fsmc"),
+                                                         pool=pool), uncertainty=UNC, pool=pool)
+    assert list(two) == list(shared) == ["smc", "fsmc"]
+    assert {k: json.dumps(v.to_dict(), sort_keys=True) for k, v in shared.items()} == {
+        k: json.dumps(v.to_dict(), sort_keys=True) for k, v in one.items()}
     # As JSON text: a violated certificate's band is NaN, and two NaN objects never compare equal in a dict.
     assert {k: json.dumps(v.to_dict(), sort_keys=True) for k, v in two.items()} == {
         k: json.dumps(v.to_dict(), sort_keys=True) for k, v in one.items()}

@@ -28,7 +28,7 @@ import numpy as np
 
 from stablefuzzy._checks import check_nonnegative, check_positive
 from stablefuzzy._constants import CONTROLLER_NAMES, SAMPLED_LAWS, SPACING_LAWS
-from stablefuzzy._pool import quiet_pool
+from stablefuzzy._pool import SharedPool, own_or_shared, quiet_pool
 from stablefuzzy.cache import ResultCache
 from stablefuzzy.controllers.actuation import SpeedLoop, SteerMotorInverse
 from stablefuzzy.controllers.base import Controller
@@ -214,25 +214,24 @@ class _Design:
         """What :func:`_synthesise` needs for ``name`` (also the synthesis's cache key)."""
         return (name, self.switching(RECIPES[name].against), self.laws.get(name), self.spec, self.torque_limit)
 
-    def prefetch(self, names: list[str], workers: int) -> None:
-        """The syntheses ``names`` read from the cache, and those not there computed in ``workers`` spawned processes
+    def prefetch(self, names: list[str], pool: SharedPool) -> None:
+        """The syntheses ``names`` read from the cache, and those not there computed in ``pool``'s processes
         at once (each is deterministic: the same as :meth:`synthesis` computes in this one); :meth:`synthesis` hands
         them out in the order the recipes ask (as without them)."""
         jobs = {n: self.synthesis_job(n) for n in names if n not in self.syntheses}
         if self.cache is None:
-            self._compute(jobs, workers)
+            self._compute(jobs, pool)
             return
         with self.cache.locked([("synthesis", job) for job in jobs.values()]):  # another process on them: wait
             self.ready.update({n: c for n in jobs if (c := self.cache.lookup("synthesis", jobs[n])) is not None})
-            for n in self._compute({n: j for n, j in jobs.items() if n not in self.ready}, workers):
+            for n in self._compute({n: j for n, j in jobs.items() if n not in self.ready}, pool):
                 self.cache.store("synthesis", jobs[n], self.ready[n])
 
-    def _compute(self, jobs: dict[str, tuple[Any, ...]], workers: int) -> list[str]:
+    def _compute(self, jobs: dict[str, tuple[Any, ...]], pool: SharedPool) -> list[str]:
         """The jobs computed into ``ready`` in a pool when there are several (else left to :meth:`synthesis`)."""
-        if workers <= 1 or len(jobs) <= 1:
+        if pool.workers <= 1 or len(jobs) <= 1:
             return []
-        with quiet_pool(min(workers, len(jobs))) as pool:
-            self.ready.update(zip(jobs, pool.map(_synthesise, list(jobs.values()), chunksize=1), strict=True))
+        self.ready.update(zip(jobs, pool.map(_synthesise, list(jobs.values())), strict=True))
         return list(jobs)
 
 
@@ -332,6 +331,7 @@ def design_controllers(
     laws: Mapping[str, FuzzySMCLaw | FuzzyPDLaw] | None = None,
     cache: ResultCache | None = None,
     workers: int = 1,
+    pool: SharedPool | None = None,
 ) -> ControllerSuite:
     """Design the suite for the nominal plant of ``uncertainty`` (module docstring).
 
@@ -354,6 +354,8 @@ def design_controllers(
     workers : int
         > 1: the syntheses (and the certificates of given laws) computed in that many spawned processes at once;
         the results are those of one process.
+    pool : SharedPool, optional
+        Processes to use instead (``workers`` is then ignored): a command's one pool, shared by its phases.
     """
     spec = DesignSpec() if spec is None else spec
     unknown = sorted(set(only or ()) - set(RECIPES))
@@ -375,7 +377,8 @@ def design_controllers(
     synthesised = {r for n in want if (r := RECIPES[n].synthesis) is not None} - set(design.laws)
     _check_deliverable(spec, {n: design.switching(RECIPES[n].against) for n in synthesised},
                        design.actuator)
-    design.prefetch(list(dict.fromkeys(r for n in want if (r := RECIPES[n].synthesis) is not None)), workers)
+    with own_or_shared(pool, workers) as processes:
+        design.prefetch(list(dict.fromkeys(r for n in want if (r := RECIPES[n].synthesis) is not None)), processes)
     controllers = {name: RECIPES[name].build(design) for name in want}
     syntheses = {k: dataclasses.replace(v, certificate=_with_regions(design, k, v))
                  for k, v in design.syntheses.items()}
@@ -398,49 +401,49 @@ def _with_regions(design: _Design, name: str, synthesis: SynthesisResult) -> Cer
 
 
 def sampled_certificates(suite: ControllerSuite, *, uncertainty: ParameterUncertainty,
-                         effects: Effects | None = None, workers: int = 1,
-                         cache: ResultCache | None = None) -> dict[str, SampledCertificate]:
+                         effects: Effects | None = None, workers: int = 1, cache: ResultCache | None = None,
+                         pool: SharedPool | None = None) -> dict[str, SampledCertificate]:
     """The sampled-data certificate (Theorem S) of each of :data:`SAMPLED_LAWS` that ``suite`` designed; where it
     does not hold, with the adversarial simulation search of the full plant (:func:`~stablefuzzy.witness.
     with_search`: ``violated`` with a witness when the loop that runs chatters, else the search attached).
 
     Each certifies the very controller that is simulated, at the spec's Ts, over ``uncertainty``'s box with the
     spec's envelope and drive speed. ``workers`` > 1 certifies them in that many spawned processes (the
-    certificates are deterministic: the same as in one process). With a ``cache``, a certificate already
-    computed from the same inputs by the same code is read instead (:mod:`stablefuzzy.cache`).
+    certificates are deterministic: the same as in one process); or ``pool``'s processes (a command's one pool).
+    With a ``cache``, a certificate already computed from the same inputs by the same code is read instead
+    (:mod:`stablefuzzy.cache`).
     """
     names = [n for n in SAMPLED_LAWS if n in suite.controllers]
     return certify_controllers({n: suite.controllers[n] for n in names}, spec=suite.spec, uncertainty=uncertainty,
-                               effects=effects, workers=workers, cache=cache)
+                               effects=effects, workers=workers, cache=cache, pool=pool)
 
 
 def certify_controllers(controllers: Mapping[str, Any], *, spec: DesignSpec, uncertainty: ParameterUncertainty,
-                        effects: Effects | None = None, workers: int = 1,
-                        cache: ResultCache | None = None) -> dict[str, SampledCertificate]:
+                        effects: Effects | None = None, workers: int = 1, cache: ResultCache | None = None,
+                        pool: SharedPool | None = None) -> dict[str, SampledCertificate]:
     """:func:`sampled_certificates` for any named steer controllers (a sweep's variants, say) at ``spec``'s
     envelope and drive speed."""
     jobs = {n: dict(controller=c, uncertainty=uncertainty, envelope=spec.envelope, effects=effects,
                     speed=spec.speed) for n, c in controllers.items()}
     if cache is None:
-        return _certify_jobs(jobs, workers)
-    with cache.locked([(_SAMPLED, job) for job in jobs.values()]):  # another process computing them: wait
+        with own_or_shared(pool, workers) as processes:
+            return _certify_jobs(jobs, processes)
+    with cache.locked([(_SAMPLED, job) for job in jobs.values()]), own_or_shared(pool, workers) as processes:
         done = {n: c for n in jobs if (c := cache.lookup(_SAMPLED, jobs[n])) is not None}
-        fresh = _certify_jobs({n: j for n, j in jobs.items() if n not in done}, workers)
+        fresh = _certify_jobs({n: j for n, j in jobs.items() if n not in done}, processes)
         for n, cert in fresh.items():
             cache.store(_SAMPLED, jobs[n], cert)
     return {n: done.get(n) or fresh[n] for n in jobs}
 
 
-def _certify_jobs(jobs: dict[str, dict[str, Any]], workers: int) -> dict[str, SampledCertificate]:
-    """Each job's certificate, in ``workers`` spawned processes when there are several jobs."""
-    if workers <= 1 or len(jobs) <= 1:
-        return {n: _certify_job(job) for n, job in jobs.items()}
+def _certify_jobs(jobs: dict[str, dict[str, Any]], pool: SharedPool) -> dict[str, SampledCertificate]:
+    """Each job's certificate, in ``pool``'s processes when there are several jobs."""
     order = sorted(jobs, key=lambda n: not (n in RECIPES and RECIPES[n].integral))  # the integral's (longest) first
-    # The workers ignore SIGINT: a Ctrl-C reaches this process only, whose KeyboardInterrupt leaves the `with`,
-    # which terminates the pool (no worker tracebacks).
-    with quiet_pool(workers) as pool:
-        done = dict(zip(order, pool.map(_certify_job, [jobs[n] for n in order], chunksize=1), strict=True))
+    # The workers ignore SIGINT: a Ctrl-C reaches this process only, whose KeyboardInterrupt leaves the `with`
+    # of the pool's owner, which terminates the pool (no worker tracebacks).
+    done = dict(zip(order, pool.map(_certify_job, [jobs[n] for n in order]), strict=True))
     return {n: done[n] for n in jobs}
+
 
 
 #: The cache kind of a sampled-data certificate (its inputs: :func:`~stablefuzzy.stability.certify_sampled`'s).

@@ -42,7 +42,7 @@ if TYPE_CHECKING:
     from numpy.typing import NDArray
 
     from stablefuzzy._atomic import atomic_directory, atomic_write, write_json_atomic
-    from stablefuzzy._pool import CERTIFY_WORKERS
+    from stablefuzzy._pool import SharedPool
     from stablefuzzy.app.config import DEFAULT_CONFIG_TOML, law_section, load_config
     from stablefuzzy.app.experiments.paper import PaperResult, run_paper
     from stablefuzzy.app.report.fuzzy_figures import plot_curve, plot_surface, plot_terms
@@ -60,7 +60,7 @@ _DEFERRED = {
     "load_config": ("stablefuzzy.app.config", "load_config"),
     "law_section": ("stablefuzzy.app.config", "law_section"),
     "ResultCache": ("stablefuzzy.cache", "ResultCache"),
-    "CERTIFY_WORKERS": ("stablefuzzy._pool", "CERTIFY_WORKERS"),
+    "SharedPool": ("stablefuzzy._pool", "SharedPool"),
     "run_paper": ("stablefuzzy.app.experiments.paper", "run_paper"),
     "write_json_atomic": ("stablefuzzy._atomic", "write_json_atomic"),
     "plot_curve": ("stablefuzzy.app.report.fuzzy_figures", "plot_curve"),
@@ -444,16 +444,16 @@ _FAILED = ("violated", "small_signal_unstable")
 def verify(config_path: Path | None, out: Path | None, no_cache: bool) -> int:
     """Certify eq. 12 / eq. 14 and the sampled loop (Theorem S). Exit 0: eq. 12 / 14 hold and no sampled loop is
     small-signal unstable; 1 otherwise."""
-    _load("load_config", "design_controllers", "sampled_certificates", "CERTIFY_WORKERS", "write_json_atomic")
+    _load("load_config", "design_controllers", "sampled_certificates", "SharedPool", "write_json_atomic")
     config = load_config(config_path)
     if out is not None:
         check_writable(out, directory=True)
     console, cache = _console(), result_cache(no_cache)
-    with console.status("designing and certifying"):
+    with console.status("designing and certifying"), SharedPool() as pool:  # one pool for both
         suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build(),
-                                   only=SAMPLED_LAWS, laws=config.fixed_laws(), cache=cache, workers=CERTIFY_WORKERS)
+                                   only=SAMPLED_LAWS, laws=config.fixed_laws(), cache=cache, pool=pool)
         sampled = sampled_certificates(suite, uncertainty=config.uncertainty(), effects=config.effects.build(),
-                                       workers=CERTIFY_WORKERS, cache=cache)
+                                       pool=pool, cache=cache)
     table = Table(title="Stability certificates (margin = proven lower bound of the relative margin)")
     for c in ("controller", "condition", "verdict", "proven margin", "least margin seen", "region",
               f"sampled Ts = {suite.spec.control_period:g} s", "band |s̄| ≤ [rad/s]", "plant box", "sampled region"):
@@ -516,12 +516,12 @@ def synth(config_path: Path | None, out: Path, tightest: bool, rtol: float, laws
         click.echo(f"tightest design for {', '.join(laws)} at Ts = {spec.control_period:g} s: "
                    f"design.boundary_layer = {spec.boundary_layer:.4g} rad/s (not at {found.not_below:.4g}), "
                    f"design.spacing = {spec.spacing:.4g}{spacing_bound}; {found.evaluations} designs certified")
-    with _console().status("synthesising"):
+    with _console().status("synthesising and certifying"), SharedPool() as pool:  # one pool for both
         suite = design_controllers(config.uncertainty(), spec, effects=fx, only=("fsmc", "fpd", "fpid"),
-                                   cache=result_cache(no_cache), workers=CERTIFY_WORKERS)
+                                   cache=result_cache(no_cache), pool=pool)
+        sampled = sampled_certificates(suite, uncertainty=config.uncertainty(), effects=config.effects.build(),
+                                       pool=pool, cache=result_cache(no_cache))
     doc["controllers"] = {name: law_section(suite.syntheses[name].law) for name in ("fsmc", "fpd", "fpid")}
-    sampled = sampled_certificates(suite, uncertainty=config.uncertainty(), effects=config.effects.build(),
-                                   workers=CERTIFY_WORKERS, cache=result_cache(no_cache))
     for name, cert in suite.certificates.items():
         click.echo(f"{name}: {cert.condition} {cert.verdict} (proven margin {cert.certified_lower_bound:.3g}); "
                    f"sampled at Ts = {suite.spec.control_period:g} s: {sampled[name].verdict}")

@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["DOES_NOT_HOLD", "HOLDS", "INCONCLUSIVE", "MIN_PLANTS", "bootstrap", "claim_record", "combined",
-           "average_ranks", "mean_ratio", "rank_correlation", "trend", "verdict"]
+__all__ = ["DOES_NOT_HOLD", "HOLDS", "INCONCLUSIVE", "MIN_PLANTS", "average_ranks", "bootstrap", "claim_record",
+           "combined", "mean_ratio", "rank_correlation", "trend", "verdict"]
 
 HOLDS = "holds"
 DOES_NOT_HOLD = "does not hold"

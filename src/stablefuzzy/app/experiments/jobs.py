@@ -6,9 +6,9 @@ and the long holds: dozens of independent simulations, each a few seconds. :clas
 * from the :class:`~stablefuzzy.cache.ResultCache` where the same code computed the same job before (the key is
   the job's whole content: configuration, controller, plants — :func:`~stablefuzzy.cache.content_hash`), so a
   repeated run simulates nothing;
-* the others in ``workers`` spawned processes (:func:`~stablefuzzy._pool.quiet_pool`), started on the first
+* the others in ``workers`` spawned processes (:class:`~stablefuzzy._pool.SharedPool`), started on the first
   job that needs them and shared by every later list until :meth:`Jobs.close` — one start-up per run, not one
-  per phase.
+  per phase (``Jobs.pool`` is handed to the syntheses and certificates too).
 
 A job's result is the same in a worker as in this process (the same code on the same inputs: the simulator
 draws every random effect from the seed and each member's index, never from the process), and the cache keeps
@@ -22,7 +22,7 @@ from collections.abc import Callable, Sequence
 from types import TracebackType
 from typing import Any, TypeVar
 
-from stablefuzzy._pool import quiet_pool
+from stablefuzzy._pool import SharedPool
 from stablefuzzy.cache import ResultCache
 
 __all__ = ["Jobs"]
@@ -43,9 +43,8 @@ class Jobs:
     """
 
     def __init__(self, workers: int = 1, cache: ResultCache | None = None) -> None:
-        self.workers = int(workers)
+        self.pool = SharedPool(workers)
         self.cache = cache
-        self._pool: Any = None
 
     def map(self, kind: str, fn: Callable[[J], R], jobs: Sequence[J], *, keys: Sequence[Any] | None = None,
             done: Callable[[int], None] | None = None) -> list[R]:
@@ -68,7 +67,7 @@ class Jobs:
                 todo.append(i)
             else:
                 out[i] = found
-        computed = iter(self._run(fn, [jobs[i] for i in todo]))
+        computed = self.pool.imap(fn, [jobs[i] for i in todo])
         for i in range(len(jobs)):
             if out[i] is None:
                 out[i] = next(computed)
@@ -78,19 +77,9 @@ class Jobs:
                 done(i)
         return out
 
-    def _run(self, fn: Callable[[J], R], jobs: list[J]) -> Any:
-        if self.workers <= 1 or len(jobs) <= 1:
-            return map(fn, jobs)
-        if self._pool is None:
-            self._pool = quiet_pool(self.workers)
-        return self._pool.imap(fn, jobs, chunksize=1)
-
     def close(self) -> None:
         """Stop the pool's processes (if one was started)."""
-        if self._pool is not None:
-            self._pool.terminate()
-            self._pool.join()
-            self._pool = None
+        self.pool.close()
 
     def __enter__(self) -> Jobs:
         return self

@@ -223,18 +223,17 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None,
 
     step("design", 0, 1)
 
-    note("designing the controllers (SMC gains from the bounds; fuzzy syntheses and certificates)")
-    suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build(),
-                               laws=config.fixed_laws(), cache=cache, workers=CERTIFY_WORKERS)
-    lap("design")
-    note("certifying the sampled loops (Theorem S) at the configured Ts")
-    sampled = sampled_certificates(suite, uncertainty=config.uncertainty(), effects=config.effects.build(),
-                                   workers=CERTIFY_WORKERS, cache=cache)
-    lap("sampled certificates")
-    box = box_plants(config)
-    sets = {"runs": comparison_plants(config), "box": box,
-            "outside": outside_plants(config)}
-    with Jobs(CERTIFY_WORKERS, cache) as jobs:  # one pool for every simulation of the run, started if needed
+    with Jobs(CERTIFY_WORKERS, cache) as jobs:  # one pool for the whole run (design, certificates, simulations)
+        note("designing the controllers (SMC gains from the bounds; fuzzy syntheses and certificates)")
+        suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build(),
+                                   laws=config.fixed_laws(), cache=cache, pool=jobs.pool)
+        lap("design")
+        note("certifying the sampled loops (Theorem S) at the configured Ts")
+        sampled = sampled_certificates(suite, uncertainty=config.uncertainty(), effects=config.effects.build(),
+                                       cache=cache, pool=jobs.pool)
+        lap("sampled certificates")
+        box = box_plants(config)
+        sets = {"runs": comparison_plants(config), "box": box, "outside": outside_plants(config)}
         measured, results = simulate_sets(config, suite, sets, controllers=_longest_first(RUN_CONTROLLERS),
                                           keep="runs", progress=note, jobs=jobs)
         results = {c: results[c] for c in RUN_CONTROLLERS}
@@ -247,7 +246,7 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None,
         note("sweeping boundary layer and membership density for the trend claims")
         few = PlantBatch(box.values[: config.claims.sweep_plants])
         sweeps = run_sweeps(config, suite, few, uncertainty=config.uncertainty(), effects=config.effects.build(),
-                            workers=CERTIFY_WORKERS, cache=cache, jobs=jobs)
+                            cache=cache, jobs=jobs)
         lap("sweeps")
         note(f"fpd and fp(i+d) on {few.size} plants with {config.claims.settle_hold:g}-s holds (the hold-error claim)")
         settle_config = config.settle_scenario()

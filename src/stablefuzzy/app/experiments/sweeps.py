@@ -135,8 +135,8 @@ def run_sweeps(config: Config, suite: ControllerSuite, plants: PlantBatch, *, un
                jobs: Jobs | None = None) -> dict[str, Sweep]:
     """The two sweeps of the module notes on ``plants`` (the eq. (12) certificates of the density sweep's laws
     and every point's sampled-data certificate over ``uncertainty``'s box read from ``cache`` where the same code
-    certified the same controller before; ``workers`` processes certify the rest). The two stacked simulations
-    are the run's ``jobs`` (:class:`~.jobs.Jobs`; default: here, uncached)."""
+    certified the same controller before; ``workers`` processes certify the rest, or the processes of ``jobs``).
+    The two stacked simulations are the run's ``jobs`` (:class:`~.jobs.Jobs`; default: here, uncached)."""
     smc, fsmc = cast(SteerController, suite.controllers["smc"]), cast(SteerController, suite.controllers["fsmc"])
     widths = tuple(config.claims.boundary_layers)
     smc_law, base = cast(SwitchingLaw, smc.law), cast(FuzzySMCLaw, fsmc.law)
@@ -154,7 +154,7 @@ def run_sweeps(config: Config, suite: ControllerSuite, plants: PlantBatch, *, un
     variants = {**{f"bl{j}": dataclasses.replace(smc, law=law) for j, law in enumerate(laws_bl)},
                 **{f"mf{j}": dataclasses.replace(fsmc, law=law) for j, law in enumerate(laws_mf)}}
     certs = certify_controllers(variants, spec=suite.spec, uncertainty=uncertainty, effects=effects,
-                                workers=workers, cache=cache)
+                                workers=workers, cache=cache, pool=None if jobs is None else jobs.pool)
     sampled = {k: c.verdict.value for k, c in certs.items()}
     phi = suite.spec.boundary_layer
     runs = (jobs or Jobs()).map("sweep", _stacked_job, [(config, plants, smc, tuple(laws_bl), phi),
