@@ -21,9 +21,9 @@ def starts(monkeypatch: pytest.MonkeyPatch) -> list[int]:
     seen: list[int] = []
     real = _pool.quiet_pool
 
-    def counted(workers: int) -> Any:
+    def counted(workers: int, modules: tuple[str, ...] = ()) -> Any:
         seen.append(workers)
-        return real(workers)
+        return real(workers, modules)
 
     monkeypatch.setattr(_pool, "quiet_pool", counted)
     return seen
@@ -59,3 +59,18 @@ def test_a_borrowed_pool_stays_open_and_an_own_one_closes(starts: list[int]) -> 
         with own_or_shared(None, 2) as own:
             assert own is not owner and own.workers == 2 and len(own.map(_pid_and_square, [1, 2])) == 2
         assert starts == [2, 2] and own._pool is None  # closed at the end of its `with`
+
+
+def _has_module(name: str) -> bool:
+    import sys
+
+    return name in sys.modules
+
+
+def test_started_processes_have_imported_what_they_were_given(starts: list[int]) -> None:
+    with SharedPool(2).start("colorsys") as pool:
+        assert starts == [2]  # at once, before any job
+        assert pool.map(_has_module, ["colorsys", "colorsys"]) == [True, True]
+        assert pool.start("wave") is pool and starts == [2]  # already started: the same processes
+    with SharedPool(1).start("colorsys") as here:  # one worker: nothing started, the jobs run here
+        assert starts == [2] and here.map(_has_module, ["wave"]) == [_has_module("wave")]

@@ -17,8 +17,8 @@ R = TypeVar("R")
 CERTIFY_WORKERS = min(2, os.cpu_count() or 1)
 
 
-def quiet_pool(workers: int) -> Any:
-    """A pool of ``workers`` spawned processes that ignore SIGINT from their very start.
+def quiet_pool(workers: int, modules: tuple[str, ...] = ()) -> Any:
+    """A pool of ``workers`` spawned processes that ignore SIGINT from their very start (and import ``modules``).
 
     The processes are started with SIGINT ignored in this (main) thread: an ignored signal stays ignored across
     exec, and Python then installs no KeyboardInterrupt handler, so even a Ctrl-C while a worker still imports
@@ -30,18 +30,21 @@ def quiet_pool(workers: int) -> Any:
 
     context = multiprocessing.get_context("spawn")
     if threading.current_thread() is not threading.main_thread():  # signal.signal works in the main thread only
-        return context.Pool(workers, initializer=_ignore_sigint)
+        return context.Pool(workers, initializer=_start, initargs=(modules,))
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
-        return context.Pool(workers, initializer=_ignore_sigint)
+        return context.Pool(workers, initializer=_start, initargs=(modules,))
     finally:
         signal.signal(signal.SIGINT, previous)
 
 
-def _ignore_sigint() -> None:
+def _start(modules: tuple[str, ...]) -> None:
+    import importlib
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for name in modules:
+        importlib.import_module(name)
 
 
 class SharedPool:
@@ -59,6 +62,13 @@ class SharedPool:
     def __init__(self, workers: int = CERTIFY_WORKERS) -> None:
         self.workers = int(workers)
         self._pool: Any = None
+
+    def start(self, *modules: str) -> SharedPool:
+        """Start the processes now (when ``workers`` > 1), each importing ``modules`` while this process goes on
+        (≈ 1 s each for :mod:`stablefuzzy.suite`): the first jobs find them ready. Returns ``self``."""
+        if self.workers > 1 and self._pool is None:
+            self._pool = quiet_pool(self.workers, modules)
+        return self
 
     def imap(self, fn: Callable[[J], R], jobs: Iterable[J]) -> Iterator[R]:
         """``fn`` of each job, in order, as each is ready; in this process when ``workers`` ≤ 1 or there is

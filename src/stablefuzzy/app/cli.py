@@ -22,6 +22,7 @@ from rich.markup import escape
 from rich.table import Table
 
 from stablefuzzy._constants import CHATTER_HF_FRACTION, CONTROLLER_NAMES, SAMPLED_LAWS
+from stablefuzzy._pool import SharedPool
 from stablefuzzy._version import __version__
 from stablefuzzy.app.cli_study import study
 from stablefuzzy.app.cli_support import (
@@ -42,7 +43,6 @@ if TYPE_CHECKING:
     from numpy.typing import NDArray
 
     from stablefuzzy._atomic import atomic_directory, atomic_write, write_json_atomic
-    from stablefuzzy._pool import SharedPool
     from stablefuzzy.app.config import DEFAULT_CONFIG_TOML, law_section, load_config
     from stablefuzzy.app.experiments.paper import PaperResult, run_paper
     from stablefuzzy.app.report.fuzzy_figures import plot_curve, plot_surface, plot_terms
@@ -60,7 +60,6 @@ _DEFERRED = {
     "load_config": ("stablefuzzy.app.config", "load_config"),
     "law_section": ("stablefuzzy.app.config", "law_section"),
     "ResultCache": ("stablefuzzy.cache", "ResultCache"),
-    "SharedPool": ("stablefuzzy._pool", "SharedPool"),
     "run_paper": ("stablefuzzy.app.experiments.paper", "run_paper"),
     "write_json_atomic": ("stablefuzzy._atomic", "write_json_atomic"),
     "plot_curve": ("stablefuzzy.app.report.fuzzy_figures", "plot_curve"),
@@ -444,12 +443,13 @@ _FAILED = ("violated", "small_signal_unstable")
 def verify(config_path: Path | None, out: Path | None, no_cache: bool) -> int:
     """Certify eq. 12 / eq. 14 and the sampled loop (Theorem S). Exit 0: eq. 12 / 14 hold and no sampled loop is
     small-signal unstable; 1 otherwise."""
-    _load("load_config", "design_controllers", "sampled_certificates", "SharedPool", "write_json_atomic")
-    config = load_config(config_path)
-    if out is not None:
-        check_writable(out, directory=True)
-    console, cache = _console(), result_cache(no_cache)
-    with console.status("designing and certifying"), SharedPool() as pool:  # one pool for both
+    # the processes of the design and the certificates import the package while this one does:
+    with SharedPool().start("stablefuzzy.suite") as pool, _console().status("designing and certifying"):
+        _load("load_config", "design_controllers", "sampled_certificates", "write_json_atomic")
+        config = load_config(config_path)
+        if out is not None:
+            check_writable(out, directory=True)
+        console, cache = _console(), result_cache(no_cache)
         suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build(),
                                    only=SAMPLED_LAWS, laws=config.fixed_laws(), cache=cache, pool=pool)
         sampled = sampled_certificates(suite, uncertainty=config.uncertainty(), effects=config.effects.build(),
