@@ -20,6 +20,7 @@ SCRIPT = """\
 import sys
 from stablefuzzy.app import cli
 from stablefuzzy.app.config import Config
+from stablefuzzy.suite import certify_controllers
 
 config = Config.model_validate({})
 real_design, real_sampled = cli.design_controllers, cli.sampled_certificates
@@ -27,9 +28,13 @@ cli.load_config = lambda path: config
 # the two-input laws: their certificates are the longest (seconds each, after the workers' imports)
 cli.design_controllers = lambda *a, **k: real_design(*a, **{**k, "only": ("smc", "fpd", "fpid")})
 
-def announced(*args, **kwargs):
+def announced(suite, **kwargs):
     print("certifying", flush=True)
-    return real_sampled(*args, **kwargs)
+    # six more certificates of the fuzzy P(I+D) first, computed (no cache) in the command's pool: the phase lasts
+    # seconds on a fast machine too (its own five certificates take ≈ 2 s there)
+    certify_controllers({f"fpid{i}": suite.controllers["fpid"] for i in range(6)}, spec=suite.spec,
+                        uncertainty=kwargs["uncertainty"], effects=kwargs.get("effects"), pool=kwargs.get("pool"))
+    return real_sampled(suite, **kwargs)
 
 cli.sampled_certificates = announced
 sys.exit(cli.main(["verify", "--no-cache"]))  # computed, not read: the phase lasts
@@ -37,7 +42,7 @@ sys.exit(cli.main(["verify", "--no-cache"]))  # computed, not read: the phase la
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("after", [0.5, 3.0])  # [s] while the workers import, and while they certify
+@pytest.mark.parametrize("after", [0.5, 3.0])  # [s] as the phase starts, and well into it
 def test_ctrl_c_in_the_certificate_phase_is_one_line_and_130(after: float) -> None:
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
     child = subprocess.Popen([sys.executable, "-c", SCRIPT], env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
