@@ -284,15 +284,13 @@ def simulate_sets(
     union = PlantBatch(np.concatenate([np.asarray(sets[n].values) for n in names]))
     todo = [(config, suite.controllers[c], union, cuts, keep, suite.spec.boundary_layer) for c in controllers]
 
-    def done(i: int) -> None:
-        if progress is not None and i + 1 < len(controllers):
-            progress(f"simulating {controllers[i + 1]} on {union.size} plants "
+    def announce(i: int) -> None:  # controller i is next (called as controller i - 1 is done)
+        if progress is not None and i < len(controllers):
+            progress(f"simulating {controllers[i]} on {union.size} plants "
                      f"({', '.join(f'{sets[n].size} {n}' for n in names)})")
 
-    if progress is not None and controllers:
-        progress(f"simulating {controllers[0]} on {union.size} plants "
-                 f"({', '.join(f'{sets[n].size} {n}' for n in names)})")
-    results = (jobs or Jobs()).map("simulate-sets", _simulate_sets_job, todo, done=done)
+    announce(0)
+    results = (jobs or Jobs()).map("simulate-sets", _simulate_sets_job, todo, done=lambda i: announce(i + 1))
     metrics_out: dict[str, dict[str, dict[str, NDArray[np.float64]]]] = {n: {} for n in names}
     kept: dict[str, SimulationResult] = {}
     for c, (per_set, kept_result) in zip(controllers, results, strict=True):
