@@ -491,7 +491,7 @@ def _run(setup: _Setup, values: NDArray, x0: NDArray, part: slice, rec: _Record,
     fail_time = np.full(batch, np.nan)
     alive = np.ones(batch, dtype=bool)
     all_alive = True
-    work = np.empty((5, N_STATE))  # RK4 stages k1..k4 and the stage state
+    work = np.empty((5, batch, N_STATE))  # RK4 stages k1..k4 and the stage states
     cstate = controller.reset(batch)
     u_prev = np.zeros((batch, 2))
     for k in range(n + 1):

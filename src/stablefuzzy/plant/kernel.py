@@ -107,7 +107,7 @@ def _disturbance(t, x, dist, grade):  # pragma: no cover - compiled
     return d_d, d_s
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _derivative(s, u, p, fx, dist, grade, sh, t, out):  # pragma: no cover - compiled
     """ds/dt of one member: actuators, effects and eq. (1). ``u`` = command voltages (drive, steer) [V]."""
     v = s[V]
@@ -187,15 +187,18 @@ RK4_WITHOUT_RUNTIME = _rk4_options().get("_nrt") is False
 # Without the runtime the kernel allocates nothing (the RK4 stages come in ``work``) and the array views handed to
 # every right-hand-side call are not reference counted: that bookkeeping costs about three times the arithmetic
 # (4.8 → 1.4 ms per 10-step interval of 1,000 members). ``error_model="numpy"``: IEEE division, no zero checks.
+# Each RK4 stage is one loop over the members (not one member's four stages after another): the members'
+# right-hand sides are independent, so the processor overlaps consecutive ones (on this machine 2.5× faster per
+# evaluation). Every member's arithmetic — its operations and their order — is the same as alone: same bits.
 @nb.njit(**_rk4_options())
 def rk4_interval(states, voltage, params, fx, dist, grade, shapes, t0, dt, n_steps, bounds, status, fail_time,
                  work):
     """Advance every active member by ``n_steps`` classical RK4 steps of ``dt`` [s] under held voltages.
 
     In place on ``states`` (batch, N_STATE); ``voltage`` (batch, 2) [V] is held (ZOH); ``shapes`` the plants'
-    inertia-shape tables (:func:`~stablefuzzy.plant.steer_shape.shape_tables`); ``work`` is (5, N_STATE) scratch.
-    A member whose new state is non-finite or beyond ``bounds`` (|γ| [rad], |ω| [rad/s], |v| [m/s], |i| [A]) keeps
-    its last valid state and gets ``status`` (a divergence code) and ``fail_time`` [s].
+    inertia-shape tables (:func:`~stablefuzzy.plant.steer_shape.shape_tables`); ``work`` is (5, batch, N_STATE)
+    scratch. A member whose new state is non-finite or beyond ``bounds`` (|γ| [rad], |ω| [rad/s], |v| [m/s],
+    |i| [A]) keeps its last valid state and gets ``status`` (a divergence code) and ``fail_time`` [s].
     """  # pragma: no cover - compiled
     k1 = work[0]
     k2 = work[1]
@@ -204,37 +207,38 @@ def rk4_interval(states, voltage, params, fx, dist, grade, shapes, t0, dt, n_ste
     tmp = work[4]
     h2 = 0.5 * dt
     h6 = dt / 6.0
-    for b in range(states.shape[0]):
-        if status[b] != OK:
-            continue
-        s = states[b]
-        u = voltage[b]
-        p = params[b]
-        dr = dist[b]
-        gr = grade[b]
-        sh = shapes[b]
-        for step in range(n_steps):
-            t = t0 + step * dt
-            _derivative(s, u, p, fx, dr, gr, sh, t, k1)
-            for j in range(N_STATE):
-                tmp[j] = s[j] + h2 * k1[j]
-            _derivative(tmp, u, p, fx, dr, gr, sh, t + h2, k2)
-            for j in range(N_STATE):
-                tmp[j] = s[j] + h2 * k2[j]
-            _derivative(tmp, u, p, fx, dr, gr, sh, t + h2, k3)
-            for j in range(N_STATE):
-                tmp[j] = s[j] + dt * k3[j]
-            _derivative(tmp, u, p, fx, dr, gr, sh, t + dt, k4)
-            for j in range(N_STATE):
-                tmp[j] = s[j] + h6 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
-            code = _status(tmp, bounds)
-            if code != OK:
-                status[b] = code
-                fail_time[b] = t + dt
-                break
-            for j in range(N_STATE):
-                s[j] = tmp[j]
-
+    batch = states.shape[0]
+    for step in range(n_steps):
+        t = t0 + step * dt
+        for b in range(batch):  # k1 = f(s), then the stage state s + h/2 k1
+            if status[b] == OK:
+                _derivative(states[b], voltage[b], params[b], fx, dist[b], grade[b], shapes[b], t, k1[b])
+                for j in range(N_STATE):
+                    tmp[b, j] = states[b, j] + h2 * k1[b, j]
+        for b in range(batch):  # k2
+            if status[b] == OK:
+                _derivative(tmp[b], voltage[b], params[b], fx, dist[b], grade[b], shapes[b], t + h2, k2[b])
+        for b in range(batch):  # k3
+            if status[b] == OK:
+                for j in range(N_STATE):
+                    tmp[b, j] = states[b, j] + h2 * k2[b, j]
+                _derivative(tmp[b], voltage[b], params[b], fx, dist[b], grade[b], shapes[b], t + h2, k3[b])
+        for b in range(batch):  # k4
+            if status[b] == OK:
+                for j in range(N_STATE):
+                    tmp[b, j] = states[b, j] + dt * k3[b, j]
+                _derivative(tmp[b], voltage[b], params[b], fx, dist[b], grade[b], shapes[b], t + dt, k4[b])
+        for b in range(batch):  # the step, kept only if the new state is valid
+            if status[b] == OK:
+                for j in range(N_STATE):
+                    tmp[b, j] = states[b, j] + h6 * (k1[b, j] + 2.0 * (k2[b, j] + k3[b, j]) + k4[b, j])
+                code = _status(tmp[b], bounds)
+                if code != OK:
+                    status[b] = code
+                    fail_time[b] = t + dt
+                else:
+                    for j in range(N_STATE):
+                        states[b, j] = tmp[b, j]
 
 
 @nb.njit(cache=True, error_model="numpy")

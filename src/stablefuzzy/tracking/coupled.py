@@ -138,7 +138,7 @@ class PlantSteer:
         fx, dist, grade, shapes = inner.arrays
         status = np.zeros(batch, dtype=np.int64)
         fail_time = np.full(batch, np.nan)
-        work = np.empty((5, N_STATE))
+        work = np.empty((5, batch, N_STATE))
         distance = np.empty((batch, inner.n_sub))
         tan_mean = np.empty_like(distance)
         tan_prev = np.tan(x[:, GAMMA])
