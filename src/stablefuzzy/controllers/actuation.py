@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stablefuzzy._arrays import clip, fitted
 from stablefuzzy._checks import check_finite, check_positive
 from stablefuzzy.errors import ParameterError
 from stablefuzzy.plant.agv import DRIVE, STEER, cruise_command
@@ -52,7 +53,7 @@ class SteerMotorInverse:
         m = self.motor
         i = np.asarray(torque, dtype=np.float64) / (m.efficiency * m.gear_ratio * m.torque_constant)
         u = m.resistance * i + m.back_emf_constant * m.gear_ratio * np.asarray(omega, dtype=np.float64)
-        return np.clip(u / m.amplifier_gain, -m.command_limit, m.command_limit)
+        return clip(u / m.amplifier_gain, -m.command_limit, m.command_limit)
 
     def torque_capacity(self, omega: ArrayLike) -> NDArray[np.float64]:
         """Largest torque magnitude the nominal actuator delivers quasi-statically at steer rate ω [N·m].
@@ -120,11 +121,11 @@ class SpeedLoop:
         err = vd - v
         scale = vd / self.reference_speed if self.reference_speed != 0 else 0.0
         raw = self.feedforward * scale + self.kp * err + self.ki * state.integral
-        u = np.clip(raw, -self.voltage_limit, self.voltage_limit)
+        u = clip(raw, -self.voltage_limit, self.voltage_limit)
         # Conditional integration: integrate unless saturated and the error would push further into it.
         pushing = (np.abs(raw) >= self.voltage_limit) & (np.sign(err) == np.sign(raw))
         integral = np.where(pushing, state.integral, state.integral + err * self.control_period)
-        return u, SpeedState(np.broadcast_to(integral, v.shape).copy())
+        return u, SpeedState(integral if integral.shape == v.shape else np.broadcast_to(integral, v.shape).copy())
 
 
 def steer_and_drive(
@@ -145,7 +146,7 @@ def steer_and_drive(
 def steer_errors(y: Measurement, r: Reference) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """e = γ_d − γ [rad] and ė = ω_d − ω [rad/s], (batch,) each."""
     de = r.velocity[..., STEER] - y.velocity[:, STEER]
-    return np.broadcast_to(r.position[..., STEER] - y.position[:, STEER], de.shape), de
+    return fitted(r.position[..., STEER] - y.position[:, STEER], de.shape), de
 
 
 def check_one_period(who: str, control_period: float, drive: SpeedLoop) -> None:

@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from stablefuzzy._arrays import clip
 from stablefuzzy._checks import check_nonnegative, check_positive
 from stablefuzzy.controllers.gains import OperatingEnvelope, smc_gains
 from stablefuzzy.controllers.wiring import PD, PID3, SURFACE, Wiring
@@ -181,7 +182,7 @@ class SwitchingLaw:
     def torque(self, s_bar: ArrayLike) -> NDArray[np.float64]:
         """τ_smc(s̄) = sat(s̄/Φ)(K₁ + K₂|s̄|) [N·m], for s̄ = ė + λe [rad/s] (odd, non-decreasing)."""
         s = np.asarray(s_bar, dtype=np.float64)
-        return np.clip(s / self.boundary_layer, -1.0, 1.0) * (self.k1 + self.k2 * np.abs(s))
+        return clip(s / self.boundary_layer, -1.0, 1.0) * (self.k1 + self.k2 * np.abs(s))
 
     def slope_range(self, s_lo: ArrayLike, s_hi: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Bounds of dτ/ds̄ over each interval [s_lo, s_hi] [N·m·s/rad] (its Clarke hull at the kink s̄ = ±Φ).

@@ -25,6 +25,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from stablefuzzy._arrays import clip, fitted
 from stablefuzzy._checks import check_finite, check_positive
 from stablefuzzy.controllers.actuation import SpeedLoop, SpeedState, check_one_period
 from stablefuzzy.controllers.base import Measurement
@@ -109,14 +110,14 @@ class SteerPID:
         a = self.control_period / (self.derivative_filter + self.control_period)
         rate = state.rate + a * (omega - state.rate)
         raw = self.kp * e + self.ki * state.integral + self.kd * (r.velocity[..., STEER] - rate)
-        u = np.clip(raw, -self.voltage_limit, self.voltage_limit)
+        u = clip(raw, -self.voltage_limit, self.voltage_limit)
         integral = state.integral
         if self.ki != 0:
             integral = integral + self.control_period * (e + (u - raw) / (self.ki * self.tracking_time))
         out = np.empty((y.position.shape[0], 2))
         out[:, STEER] = u
         out[:, DRIVE], drive = self.drive.step(state.drive, y.velocity[:, DRIVE], r)
-        return out, PIDState(np.broadcast_to(integral, e.shape).copy(), rate, drive)
+        return out, PIDState(fitted(integral, e.shape).copy(), rate, drive)
 
 
 def tune_pid(

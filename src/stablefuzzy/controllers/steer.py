@@ -31,6 +31,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from stablefuzzy._arrays import clip, fitted
 from stablefuzzy._checks import check_nonnegative, check_positive
 from stablefuzzy.controllers.actuation import (
     SpeedLoop,
@@ -73,7 +74,7 @@ def computed_torque(model: VehicleParams, y: Measurement, r: Reference, lambdas:
         + model.steer_inertia * u[..., STEER]
         + model.cs1 * w * w
         + model.cs2 * v * w
-        + tsf * np.clip(w / FRICTION_ESTIMATE_BAND, -1.0, 1.0)
+        + tsf * clip(w / FRICTION_ESTIMATE_BAND, -1.0, 1.0)
     )
 
 
@@ -180,10 +181,10 @@ class SteerController:
         out, drive = steer_and_drive(tau, self.actuator, self.drive, state.drive, y.velocity, r)
         if self.integral_gain == 0:
             return out, SteerState(state.integral, drive)
-        e = np.broadcast_to(r.position[..., STEER] - y.position[:, STEER], out.shape[:1])
+        e = fitted(r.position[..., STEER] - y.position[:, STEER], out.shape[:1])
         e_hat = self.lambda_ * e / self.law.input_scale
         limit = self.actuator.motor.command_limit
         saturated = (np.abs(out[:, STEER]) >= limit) & (np.sign(out[:, STEER]) == np.sign(e_hat))
         integral = np.where(saturated, state.integral, state.integral + e_hat * self.control_period)
         bound = 1.0 / self.integral_gain
-        return out, SteerState(np.clip(integral, -bound, bound), drive)
+        return out, SteerState(clip(integral, -bound, bound), drive)
