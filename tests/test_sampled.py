@@ -274,6 +274,34 @@ def test_the_sums_stop_early_only_where_the_rest_is_bounded(spread: float, monke
         np.testing.assert_allclose(got, ref, rtol=1e-10, atol=0)
 
 
+@pytest.mark.parametrize("spread", [0.0, 0.2])
+def test_the_sums_are_those_of_a_plain_loop_over_the_powers(spread: float, monkeypatch) -> None:
+    """γ, η, φ of S2 (taken in blocks of powers, with the tail and the rounding allowance) are ≥ the same sums
+    taken one power at a time in plain Python floats (A₀ᵏ⁺¹ = A₀ᵏ A₀), and equal to them with the 10⁻⁹ allowance
+    and the tail to 10⁻¹⁰."""
+    from stablefuzzy.stability import peak
+
+    loop, kappas, rows, d = _peak_setup(spread)
+    out = np.vstack([loop.c, *(r for r, _ in rows), np.eye(4)])
+    a0 = loop.closed(0.5 * sum(kappas))
+    monkeypatch.setattr(peak, "_CHUNK", 300)  # several blocks, the last one shorter
+    got = peak._sums(loop, a0, out, d)
+    assert got is not None and got.powers.shape[0] % peak._CHUNK != 0
+    half = np.array([0.1, 1.0, 10.0, 0.01])
+    g, eta, phi = np.zeros(len(out)), np.zeros(len(out)), np.zeros(len(out))
+    power = np.eye(4)
+    for _ in range(got.powers.shape[0]):
+        for r, row in enumerate(out):
+            ra = [sum(row[i] * power[i, j] for i in range(4)) for j in range(4)]
+            g[r] += abs(sum(ra[j] * loop.b[j] for j in range(4)))
+            eta[r] += sum(abs(sum(ra[j] * d[j, c] for j in range(4))) for c in range(d.shape[1]))
+            phi[r] = max(phi[r], sum(abs(ra[j]) * half[j] for j in range(4)))
+        power = power @ a0
+    for blocked, plain in ((got.g, g), (got.eta, eta), (got.phi(out, half), phi)):
+        assert np.all(blocked >= plain)
+        np.testing.assert_allclose(blocked, plain * (1 + peak._ROUNDING), rtol=1e-10, atol=0)  # + allowance, tail
+
+
 @pytest.mark.parametrize("seed", [0, 1])
 def test_peak_bound_holds_under_a_switching_gain_and_bang_bang_inputs(seed: int) -> None:
     """δ̄ > 0: a gain switching in [α, β] every sample and ±1 inputs, from the corners of the initial box,
