@@ -45,9 +45,14 @@ def _instrument(records: list[Record], t0: float) -> None:
     imap = _pool.SharedPool.imap
 
     def timed_imap(self: _pool.SharedPool, fn: Callable[[Any], Any], jobs: Iterable[Any]) -> Iterator[Any]:
-        for out, record in imap(self, _timed, [(fn, job, t0) for job in jobs]):
-            records.append(record)
-            yield out
+        started = imap(self, _timed, [(fn, job, t0) for job in jobs])  # queued now, as imap does (Jobs.start)
+
+        def results() -> Iterator[Any]:
+            for out, record in started:
+                records.append(record)
+                yield out
+
+        return results()
 
     _pool.SharedPool.imap = timed_imap  # type: ignore[method-assign]
 

@@ -100,3 +100,30 @@ def test_map_reads_what_it_stored_and_reports_each_job(tmp_path: Path) -> None:
             jobs.map("square", _square, [1], keys=[1, 2])
     with Jobs(2) as jobs:
         assert jobs.map("square", _square, [2, 3]) == [4, 9]  # no cache: computed
+
+
+
+def _logged_square(job: tuple[str, int]) -> int:
+    """x² of job (log file, x), noting "start x" in the file first (appends are atomic between processes)."""
+    import time
+
+    path, x = job
+    with open(path, "a") as fh:
+        fh.write(f"start {x}\n")
+    time.sleep(0.2)
+    return x * x
+
+
+def test_started_jobs_run_before_later_lists_and_are_collected_in_order(tmp_path: Path) -> None:
+    """Jobs.start queues its jobs at once: a list mapped afterwards runs behind them (not only after the started
+    one is collected), and the started results come back in order, kept in the cache."""
+    cache = ResultCache(tmp_path)
+    log = str(tmp_path / "log")
+    with Jobs(2, cache) as jobs:
+        pending = jobs.start("square", _logged_square, [(log, x) for x in (2, 3, 4, 5)], keys=[2, 3, 4, 5])
+        assert jobs.map("square", _logged_square, [(log, 6), (log, 7)], keys=[6, 7]) == [36, 49]
+        starts = Path(log).read_text().split("\n")[:-1]
+        assert sorted(starts[:4]) == ["start 2", "start 3", "start 4", "start 5"]  # the started ones first
+        assert sorted(starts[4:]) == ["start 6", "start 7"]
+        assert pending.results() == [4, 9, 16, 25]
+        assert jobs.start("square", _refuse, [5, 2]).results() == [25, 4]  # stored as they were collected

@@ -18,14 +18,14 @@ exactly what the job returned, so a run's outputs are the same bytes with any nu
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from types import TracebackType
-from typing import Any, TypeVar
+from typing import Any, Generic, TypeVar
 
 from stablefuzzy._pool import SharedPool
 from stablefuzzy.cache import ResultCache
 
-__all__ = ["Jobs"]
+__all__ = ["Jobs", "Pending"]
 
 J = TypeVar("J")
 R = TypeVar("R")
@@ -55,27 +55,20 @@ class Jobs:
         does not change the result, such as a cache handle). ``done(i)`` is called as job i's result is ready,
         in the order of ``jobs``.
         """
+        return self.start(kind, fn, jobs, keys=keys).results(done=done)
+
+    def start(self, kind: str, fn: Callable[[J], R], jobs: Sequence[J], *,
+              keys: Sequence[Any] | None = None) -> Pending[R]:
+        """:meth:`map` begun now, collected later: the jobs not in the cache are queued to the workers at once
+        (ahead of any list given later: start the longest first), and :meth:`Pending.results` waits for them.
+        A single job missing from the cache runs in this process, when its result is asked for."""
         keys = list(jobs) if keys is None else list(keys)
         if len(keys) != len(jobs):
             raise ValueError(f"Jobs.map: {len(keys)} keys for {len(jobs)} jobs")
         cache = self.cache
-        out: list[Any] = [None] * len(jobs)
-        todo = []
-        for i, key in enumerate(keys):
-            found = None if cache is None else cache.lookup(kind, key)
-            if found is None:
-                todo.append(i)
-            else:
-                out[i] = found
-        computed = self.pool.imap(fn, [jobs[i] for i in todo])
-        for i in range(len(jobs)):
-            if out[i] is None:
-                out[i] = next(computed)
-                if cache is not None:
-                    cache.store(kind, keys[i], out[i])
-            if done is not None:
-                done(i)
-        return out
+        found = [None if cache is None else cache.lookup(kind, key) for key in keys]
+        computed = self.pool.imap(fn, [job for job, hit in zip(jobs, found, strict=True) if hit is None])
+        return Pending(kind, keys, found, computed, cache)
 
     def close(self) -> None:
         """Stop the pool's processes (if one was started)."""
@@ -87,3 +80,23 @@ class Jobs:
     def __exit__(self, kind: type[BaseException] | None, value: BaseException | None,
                  tb: TracebackType | None) -> None:
         self.close()
+
+
+class Pending(Generic[R]):
+    """The results of :meth:`Jobs.start`: those read from the cache, and the others as the workers end them."""
+
+    def __init__(self, kind: str, keys: list[Any], found: list[Any], computed: Iterator[R],
+                 cache: ResultCache | None) -> None:
+        self._kind, self._keys, self._found, self._computed, self._cache = kind, keys, found, computed, cache
+
+    def results(self, *, done: Callable[[int], None] | None = None) -> list[R]:
+        """Every job's result in order (computed ones kept in the cache); ``done(i)`` as job i's is ready."""
+        out: list[Any] = list(self._found)
+        for i, key in enumerate(self._keys):
+            if out[i] is None:
+                out[i] = next(self._computed)
+                if self._cache is not None:
+                    self._cache.store(self._kind, key, out[i])
+            if done is not None:
+                done(i)
+        return out

@@ -36,8 +36,8 @@ from stablefuzzy.app.experiments.population import (
     measure,
     outside_fraction,
     outside_plants,
-    settle_readouts,
     simulate_sets,
+    start_settle_readouts,
 )
 from stablefuzzy.app.experiments.sweeps import Sweep, run_sweeps
 from stablefuzzy.app.history import design_history
@@ -228,11 +228,17 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None,
         suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build(),
                                    laws=config.fixed_laws(), cache=cache, pool=jobs.pool)
         lap("design")
+        box = box_plants(config)
+        few = PlantBatch(box.values[: config.claims.sweep_plants])
+        settle_config = config.settle_scenario()
+        drift = {c: drift_tolerances(suite.controllers[c]) for c in ("fpd", "fpid")}
+        # the long holds are the run's longest jobs: queued first, every later phase's jobs fill in around them
+        readouts_of = start_settle_readouts(settle_config, suite, few, controllers=("fpd", "fpid"),
+                                            lengths=config.claims.hold_lengths(), drift=drift, jobs=jobs)
         note("certifying the sampled loops (Theorem S) at the configured Ts")
         sampled = sampled_certificates(suite, uncertainty=config.uncertainty(), effects=config.effects.build(),
                                        cache=cache, pool=jobs.pool)
         lap("sampled certificates")
-        box = box_plants(config)
         sets = {"runs": comparison_plants(config), "box": box, "outside": outside_plants(config)}
         measured, results = simulate_sets(config, suite, sets, controllers=_longest_first(RUN_CONTROLLERS),
                                           keep="runs", progress=note, jobs=jobs)
@@ -244,15 +250,11 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None,
         grid = run_design_grid(config, suite, populations["box"], jobs=jobs, progress=note)
         lap("design grid")
         note("sweeping boundary layer and membership density for the trend claims")
-        few = PlantBatch(box.values[: config.claims.sweep_plants])
         sweeps = run_sweeps(config, suite, few, uncertainty=config.uncertainty(), effects=config.effects.build(),
                             cache=cache, jobs=jobs)
         lap("sweeps")
         note(f"fpd and fp(i+d) on {few.size} plants with {config.claims.settle_hold:g}-s holds (the hold-error claim)")
-        settle_config = config.settle_scenario()
-        drift = {c: drift_tolerances(suite.controllers[c]) for c in ("fpd", "fpid")}
-        readouts = settle_readouts(settle_config, suite, few, controllers=("fpd", "fpid"),
-                                   lengths=config.claims.hold_lengths(), drift=drift, jobs=jobs)
+        readouts = readouts_of()
     # the settle population's metrics: the whole long holds, judged with the controllers' own drift bounds
     populations["settle"] = Population("settle", np.asarray(few.values, dtype=np.float64),
                                        readouts[config.claims.settle_hold])

@@ -38,7 +38,7 @@ from stablefuzzy.suite import ControllerSuite
 
 __all__ = ["POPULATION_LABELS", "STEER_ENCODER_RESOLUTION", "Population", "box_plants", "box_position",
            "drift_tolerances", "measure", "outside_plants",
-           "run_scenario", "select_members", "settle_readouts", "simulate_sets"]
+           "run_scenario", "select_members", "settle_readouts", "simulate_sets", "start_settle_readouts"]
 
 #: Name → description of the two populations (module notes).
 POPULATION_LABELS = {
@@ -316,17 +316,34 @@ def _simulate_sets_job(job: SetsJob) -> tuple[dict[str, dict[str, NDArray[np.flo
     return per_set, select_members(res, slice(a, b))
 
 
+Readouts = dict[float, dict[str, dict[str, NDArray[np.float64]]]]  # hold length → controller → metrics
+
+
 def settle_readouts(config: Config, suite: ControllerSuite, plants: PlantBatch, *, controllers: Sequence[str],
                     lengths: Sequence[float], drift: Mapping[str, tuple[float, float]],
-                    jobs: Jobs | None = None) -> dict[float, dict[str, dict[str, NDArray[np.float64]]]]:
+                    jobs: Jobs | None = None) -> Readouts:
     """:func:`hold_readouts` of each controller simulated on ``plants`` in ``config``'s scenario (the long holds):
     length → controller → metrics; ``drift``: controller → its drift bounds (:func:`drift_tolerances`);
     ``jobs`` as in :func:`simulate_sets`."""
-    todo = [(config, c, suite.controllers[c], plants, tuple(lengths), suite.spec.boundary_layer, drift[c])
-            for c in controllers]
-    per_controller = (jobs or Jobs()).map("settle-readouts", _settle_job, todo)
-    return {length: {c: got[length][c] for c, got in zip(controllers, per_controller, strict=True)}
-            for length in lengths}
+    return start_settle_readouts(config, suite, plants, controllers=controllers, lengths=lengths, drift=drift,
+                                 jobs=jobs)()
+
+
+def start_settle_readouts(config: Config, suite: ControllerSuite, plants: PlantBatch, *, controllers: Sequence[str],
+                          lengths: Sequence[float], drift: Mapping[str, tuple[float, float]],
+                          jobs: Jobs | None = None) -> Callable[[], Readouts]:
+    """:func:`settle_readouts` queued to ``jobs``'s workers now; call the result for the read-outs (the long holds
+    are a run's longest jobs: queued first, the shorter jobs of later phases fill the other worker)."""
+    pending = (jobs or Jobs()).start("settle-readouts", _settle_job, [
+        (config, c, suite.controllers[c], plants, tuple(lengths), suite.spec.boundary_layer, drift[c])
+        for c in controllers])
+
+    def readouts() -> Readouts:
+        per_controller = pending.results()
+        return {length: {c: got[length][c] for c, got in zip(controllers, per_controller, strict=True)}
+                for length in lengths}
+
+    return readouts
 
 
 def _settle_job(job: tuple[Config, str, Any, PlantBatch, tuple[float, ...], float, tuple[float, float]],

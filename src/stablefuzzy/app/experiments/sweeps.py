@@ -153,12 +153,14 @@ def run_sweeps(config: Config, suite: ControllerSuite, plants: PlantBatch, *, un
 
     variants = {**{f"bl{j}": dataclasses.replace(smc, law=law) for j, law in enumerate(laws_bl)},
                 **{f"mf{j}": dataclasses.replace(fsmc, law=law) for j, law in enumerate(laws_mf)}}
+    phi = suite.spec.boundary_layer
+    stacked = (jobs or Jobs()).start("sweep", _stacked_job, [(config, plants, smc, tuple(laws_bl), phi),
+                                                            (config, plants, fsmc, tuple(laws_mf), phi)])
+    # (the two stacked simulations are the longest jobs here: queued first, the certificates fill in around them)
     certs = certify_controllers(variants, spec=suite.spec, uncertainty=uncertainty, effects=effects,
                                 workers=workers, cache=cache, pool=None if jobs is None else jobs.pool)
     sampled = {k: c.verdict.value for k, c in certs.items()}
-    phi = suite.spec.boundary_layer
-    runs = (jobs or Jobs()).map("sweep", _stacked_job, [(config, plants, smc, tuple(laws_bl), phi),
-                                                       (config, plants, fsmc, tuple(laws_mf), phi)])
+    runs = stacked.results()
     bl = Sweep("boundary_layer", "smc", widths, runs[0], (None,) * len(widths),
                tuple(sampled[f"bl{j}"] for j in range(len(widths))))
     certified = tuple(verdict(law) for law in laws_mf)
