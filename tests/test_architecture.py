@@ -18,6 +18,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "stablefuzzy"
 #: Layer of each top-level part of the package (lower may not import higher).
 LAYERS = {
     "errors": 0, "_checks": 0, "_jit": 0, "_version": 0, "_atomic": 0, "_pool": 0, "_constants": 0, "cache": 0,
+    "_arrays": 0,
     "fuzzy": 1, "references": 1, "plant": 1,
     "io": 2, "metrics": 2, "excitation": 2,
     "controllers": 3,
