@@ -32,7 +32,6 @@ from stablefuzzy.controllers.wiring import Wiring
 from stablefuzzy.errors import ParameterError, SynthesisError
 from stablefuzzy.fuzzy.partitions import (
     STANDARD_TERM_NAMES,
-    LinguisticVariable,
     dense_partition,
     partition_from_centres,
 )
@@ -145,19 +144,21 @@ def fpd_law(
                     output_scale=output_scale, design_margin=design_margin, wiring=wiring)
 
 
-def _fpd_parts(n: int, spacing: float, input_peaks: ArrayLike | None,
-               names: tuple[str, str]) -> tuple[LinguisticVariable, LinguisticVariable, tuple[Rule, ...]]:
-    """What a Table-1 law's output centres do not change: its two input partitions and its n × n rules."""
-    term_names = _names(n)
-    return (_input_partition(names[0], n, spacing, input_peaks, term_names),
-            _input_partition(names[1], n, spacing, input_peaks, term_names), rules_from_table(diagonal_rule_table(n)))
+def _fpd_parts(n: int, spacing: float, input_peaks: ArrayLike | None, names: tuple[str, str]) -> FuzzySystem:
+    """What a Table-1 law's output centres do not change (its two input partitions and its n × n rules), as the
+    system with evenly spaced output centres whose outputs :func:`_fpd_law` replaces."""
+    term_names, h = _names(n), (n - 1) // 2
+    return FuzzySystem((_input_partition(names[0], n, spacing, input_peaks, term_names),
+                        _input_partition(names[1], n, spacing, input_peaks, term_names)),
+                       (_odd_partition(np.arange(1, h + 1) / h, term_names),), rules_from_table(diagonal_rule_table(n)),
+                       name="fpd")
 
 
-def _fpd_law(parts: tuple[LinguisticVariable, LinguisticVariable, tuple[Rule, ...]], c_pos: NDArray[np.float64], *,
-             input_scale: float, output_scale: float, design_margin: float, wiring: Wiring | None) -> FuzzyPDLaw:
-    """:func:`fpd_law` from its :func:`_fpd_parts` (built once where only the output centres move)."""
-    in1, in2, rules = parts
-    system = FuzzySystem((in1, in2), (_odd_partition(c_pos, _names(2 * c_pos.size + 1)),), rules, name="fpd")
+def _fpd_law(parts: FuzzySystem, c_pos: NDArray[np.float64], *, input_scale: float, output_scale: float,
+             design_margin: float, wiring: Wiring | None) -> FuzzyPDLaw:
+    """:func:`fpd_law` from its :func:`_fpd_parts` (built once where only the output centres move: the inputs and
+    rules are neither checked nor compiled again, :meth:`~stablefuzzy.fuzzy.system.FuzzySystem.with_outputs`)."""
+    system = parts.with_outputs((_odd_partition(c_pos, _names(2 * c_pos.size + 1)),))
     return FuzzyPDLaw(system=system, input_scale=float(input_scale), output_scale=float(output_scale),
                       design_margin=float(design_margin), wiring=wiring)  # type: ignore[arg-type]
 

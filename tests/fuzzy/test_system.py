@@ -271,3 +271,35 @@ def test_firing_strengths_and_aggregate_introspection():
     assert sorted(w[w > 0].round(12)) == [0.2, 0.2, 0.4, 0.6]
     y, mu = fpd.aggregated_output([0.1, 0.05], resolution=2001)
     assert y.shape == mu.shape == (2001,) and mu.max() == pytest.approx(0.6, abs=1e-12)
+
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.floats(0.02, 0.98), min_size=2, max_size=2, unique=True),
+       st.sampled_from(["centroid", "area_weighted", "mom", "bisector"]), st.sampled_from(["max", "sum", "probor"]),
+       st.sampled_from(["min", "prod"]))
+def test_with_outputs_is_the_full_construction(inner, defuzz, agg, imp):
+    """with_outputs (the synthesis's path: only the outputs checked and compiled) gives the system the constructor
+    builds from the same fields: equal, every compiled array and flag the same, on the exact and the sampled
+    paths; another term count takes the constructor's path; a bad output is refused as the constructor does."""
+    from stablefuzzy.fuzzy import Constant, partition_from_centres
+
+    kw = dict(name="fpd", defuzzification=defuzz, aggregation=agg, implication=imp)
+    template = table1_fpd(7, defuzzification=defuzz, aggregation=agg, implication=imp)
+    pos = np.r_[np.sort(inner), 1.0]
+    out = partition_from_centres("u", np.concatenate((-pos[::-1], [0.0], pos)), range=(-1.0, 1.0))
+    fast = template.with_outputs((out,))
+    full = FuzzySystem(template.inputs, (out,), template.rules, **kw)
+    assert fast == full
+    for name, a in full.compiled._asdict().items():
+        b = getattr(fast.compiled, name)
+        assert (np.array_equal(a, b) and a.dtype == b.dtype) if isinstance(a, np.ndarray) else a == b, name
+    x = np.random.default_rng(0).uniform(-1.2, 1.2, (50, 2))
+    assert np.array_equal(fast.evaluate(x), full.evaluate(x))
+    fewer = uniform_partition("u", 5)  # the rules name 7 output terms
+    sugeno = LinguisticVariable("u", (-1.0, 1.0), tuple(Term(f"t{k}", Constant((0.1 * k,))) for k in range(7)))
+    for bad, message in ((fewer, "has 5 terms, rule names 6"), (sugeno, "not allowed in a mamdani system")):
+        with pytest.raises(ParameterError, match=message):
+            template.with_outputs((bad,))
+        with pytest.raises(ParameterError, match=message):
+            FuzzySystem(template.inputs, (bad,), template.rules, **kw)

@@ -19,7 +19,7 @@ The detection looks at the terms and rules themselves, so a system loaded from a
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -69,6 +69,10 @@ class Compiled(NamedTuple):
     strong: bool
     strong_f: NDArray[np.float64]
     strong_i: NDArray[np.int64]
+
+
+#: The arrays of :class:`Compiled` that depend on the inputs, rules and methods only (not on the outputs).
+_INPUT_ARRAYS = ("in_p", "in_n", "in_rng", "ant", "neg", "is_or", "wt", "con", "grid", "strides", "ops", "gl_x", "gl_w")
 
 
 def _trapezoids(variables: tuple[LinguisticVariable, ...], pl: bool) -> NDArray[np.float64]:
@@ -168,31 +172,8 @@ class FuzzySystem:
             raise ParameterError(f"system {self.name!r}: quad_tol must lie in (0, 1e-10], got {self.quad_tol}")
         if not self.inputs or not self.outputs:
             raise ParameterError(f"system {self.name!r}: needs at least one input and one output")
-        used = self.inputs + (self.outputs if self.kind == "mamdani" else ())
-        for var in used:
-            if var.is_empty_range:
-                raise ParameterError(
-                    f"system {self.name!r}: variable {var.name!r} has the empty range {list(var.range)}; only a "
-                    "Sugeno output (whose range is not used) may"
-                )
-        labels = self.variable_labels
-        for var, label in zip(self.inputs + self.outputs, labels, strict=True):
-            for term, term_label in zip(var.terms, var.term_labels, strict=True):
-                if any(abs(p) > MAX_MAGNITUDE for p in term.mf.params):
-                    raise ParameterError(
-                        f"system {self.name!r}: variable {label!r} term {term_label!r} has a parameter beyond "
-                        f"±{MAX_MAGNITUDE:g} (the centroid's moments would overflow): {list(term.mf.params)}"
-                    )
-        # Duplicate variable names are allowed (MATLAB refers to variables by position): exports and messages use
-        # variable_labels, which are unique.
-        for var, label in zip(self.outputs, labels[len(self.inputs) :], strict=True):
-            for term, term_label in zip(var.terms, var.term_labels, strict=True):
-                sugeno_term = term.mf.matlab_name in ("constant", "linear")
-                if sugeno_term != (self.kind == "sugeno"):
-                    raise ParameterError(
-                        f"system {self.name!r}: output {label!r} term {term_label!r} is "
-                        f"{term.mf.matlab_name}, not allowed in a {self.kind} system"
-                    )
+        self._validate_variables(self.inputs, outputs=False)
+        self._validate_variables(self.outputs, outputs=True)
         n_in, n_out = len(self.inputs), len(self.outputs)
         sizes_in, sizes_out = [v.n_terms for v in self.inputs], [v.n_terms for v in self.outputs]
         for k, rule in enumerate(self.rules):  # (a synthesis builds ≈ 10³ systems of 81 rules: kept lean)
@@ -208,17 +189,56 @@ class FuzzySystem:
                         raise ParameterError(f"system {self.name!r}: rule {k + 1}: {side} {var.name!r} has {n} "
                                              f"terms, rule names {t + 1}")
 
-    def _compile(self) -> Compiled:
+    def _validate_variables(self, variables: tuple[LinguisticVariable, ...], *, outputs: bool) -> None:
+        """The checks of the inputs or of the outputs: a range (not needed by a Sugeno output), parameters
+        within ±MAX_MAGNITUDE, output terms of the system's kind."""
+        labels = self.variable_labels  # duplicate variable names are allowed (MATLAB refers to them by position):
+        labels = labels[len(self.inputs):] if outputs else labels[:len(self.inputs)]  # messages use unique labels
+        for var in variables:
+            if var.is_empty_range and not (outputs and self.kind == "sugeno"):
+                raise ParameterError(
+                    f"system {self.name!r}: variable {var.name!r} has the empty range {list(var.range)}; only a "
+                    "Sugeno output (whose range is not used) may"
+                )
+        for var, label in zip(variables, labels, strict=True):
+            for term, term_label in zip(var.terms, var.term_labels, strict=True):
+                if any(abs(p) > MAX_MAGNITUDE for p in term.mf.params):
+                    raise ParameterError(
+                        f"system {self.name!r}: variable {label!r} term {term_label!r} has a parameter beyond "
+                        f"±{MAX_MAGNITUDE:g} (the centroid's moments would overflow): {list(term.mf.params)}"
+                    )
+                if outputs and (term.mf.matlab_name in ("constant", "linear")) != (self.kind == "sugeno"):
+                    raise ParameterError(
+                        f"system {self.name!r}: output {label!r} term {term_label!r} is "
+                        f"{term.mf.matlab_name}, not allowed in a {self.kind} system"
+                    )
+
+    def with_outputs(self, outputs: tuple[LinguisticVariable, ...]) -> FuzzySystem:
+        """This system with other output variables: equal to ``dataclasses.replace(self, outputs=outputs)``.
+
+        Where every output keeps its number of terms (a synthesis moving the output centres builds ≈ 10³ such
+        systems of 81 rules), only the outputs are checked and compiled; the checks and arrays of the inputs and
+        rules are this system's (a test compares every compiled array with the full construction's).
+        """
+        outputs = tuple(outputs)
+        if [v.n_terms for v in outputs] != [v.n_terms for v in self.outputs]:
+            return replace(self, outputs=outputs)
+        new = object.__new__(FuzzySystem)
+        for f in fields(self):
+            object.__setattr__(new, f.name, outputs if f.name == "outputs" else getattr(self, f.name))
+        new._validate_variables(outputs, outputs=True)
+        object.__setattr__(new, "compiled", new._compile(self.compiled))
+        return new
+
+    def _compile(self, same_inputs: Compiled | None = None) -> Compiled:
+        """The array form; ``same_inputs``: a compiled system with these inputs, rules and methods, whose arrays
+        that do not depend on the outputs are taken as they are (:meth:`with_outputs`)."""
+        if same_inputs is not None:
+            return self._pack(same_inputs._asdict())
         n_in, n_rules = len(self.inputs), len(self.rules)
         inputs_pl = all(v.piecewise_linear for v in self.inputs)
-        outputs_pl = self.kind == "mamdani" and all(v.piecewise_linear for v in self.outputs)
         # Gauss–Legendre nodes are only needed by probor aggregation.
         n_gl = min(_MAX_GL, max(2, (n_rules + 3) // 2)) if self.aggregation == "probor" else 1
-        exact = (
-            outputs_pl
-            and self.defuzzification in ("centroid", "area_weighted")
-            and (self.aggregation != "probor" or (n_rules + 3) // 2 <= _MAX_GL)
-        )
         ant = np.array([[-1 if a is None else a for a in r.antecedent] for r in self.rules], dtype=np.int64)
         con = np.array([[-1 if c is None else c for c in r.consequent] for r in self.rules], dtype=np.int64)
         neg = np.array([[int(n) for n in r.negated] for r in self.rules], dtype=np.int64)
@@ -253,7 +273,7 @@ class FuzzySystem:
             dtype=np.int64,
         )
         gl_x, gl_w = kernel.gauss_legendre_table(n_gl)
-        arrays: dict[str, NDArray[Any]] = dict(
+        return self._pack(dict(
             in_p=_trapezoids(self.inputs, inputs_pl),
             in_n=sizes,
             in_rng=np.array([v.range for v in self.inputs], dtype=np.float64),
@@ -264,19 +284,33 @@ class FuzzySystem:
             con=con,
             grid=grid,
             strides=strides,
-            out_p=_trapezoids(self.outputs, outputs_pl),
-            out_rng=np.array([v.range for v in self.outputs], dtype=np.float64),
             ops=ops,
             gl_x=gl_x,
             gl_w=gl_w,
+            inputs_pl=inputs_pl,
+        ))
+
+    def _pack(self, common: dict[str, Any]) -> Compiled:
+        """The compiled system from the arrays of its inputs and rules (``common``; other keys are ignored): the
+        outputs' arrays, the packed kernel arrays and the closed form's layout."""
+        n_rules = len(self.rules)
+        outputs_pl = self.kind == "mamdani" and all(v.piecewise_linear for v in self.outputs)
+        exact = (
+            outputs_pl
+            and self.defuzzification in ("centroid", "area_weighted")
+            and (self.aggregation != "probor" or (n_rules + 3) // 2 <= _MAX_GL)
         )
+        arrays: dict[str, NDArray[Any]] = {name: common[name] for name in _INPUT_ARRAYS}
+        arrays["out_p"] = _trapezoids(self.outputs, outputs_pl)
+        arrays["out_rng"] = np.array([v.range for v in self.outputs], dtype=np.float64)
         packed_f, packed_i = kernel.pack(**arrays)
-        layout = strong_layout(self, grid, strides) if exact else None
+        layout = strong_layout(self, arrays["grid"], arrays["strides"]) if exact else None
         strong_f, strong_i = layout if layout is not None else (np.zeros(0), np.zeros(0, dtype=np.int64))
         packed = dict(packed_f=packed_f, packed_i=packed_i, strong_f=strong_f, strong_i=strong_i)
         for a in (*arrays.values(), *packed.values()):  # immutable system: every array it holds is read-only
             a.flags.writeable = False
-        return Compiled(**arrays, **packed, exact=exact, inputs_pl=inputs_pl, strong=layout is not None)
+        return Compiled(**arrays, **packed, exact=exact, inputs_pl=bool(common["inputs_pl"]),
+                        strong=layout is not None)
 
     # ------------------------------------------------------------------ properties
     @property
