@@ -1,6 +1,7 @@
 """Where a cold ``stablefuzzy run`` spends its time: every job of the run's worker pool, timed where it runs.
 
-``run_paper`` (the default configuration, or ``--config FILE``, no result cache: everything computed) hands its
+``run_paper`` (the default configuration, or ``--config FILE``; an empty result cache, as a user's first run, or
+none with ``--no-cache``: then a job the run repeats is computed again) hands its
 syntheses, certificates and simulations to one :class:`~stablefuzzy._pool.SharedPool`. This script wraps each
 job so that the worker records when it started and ended, then prints
 
@@ -19,6 +20,7 @@ from __future__ import annotations
 import argparse
 import collections
 import os
+import tempfile
 import time
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
@@ -27,6 +29,7 @@ from typing import Any
 from stablefuzzy import _pool
 from stablefuzzy.app.config import load_config
 from stablefuzzy.app.experiments.paper import PHASES, run_paper
+from stablefuzzy.cache import ResultCache
 
 #: (job function, pid, start, end) of every job, times from the run's start [s].
 Record = tuple[str, int, float, float]
@@ -60,16 +63,22 @@ def _instrument(records: list[Record], t0: float) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--config", type=Path, default=None, help="configuration TOML (default: the default one)")
+    parser.add_argument("--no-cache", action="store_true",
+                        help="no result cache at all (as `run --no-cache`: a job repeated in the run is computed "
+                             "again); default: an empty one, as a user's first run")
     args = parser.parse_args()
     config = load_config(args.config)
     records: list[Record] = []
-    t0 = time.time()
-    _instrument(records, t0)
-    result = run_paper(config, cache=None)
-    wall = time.time() - t0
+    with tempfile.TemporaryDirectory() as empty:
+        t0 = time.time()
+        _instrument(records, t0)
+        result = run_paper(config, cache=None if args.no_cache else ResultCache(Path(empty)))
+        wall = time.time() - t0
     workers = max(1, _pool.CERTIFY_WORKERS)
     here = os.getpid()
-    print(f"cold run_paper: {wall:.1f} s wall on {workers} workers, load {os.getloadavg()[0]:.2f}; "
+    which = "no" if args.no_cache else "an empty"
+    print(f"cold run_paper ({which} result cache): {wall:.1f} s wall on {workers} workers, "
+          f"load {os.getloadavg()[0]:.2f}; "
           f"jobs in this process (a single job runs here) are counted as busy too\n")
     print(f"{'phase':<22}{'wall [s]':>9}{'jobs':>6}{'busy [s]':>10}{'idle [s]':>10}{'longest [s]':>13}")
     start = 0.0
