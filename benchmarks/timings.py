@@ -6,6 +6,8 @@ Measured, each as a fresh process (wall time, and CPU time of the process and it
 - the numba kernels' first compile (``python -m stablefuzzy._compile`` into an empty ``NUMBA_CACHE_DIR``);
 - ``stablefuzzy verify`` (the eq. (12)/(14) and sampled-data certificates of the default design) with an empty
   result cache (:mod:`stablefuzzy.cache`), so everything computed, and again from that cache;
+- ``stablefuzzy run`` with an empty result cache (a user's first run: a job the run repeats, such as the sweep's
+  point at the design's own Φ, is read back from the cache the run fills);
 - ``stablefuzzy run --no-cache`` with the default configuration and the kernels cached (and its own per-phase
   times, ``timings_s`` of ``metrics.json``); then ``stablefuzzy run`` on the result cache that ``verify`` filled
   (its design and certificates read, its simulations computed and stored), and again (everything read: the
@@ -16,7 +18,7 @@ Measured, each as a fresh process (wall time, and CPU time of the process and it
 With the machine (CPU, cores), the load average before and after, the date and the package version. The run's
 ``metrics.json`` is kept in ``--keep DIR`` (default a temporary directory), for ``docs/generate_results.py``.
 
-Run: ``.venv/bin/python benchmarks/timings.py [--keep DIR] [--skip-compile]`` (≈ 12 min on 2 cores).
+Run: ``.venv/bin/python benchmarks/timings.py [--keep DIR] [--skip-compile]`` (≈ 13 min on 2 cores).
 """
 
 from __future__ import annotations
@@ -88,6 +90,9 @@ def measure(keep: Path, skip_compile: bool) -> dict[str, object]:
     _timed([py, "-m", "stablefuzzy._compile"])  # the normal cache is warm for what follows
     wall, cpu, _ = _timed([*cli, "--version"])
     rows["stablefuzzy --version"] = (wall, cpu)
+    with tempfile.TemporaryDirectory() as results, tempfile.TemporaryDirectory() as run_out:
+        wall, cpu, _ = _timed([*cli, "run", "--out", run_out], env={"STABLEFUZZY_CACHE_DIR": results})
+        rows["stablefuzzy run (a user's first run: kernels cached, empty result cache)"] = (wall, cpu)
     with tempfile.TemporaryDirectory() as results:  # an empty result cache: every design and certificate computed
         cold = {"STABLEFUZZY_CACHE_DIR": results}
         wall, cpu, _ = _timed([*cli, "verify"], env=cold)
