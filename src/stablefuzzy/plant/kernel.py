@@ -188,7 +188,7 @@ RK4_WITHOUT_RUNTIME = _rk4_options().get("_nrt") is False
 # every right-hand-side call are not reference counted: that bookkeeping costs about three times the arithmetic
 # (4.8 → 1.4 ms per 10-step interval of 1,000 members). ``error_model="numpy"``: IEEE division, no zero checks.
 # Each RK4 stage is one loop over the members (not one member's four stages after another): the members'
-# right-hand sides are independent, so the processor overlaps consecutive ones (on this machine 2.5× faster per
+# right-hand sides are independent, so the processor overlaps consecutive ones (on this machine ≈ 1.3× faster per
 # evaluation). Every member's arithmetic — its operations and their order — is the same as alone: same bits.
 @nb.njit(**_rk4_options())
 def rk4_interval(states, voltage, params, fx, dist, grade, shapes, t0, dt, n_steps, bounds, status, fail_time,

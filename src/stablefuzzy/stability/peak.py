@@ -19,7 +19,7 @@ and limsup |s̄_k| ≤ Δ = η_C / (1 − γ_C δ̄). *Proof:* the convolution s
 samples' peak S_N ≤ θφ_C + γ_C δ̄ S_N + η_C for every N (causality), so S_N ≤ S(θ); the same sum bounds every
 row. If every row's bound is ≤ its region bound bⱼ the model holds at step N too: by induction, for all k.
 The sums are taken to the first K = 50 j with ‖A₀ᴷ‖₂ ≤ 10⁻¹⁶, at most 3000 samples (the powers A₀ᵏ built as
-(A₀⁵⁰)ʲ A₀ᵇ and summed in one batch); the rest is bounded by ‖r‖ ‖·‖ T q / (1 − q) with q = ‖A₀ᴷ‖₂ < 1
+(A₀⁵⁰)ʲ A₀ᵇ and summed in blocks of 250 powers); the rest is bounded by ‖r‖ ‖·‖ T q / (1 − q) with q = ‖A₀ᴷ‖₂ < 1
 and T = Σ_{t<K} ‖A₀ᵗ‖_F (A₀^{jK+t} = (A₀ᴷ)ʲ A₀ᵗ); a relative allowance of 10⁻⁹ covers the rounding of the sums.
 
 Where the common quadratic Lyapunov function (:mod:`.lmi`, condition S1) must hold one ellipsoid against
