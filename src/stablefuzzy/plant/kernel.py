@@ -107,8 +107,7 @@ def _disturbance(t, x, dist, grade):  # pragma: no cover - compiled
     return d_d, d_s
 
 
-@nb.njit(cache=True, error_model="numpy", inline="always")
-def _derivative(s, u, p, fx, dist, grade, sh, t, out):  # pragma: no cover - compiled
+def _derivative_of(s, u, p, fx, dist, grade, sh, t, out):  # pragma: no cover - compiled
     """ds/dt of one member: actuators, effects and eq. (1). ``u`` = command voltages (drive, steer) [V]."""
     v = s[V]
     w = s[OMEGA]
@@ -157,6 +156,12 @@ def _derivative(s, u, p, fx, dist, grade, sh, t, out):  # pragma: no cover - com
         out[OMEGA_MOTOR] = wdot
 
 
+# One source, two compilations: a function of its own for :func:`state_derivative` (one compile), and inlined at
+# the one call site of :func:`rk4_interval` (the simulator's inner loop: ≈ 20 % faster per evaluation).
+_derivative = nb.njit(cache=True, error_model="numpy")(_derivative_of)
+_derivative_inlined = nb.njit(error_model="numpy", inline="always")(_derivative_of)  # cached in rk4_interval
+
+
 @nb.njit(cache=True, error_model="numpy", inline="always")
 def _status(s, bounds):  # pragma: no cover - compiled
     for j in range(N_STATE):
@@ -188,8 +193,10 @@ RK4_WITHOUT_RUNTIME = _rk4_options().get("_nrt") is False
 # every right-hand-side call are not reference counted: that bookkeeping costs about three times the arithmetic
 # (4.8 → 1.4 ms per 10-step interval of 1,000 members). ``error_model="numpy"``: IEEE division, no zero checks.
 # Each RK4 stage is one loop over the members (not one member's four stages after another): the members'
-# right-hand sides are independent, so the processor overlaps consecutive ones (on this machine ≈ 1.3× faster per
-# evaluation). Every member's arithmetic — its operations and their order — is the same as alone: same bits.
+# right-hand sides are independent, so the processor overlaps consecutive ones (on this machine 41.6 → 33 ns per
+# evaluation). One call site of the inlined right-hand side serves the four stages: inlined at four sites the
+# kernel took 18 s to compile instead of 3.5 s. Every member's arithmetic — its operations and their order — is
+# the same as alone: the same bits.
 @nb.njit(**_rk4_options())
 def rk4_interval(states, voltage, params, fx, dist, grade, shapes, t0, dt, n_steps, bounds, status, fail_time,
                  work):
@@ -197,48 +204,46 @@ def rk4_interval(states, voltage, params, fx, dist, grade, shapes, t0, dt, n_ste
 
     In place on ``states`` (batch, N_STATE); ``voltage`` (batch, 2) [V] is held (ZOH); ``shapes`` the plants'
     inertia-shape tables (:func:`~stablefuzzy.plant.steer_shape.shape_tables`); ``work`` is (5, batch, N_STATE)
-    scratch. A member whose new state is non-finite or beyond ``bounds`` (|γ| [rad], |ω| [rad/s], |v| [m/s],
-    |i| [A]) keeps its last valid state and gets ``status`` (a divergence code) and ``fail_time`` [s].
+    scratch (the stages k1..k4, the stage states). A member whose new state is non-finite or beyond ``bounds``
+    (|γ| [rad], |ω| [rad/s], |v| [m/s], |i| [A]) keeps its last valid state and gets ``status`` (a divergence
+    code) and ``fail_time`` [s].
     """  # pragma: no cover - compiled
-    k1 = work[0]
-    k2 = work[1]
-    k3 = work[2]
-    k4 = work[3]
     tmp = work[4]
     h2 = 0.5 * dt
     h6 = dt / 6.0
     batch = states.shape[0]
     for step in range(n_steps):
         t = t0 + step * dt
-        for b in range(batch):  # k1 = f(s), then the stage state s + h/2 k1
-            if status[b] == OK:
-                _derivative(states[b], voltage[b], params[b], fx, dist[b], grade[b], shapes[b], t, k1[b])
-                for j in range(N_STATE):
-                    tmp[b, j] = states[b, j] + h2 * k1[b, j]
-        for b in range(batch):  # k2
-            if status[b] == OK:
-                _derivative(tmp[b], voltage[b], params[b], fx, dist[b], grade[b], shapes[b], t + h2, k2[b])
-        for b in range(batch):  # k3
-            if status[b] == OK:
-                for j in range(N_STATE):
-                    tmp[b, j] = states[b, j] + h2 * k2[b, j]
-                _derivative(tmp[b], voltage[b], params[b], fx, dist[b], grade[b], shapes[b], t + h2, k3[b])
-        for b in range(batch):  # k4
-            if status[b] == OK:
-                for j in range(N_STATE):
-                    tmp[b, j] = states[b, j] + dt * k3[b, j]
-                _derivative(tmp[b], voltage[b], params[b], fx, dist[b], grade[b], shapes[b], t + dt, k4[b])
-        for b in range(batch):  # the step, kept only if the new state is valid
-            if status[b] == OK:
-                for j in range(N_STATE):
-                    tmp[b, j] = states[b, j] + h6 * (k1[b, j] + 2.0 * (k2[b, j] + k3[b, j]) + k4[b, j])
-                code = _status(tmp[b], bounds)
-                if code != OK:
-                    status[b] = code
-                    fail_time[b] = t + dt
-                else:
+        for stage in range(4):  # k = f(stage state), then the next stage state (or the step)
+            k = work[stage]
+            at = t if stage == 0 else (t + h2 if stage < 3 else t + dt)
+            for b in range(batch):
+                if status[b] != OK:
+                    continue
+                s = states[b]
+                kb = k[b]
+                tb = tmp[b]
+                _derivative_inlined(s if stage == 0 else tb, voltage[b], params[b], fx, dist[b], grade[b], shapes[b],
+                                    at, kb)
+                if stage < 2:
                     for j in range(N_STATE):
-                        states[b, j] = tmp[b, j]
+                        tb[j] = s[j] + h2 * kb[j]
+                elif stage == 2:
+                    for j in range(N_STATE):
+                        tb[j] = s[j] + dt * kb[j]
+                else:
+                    k1 = work[0, b]
+                    k2 = work[1, b]
+                    k3 = work[2, b]
+                    for j in range(N_STATE):
+                        tb[j] = s[j] + h6 * (k1[j] + 2.0 * (k2[j] + k3[j]) + kb[j])
+                    code = _status(tb, bounds)
+                    if code != OK:
+                        status[b] = code
+                        fail_time[b] = t + dt
+                    else:
+                        for j in range(N_STATE):
+                            s[j] = tb[j]
 
 
 @nb.njit(cache=True, error_model="numpy")
