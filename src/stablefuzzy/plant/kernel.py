@@ -107,7 +107,8 @@ def _disturbance(t, x, dist, grade):  # pragma: no cover - compiled
     return d_d, d_s
 
 
-def _derivative_of(s, u, p, fx, dist, grade, sh, t, out):  # pragma: no cover - compiled
+@nb.njit(cache=True, error_model="numpy")
+def _derivative(s, u, p, fx, dist, grade, sh, t, out):  # pragma: no cover - compiled
     """ds/dt of one member: actuators, effects and eq. (1). ``u`` = command voltages (drive, steer) [V]."""
     v = s[V]
     w = s[OMEGA]
@@ -158,8 +159,7 @@ def _derivative_of(s, u, p, fx, dist, grade, sh, t, out):  # pragma: no cover - 
 
 # One source, two compilations: a function of its own for :func:`state_derivative` (one compile), and inlined at
 # the one call site of :func:`rk4_interval` (the simulator's inner loop: ≈ 20 % faster per evaluation).
-_derivative = nb.njit(cache=True, error_model="numpy")(_derivative_of)
-_derivative_inlined = nb.njit(error_model="numpy", inline="always")(_derivative_of)  # cached in rk4_interval
+_derivative_inlined = nb.njit(error_model="numpy", inline="always")(_derivative.py_func)  # cached in rk4_interval
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
