@@ -36,3 +36,24 @@ def test_stacked_law_gives_each_block_its_own_law() -> None:
     wrong = measure(config, run_scenario(config, PlantBatch(plants.values), dataclasses.replace(smc, law=laws[0]),
                                          record="metrics"), boundary_layer=0.4)  # the design's Φ, not the point's
     assert not np.array_equal(wrong["vdot_positive_fraction"], stacked["vdot_positive_fraction"][:, 0], equal_nan=True)
+
+
+def test_the_density_sweep_at_the_designs_spacing_is_the_designs_law(suite) -> None:
+    """The point of the density sweep at the design's spacing rebuilds the design's fuzzy SMC from its output
+    centres: the same function (only its design_margin label differs), so the sweep uses the design's law and
+    its certificate; at another spacing the law differs."""
+    from stablefuzzy.app.experiments.sweeps import _same_as
+    from stablefuzzy.synthesis import fsmc_law, output_centres
+
+    base = suite.controllers["fsmc"].law
+    x = np.linspace(-1.5, 1.5, 301)
+
+    def rebuilt(spacing: float):
+        return fsmc_law(output_centres(base), spacing=spacing, input_scale=base.input_scale,
+                        output_scale=base.output_scale)
+
+    same = rebuilt(suite.spec.spacing)
+    assert same != base and np.array_equal(same.torque(x), base.torque(x))  # differs in its label only
+    assert _same_as(base, same) is base
+    other = rebuilt(1.4 * suite.spec.spacing)
+    assert _same_as(base, other) is other and not np.array_equal(other.torque(x), base.torque(x))

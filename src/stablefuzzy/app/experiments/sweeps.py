@@ -130,6 +130,13 @@ def _stacked_job(job: tuple[Config, PlantBatch, SteerController, Sequence[Any], 
     return {key: np.stack([m[key] for m in blocks], axis=1) for key in SWEEP_KEYS}
 
 
+def _same_as(base: FuzzySMCLaw, law: FuzzySMCLaw) -> FuzzySMCLaw:
+    """``base`` itself where ``law`` is the same function (it differs at most in ``design_margin``, which no
+    simulation or certificate of the sweep reads): the sweep's point at the design's own spacing is the design's
+    controller, its sampled certificate the one the run already has (read from the result cache)."""
+    return base if dataclasses.replace(law, design_margin=base.design_margin) == base else law
+
+
 def run_sweeps(config: Config, suite: ControllerSuite, plants: PlantBatch, *, uncertainty: ParameterUncertainty,
                effects: Effects | None = None, workers: int = 1, cache: ResultCache | None = None,
                jobs: Jobs | None = None) -> dict[str, Sweep]:
@@ -142,8 +149,8 @@ def run_sweeps(config: Config, suite: ControllerSuite, plants: PlantBatch, *, un
     smc_law, base = cast(SwitchingLaw, smc.law), cast(FuzzySMCLaw, fsmc.law)
     laws_bl = [dataclasses.replace(smc_law, boundary_layer=phi) for phi in widths]
     spacings = tuple(config.claims.spacings)
-    laws_mf = [fsmc_law(output_centres(base), spacing=sp, input_scale=base.input_scale,
-                        output_scale=base.output_scale) for sp in spacings]
+    laws_mf = [_same_as(base, fsmc_law(output_centres(base), spacing=sp, input_scale=base.input_scale,
+                                       output_scale=base.output_scale)) for sp in spacings]
 
     def verdict(law: FuzzySMCLaw) -> bool:
         def compute() -> bool:
