@@ -29,6 +29,7 @@ P(I+D), whose integral mode is 50× slower than its surface.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,7 +44,7 @@ _HORIZON = 3000
 _BLOCK = 50  # A₀ᵏ = (A₀ᴮ)ʲ A₀ᵇ: the K powers in two batched stages
 _ROUNDING = 1e-9
 _TAIL_NORM = 1e-16  # ‖A₀ᴷ‖₂ at which the sums stop (the rest is bounded, :func:`_sums`)
-_CHUNK = 250  # powers per product in the sums (:func:`_blocks`)
+_CHUNK = 250  # powers per product in the sums (:func:`_abs_products`)
 
 
 @dataclass(frozen=True, slots=True)
@@ -109,14 +110,9 @@ class _Sums:
 
     def phi(self, rows: NDArray[np.float64], half: NDArray[np.float64]) -> NDArray[np.float64]:
         """φ per row for the half-widths ``half``, with the sound tail."""
-        n, nr = half.size, len(rows)
-        phi = np.zeros(nr)
-        buf = np.empty((nr, _CHUNK * n))
-        for block in _blocks(self.powers):  # sup over k of Σⱼ |(r A₀ᵏ)ⱼ| hⱼ
-            right = block.transpose(1, 0, 2).reshape(n, -1)
-            out = buf if right.shape[1] == buf.shape[1] else np.empty((nr, right.shape[1]))
-            np.matmul(rows, right, out=out)
-            phi = np.maximum(phi, (np.abs(out, out=out).reshape(nr, -1, n) @ half).max(axis=1))
+        phi = np.zeros(len(rows))
+        for block in _abs_products(rows, self.powers, None):  # sup over k of Σⱼ |(r A₀ᵏ)ⱼ| hⱼ
+            phi = np.maximum(phi, (block.reshape(len(rows), -1, half.size) @ half).max(axis=1))
         return (phi + self.tail * np.linalg.norm(half)) * (1 + _ROUNDING)
 
 
@@ -128,17 +124,8 @@ def _sums(loop: SampledLoop, a0: NDArray[np.float64], rows: NDArray[np.float64],
     if not q < 0.5:
         return None
 
-    n = a0.shape[0]
-
     def abs_sums(cols: NDArray[np.float64]) -> NDArray[np.float64]:  # Σₖ Σ_c |r A₀ᵏ c| per row r
-        total = np.zeros(len(rows))
-        buf = np.empty((len(rows), _CHUNK * cols.shape[1]))  # one buffer for every block's product
-        for block in _blocks(powers):  # rows A₀ᵏ cols for the block's k: one product
-            right = (block @ cols).transpose(1, 0, 2).reshape(n, -1)
-            out = buf if right.shape[1] == buf.shape[1] else np.empty((len(rows), right.shape[1]))
-            np.matmul(rows, right, out=out)
-            total += np.abs(out, out=out).sum(axis=1)
-        return total
+        return sum((block.sum(axis=1) for block in _abs_products(rows, powers, cols)), np.zeros(len(rows)))
 
     frob = float(np.linalg.norm(powers, axis=(1, 2)).sum())
     tail = np.linalg.norm(rows, axis=1) * frob * q / (1.0 - q)
@@ -147,13 +134,23 @@ def _sums(loop: SampledLoop, a0: NDArray[np.float64], rows: NDArray[np.float64],
     return _Sums(g * (1 + _ROUNDING), eta * (1 + _ROUNDING), powers, tail)
 
 
-def _blocks(powers: NDArray[np.float64]) -> list[NDArray[np.float64]]:
-    """The powers (K, n, n) in runs of :data:`_CHUNK`. Each run's product with the rows (a hundred or more) is
-    written into one buffer reused by every run: one product over all K allocated ≈ 25 MB of fresh pages per
-    plant point, and the kernel's page faults cost more than the arithmetic (the S2 sums of the P(I+D) went
-    0.7 → 0.3 s). φ is the same; the sums differ from one product's by rounding only (≈ 1e-16 relative), which
-    :data:`_ROUNDING` covers in any order."""
-    return [powers[k:k + _CHUNK] for k in range(0, powers.shape[0], _CHUNK)]
+def _abs_products(rows: NDArray[np.float64], powers: NDArray[np.float64],
+                  cols: NDArray[np.float64] | None) -> Iterator[NDArray[np.float64]]:
+    """|rows A₀ᵏ cols| (or |rows A₀ᵏ| for ``cols`` None) for the powers k in runs of :data:`_CHUNK`, each as
+    (rows, run × columns), k-major. Every run's product is written into one buffer, reused (read each before
+    asking for the next): one product over all K allocated ≈ 25 MB of fresh pages per plant point, and the
+    kernel's page faults cost more than the arithmetic (the S2 sums of the P(I+D) went 0.7 → 0.3 s). φ is the
+    same; the sums differ from one product's by rounding only (≈ 1e-16 relative), which :data:`_ROUNDING` covers
+    in any order."""
+    n = powers.shape[1]
+    width = n if cols is None else cols.shape[1]
+    buf = np.empty((len(rows), _CHUNK * width))
+    for k in range(0, powers.shape[0], _CHUNK):
+        block = powers[k:k + _CHUNK] if cols is None else powers[k:k + _CHUNK] @ cols
+        right = block.transpose(1, 0, 2).reshape(n, -1)
+        out = buf if right.shape[1] == buf.shape[1] else np.empty((len(rows), right.shape[1]))
+        np.matmul(rows, right, out=out)
+        yield np.abs(out, out=out)
 
 
 def peak_bound(
