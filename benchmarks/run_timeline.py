@@ -66,6 +66,7 @@ def main() -> None:
     parser.add_argument("--no-cache", action="store_true",
                         help="no result cache at all (as `run --no-cache`: a job repeated in the run is computed "
                              "again); default: an empty one, as a user's first run")
+    parser.add_argument("--jobs", action="store_true", help="also list every job (start, end, worker) in order")
     args = parser.parse_args()
     config = load_config(args.config)
     records: list[Record] = []
@@ -98,6 +99,11 @@ def main() -> None:
         total = sum(r[3] - r[2] for r in rs)
         print(f"{name:<22}{len(rs):>6}{total:>11.2f}{max(r[3] - r[2] for r in rs):>13.2f}"
               f"{sum(r[1] != here for r in rs):>12}")
+    if args.jobs:
+        pids = {pid: k for k, pid in enumerate(dict.fromkeys(r[1] for r in sorted(records, key=lambda r: r[2])))}
+        print(f"\n{'job':<22}{'worker':>7}{'start [s]':>11}{'end [s]':>9}")
+        for name, pid, t_start, t_end in sorted(records, key=lambda r: r[2]):
+            print(f"{name:<22}{pids[pid]:>7}{t_start:>11.2f}{t_end:>9.2f}")
 
 
 if __name__ == "__main__":

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from _stability_designs import (
     FSMC_DOMAIN,
@@ -213,3 +215,31 @@ def test_the_lifted_law_is_proven_by_the_boxes_of_its_first_certificate(spacing:
     assert fsmc_margins(SMC, result.law, s).min() >= mapped.certified_lower_bound - MARGIN_TOL
     with pytest.raises(ValueError, match="does not prove"):
         mapped.scaled(1.0, margin=2 * mapped.certified_lower_bound + 1.0)
+
+
+@given(gaps=st.lists(st.floats(0.05, 1.0), min_size=2, max_size=5), spacing=st.floats(0.6, 2.5),
+       scale=st.floats(1.0, 300.0))
+@settings(max_examples=25, deadline=None)
+def test_the_laws_built_from_their_parts_are_the_laws_built_from_scratch(gaps: list[float], spacing: float,
+                                                                         scale: float) -> None:
+    """fsmc_law and fpd_law reuse one template's inputs and rules (FuzzySystem.with_outputs); each equals the
+    system assembled here directly from the partitions and the rule lists, and evaluates to the same bits."""
+    from stablefuzzy.fuzzy import FuzzySystem, Rule, dense_partition, diagonal_rule_table, partition_from_centres
+    from stablefuzzy.fuzzy.rules import rules_from_table
+    from stablefuzzy.synthesis import fpd_law, fsmc_law
+
+    c_pos = np.cumsum(gaps) / np.sum(gaps)
+    n = 2 * c_pos.size + 1
+    law1, law2 = (fsmc_law(c_pos, spacing=spacing, input_scale=1.5, output_scale=scale),
+                  fpd_law(c_pos, spacing=spacing, input_scale=0.3, output_scale=scale))
+    names = law1.system.inputs[0].term_labels
+    out = partition_from_centres("tau", np.concatenate((-c_pos[::-1], [0.0], c_pos)), range=(-1.0, 1.0), names=names)
+    fsmc = FuzzySystem((dense_partition("s_bar", n, (-1.0, 1.0), spacing=spacing, names=names),), (out,),
+                       tuple(Rule(antecedent=(k,), consequent=(k,)) for k in range(n)), name="fsmc")
+    fpd = FuzzySystem(tuple(dense_partition(v, n, (-1.0, 1.0), spacing=spacing, names=names) for v in ("edot", "e")),
+                      (out,), rules_from_table(diagonal_rule_table(n)), name="fpd")
+    assert law1.system == fsmc and law2.system == fpd
+    x = np.linspace(-1.0, 1.0, 41)
+    np.testing.assert_array_equal(law1.system.evaluate(x[:, None]), fsmc.evaluate(x[:, None]))
+    xy = np.stack(np.meshgrid(x, x), axis=-1).reshape(-1, 2)
+    np.testing.assert_array_equal(law2.system.evaluate(xy), fpd.evaluate(xy))

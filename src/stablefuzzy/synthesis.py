@@ -22,7 +22,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -38,6 +38,8 @@ from stablefuzzy.fuzzy.partitions import (
 from stablefuzzy.fuzzy.rules import Rule, diagonal_rule_table, rules_from_table
 from stablefuzzy.fuzzy.system import FuzzySystem
 from stablefuzzy.stability import Certificate, Verdict, certify_fpd, certify_fsmc
+
+_Law = TypeVar("_Law", FuzzySMCLaw, FuzzyPDLaw)
 
 __all__ = ["SynthesisResult", "check_margin", "fpd_law", "fsmc_law", "input_peaks", "output_centres", "prove_margin",
            "synthesize_fpd", "synthesize_fsmc"]
@@ -116,13 +118,17 @@ def fsmc_law(
     odd output; ``design_margin`` the margin of eq. (12) it was designed for.
     """
     c_pos = np.asarray(output_centres, dtype=np.float64)
-    n = 2 * c_pos.size + 1
-    names = _names(n)
-    inp = _input_partition("s_bar", n, spacing, input_peaks, names)
+    return _law_from(FuzzySMCLaw, _fsmc_parts(2 * c_pos.size + 1, spacing, input_peaks), c_pos,
+                     input_scale=input_scale, output_scale=output_scale, design_margin=design_margin)
+
+
+def _fsmc_parts(n: int, spacing: float, input_peaks: ArrayLike | None) -> FuzzySystem:
+    """What a fuzzy SMC law's output centres do not change (its input partition and its n rules), as the system
+    with evenly spaced output centres whose outputs :func:`_law_from` replaces."""
+    names, h = _names(n), (n - 1) // 2
     rules = tuple(Rule(antecedent=(k,), consequent=(k,)) for k in range(n))
-    system = FuzzySystem((inp,), (_odd_partition(c_pos, names),), rules, name="fsmc")
-    return FuzzySMCLaw(system=system, input_scale=float(input_scale), output_scale=float(output_scale),
-                       design_margin=float(design_margin))
+    return FuzzySystem((_input_partition("s_bar", n, spacing, input_peaks, names),),
+                       (_odd_partition(np.arange(1, h + 1) / h, names),), rules, name="fsmc")
 
 
 def fpd_law(
@@ -140,13 +146,13 @@ def fpd_law(
     ``input_peaks``, shared by both inputs); ``wiring`` :data:`~stablefuzzy.controllers.wiring.PI_D` makes it the
     P(I+D)'s (default: the fuzzy PD's)."""
     c_pos = np.asarray(output_centres, dtype=np.float64)
-    return _fpd_law(_fpd_parts(2 * c_pos.size + 1, spacing, input_peaks, names), c_pos, input_scale=input_scale,
-                    output_scale=output_scale, design_margin=design_margin, wiring=wiring)
+    return _law_from(FuzzyPDLaw, _fpd_parts(2 * c_pos.size + 1, spacing, input_peaks, names), c_pos,
+                     input_scale=input_scale, output_scale=output_scale, design_margin=design_margin, wiring=wiring)
 
 
 def _fpd_parts(n: int, spacing: float, input_peaks: ArrayLike | None, names: tuple[str, str]) -> FuzzySystem:
     """What a Table-1 law's output centres do not change (its two input partitions and its n × n rules), as the
-    system with evenly spaced output centres whose outputs :func:`_fpd_law` replaces."""
+    system with evenly spaced output centres whose outputs :func:`_law_from` replaces."""
     term_names, h = _names(n), (n - 1) // 2
     return FuzzySystem((_input_partition(names[0], n, spacing, input_peaks, term_names),
                         _input_partition(names[1], n, spacing, input_peaks, term_names)),
@@ -154,13 +160,14 @@ def _fpd_parts(n: int, spacing: float, input_peaks: ArrayLike | None, names: tup
                        name="fpd")
 
 
-def _fpd_law(parts: FuzzySystem, c_pos: NDArray[np.float64], *, input_scale: float, output_scale: float,
-             design_margin: float, wiring: Wiring | None) -> FuzzyPDLaw:
-    """:func:`fpd_law` from its :func:`_fpd_parts` (built once where only the output centres move: the inputs and
-    rules are neither checked nor compiled again, :meth:`~stablefuzzy.fuzzy.system.FuzzySystem.with_outputs`)."""
+def _law_from(kind: type[_Law], parts: FuzzySystem, c_pos: NDArray[np.float64], *, input_scale: float,
+              output_scale: float, design_margin: float, **options: Any) -> _Law:
+    """The law of ``kind`` (:func:`fsmc_law`, :func:`fpd_law`) from its parts (:func:`_fsmc_parts`,
+    :func:`_fpd_parts`; built once where only the output centres move: the inputs and rules are neither checked
+    nor compiled again, :meth:`~stablefuzzy.fuzzy.system.FuzzySystem.with_outputs`)."""
     system = parts.with_outputs((_odd_partition(c_pos, _names(2 * c_pos.size + 1)),))
-    return FuzzyPDLaw(system=system, input_scale=float(input_scale), output_scale=float(output_scale),
-                      design_margin=float(design_margin), wiring=wiring)  # type: ignore[arg-type]
+    return kind(system=system, input_scale=float(input_scale), output_scale=float(output_scale),
+                design_margin=float(design_margin), **options)
 
 
 def output_centres(law: FuzzySMCLaw | FuzzyPDLaw) -> NDArray[np.float64]:
@@ -342,8 +349,10 @@ def synthesize_fsmc(
     tau = smc.torque(s)
     outer = s >= tight_from
 
+    parts = _fsmc_parts(n_terms, spacing, None)
+
     def law_for(c_pos: NDArray[np.float64], scale: float) -> FuzzySMCLaw:
-        return fsmc_law(c_pos, spacing=spacing, input_scale=domain, output_scale=scale, design_margin=margin)
+        return _law_from(FuzzySMCLaw, parts, c_pos, input_scale=domain, output_scale=scale, design_margin=margin)
 
     def ratio_of(c_pos: NDArray[np.float64]) -> tuple[float, float]:
         r = law_for(c_pos, 1.0).torque(s) / tau
@@ -419,7 +428,8 @@ def synthesize_fpd(
     parts = _fpd_parts(n_terms, spacing, None, names)
 
     def law_for(c_pos: NDArray[np.float64], scale: float) -> FuzzyPDLaw:
-        return _fpd_law(parts, c_pos, input_scale=ns, output_scale=scale, design_margin=margin, wiring=wiring)
+        return _law_from(FuzzyPDLaw, parts, c_pos, input_scale=ns, output_scale=scale, design_margin=margin,
+                         wiring=wiring)
 
     def ratio_of(c_pos: NDArray[np.float64]) -> tuple[float, float]:
         r = law_for(c_pos, 1.0).torque(x) / tau
