@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -240,3 +242,36 @@ def test_trapezoid_beyond_its_duration() -> None:
     assert np.all(res.reference.position[0, res.t >= 12.0, 1] == 0.0)
     # dead band of the PD against the rolling friction: |e| ≤ τsf / (kp · torque per volt) = 15 / 1024 rad
     assert np.all(np.abs(res.error[0, res.t >= 14.0, 1]) <= 15.0 / (40.0 * PLANT.steer_motor.torque_per_volt) + 1e-3)
+
+
+def test_the_summary_of_a_batch_with_a_diverged_member_is_each_member_run_alone() -> None:
+    """batch == loop for the streaming summary: a member that diverges is left out from its divergence on (its
+    sums frozen, its last valid sample kept) while the others go on; each member's summary equals its own run's,
+    bit for bit, and the diverged member's equals the hand-written reductions over its samples before it."""
+    volts = np.zeros((4, 2))
+    volts[:, 0] = DRIVE_U
+    volts[2, 1] = 10.0  # member 2 passes |γ| = π/2 at t ≈ 1.4 s (test_divergence_names_time_and_member)
+    x0 = np.zeros((4, N_STATE))
+    batch = simulate(PLANT, OpenLoop(0.01, volts), STILL, t_final=3.0, initial_state=x0, on_divergence="stop",
+                     record="summary")
+    full = simulate(PLANT, OpenLoop(0.01, volts), STILL, t_final=3.0, initial_state=x0, on_divergence="stop")
+    assert batch.success.tolist() == [True, True, False, True]
+    for b in range(4):
+        alone = simulate(PLANT, OpenLoop(0.01, volts[b:b + 1]), STILL, t_final=3.0, initial_state=x0[b:b + 1],
+                         on_divergence="stop", record="summary")
+        for f in dataclasses.fields(alone.summary):
+            np.testing.assert_array_equal(getattr(batch.summary, f.name)[b], getattr(alone.summary, f.name)[0],
+                                          err_msg=f"member {b}: {f.name}")
+    e, u = full.error[2], full.voltage[2]
+    valid = np.all(np.isfinite(full.states[2]), axis=1)
+    k = int(valid.sum())
+    assert 100 < k < 300 and valid[:k].all()  # the samples before the divergence
+    sm = batch.summary
+    assert sm.samples[2] == k
+    np.testing.assert_array_equal(sm.final_state[2], full.states[2, k - 1])
+    np.testing.assert_array_equal(sm.max_abs_error[2], np.abs(e[:k]).max(axis=0))
+    np.testing.assert_array_equal(sm.max_abs_voltage[2], np.abs(u[:k]).max(axis=0))
+    np.testing.assert_allclose(sm.voltage_total_variation[2], np.abs(np.diff(u[:k], axis=0)).sum(axis=0),
+                               rtol=1e-12)
+    trap = (e[:k] ** 2).sum(axis=0) - 0.5 * (e[0] ** 2 + e[k - 1] ** 2)
+    np.testing.assert_allclose(sm.rms_error[2], np.sqrt(trap / (k - 1)), rtol=1e-12)

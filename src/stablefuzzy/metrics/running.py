@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
@@ -56,6 +57,10 @@ class SimulationSummary:
     samples: NDArray[np.int64]
 
 
+#: Rows of :class:`RunningSummary`'s (rows, batch, 2) accumulator, one per reduction of the two channels.
+E2, E_MAX, E_ABS, E_FINAL, TV, U2, U_MAX, SAT, I_MAX, E_FIRST, U_FIRST, U_LAST = range(12)
+
+
 class RunningSummary:
     """The :class:`SimulationSummary` accumulated one control sample at a time (O(batch) memory).
 
@@ -65,58 +70,76 @@ class RunningSummary:
     """
 
     def __init__(self, batch: int) -> None:
-        z = lambda *s: np.zeros((batch, *s))  # noqa: E731
-        self.e2, self.e_max, self.e_abs, self.e_final = z(2), z(2), z(2), z(2)
-        self.tv, self.u2, self.u_max, self.sat, self.i_max = z(2), z(2), z(2), z(2), z(2)
-        self.v_max, self.x_final = z(), z(N_STATE)
-        self.e_first, self.u_first, self.u_last = z(2), z(2), z(2)
+        self.acc = np.zeros((12, batch, 2))  # the rows E2 … U_LAST
+        self.v_max, self.x_final = np.zeros(batch), np.zeros((batch, N_STATE))
         self.count = np.zeros(batch, dtype=np.int64)
+        self._all = np.ones(batch, dtype=bool)
         self.dt = 0.0
 
     def add(self, part: slice, *, alive: NDArray | None, e: NDArray, u: NDArray, u_prev: NDArray, first: bool,
             limit: NDArray, current: NDArray, lyap: NDArray, state: NDArray, dt: float) -> None:
-        """Accumulate one control sample; members not ``alive`` (None: all alive) are left out."""
-        if alive is not None:  # mask out frozen members (rare: only with on_divergence="stop")
-            a = alive[:, None]
-            e, u, u_prev, current, state = (np.where(a, x, 0.0) for x in (e, u, u_prev, current, state))
-            lyap = np.where(alive, lyap, 0.0)
+        """Accumulate one control sample; members not ``alive`` (None: all alive) are left out (their samples
+        count as zeros in the sums, which then do not change, and their last sample is kept)."""
         self.dt = dt
-        ae = np.abs(e)
-        au = np.abs(u)
-        self.e2[part] += e * e
-        self.e_abs[part] += ae * dt
-        np.maximum(self.e_max[part], ae, out=self.e_max[part])
-        if not first:
-            self.tv[part] += np.abs(u - u_prev)
-        self.u2[part] += u * u * dt
-        np.maximum(self.u_max[part], au, out=self.u_max[part])
-        self.sat[part] += au >= limit - SATURATION_TOL
-        if first:
-            self.e_first[part], self.u_first[part] = e, u
-        np.maximum(self.i_max[part], np.abs(current), out=self.i_max[part])
-        np.maximum(self.v_max[part], lyap, out=self.v_max[part])
-        if alive is None:
-            self.e_final[part] = e
-            self.u_last[part] = u
-            self.x_final[part] = state
-            self.count[part] += 1
-        else:
-            self.e_final[part] = np.where(alive[:, None], e, self.e_final[part])
-            self.u_last[part] = np.where(alive[:, None], u, self.u_last[part])
-            self.x_final[part] = np.where(alive[:, None], state, self.x_final[part])
-            self.count[part] += alive
+        masked = alive is not None
+        _accumulate(self.acc, self.v_max, self.count, self.x_final, part.start or 0,
+                    alive if masked else self._all[part], masked, e, u, u_prev, limit,
+                    np.ascontiguousarray(current), lyap, state, first, dt, SATURATION_TOL)  # one signature: C arrays
 
     def result(self) -> SimulationSummary:
         c = np.maximum(self.count, 1)[:, None]
+        a = self.acc
         # Trapezoid rule: every sample weighs Ts but the first and the last, which weigh Ts/2.
-        ends_e2 = 0.5 * (self.e_first**2 + self.e_final**2)
-        e_abs = self.e_abs - 0.5 * self.dt * (np.abs(self.e_first) + np.abs(self.e_final))
-        u2 = self.u2 - 0.5 * self.dt * (self.u_first**2 + self.u_last**2)
+        ends_e2 = 0.5 * (a[E_FIRST]**2 + a[E_FINAL]**2)
+        e_abs = a[E_ABS] - 0.5 * self.dt * (np.abs(a[E_FIRST]) + np.abs(a[E_FINAL]))
+        u2 = a[U2] - 0.5 * self.dt * (a[U_FIRST]**2 + a[U_LAST]**2)
         with np.errstate(invalid="ignore", divide="ignore"):
-            rms = np.sqrt(np.maximum(self.e2 - ends_e2, 0.0) / np.maximum(c - 1, 1))
+            rms = np.sqrt(np.maximum(a[E2] - ends_e2, 0.0) / np.maximum(c - 1, 1))
         return SimulationSummary(
-            rms_error=rms, max_abs_error=self.e_max, final_error=self.e_final,
-            integral_abs_error=e_abs, voltage_total_variation=self.tv, voltage_square_integral=u2,
-            max_abs_voltage=self.u_max, saturated_fraction=self.sat / c, max_abs_current=self.i_max,
+            rms_error=rms, max_abs_error=a[E_MAX].copy(), final_error=a[E_FINAL].copy(),
+            integral_abs_error=e_abs, voltage_total_variation=a[TV].copy(), voltage_square_integral=u2,
+            max_abs_voltage=a[U_MAX].copy(), saturated_fraction=a[SAT] / c, max_abs_current=a[I_MAX].copy(),
             max_lyapunov=self.v_max, final_state=self.x_final, samples=self.count,
         )
+
+
+@nb.njit(cache=True, inline="always")
+def _larger(a, b):  # pragma: no cover - compiled
+    """np.maximum(a, b): ``a`` where a ≥ b or a is NaN, else ``b`` (so a NaN of either wins)."""
+    return a if (a >= b or a != a) else b
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _accumulate(acc, v_max, count, x_final, start, alive, masked, e, u, u_prev, limit, current, lyap, state,
+                first, dt, tol):  # pragma: no cover - compiled
+    """One sample of :meth:`RunningSummary.add` for the chunk whose first member is ``start``: per element the
+    operations of the NumPy definitions, in their order (a member not alive where ``masked``: its inputs read as
+    0, its last sample kept, its count unchanged)."""
+    for b in range(e.shape[0]):
+        live = alive[b] or not masked
+        g = start + b
+        for j in range(2):
+            ej = e[b, j] if live else 0.0
+            uj = u[b, j] if live else 0.0
+            ae = abs(ej)
+            au = abs(uj)
+            acc[E2, g, j] += ej * ej
+            acc[E_ABS, g, j] += ae * dt
+            acc[E_MAX, g, j] = _larger(acc[E_MAX, g, j], ae)
+            if not first:
+                acc[TV, g, j] += abs(uj - (u_prev[b, j] if live else 0.0))
+            acc[U2, g, j] += uj * uj * dt
+            acc[U_MAX, g, j] = _larger(acc[U_MAX, g, j], au)
+            acc[SAT, g, j] += 1.0 if au >= limit[b, j] - tol else 0.0
+            if first:
+                acc[E_FIRST, g, j] = ej
+                acc[U_FIRST, g, j] = uj
+            acc[I_MAX, g, j] = _larger(acc[I_MAX, g, j], abs(current[b, j] if live else 0.0))
+            if live:
+                acc[E_FINAL, g, j] = ej
+                acc[U_LAST, g, j] = uj
+        v_max[g] = _larger(v_max[g], lyap[b] if live else 0.0)
+        if live:
+            for j in range(state.shape[1]):
+                x_final[g, j] = state[b, j]
+            count[g] += 1
