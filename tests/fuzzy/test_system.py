@@ -291,9 +291,15 @@ def test_with_outputs_is_the_full_construction(inner, defuzz, agg, imp):
     fast = template.with_outputs((out,))
     full = FuzzySystem(template.inputs, (out,), template.rules, **kw)
     assert fast == full
+    def same(a, b) -> bool:
+        if isinstance(a, np.ndarray):
+            return np.array_equal(a, b) and a.dtype == b.dtype
+        if isinstance(a, tuple) and a and isinstance(a[-1], np.ndarray):  # the closed form's input part
+            return type(a) is type(b) and all(same(x, y) for x, y in zip(a, b, strict=True))
+        return a == b
+
     for name, a in full.compiled._asdict().items():
-        b = getattr(fast.compiled, name)
-        assert (np.array_equal(a, b) and a.dtype == b.dtype) if isinstance(a, np.ndarray) else a == b, name
+        assert same(a, getattr(fast.compiled, name)), name
     x = np.random.default_rng(0).uniform(-1.2, 1.2, (50, 2))
     assert np.array_equal(fast.evaluate(x), full.evaluate(x))
     fewer = uniform_partition("u", 5)  # the rules name 7 output terms

@@ -41,7 +41,7 @@ output piece inside the range, in the piece's own coordinate t: computed once he
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numba as nb
 import numpy as np
@@ -55,7 +55,7 @@ if TYPE_CHECKING:
     from stablefuzzy.fuzzy.partitions import LinguisticVariable
     from stablefuzzy.fuzzy.system import FuzzySystem
 
-__all__ = ["KernelRefused", "strong_breakpoints", "strong_evaluate", "strong_layout"]
+__all__ = ["KernelRefused", "StrongInputs", "strong_breakpoints", "strong_evaluate", "strong_inputs", "strong_layout"]
 
 _HEAD = 11
 #: Cells of the lookup table that starts the search for an input's piece, per piece of the partition.
@@ -108,26 +108,32 @@ def _piece_limits(e: NDArray[np.float64], n: int, lo: float, hi: float) -> tuple
     return tl, th
 
 
-def strong_layout(system: FuzzySystem, grid: NDArray[np.int64], strides: NDArray[np.int64]) -> tuple | None:
-    """The packed arrays ``(fl, it)`` of the closed-form kernel, or None when ``system`` does not qualify.
+class StrongInputs(NamedTuple):
+    """The part of :func:`strong_layout` that the inputs, rules and methods fix (the outputs do not): built once
+    for the systems of a synthesis that move only the output centres
+    (:meth:`~stablefuzzy.fuzzy.system.FuzzySystem.with_outputs`)."""
 
-    Qualifies: Mamdani, centroid or area-weighted, max or sum aggregation, every input and output a strong
-    triangular partition, rules a complete AND grid (``grid`` non-empty).
-    """
+    head: tuple[int, ...]  # n_in, max_in, n_rules, aggregation, and_prod, imp_prod, n_grid, n_tab
+    it_inputs: NDArray[np.int64]  # in_n, in_term, strides, grid, con (the packed ``it`` after the header)
+    in_tab: NDArray[np.int64]
+    fl_inputs: NDArray[np.float64]  # in_rng, in_e, wt (the packed ``fl`` up to the outputs)
+    in_scale: NDArray[np.float64]
+
+
+def strong_inputs(system: FuzzySystem, grid: NDArray[np.int64], strides: NDArray[np.int64]) -> StrongInputs | None:
+    """The inputs' and rules' part of the closed-form layout, or None when they do not qualify (:func:`strong_layout`;
+    ``grid``, ``strides``: the compiled rule grid)."""
     if system.kind != "mamdani" or system.defuzzification not in ("centroid", "area_weighted") or grid.size == 0:
         return None
     agg = 1 if (system.aggregation == "sum" or system.defuzzification == "area_weighted") else 0
     if system.aggregation == "probor" and agg == 0:
         return None
     found_in = [strong_breakpoints(v) for v in system.inputs]
-    found_out = [strong_breakpoints(v) for v in system.outputs]
     ins = [b for b in found_in if b is not None]
-    outs = [b for b in found_out if b is not None]
-    if len(ins) < len(found_in) or len(outs) < len(found_out):
+    if len(ins) < len(found_in):
         return None
-    n_in, n_out, n_rules = len(ins), len(outs), len(system.rules)
+    n_in, n_rules = len(ins), len(system.rules)
     max_in = max(v.n_terms for v in system.inputs)
-    max_out = max(v.n_terms for v in system.outputs)
     in_e = np.zeros((n_in, max_in + 2))
     in_term = np.zeros((n_in, max_in), dtype=np.int64)
     for i, (e, order) in enumerate(ins):
@@ -138,6 +144,34 @@ def strong_layout(system: FuzzySystem, grid: NDArray[np.int64], strides: NDArray
     in_scale = np.zeros(n_in)
     for i, (e, _) in enumerate(ins):
         in_tab[i], in_scale[i] = _piece_table(e, n_tab)
+    con = np.array([[-1 if c is None else c for c in r.consequent] for r in system.rules], dtype=np.int64)
+    head = (n_in, max_in, n_rules, agg, int(system.and_method == "prod"), int(system.implication == "prod"),
+            int(grid.size), n_tab)
+    it_inputs = np.concatenate([np.asarray([v.n_terms for v in system.inputs], dtype=np.int64), in_term.ravel(),
+                                strides, grid, con.ravel()]).astype(np.int64)
+    fl_inputs = np.concatenate([np.ravel([v.range for v in system.inputs]), in_e.ravel(),
+                                [r.weight for r in system.rules]]).astype(np.float64)
+    return StrongInputs(head, it_inputs, in_tab.ravel(), fl_inputs, in_scale)
+
+
+def strong_layout(system: FuzzySystem, grid: NDArray[np.int64], strides: NDArray[np.int64],
+                  inputs: StrongInputs | None = None) -> tuple | None:
+    """The packed arrays ``(fl, it)`` of the closed-form kernel, or None when ``system`` does not qualify.
+
+    Qualifies: Mamdani, centroid or area-weighted, max or sum aggregation, every input and output a strong
+    triangular partition, rules a complete AND grid (``grid`` non-empty). ``inputs``: :func:`strong_inputs` of a
+    system with these inputs, rules and methods (default: computed here).
+    """
+    inputs = strong_inputs(system, grid, strides) if inputs is None else inputs
+    if inputs is None:
+        return None
+    found_out = [strong_breakpoints(v) for v in system.outputs]
+    outs = [b for b in found_out if b is not None]
+    if len(outs) < len(found_out):
+        return None
+    n_in, max_in, n_rules, agg, and_prod, imp_prod, n_grid, n_tab = inputs.head
+    n_out = len(outs)
+    max_out = max(v.n_terms for v in system.outputs)
     out_e = np.zeros((n_out, max_out + 2))
     out_pos = np.zeros((n_out, max_out), dtype=np.int64)
     out_tl, out_th = np.ones((n_out, max_out + 1)), np.zeros((n_out, max_out + 1))
@@ -146,19 +180,15 @@ def strong_layout(system: FuzzySystem, grid: NDArray[np.int64], strides: NDArray
         out_pos[o, order] = np.arange(order.size)
         limits = _piece_limits(e, order.size, *system.outputs[o].range)
         out_tl[o, : order.size + 1], out_th[o, : order.size + 1] = limits
-    con = np.array([[-1 if c is None else c for c in r.consequent] for r in system.rules], dtype=np.int64)
     if isinstance(system.no_fire, str):  # "raise" (the checked path raises) or "midpoint"
         fill_on, fill = int(system.no_fire == "midpoint"), np.array([sum(v.range) / 2 for v in system.outputs])
     else:
         fill_on, fill = 1, np.full(n_out, float(system.no_fire))
-    head = [n_in, n_out, max_in, max_out, n_rules, agg, int(system.and_method == "prod"),
-            int(system.implication == "prod"), fill_on, grid.size, n_tab]
-    it = np.concatenate([np.asarray(head, dtype=np.int64), [v.n_terms for v in system.inputs], in_term.ravel(),
-                         strides, grid, con.ravel(), [v.n_terms for v in system.outputs], out_pos.ravel(),
-                         in_tab.ravel()])
-    fl = np.concatenate([np.ravel([v.range for v in system.inputs]), in_e.ravel(),
-                         [r.weight for r in system.rules], np.ravel([v.range for v in system.outputs]),
-                         out_e.ravel(), fill, in_scale, out_tl.ravel(), out_th.ravel()])
+    head = [n_in, n_out, max_in, max_out, n_rules, agg, and_prod, imp_prod, fill_on, n_grid, n_tab]
+    it = np.concatenate([np.asarray(head, dtype=np.int64), inputs.it_inputs, [v.n_terms for v in system.outputs],
+                         out_pos.ravel(), inputs.in_tab])
+    fl = np.concatenate([inputs.fl_inputs, np.ravel([v.range for v in system.outputs]), out_e.ravel(), fill,
+                         inputs.in_scale, out_tl.ravel(), out_th.ravel()])
     return np.ascontiguousarray(fl, dtype=np.float64), np.ascontiguousarray(it, dtype=np.int64)
 
 

@@ -33,7 +33,7 @@ from stablefuzzy.fuzzy._chunks import c_writeable
 from stablefuzzy.fuzzy._exact import exact_defuzzify
 from stablefuzzy.fuzzy._pl_bounds import mamdani_split_moments
 from stablefuzzy.fuzzy._pl_integrate import AGG_MAX, AGG_PROBOR, AGG_SUM, AGG_SUM_PER_RULE
-from stablefuzzy.fuzzy._strong import KernelRefused, strong_evaluate, strong_layout
+from stablefuzzy.fuzzy._strong import KernelRefused, StrongInputs, strong_evaluate, strong_inputs, strong_layout
 from stablefuzzy.fuzzy.defuzzify import MAMDANI_METHODS, SUGENO_METHODS, defuzzify_sampled
 from stablefuzzy.fuzzy.partitions import MAX_MAGNITUDE, LinguisticVariable, unique_names
 from stablefuzzy.fuzzy.rules import Rule
@@ -69,6 +69,7 @@ class Compiled(NamedTuple):
     strong: bool
     strong_f: NDArray[np.float64]
     strong_i: NDArray[np.int64]
+    strong_in: StrongInputs | None  # the closed form's input part (None: not built), reused by with_outputs
 
 
 #: The arrays of :class:`Compiled` that depend on the inputs, rules and methods only (not on the outputs).
@@ -304,13 +305,17 @@ class FuzzySystem:
         arrays["out_p"] = _trapezoids(self.outputs, outputs_pl)
         arrays["out_rng"] = np.array([v.range for v in self.outputs], dtype=np.float64)
         packed_f, packed_i = kernel.pack(**arrays)
-        layout = strong_layout(self, arrays["grid"], arrays["strides"]) if exact else None
+        inputs = common.get("strong_in")
+        if exact and inputs is None:
+            inputs = strong_inputs(self, arrays["grid"], arrays["strides"])
+        layout = strong_layout(self, arrays["grid"], arrays["strides"], inputs) if exact and inputs else None
         strong_f, strong_i = layout if layout is not None else (np.zeros(0), np.zeros(0, dtype=np.int64))
         packed = dict(packed_f=packed_f, packed_i=packed_i, strong_f=strong_f, strong_i=strong_i)
-        for a in (*arrays.values(), *packed.values()):  # immutable system: every array it holds is read-only
+        held = (*arrays.values(), *packed.values(), *(inputs[1:] if inputs is not None else ()))
+        for a in held:  # immutable system: every array it holds is read-only
             a.flags.writeable = False
         return Compiled(**arrays, **packed, exact=exact, inputs_pl=bool(common["inputs_pl"]),
-                        strong=layout is not None)
+                        strong=layout is not None, strong_in=inputs)
 
     # ------------------------------------------------------------------ properties
     @property
