@@ -31,6 +31,7 @@ from stablefuzzy.app.cli_support import (
     phase_progress,
     previous_timings,
     result_cache,
+    run_pool,
     witness_text,
 )
 from stablefuzzy.app.cli_tune import tune
@@ -68,9 +69,8 @@ _DEFERRED = {
     "metric_rows": ("stablefuzzy.app.report.paper_report", "metric_rows"),
     "write_outputs": ("stablefuzzy.app.report.paper_report", "write_outputs"),
     "METRIC_DEFINITIONS": ("stablefuzzy.app.report.paper_sections", "METRIC_DEFINITIONS"),
-    "load_fis": ("stablefuzzy.io", "load_fis"),
+    "load_fis": ("stablefuzzy.io", "load_fis"), "atomic_write": ("stablefuzzy._atomic", "atomic_write"),
     "atomic_directory": ("stablefuzzy._atomic", "atomic_directory"),
-    "atomic_write": ("stablefuzzy._atomic", "atomic_write"),
     "design_controllers": ("stablefuzzy.suite", "design_controllers"),
     "sampled_certificates": ("stablefuzzy.suite", "sampled_certificates"),
     "tightest_design": ("stablefuzzy.suite", "tightest_design"),
@@ -409,17 +409,17 @@ def _print_run(console: Console, result: PaperResult, report: Path, out: Path, s
 def run(config_path: Path | None, out: Path, no_cache: bool) -> None:
     """The paper's experiment: every controller on the nominal and the perturbed AGV, the claims over Monte Carlo
     populations of plants, figures and report."""
-    _load()  # the modules this command needs (not loaded for --help / --version)
-    t0 = time.perf_counter()
-    config = load_config(config_path)
-    console = _console()
+    t0, cache = time.perf_counter(), result_cache(no_cache)
     with contextlib.ExitStack() as stack:
+        pool = stack.enter_context(run_pool(cache, config_path))  # its workers import as this process does
+        _load()  # the modules this command needs (not loaded for --help / --version)
+        config, console = load_config(config_path), _console()
         try:  # the staging sibling is created now: an unwritable --out fails before any work
             staging = stack.enter_context(atomic_directory(out))
         except OSError as exc:
             raise click.ClickException(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
         with phase_progress(previous_timings(out)) as steps:
-            result = run_paper(config, steps=steps, cache=(cache := result_cache(no_cache)))
+            result = run_paper(config, steps=steps, cache=cache, pool=pool)
             steps("writing figures and the report", 0, 1)
             write_outputs(result, staging, cache=cache)
     _print_run(console, result, out / "report.html", out, time.perf_counter() - t0)

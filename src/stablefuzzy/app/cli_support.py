@@ -8,6 +8,7 @@ from __future__ import annotations
 import contextlib
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -15,11 +16,14 @@ import click
 from rich.console import Console
 from rich.markup import escape
 
+from stablefuzzy._pool import SharedPool
+
 if TYPE_CHECKING:
     from stablefuzzy.cache import ResultCache
     from stablefuzzy.stability import SampledCertificate
 
-__all__ = ["NO_CACHE", "check_writable", "phase_progress", "previous_timings", "result_cache", "witness_text"]
+__all__ = ["NO_CACHE", "check_writable", "phase_progress", "previous_timings", "result_cache", "run_pool",
+           "witness_text"]
 
 
 NO_CACHE = click.option(
@@ -34,6 +38,40 @@ def result_cache(no_cache: bool) -> ResultCache | None:
     from stablefuzzy.cache import ResultCache
 
     return None if no_cache else ResultCache.default()
+
+
+#: The result cache's entry saying that ``run`` completed a configuration with this code (a hint, :func:`run_pool`).
+RUN_COMPLETED = "run-completed"
+
+
+def _run_key(config_path: Path | None) -> bytes | None:
+    """What names a configuration for :data:`RUN_COMPLETED`: its file's bytes (None: the default configuration,
+    which the code fingerprint of every key covers); a file that cannot be read has no key."""
+    if config_path is None:
+        return b"default"
+    try:
+        return config_path.read_bytes()
+    except OSError:
+        return None
+
+
+@contextlib.contextmanager
+def run_pool(cache: ResultCache | None, config_path: Path | None) -> Iterator[SharedPool]:
+    """``with run_pool(…) as pool``: the worker pool of ``run``, stopped at the end; a run that ends normally is
+    noted in ``cache`` (:data:`RUN_COMPLETED`).
+
+    The workers start at once, importing the package while this process does, unless ``cache`` notes that this
+    configuration ran to completion with this code: a repeated run reads its results and starts no worker. Only
+    a hint — the files a configuration names are not in its key, entries may be gone — and a wrong one moves the
+    workers' start to the first job not in the cache.
+    """
+    key = _run_key(config_path)
+    with SharedPool() as pool:
+        if cache is None or key is None or cache.lookup(RUN_COMPLETED, key) is None:
+            pool.start("stablefuzzy.suite")
+        yield pool
+        if cache is not None and key is not None:
+            cache.store(RUN_COMPLETED, key, True)
 
 
 def check_writable(path: Path, *, directory: bool) -> None:

@@ -40,10 +40,12 @@ class Jobs:
         Processes for the jobs not in the cache (≤ 1: this process).
     cache : ResultCache or None
         Where results are read and kept (None: every job computed).
+    pool : SharedPool, optional
+        The processes to use (perhaps started already; ``workers`` is then unused), stopped by :meth:`close`.
     """
 
-    def __init__(self, workers: int = 1, cache: ResultCache | None = None) -> None:
-        self.pool = SharedPool(workers)
+    def __init__(self, workers: int = 1, cache: ResultCache | None = None, *, pool: SharedPool | None = None) -> None:
+        self.pool = SharedPool(workers) if pool is None else pool
         self.cache = cache
 
     def map(self, kind: str, fn: Callable[[J], R], jobs: Sequence[J], *, keys: Sequence[Any] | None = None,

@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from stablefuzzy._atomic import _jsonable, write_json_atomic
-from stablefuzzy._pool import CERTIFY_WORKERS
+from stablefuzzy._pool import CERTIFY_WORKERS, SharedPool
 from stablefuzzy.app.config import Config
 from stablefuzzy.app.experiments.design_grid import run_design_grid
 from stablefuzzy.app.experiments.jobs import Jobs
@@ -195,11 +195,12 @@ def _row(m: dict[str, NDArray[np.float64]], b: int) -> dict[str, Any]:
 
 def run_paper(config: Config, *, progress: Callable[[str], None] | None = None,
               steps: Callable[[str, int, int], None] | None = None,
-              cache: ResultCache | None = None) -> PaperResult:
+              cache: ResultCache | None = None, pool: SharedPool | None = None) -> PaperResult:
     """Design, simulate, measure and judge (module docstring). ``progress`` receives one-line stage notes;
     ``steps(phase, done, total)`` the counts: each phase of :data:`PHASES` starts at done = 0, the simulations
     count their controllers. With a ``cache``, syntheses and certificates already computed from the same inputs
-    by the same code are reused."""
+    by the same code are reused. ``pool``: the worker processes (perhaps started already; default
+    :data:`~stablefuzzy._pool.CERTIFY_WORKERS` of its own), stopped at the end."""
     step = steps or (lambda _phase, _done, _total: None)
     timings: dict[str, float] = {}
     clock = time.perf_counter()
@@ -223,7 +224,7 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None,
 
     step("design", 0, 1)
 
-    with Jobs(CERTIFY_WORKERS, cache) as jobs:  # one pool for the whole run (design, certificates, simulations)
+    with Jobs(CERTIFY_WORKERS, cache, pool=pool) as jobs:  # one pool for the whole run (design, certificates, …)
         note("designing the controllers (SMC gains from the bounds; fuzzy syntheses and certificates)")
         suite = design_controllers(config.uncertainty(), config.design_spec(), effects=config.effects.build(),
                                    laws=config.fixed_laws(), cache=cache, pool=jobs.pool)
