@@ -143,3 +143,21 @@ def test_a_run_judges_its_similarity_claims_on_its_grid_and_reports_it(tiny_run,
     assert others and all("judged at the run's design only" in c["evidence"] for c in others)
     html = paper_report.write_outputs(tiny_run, tmp_path / "out").read_text(encoding="utf-8")
     assert "across the design grid" in html and "margin 0.1" in html
+
+
+def test_the_figures_drawn_in_worker_processes_are_the_bytes_drawn_here(tiny_run, tmp_path, monkeypatch):
+    """render_pngs hands the figures to the run's pool (a user's first run draws them there): the same PNG bytes
+    as drawn in this process, kept in the result cache under the keys it reads them back from."""
+    from stablefuzzy._pool import SharedPool
+    from stablefuzzy.cache import ResultCache
+
+    here = paper_report.render_pngs(tiny_run)
+    cache = ResultCache(tmp_path / "cache")
+    with SharedPool(2) as pool:
+        there = paper_report.render_pngs(tiny_run, cache=cache, pool=pool)
+    assert list(there) == list(here) and all(there[k] == here[k] for k in here)
+    def drawn(_recipe):
+        raise AssertionError("drawn again")
+
+    monkeypatch.setattr(paper_report, "_draw", drawn)
+    assert paper_report.render_pngs(tiny_run, cache=cache) == here  # read back: nothing is drawn

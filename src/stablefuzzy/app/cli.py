@@ -421,7 +421,7 @@ def run(config_path: Path | None, out: Path, no_cache: bool) -> None:
         with phase_progress(previous_timings(out)) as steps:
             result = run_paper(config, steps=steps, cache=cache, pool=pool)
             steps("writing figures and the report", 0, 1)
-            write_outputs(result, staging, cache=cache)
+            write_outputs(result, staging, cache=cache, pool=pool)
     _print_run(console, result, out / "report.html", out, time.perf_counter() - t0)
 
 

@@ -41,12 +41,14 @@ class Jobs:
     cache : ResultCache or None
         Where results are read and kept (None: every job computed).
     pool : SharedPool, optional
-        The processes to use (perhaps started already; ``workers`` is then unused), stopped by :meth:`close`.
+        The processes to use (perhaps started already; ``workers`` is then unused): its owner stops it, not
+        :meth:`close`.
     """
 
     def __init__(self, workers: int = 1, cache: ResultCache | None = None, *, pool: SharedPool | None = None) -> None:
         self.pool = SharedPool(workers) if pool is None else pool
         self.cache = cache
+        self._own_pool = pool is None
 
     def map(self, kind: str, fn: Callable[[J], R], jobs: Sequence[J], *, keys: Sequence[Any] | None = None,
             done: Callable[[int], None] | None = None) -> list[R]:
@@ -73,8 +75,9 @@ class Jobs:
         return Pending(kind, keys, found, computed, cache)
 
     def close(self) -> None:
-        """Stop the pool's processes (if one was started)."""
-        self.pool.close()
+        """Stop the pool's processes (if one was started here; a pool given is its owner's to stop)."""
+        if self._own_pool:
+            self.pool.close()
 
     def __enter__(self) -> Jobs:
         return self

@@ -199,8 +199,9 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None,
     """Design, simulate, measure and judge (module docstring). ``progress`` receives one-line stage notes;
     ``steps(phase, done, total)`` the counts: each phase of :data:`PHASES` starts at done = 0, the simulations
     count their controllers. With a ``cache``, syntheses and certificates already computed from the same inputs
-    by the same code are reused. ``pool``: the worker processes (perhaps started already; default
-    :data:`~stablefuzzy._pool.CERTIFY_WORKERS` of its own), stopped at the end."""
+    by the same code are reused. ``pool``: the worker processes (perhaps started already; the caller stops them,
+    and may hand them the report's figures); default :data:`~stablefuzzy._pool.CERTIFY_WORKERS` of its own, stopped
+    at the end."""
     step = steps or (lambda _phase, _done, _total: None)
     timings: dict[str, float] = {}
     clock = time.perf_counter()

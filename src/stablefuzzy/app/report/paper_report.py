@@ -27,6 +27,8 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from stablefuzzy._atomic import atomic_write
+from stablefuzzy._pool import SharedPool
+from stablefuzzy.app.experiments.jobs import Jobs
 from stablefuzzy.app.experiments.paper import PLANTS, RUN_CONTROLLERS, PaperResult, write_json_atomic
 from stablefuzzy.app.report.figures import plot_overlay, plot_response, plot_study, plot_two_responses
 from stablefuzzy.app.report.fuzzy_figures import plot_surface
@@ -78,20 +80,25 @@ def figures(result: PaperResult) -> dict[str, Figure]:
     return {name: fn(*args, **kwargs) for name, (fn, args, kwargs) in figure_recipes(result).items()}
 
 
-def render_pngs(result: PaperResult, *, cache: ResultCache | None = None) -> dict[str, bytes]:
+def render_pngs(result: PaperResult, *, cache: ResultCache | None = None,
+                pool: SharedPool | None = None) -> dict[str, bytes]:
     """file name → the PNG of each figure; with a ``cache``, a figure drawn before from the same data by the same
-    code, matplotlib release and rcParams is read from it (drawing the figures is most of a repeated run)."""
+    code, matplotlib release and rcParams is read from it (drawing the figures is most of a repeated run). The
+    others are drawn in ``pool``'s processes where given (the run's, still running: the same bytes as drawn
+    here, rcParams included, which the workers do not change), else here."""
     import matplotlib
 
     style = (matplotlib.__version__, repr(sorted(matplotlib.rcParams.items())), _DPI)
-    out = {}
-    for name, (fn, args, kwargs) in figure_recipes(result).items():
-        def draw(fn: Callable[..., Figure] = fn, args: tuple[Any, ...] = args,
-                 kwargs: dict[str, Any] = kwargs) -> bytes:
-            return _png(fn(*args, **kwargs))
+    recipes = figure_recipes(result)
+    todo = list(recipes.values())
+    drawn = Jobs(cache=cache, pool=pool).map("figure-png", _draw, todo, keys=[(*r, style) for r in todo])
+    return dict(zip(recipes, drawn, strict=True))
 
-        out[name] = draw() if cache is None else cache.get_or_compute("figure-png", (fn, args, kwargs, style), draw)
-    return out
+
+def _draw(recipe: Recipe) -> bytes:
+    """The PNG of one figure recipe (fn, args, kwargs) of :func:`figure_recipes` (run in a worker process)."""
+    fn, args, kwargs = recipe
+    return _png(fn(*args, **kwargs))
 
 
 def metric_rows(result: PaperResult) -> list[dict[str, object]]:
@@ -125,16 +132,17 @@ def _write_monte_carlo(result: PaperResult, path: Path) -> None:
         np.savez_compressed(fh, **arrays)  # type: ignore[arg-type]  # numpy's stub: savez(file, *arrays, ...)
 
 
-def write_outputs(result: PaperResult, out_dir: str | os.PathLike[str], *, cache: ResultCache | None = None) -> Path:
+def write_outputs(result: PaperResult, out_dir: str | os.PathLike[str], *, cache: ResultCache | None = None,
+                  pool: SharedPool | None = None) -> Path:
     """Write every output file into ``out_dir`` (created); returns the report's path. ``cache``: where the
-    figures are read from where drawn before (:func:`render_pngs`)."""
+    figures are read from where drawn before; ``pool``: the processes that draw the others (:func:`render_pngs`)."""
     out = Path(out_dir)
     (out / "trajectories").mkdir(parents=True, exist_ok=True)
     write_json_atomic(out / "metrics.json", result.metrics_document())
     for name, res in result.results.items():
         res.save_csv(out / "trajectories" / f"{name}.csv")
     _write_monte_carlo(result, out / "monte_carlo.npz")
-    pngs = render_pngs(result, cache=cache)
+    pngs = render_pngs(result, cache=cache, pool=pool)
     for fname, data in pngs.items():
         _write_bytes(out / fname, data)
     return write_report(
