@@ -103,7 +103,7 @@ def stages() -> None:
     from stablefuzzy.cache import ResultCache
     from stablefuzzy.plant import ParameterUncertainty
     from stablefuzzy.plant.effects import Effects
-    from stablefuzzy.stability import certify, certify_sampled
+    from stablefuzzy.stability import certify, certify_sampled, sampled
     from stablefuzzy.suite import design_controllers
 
     unc = ParameterUncertainty.load()
@@ -113,6 +113,8 @@ def stages() -> None:
     for col in ("law", *dict.fromkeys(STAGES.values()), "total", "verdict", "band [rad/s]", "eq. 12/14"):
         table.add_column(escape(col), justify="left" if col in ("law", "verdict") else "right")
     for name in ("smc", "smc_ct", "fsmc", "fpd", "fpid"):
+        sampled._loop_with_columns.cache_clear()  # each law alone, as a fresh process certifies it (the loops and
+        sampled._box_memo.cache_clear()  # the box's remainders are kept per process: a run's later laws reuse them)
         with stage_timer() as spent:
             t0 = time.perf_counter()
             cert = certify_sampled(suite.controllers[name], uncertainty=unc, effects=Effects())

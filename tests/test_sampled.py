@@ -451,3 +451,25 @@ def test_the_search_attaches_its_result_where_it_finds_no_chatter(suite, sampled
     assert got.verdict == "undecided" and got.search is not None and got.search["chatter_found"] is False
     assert got.search["plants"] == 1 + 2**6 and 0.0 <= got.search["hf_fraction"] < 0.3
     assert with_search(sampled["smc"], suite.controllers["smc"], uncertainty=UNC) is sampled["smc"]  # holds: as is
+
+
+def test_what_a_process_keeps_between_certificates_changes_no_certificate(suite) -> None:
+    """The plant points' loops and the box's remainders are kept per process (they do not depend on the law): a
+    law certified after others, its loops and remainders read back, gets the certificate of a fresh process."""
+    import dataclasses
+
+    from stablefuzzy.stability import sampled as sampled_module
+
+    smc = suite.controllers["smc"]
+    other = dataclasses.replace(smc, law=dataclasses.replace(smc.law, boundary_layer=0.8 * smc.law.boundary_layer))
+    keep = (sampled_module._loop_with_columns, sampled_module._box_memo)
+    for memo in keep:
+        memo.cache_clear()
+    fresh = certify_sampled(other, uncertainty=UNC)
+    for memo in keep:
+        memo.cache_clear()
+    certify_sampled(smc, uncertainty=UNC)
+    hits = [memo.cache_info().hits for memo in keep]
+    again = certify_sampled(other, uncertainty=UNC)
+    assert all(memo.cache_info().hits > h for memo, h in zip(keep, hits, strict=True))  # read back, not computed
+    assert repr(again) == repr(fresh) and again.verdict == fresh.verdict

@@ -256,9 +256,25 @@ def _vertex_loops(controller: SteerController, uncertainty: ParameterUncertainty
     motor = controller.actuator.motor
     points = axis_vertices(uncertainty, env, axis_params(uncertainty.nominal, motor, speed=speed), speed)
     ns = controller.law.input_scale if controller.law.wiring.integral else 1.0  # the integral's normalisation
-    loops = [with_columns(discretise(ax, period=controller.control_period, lambda_=controller.lambda_, delay=fx.delay,
-                        integral_gain=controller.integral_gain, input_scale=ns)) for _, ax in points]
+    loops = [_loop_with_columns(ax, controller.control_period, controller.lambda_, fx.delay, controller.integral_gain,
+                                ns) for _, ax in points]
     return points, loops
+
+
+# What does not depend on the law is kept per process (pure functions of hashable inputs, each value the one a
+# fresh computation gives): a run certifies ≈ 15 laws — the design's and the sweeps' — on the same plant points.
+@functools.lru_cache(maxsize=512)
+def _loop_with_columns(ax: AxisParams, period: float, lambda_: float, delay: bool, integral_gain: float,
+                       input_scale: float) -> SampledLoop:
+    return with_columns(discretise(ax, period=period, lambda_=lambda_, delay=delay, integral_gain=integral_gain,
+                                   input_scale=input_scale))
+
+
+@functools.lru_cache(maxsize=16)
+def _box_memo(key: tuple[Any, ...]) -> dict[str, Any]:
+    """:func:`box_invariance`'s memo for the plant family, box, Ts, λ, delay, kᵢ, the integral's normalisation
+    and the current loop's bandwidth of ``key`` (what its loops, rows and remainders depend on)."""
+    return {}
 
 
 def small_signal_radius(controller: SteerController, *, uncertainty: ParameterUncertainty,
@@ -418,12 +434,17 @@ class _Problem:
             self.cache["between"] = [between_rows(loop, current_loop_bandwidth=kc) for loop in self.loops]
         return cast(list[BetweenRows], self.cache["between"])
 
+    @property
+    def _input_scale(self) -> float:
+        """The integral's normalisation of the loops (N_s where the law's wiring integrates, else 1)."""
+        law = self.controller.law
+        return float(law.input_scale) if law.wiring.integral else 1.0
+
     def loop_at(self, q: tuple[float, ...]) -> SampledLoop:
         """The exact ZOH loop of the plant point q of :mod:`.box` (no disturbance columns yet)."""
         ctl = self.controller
-        ns = ctl.law.input_scale if ctl.law.wiring.integral else 1.0
         return discretise(self.family.axis(q), period=ctl.control_period, lambda_=ctl.lambda_, delay=self.delay,
-                          integral_gain=ctl.integral_gain, input_scale=ns)
+                          integral_gain=ctl.integral_gain, input_scale=self._input_scale)
 
     def box_s1(self, model: _Model, rows, limits: dict[str, float], torque: float) -> BoxProof | None:
         """S1 on the whole box (Lemma S1-box, :mod:`.lmi_box`), searched from its fastest and slowest corners."""
@@ -437,7 +458,8 @@ class _Problem:
                               make_remainder=lambda b: remainder(fam, b, period=period, current_loop_bandwidth=kc),
                               first=first, kappas=model.kappas, rows=rows, w_bar=self.w_bar, nu_bar=model.nu_bar,
                               limits=limits, torque_max=torque, margin=BOX_MARGIN, max_boxes=BOX_BUDGET,
-                              memo=self.cache.setdefault("box", {}))
+                              memo=_box_memo((fam, self.full_box, period, self.controller.lambda_, self.delay,
+                                              self.controller.integral_gain, self._input_scale, kc)))
 
     def edot_bound(self, torque_max: float) -> float:
         """|ė| allowed [rad/s] (:func:`edot_allowance`)."""
