@@ -473,3 +473,30 @@ def test_what_a_process_keeps_between_certificates_changes_no_certificate(suite)
     again = certify_sampled(other, uncertainty=UNC)
     assert all(memo.cache_info().hits > h for memo, h in zip(keep, hits, strict=True))  # read back, not computed
     assert repr(again) == repr(fresh) and again.verdict == fresh.verdict
+
+
+def test_the_rates_the_spectral_radius_rules_out_are_skipped_without_changing_the_certificate(suite,
+                                                                                           monkeypatch) -> None:
+    """A contraction a < ρ(A_κ)² has no P (the LMI's leading block): its SDP is skipped. The fuzzy P(I+D)'s slow
+    integral mode rules out most of its S1 rates; its certificate is the one every rate tried gives, in fewer
+    solves."""
+    import math
+
+    from stablefuzzy.stability import lmi
+    from stablefuzzy.stability import sampled as sampled_module
+
+    solves: list[float] = []
+    solve = lmi._solve
+    monkeypatch.setattr(lmi, "_solve", lambda *a, **k: solves.append(a[4]) or solve(*a, **k))
+
+    def certified(slack: float) -> tuple[str, int]:
+        monkeypatch.setattr(lmi, "_RHO_SLACK", slack)
+        for memo in (sampled_module._loop_with_columns, sampled_module._box_memo):
+            memo.cache_clear()
+        solves.clear()
+        return repr(certify_sampled(suite.controllers["fpid"], uncertainty=UNC)), len(solves)
+
+    default = lmi._RHO_SLACK
+    every, n_every = certified(math.inf)
+    skipped, n_skipped = certified(default)
+    assert skipped == every and n_skipped < n_every / 2

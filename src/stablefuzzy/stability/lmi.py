@@ -44,6 +44,9 @@ __all__ = ["SUB_INTERVALS", "Invariance", "centre_columns", "check", "disturbanc
 #: Contraction factors a of V per sample tried, as rates σ [1/s]: a = exp(−2σ Ts).
 RATES = (0.5, 1.5, 3.0)
 SUB_INTERVALS = _SUB = 4  # sub-intervals of the disturbance
+#: A rate is skipped where the loops' spectral radius ρ has ρ² > a·(1 + _RHO_SLACK) (:func:`invariance`): far
+#: beyond the rounding of the verification's eigenvalues, so no verified P can exist there.
+_RHO_SLACK = 1e-6
 _GRID = 100  # grid points per sub-interval for the error bound ε
 
 
@@ -304,9 +307,15 @@ def invariance(
         (:mod:`.lmi_box`); the verification is the plain LMI.
     """
     dts = [_disturbance(loop, w_bar, nu_bar)[0] for loop in loops]
+    # The LMI's leading block is a·P ⪰ A_κᵀ P A_κ at every point and sector end, which needs ρ(A_κ)² ≤ a: a rate
+    # the loops' spectral radius exceeds has no solution — and no iterate of it passes the verification (the
+    # plain LMI, P ≻ 0, strict): skipping its SDP changes no result (the integral laws' slow mode, issue 23).
+    rho2 = max(float(np.max(np.abs(np.linalg.eigvals(loop.closed(k))))) ** 2 for loop in loops for k in kappas)
     best: Invariance | None = None
     for sigma in rates:
         a = float(np.exp(-2.0 * sigma * loops[0].period))
+        if rho2 > a * (1.0 + _RHO_SLACK):
+            continue
         p, mu = _solve(loops, kappas, rows, dts, a, margin)
         if p is None:
             continue
