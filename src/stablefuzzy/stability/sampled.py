@@ -255,10 +255,15 @@ def _vertex_loops(controller: SteerController, uncertainty: ParameterUncertainty
     """The plant points (nominal axis and box vertices) and their exact ZOH loops at the controller's Ts."""
     motor = controller.actuator.motor
     points = axis_vertices(uncertainty, env, axis_params(uncertainty.nominal, motor, speed=speed), speed)
-    ns = controller.law.input_scale if controller.law.wiring.integral else 1.0  # the integral's normalisation
     loops = [_loop_with_columns(ax, controller.control_period, controller.lambda_, fx.delay, controller.integral_gain,
-                                ns) for _, ax in points]
+                                _integral_scale(controller)) for _, ax in points]
     return points, loops
+
+
+def _integral_scale(controller: SteerController) -> float:
+    """The loops' normalisation of the integral state: N_s where the law's wiring integrates, else 1."""
+    law = controller.law
+    return float(law.input_scale) if law.wiring.integral else 1.0
 
 
 # What does not depend on the law is kept per process (pure functions of hashable inputs, each value the one a
@@ -434,17 +439,11 @@ class _Problem:
             self.cache["between"] = [between_rows(loop, current_loop_bandwidth=kc) for loop in self.loops]
         return cast(list[BetweenRows], self.cache["between"])
 
-    @property
-    def _input_scale(self) -> float:
-        """The integral's normalisation of the loops (N_s where the law's wiring integrates, else 1)."""
-        law = self.controller.law
-        return float(law.input_scale) if law.wiring.integral else 1.0
-
     def loop_at(self, q: tuple[float, ...]) -> SampledLoop:
         """The exact ZOH loop of the plant point q of :mod:`.box` (no disturbance columns yet)."""
         ctl = self.controller
         return discretise(self.family.axis(q), period=ctl.control_period, lambda_=ctl.lambda_, delay=self.delay,
-                          integral_gain=ctl.integral_gain, input_scale=self._input_scale)
+                          integral_gain=ctl.integral_gain, input_scale=_integral_scale(ctl))
 
     def box_s1(self, model: _Model, rows, limits: dict[str, float], torque: float) -> BoxProof | None:
         """S1 on the whole box (Lemma S1-box, :mod:`.lmi_box`), searched from its fastest and slowest corners."""
@@ -459,7 +458,7 @@ class _Problem:
                               first=first, kappas=model.kappas, rows=rows, w_bar=self.w_bar, nu_bar=model.nu_bar,
                               limits=limits, torque_max=torque, margin=BOX_MARGIN, max_boxes=BOX_BUDGET,
                               memo=_box_memo((fam, self.full_box, period, self.controller.lambda_, self.delay,
-                                              self.controller.integral_gain, self._input_scale, kc)))
+                                              self.controller.integral_gain, _integral_scale(self.controller), kc)))
 
     def edot_bound(self, torque_max: float) -> float:
         """|ė| allowed [rad/s] (:func:`edot_allowance`)."""
