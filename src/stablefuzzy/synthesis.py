@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
@@ -30,6 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from stablefuzzy.controllers.laws import FuzzyPDLaw, FuzzySMCLaw, SwitchingLaw
 from stablefuzzy.controllers.wiring import Wiring
 from stablefuzzy.errors import ParameterError, SynthesisError
+from stablefuzzy.fuzzy._moving import MovingOutputs
 from stablefuzzy.fuzzy.partitions import (
     STANDARD_TERM_NAMES,
     dense_partition,
@@ -89,9 +91,26 @@ def _shape(theta: NDArray[np.float64]) -> NDArray[np.float64]:
     return c / c[-1]
 
 
+def _odd_centres(c_pos: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The output centres (−c_h, …, −c₁, 0, c₁, …, c_h) of the positive ones."""
+    return np.concatenate((-c_pos[::-1], [0.0], c_pos))
+
+
 def _odd_partition(c_pos: NDArray[np.float64], names: tuple[str, ...] | None):
-    centres = np.concatenate((-c_pos[::-1], [0.0], c_pos))
-    return partition_from_centres("tau", centres, range=(-1.0, 1.0), names=names)
+    return partition_from_centres("tau", _odd_centres(c_pos), range=(-1.0, 1.0), names=names)
+
+
+def _torque_at(parts: FuzzySystem, x: NDArray[np.float64], law_torque: Callable[[NDArray[np.float64]], NDArray]):
+    """c_pos ↦ the torque at the inputs ``x`` of the law with output scale 1 and output centres c_pos:
+    ``law_torque(c_pos)`` (the law built from ``parts``, :func:`_law_from`), bit for bit, from the kernel's arrays
+    alone where they suffice (:class:`~stablefuzzy.fuzzy._moving.MovingOutputs`; a scale of 1 multiplies by 1)."""
+    moving = MovingOutputs(parts, x)
+
+    def torque(c_pos: NDArray[np.float64]) -> NDArray:
+        out = moving((_odd_centres(c_pos),))
+        return law_torque(c_pos) if out is None else out[:, 0]
+
+    return torque
 
 
 def _input_partition(name: str, n: int, spacing: float, input_peaks: ArrayLike | None,
@@ -354,8 +373,10 @@ def synthesize_fsmc(
     def law_for(c_pos: NDArray[np.float64], scale: float) -> FuzzySMCLaw:
         return _law_from(FuzzySMCLaw, parts, c_pos, input_scale=domain, output_scale=scale, design_margin=margin)
 
+    torque_at = _torque_at(parts, s.reshape(-1, 1) / float(domain), lambda c_pos: law_for(c_pos, 1.0).torque(s))
+
     def ratio_of(c_pos: NDArray[np.float64]) -> tuple[float, float]:
-        r = law_for(c_pos, 1.0).torque(s) / tau
+        r = torque_at(c_pos) / tau
         return float(r.min()), float(r[outer].max())
 
     theta, n_eval = _optimise_shape(ratio_of, _initial_theta(smc.torque(peaks[half + 1 :])), max_evaluations)
@@ -431,8 +452,10 @@ def synthesize_fpd(
         return _law_from(FuzzyPDLaw, parts, c_pos, input_scale=ns, output_scale=scale, design_margin=margin,
                          wiring=wiring)
 
+    torque_at = _torque_at(parts, x, lambda c_pos: law_for(c_pos, 1.0).torque(x))
+
     def ratio_of(c_pos: NDArray[np.float64]) -> tuple[float, float]:
-        r = law_for(c_pos, 1.0).torque(x) / tau
+        r = torque_at(c_pos) / tau
         return float(r.min()), float(r[outer].max())
 
     s_of = np.concatenate((peaks[half + 1 : -1], [2.0]))  # output term k stands for ŝ = peak k; the last, ŝ = 2

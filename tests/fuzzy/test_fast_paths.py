@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from stablefuzzy.errors import NoRuleFiredError
 from stablefuzzy.fuzzy import (
@@ -106,3 +108,47 @@ def test_strong_piece_search_at_breakpoints(spacing):
     x = np.stack((xa, np.resize(np.linspace(-1.0, 1.0, 7), xa.size)), axis=1)
     # Slopes ≤ 1/min spacing (≈ 30 for spacing 2.5): the trapezoid on 100,001 points errs by ≲ 1e-8; 1e-7.
     np.testing.assert_allclose(system.evaluate(x)[:, 0], _reference(system, x), atol=1e-7, rtol=0)
+
+
+def _gaps(draw_gaps: list[float]) -> np.ndarray:
+    """Increasing positive centres ending at 1 from relative gaps (some vanishingly small: near-coincident terms)."""
+    c = np.cumsum(draw_gaps)
+    return c / c[-1]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sampled_from([(1, 9), (2, 7), (2, 9)]),
+       st.lists(st.one_of(st.floats(1e-9, 1e-6), st.floats(0.01, 1.0)), min_size=4, max_size=4),
+       st.sampled_from([{}, {"aggregation": "sum"}, {"implication": "prod"}, {"defuzzification": "area_weighted"},
+                        {"and_method": "prod", "no_fire": 0.25}, {"aggregation": "probor"}]),
+       st.integers(0, 2**32 - 1))
+def test_moving_outputs_is_the_built_system(shape, gaps, kw, seed):
+    """MovingOutputs (a synthesis's objective) gives, bit for bit, what the template with the new output
+    partition evaluates — at random inputs, at every input breakpoint and output centre, beyond the range — and
+    None exactly where the closed form does not apply (probor) or the centres are no partition."""
+    from stablefuzzy.fuzzy import partition_from_centres
+    from stablefuzzy.fuzzy._moving import MovingOutputs
+
+    n_in, n = shape
+    h = n // 2
+    ins = tuple(dense_partition(f"x{i}", n, (-1.0, 1.0), spacing=1.4) for i in range(n_in))
+    rules = (rules_from_table(diagonal_rule_table(n)) if n_in == 2
+             else tuple(Rule(antecedent=(k,), consequent=(k,)) for k in range(n)))
+    template = FuzzySystem(ins, (uniform_partition("u", n),), rules, name="t", **kw)
+    rng = np.random.default_rng(seed)
+    peaks = np.array([t.mf.peak for t in ins[0].terms])
+    edges = np.concatenate((peaks, [-1.3, 1.3, 0.0]))  # every breakpoint, and inputs that saturate
+    x = np.concatenate((rng.uniform(-1.2, 1.2, (200, n_in)), rng.choice(edges, (60, n_in))))
+    pos = _gaps(gaps[:h] if len(gaps) >= h else [*gaps, *([0.3] * (h - len(gaps)))])
+    centres = np.concatenate((-pos[::-1], [0.0], pos))
+    got = MovingOutputs(template, x)((centres,))
+    built = template.with_outputs((partition_from_centres("u", centres, range=(-1.0, 1.0)),))
+    if kw.get("aggregation") == "probor":
+        assert got is None
+    else:
+        assert got is not None and got.dtype == np.float64
+        assert np.array_equal(got, built.evaluate(x))
+    moving = MovingOutputs(template, x)
+    for bad in (centres[::-1], np.r_[centres[:-1], np.nan], centres[:1], np.r_[centres[:2], centres[1:]]):
+        assert moving((bad,)) is None
+    assert moving((centres, centres)) is None  # one array per output

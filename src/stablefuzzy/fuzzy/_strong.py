@@ -55,7 +55,8 @@ if TYPE_CHECKING:
     from stablefuzzy.fuzzy.partitions import LinguisticVariable
     from stablefuzzy.fuzzy.system import FuzzySystem
 
-__all__ = ["KernelRefused", "StrongInputs", "strong_breakpoints", "strong_evaluate", "strong_inputs", "strong_layout"]
+__all__ = ["KernelRefused", "StrongInputs", "outputs_layout", "strong_breakpoints", "strong_evaluate", "strong_inputs",
+           "strong_layout"]
 
 _HEAD = 11
 #: Cells of the lookup table that starts the search for an input's piece, per piece of the partition.
@@ -169,25 +170,35 @@ def strong_layout(system: FuzzySystem, grid: NDArray[np.int64], strides: NDArray
     outs = [b for b in found_out if b is not None]
     if len(outs) < len(found_out):
         return None
+    return outputs_layout(inputs, outs, [v.range for v in system.outputs], system.no_fire)
+
+
+def outputs_layout(inputs: StrongInputs, outs: list[tuple[NDArray[np.float64], NDArray[np.int64]]],
+                   ranges: list[tuple[float, float]], no_fire: str | float) -> tuple:
+    """The packed ``(fl, it)`` of :func:`strong_layout` from its inputs' part and, per output, its extended
+    breakpoints and term order (:func:`strong_breakpoints`), range and the system's ``no_fire`` — the part a
+    synthesis that moves only the output centres builds per candidate
+    (:class:`~stablefuzzy.fuzzy._moving.MovingOutputs`).
+    """
     n_in, max_in, n_rules, agg, and_prod, imp_prod, n_grid, n_tab = inputs.head
     n_out = len(outs)
-    max_out = max(v.n_terms for v in system.outputs)
+    max_out = max(order.size for _, order in outs)
     out_e = np.zeros((n_out, max_out + 2))
     out_pos = np.zeros((n_out, max_out), dtype=np.int64)
     out_tl, out_th = np.ones((n_out, max_out + 1)), np.zeros((n_out, max_out + 1))
     for o, (e, order) in enumerate(outs):
         out_e[o, : e.size] = e
         out_pos[o, order] = np.arange(order.size)
-        limits = _piece_limits(e, order.size, *system.outputs[o].range)
+        limits = _piece_limits(e, order.size, *ranges[o])
         out_tl[o, : order.size + 1], out_th[o, : order.size + 1] = limits
-    if isinstance(system.no_fire, str):  # "raise" (the checked path raises) or "midpoint"
-        fill_on, fill = int(system.no_fire == "midpoint"), np.array([sum(v.range) / 2 for v in system.outputs])
+    if isinstance(no_fire, str):  # "raise" (the checked path raises) or "midpoint"
+        fill_on, fill = int(no_fire == "midpoint"), np.array([sum(r) / 2 for r in ranges])
     else:
-        fill_on, fill = 1, np.full(n_out, float(system.no_fire))
+        fill_on, fill = 1, np.full(n_out, float(no_fire))
     head = [n_in, n_out, max_in, max_out, n_rules, agg, and_prod, imp_prod, fill_on, n_grid, n_tab]
-    it = np.concatenate([np.asarray(head, dtype=np.int64), inputs.it_inputs, [v.n_terms for v in system.outputs],
+    it = np.concatenate([np.asarray(head, dtype=np.int64), inputs.it_inputs, [order.size for _, order in outs],
                          out_pos.ravel(), inputs.in_tab])
-    fl = np.concatenate([inputs.fl_inputs, np.ravel([v.range for v in system.outputs]), out_e.ravel(), fill,
+    fl = np.concatenate([inputs.fl_inputs, np.ravel(ranges), out_e.ravel(), fill,
                          inputs.in_scale, out_tl.ravel(), out_th.ravel()])
     return np.ascontiguousarray(fl, dtype=np.float64), np.ascontiguousarray(it, dtype=np.int64)
 

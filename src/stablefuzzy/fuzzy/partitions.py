@@ -23,10 +23,12 @@ __all__ = [
     "STANDARD_TERM_NAMES",
     "LinguisticVariable",
     "Term",
+    "centre_feet",
     "dense_partition",
     "partition_from_centres",
     "uniform_partition",
     "unique_names",
+    "valid_centres",
 ]
 
 #: Standard term names for 3, 5, 7 and 9 terms (negative to positive), after the paper's section 4.
@@ -175,6 +177,19 @@ def _names(n: int, names: tuple[str, ...] | None) -> tuple[str, ...]:
     return names
 
 
+def valid_centres(c: NDArray[np.float64]) -> bool:
+    """Whether the flat float array ``c`` is what :func:`partition_from_centres` takes: ≥ 2 finite, strictly
+    increasing values."""
+    return bool(c.size >= 2 and np.all(np.isfinite(c)) and not np.any(np.diff(c) <= 0))
+
+
+def centre_feet(c: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(a₀, c₀, …, c_{n−1}, d_{n−1}) of :func:`partition_from_centres` (valid centres ``c``): the mirrored outer
+    feet around the centres — the term k is the triangle (E_k, E_{k+1}, E_{k+2}), and E is the partition's extended
+    breakpoints (:func:`~stablefuzzy.fuzzy._strong.strong_breakpoints`)."""
+    return np.concatenate(([2 * c[0] - c[1]], c, [2 * c[-1] - c[-2]]))
+
+
 def partition_from_centres(
     name: str,
     centres: ArrayLike,
@@ -200,9 +215,9 @@ def partition_from_centres(
         Term names; default the standard names for 3, 5, 7, 9 terms (``T0`` … otherwise).
     """
     c = np.asarray(centres, dtype=np.float64).ravel()
-    if c.size < 2 or not np.all(np.isfinite(c)) or np.any(np.diff(c) <= 0):
+    if not valid_centres(c):
         raise ParameterError(f"variable {name!r}: centres must be ≥ 2 finite, strictly increasing values, got {c}")
-    feet = np.concatenate(([2 * c[0] - c[1]], c, [2 * c[-1] - c[-2]]))
+    feet = centre_feet(c)
     labels = _names(c.size, names)
     terms = tuple(
         Term(label, TriMF((left, peak, right)))
