@@ -26,7 +26,7 @@ LAYERS = {
     "stability": 4,
     "synthesis": 5, "identify": 5, "log_windows": 2,
     "simulate": 5,
-    "suite": 6, "regions": 6, "witness": 6, "tracking": 6, "datasheet": 6, "provenance": 7, "tuning": 7,
+    "suite": 6, "tightest": 6, "regions": 6, "witness": 6, "tracking": 6, "datasheet": 6, "provenance": 7, "tuning": 7,
     "_compile": 7, "__init__": 7, "interop": 7,
     "app": 8,
 }

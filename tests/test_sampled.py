@@ -171,7 +171,7 @@ def test_region_fraction_counts_the_samples_in_the_certified_ellipsoid(suite, sa
 @pytest.mark.slow  # a bisection of certificates
 def test_tightest_boundary_layer_of_the_smc_lies_between_violated_and_holding() -> None:
     """Bisection with the certificate as oracle: Φ = 0.1 is violated and 0.2 holds at 10 ms (tests above)."""
-    from stablefuzzy.suite import tightest_design
+    from stablefuzzy.tightest import tightest_design
 
     rtol = 0.1  # a coarse bracket: each evaluation is an SDP over the 17 plant points
     found = tightest_design(UNC, DesignSpec(boundary_layer=0.2), names=("smc",), low=0.1, rtol=rtol)

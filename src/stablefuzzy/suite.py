@@ -18,13 +18,12 @@ Every steer controller but the PID family is a :class:`~stablefuzzy.controllers.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, cast
-
-import numpy as np
 
 from stablefuzzy._checks import check_nonnegative, check_positive
 from stablefuzzy._constants import CONTROLLER_NAMES, SAMPLED_LAWS, SPACING_LAWS
@@ -53,13 +52,13 @@ __all__ = [
     "ControllerSuite",
     "DesignSpec",
     "Recipe",
-    "TightestDesign",
     "actuator_region",
     "certify_controllers",
     "design_controllers",
     "quiet_pool",
     "sampled_certificates",
-    "tightest_design",
+    "sampled_controllers",
+    "start_certify_controllers",
 ]
 
 
@@ -411,11 +410,15 @@ def sampled_certificates(suite: ControllerSuite, *, uncertainty: ParameterUncert
     spec's envelope and drive speed. ``workers`` > 1 certifies them in that many spawned processes (the
     certificates are deterministic: the same as in one process); or ``pool``'s processes (a command's one pool).
     With a ``cache``, a certificate already computed from the same inputs by the same code is read instead
-    (:mod:`stablefuzzy.cache`).
+    (:mod:`stablefuzzy.cache`). :func:`start_certify_controllers` of :func:`sampled_controllers` begins them only.
     """
-    names = [n for n in SAMPLED_LAWS if n in suite.controllers]
-    return certify_controllers({n: suite.controllers[n] for n in names}, spec=suite.spec, uncertainty=uncertainty,
-                               effects=effects, workers=workers, cache=cache, pool=pool)
+    return certify_controllers(sampled_controllers(suite), spec=suite.spec, uncertainty=uncertainty, effects=effects,
+                               workers=workers, cache=cache, pool=pool)
+
+
+def sampled_controllers(suite: ControllerSuite) -> dict[str, Controller]:
+    """The controllers of :func:`sampled_certificates`: those of :data:`SAMPLED_LAWS` that ``suite`` designed."""
+    return {n: suite.controllers[n] for n in SAMPLED_LAWS if n in suite.controllers}
 
 
 def certify_controllers(controllers: Mapping[str, Any], *, spec: DesignSpec, uncertainty: ParameterUncertainty,
@@ -423,27 +426,37 @@ def certify_controllers(controllers: Mapping[str, Any], *, spec: DesignSpec, unc
                         pool: SharedPool | None = None) -> dict[str, SampledCertificate]:
     """:func:`sampled_certificates` for any named steer controllers (a sweep's variants, say) at ``spec``'s
     envelope and drive speed."""
+    return start_certify_controllers(controllers, spec=spec, uncertainty=uncertainty, effects=effects,
+                                     workers=workers, cache=cache, pool=pool)()
+
+
+def start_certify_controllers(controllers: Mapping[str, Any], *, spec: DesignSpec, uncertainty: ParameterUncertainty,
+                              effects: Effects | None = None, workers: int = 1, cache: ResultCache | None = None,
+                              pool: SharedPool | None = None) -> Callable[[], dict[str, SampledCertificate]]:
+    """:func:`certify_controllers` begun: those not in the ``cache`` queued to the processes now (ahead of any
+    job queued later), their cache entries locked until the result is called for the certificates (a command
+    queues its later jobs meanwhile; ≤ 1 missing: computed in this process, then)."""
     jobs = {n: dict(controller=c, uncertainty=uncertainty, envelope=spec.envelope, effects=effects,
                     speed=spec.speed) for n, c in controllers.items()}
-    if cache is None:
-        with own_or_shared(pool, workers) as processes:
-            return _certify_jobs(jobs, processes)
-    with cache.locked([(_SAMPLED, job) for job in jobs.values()]), own_or_shared(pool, workers) as processes:
-        done = {n: c for n in jobs if (c := cache.lookup(_SAMPLED, jobs[n])) is not None}
-        fresh = _certify_jobs({n: j for n, j in jobs.items() if n not in done}, processes)
-        for n, cert in fresh.items():
-            cache.store(_SAMPLED, jobs[n], cert)
-    return {n: done.get(n) or fresh[n] for n in jobs}
+    stack = contextlib.ExitStack()
+    if cache is not None:  # another process on them: wait
+        stack.enter_context(cache.locked([(_SAMPLED, job) for job in jobs.values()]))
+    processes = stack.enter_context(own_or_shared(pool, workers))
+    done = {n: c for n in jobs if cache is not None and (c := cache.lookup(_SAMPLED, jobs[n])) is not None}
+    # the integral's (longest) first; the workers ignore SIGINT: a Ctrl-C reaches this process only, whose
+    # KeyboardInterrupt leaves the `with` of the pool's owner, which terminates the pool (no worker tracebacks)
+    order = sorted((n for n in jobs if n not in done), key=lambda n: not (n in RECIPES and RECIPES[n].integral))
+    computed = processes.imap(_certify_job, [jobs[n] for n in order])
 
+    def results() -> dict[str, SampledCertificate]:
+        with stack:
+            fresh = dict(zip(order, computed, strict=True))
+            for n, cert in fresh.items():
+                if cache is not None:
+                    cache.store(_SAMPLED, jobs[n], cert)
+        return {n: done.get(n) or fresh[n] for n in jobs}
 
-def _certify_jobs(jobs: dict[str, dict[str, Any]], pool: SharedPool) -> dict[str, SampledCertificate]:
-    """Each job's certificate, in ``pool``'s processes when there are several jobs."""
-    order = sorted(jobs, key=lambda n: not (n in RECIPES and RECIPES[n].integral))  # the integral's (longest) first
-    # The workers ignore SIGINT: a Ctrl-C reaches this process only, whose KeyboardInterrupt leaves the `with`
-    # of the pool's owner, which terminates the pool (no worker tracebacks).
-    done = dict(zip(order, pool.map(_certify_job, [jobs[n] for n in order]), strict=True))
-    return {n: done[n] for n in jobs}
-
+    return results
 
 
 #: The cache kind of a sampled-data certificate (its inputs: :func:`~stablefuzzy.stability.certify_sampled`'s).
@@ -480,120 +493,3 @@ def _check_deliverable(spec: DesignSpec, laws: Mapping[str, SwitchingLaw], actua
             raise ParameterError(f"design.margin = {spec.margin:g}: {name} would need (1 + margin)·τ_smc(Φ) = "
                                  f"{(1.0 + spec.margin) * edge:.4g} N·m, above the actuator's torque capacity "
                                  f"{cap:.4g} N·m (at most {cap / edge - 1.0:.3g})")
-
-
-@dataclass(frozen=True, slots=True)
-class TightestDesign:
-    """The narrowest boundary layer (and densest spacing) whose sampled-data certificates hold (Theorem S).
-
-    Attributes
-    ----------
-    spec : DesignSpec
-        The input spec with ``boundary_layer`` Φ* [rad/s] and ``spacing`` found.
-    certificates : Mapping
-        name → :class:`SampledCertificate` at ``spec`` (all hold).
-    not_below : float
-        The largest Φ tried where one of them does not hold [rad/s] (Φ* / not_below ≤ 1 + rtol), or the
-        lower end of the search when even that holds.
-    spacing_not_above : float or None
-        The smallest spacing tried (at Φ*) where one does not hold (None: no spacing search or none failed).
-    evaluations : int
-        Designs certified.
-    """
-
-    spec: DesignSpec
-    certificates: Mapping[str, SampledCertificate]
-    not_below: float
-    spacing_not_above: float | None
-    evaluations: int
-
-
-def tightest_design(
-    uncertainty: ParameterUncertainty,
-    spec: DesignSpec,
-    *,
-    names: tuple[str, ...] = ("smc", "fsmc"),
-    effects: Effects | None = None,
-    low: float | None = None,
-    rtol: float = 0.02,
-    max_spacing: float | None = None,
-) -> TightestDesign:
-    """Bisect Φ (then the spacing) with the sampled-data certificate as the oracle (issue 11, ``synth --tightest``).
-
-    The oracle at a design is: every controller of ``names`` has a sampled-data certificate that holds at the
-    spec's control period (:func:`~stablefuzzy.stability.certify_sampled`; undecided counts as not holding).
-    Φ is bisected geometrically on [``low``, spec.boundary_layer] until the two ends are within ``rtol``; then,
-    if ``max_spacing`` is given and one of ``names`` depends on the spacing (:data:`SPACING_LAWS`), the spacing
-    on [spec.spacing, max_spacing] at the Φ found (denser terms near zero steepen the fuzzy laws at s̄ = 0, so
-    the oracle is taken as monotone in both). The spacing of a design of the SMC alone is left as it is.
-
-    Parameters
-    ----------
-    uncertainty : ParameterUncertainty
-        The declared box.
-    spec : DesignSpec
-        The starting design; its boundary layer must hold.
-    names : tuple of str
-        Controllers of the suite that must hold (``smc``, ``fsmc``, ``fpd``, ``fpid``).
-    effects : Effects, optional
-        As for :func:`design_controllers` and the certificate.
-    low : float, optional
-        Lower end of the search [rad/s]; default Φ/16.
-    rtol : float
-        Relative width of the final bracket of Φ (and of the spacing) [-].
-    max_spacing : float, optional
-        Upper end of the spacing search (None: keep the spec's spacing).
-
-    Raises
-    ------
-    ParameterError
-        The starting design does not hold (naming ``design.boundary_layer``).
-    """
-    check_positive("tightest_design", rtol=rtol)
-    count = [0]
-
-    def oracle(candidate: DesignSpec) -> dict[str, SampledCertificate] | None:
-        count[0] += 1
-        suite = design_controllers(uncertainty, candidate, effects=effects, only=names)
-        certs = {n: certify_sampled(suite.controllers[n], uncertainty=uncertainty,  # type: ignore[arg-type]
-                                    envelope=candidate.envelope, effects=effects, speed=candidate.speed)
-                 for n in names}
-        return certs if all(c.holds for c in certs.values()) else None
-
-    best = oracle(spec)
-    if best is None:
-        raise ParameterError(f"design.boundary_layer = {spec.boundary_layer:g}: the sampled-data certificate of "
-                             f"{', '.join(names)} does not hold there at Ts = {spec.control_period:g} s; nothing "
-                             "to tighten (widen it, or leave the undecided laws out)")
-    spec, best, lo = _bisect(oracle, spec, best, "boundary_layer", spec.boundary_layer / 16 if low is None else low,
-                             rtol, downward=True)
-    not_above = None
-    if max_spacing is not None and max_spacing > spec.spacing and set(names) & set(SPACING_LAWS):
-        spec, best, bound = _bisect(oracle, spec, best, "spacing", max_spacing, rtol, downward=False)
-        not_above = None if bound == spec.spacing else bound
-    return TightestDesign(spec, MappingProxyType(best), lo, not_above, count[0])
-
-
-def _bisect(oracle, spec: DesignSpec, best, field_name: str, far: float, rtol: float, *, downward: bool):
-    """Geometric bisection of one field of ``spec`` between its (holding) value and ``far``.
-
-    Returns the holding spec, its certificates and the nearest value known not to hold (``far`` when it holds).
-    """
-    def at(value: float) -> DesignSpec:
-        change: dict[str, Any] = {field_name: value}
-        return dataclasses.replace(spec, **change)
-
-    good = getattr(spec, field_name)
-    at_far = oracle(at(far))
-    if at_far is not None:
-        return at(far), at_far, far
-    bad = far
-    while max(good, bad) / min(good, bad) > 1.0 + rtol:
-        mid = float(np.sqrt(good * bad))
-        trial = at(mid)
-        certs = oracle(trial)
-        if certs is None:
-            bad = mid
-        else:
-            good, best, spec = mid, certs, trial
-    return spec, best, bad

@@ -51,15 +51,15 @@ if TYPE_CHECKING:
     from stablefuzzy.app.report.paper_sections import METRIC_DEFINITIONS
     from stablefuzzy.fuzzy import FuzzySystem, LinguisticVariable
     from stablefuzzy.io import load_fis
-    from stablefuzzy.suite import design_controllers, sampled_certificates, tightest_design
+    from stablefuzzy.suite import design_controllers, sampled_certificates
+    from stablefuzzy.tightest import tightest_design
 
 #: What the commands use, imported by :func:`_load` when a command runs — not at import: ``stablefuzzy
 #: --version`` and ``--help`` load none of the numerical modules (≤ 1 s, issue 19).
 _DEFERRED = {
     "np": ("numpy", None), "Figure": ("matplotlib.figure", "Figure"),
     "DEFAULT_CONFIG_TOML": ("stablefuzzy.app.config", "DEFAULT_CONFIG_TOML"),
-    "load_config": ("stablefuzzy.app.config", "load_config"),
-    "law_section": ("stablefuzzy.app.config", "law_section"),
+    "load_config": ("stablefuzzy.app.config", "load_config"), "law_section": ("stablefuzzy.app.config", "law_section"),
     "ResultCache": ("stablefuzzy.cache", "ResultCache"),
     "run_paper": ("stablefuzzy.app.experiments.paper", "run_paper"),
     "write_json_atomic": ("stablefuzzy._atomic", "write_json_atomic"),
@@ -73,7 +73,7 @@ _DEFERRED = {
     "atomic_directory": ("stablefuzzy._atomic", "atomic_directory"),
     "design_controllers": ("stablefuzzy.suite", "design_controllers"),
     "sampled_certificates": ("stablefuzzy.suite", "sampled_certificates"),
-    "tightest_design": ("stablefuzzy.suite", "tightest_design"),
+    "tightest_design": ("stablefuzzy.tightest", "tightest_design"),
 }
 
 

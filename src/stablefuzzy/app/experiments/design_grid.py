@@ -40,7 +40,7 @@ from stablefuzzy.plant.uncertainty import ParameterUncertainty
 from stablefuzzy.suite import ControllerSuite, DesignSpec, design_controllers
 
 __all__ = ["DEPENDS", "GRID_CONTROLLERS", "KNOBS", "GridPoint", "grid_rows", "grid_specs", "grid_verdict",
-           "run_design_grid"]
+           "run_design_grid", "start_design_grid"]
 
 #: The knobs of the grid, in the order the report shows them (DesignSpec fields).
 KNOBS = ("margin", "first_target", "boundary_layer", "spacing")
@@ -123,6 +123,13 @@ def run_design_grid(config: Config, suite: ControllerSuite, box: Population, *, 
     run's ``jobs`` (:class:`~.jobs.Jobs`: read from its cache where computed before — syntheses too — the rest
     in its worker processes).
     """
+    return start_design_grid(config, suite, PlantBatch(np.asarray(box.values)), jobs=jobs, progress=progress)(box)
+
+
+def start_design_grid(config: Config, suite: ControllerSuite, box: PlantBatch, *, jobs: Jobs | None = None,
+                      progress: Callable[[str], None] | None = None) -> Callable[[Population], list[GridPoint]]:
+    """:func:`run_design_grid` queued to ``jobs``'s workers now, on the box population's plants ``box`` (before
+    they are simulated); call the result with the simulated population for the grid."""
     jobs = jobs or Jobs()
     n = config.claims.grid_plants()
     plants = PlantBatch(np.asarray(box.values[:n]))
@@ -132,22 +139,27 @@ def run_design_grid(config: Config, suite: ControllerSuite, box: Population, *, 
         return dataclasses.replace(spec, **{k: getattr(base, k) for k in KNOBS if k not in _DEPENDS_ON[name]})
 
     specs = grid_specs(config)
-    rms: dict[tuple[str, DesignSpec], NDArray[np.float64] | str] = {
-        (c, base): np.asarray(box.metrics[c]["rms_error_deg"][:n]) for c in GRID_CONTROLLERS}
+    own = {(c, base) for c in GRID_CONTROLLERS}  # read off the box population's metrics
     todo = [job for job in dict.fromkeys((c, key(c, spec)) for _, spec in specs for c in GRID_CONTROLLERS)
-            if job not in rms]
+            if job not in own]
     todo.sort(key=lambda job: job[0] != "fpd")  # the fuzzy PDs first: their proofs are the longest jobs
     if progress is not None and todo:
         progress(f"designing {len(todo)} controllers for the {len(specs) - 1} more designs of the design grid")
     work = [(c, config.uncertainty(), spec, config.effects.build(), jobs.cache, config, plants) for c, spec in todo]
-    built = jobs.map("design-grid-rms", _design_and_rms, work, keys=[(*w[:4], *w[5:]) for w in work])
-    rms.update(zip(todo, built, strict=True))
-    points = []
-    for knobs, spec in specs:
-        got = {c: rms[(c, key(c, spec))] for c in GRID_CONTROLLERS}
-        failed = "; ".join(f"{c}: {v}" for c, v in got.items() if isinstance(v, str))
-        points.append(GridPoint(knobs, not knobs, {c: v for c, v in got.items() if not isinstance(v, str)},
-                                failed or None))
+    pending = jobs.start("design-grid-rms", _design_and_rms, work, keys=[(*w[:4], *w[5:]) for w in work])
+
+    def points(population: Population) -> list[GridPoint]:
+        rms: dict[tuple[str, DesignSpec], NDArray[np.float64] | str] = {
+            (c, base): np.asarray(population.metrics[c]["rms_error_deg"][:n]) for c in GRID_CONTROLLERS}
+        rms.update(zip(todo, pending.results(), strict=True))
+        out = []
+        for knobs, spec in specs:
+            got = {c: rms[(c, key(c, spec))] for c in GRID_CONTROLLERS}
+            failed = "; ".join(f"{c}: {v}" for c, v in got.items() if isinstance(v, str))
+            out.append(GridPoint(knobs, not knobs, {c: v for c, v in got.items() if not isinstance(v, str)},
+                                 failed or None))
+        return out
+
     return points
 
 

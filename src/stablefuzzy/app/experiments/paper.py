@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 from stablefuzzy._atomic import _jsonable, write_json_atomic
 from stablefuzzy._pool import CERTIFY_WORKERS, SharedPool
 from stablefuzzy.app.config import Config
-from stablefuzzy.app.experiments.design_grid import run_design_grid
+from stablefuzzy.app.experiments.design_grid import start_design_grid
 from stablefuzzy.app.experiments.jobs import Jobs
 from stablefuzzy.app.experiments.paper_claims import paper_claims
 from stablefuzzy.app.experiments.population import (
@@ -36,17 +36,23 @@ from stablefuzzy.app.experiments.population import (
     measure,
     outside_fraction,
     outside_plants,
-    simulate_sets,
     start_settle_readouts,
+    start_simulate_sets,
 )
-from stablefuzzy.app.experiments.sweeps import Sweep, run_sweeps
+from stablefuzzy.app.experiments.sweeps import Sweep, start_sweeps
 from stablefuzzy.app.history import design_history
 from stablefuzzy.cache import ResultCache
 from stablefuzzy.metrics.hold import HOLD_KEYS
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.simulate import SimulationResult
 from stablefuzzy.stability import Certificate, SampledCertificate, region_fraction
-from stablefuzzy.suite import CONTROLLER_NAMES, ControllerSuite, design_controllers, sampled_certificates
+from stablefuzzy.suite import (
+    CONTROLLER_NAMES,
+    ControllerSuite,
+    design_controllers,
+    sampled_controllers,
+    start_certify_controllers,
+)
 
 __all__ = ["RUN_CONTROLLERS", "PaperResult", "comparison_plants", "evaluate_run", "run_paper", "run_rows",
            "write_json_atomic"]
@@ -237,23 +243,32 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None,
         # the long holds are the run's longest jobs: queued first, every later phase's jobs fill in around them
         readouts_of = start_settle_readouts(settle_config, suite, few, controllers=("fpd", "fpid"),
                                             lengths=config.claims.hold_lengths(), drift=drift, jobs=jobs)
+        # Every later job is queued now, before the first wait (the workers never wait for this process to queue
+        # the next phase): the certificates, the simulations, the sweeps' stacked simulations, the design grid;
+        # the sweeps' certificates once the run's own are in the cache (the design's own points read theirs).
         note("certifying the sampled loops (Theorem S) at the configured Ts")
-        sampled = sampled_certificates(suite, uncertainty=config.uncertainty(), effects=config.effects.build(),
-                                       cache=cache, pool=jobs.pool)
-        lap("sampled certificates")
+        certificates = start_certify_controllers(sampled_controllers(suite), spec=suite.spec,
+                                                 uncertainty=config.uncertainty(), effects=config.effects.build(),
+                                                 cache=cache, pool=jobs.pool)
         sets = {"runs": comparison_plants(config), "box": box, "outside": outside_plants(config)}
-        measured, results = simulate_sets(config, suite, sets, controllers=_longest_first(RUN_CONTROLLERS),
-                                          keep="runs", progress=note, jobs=jobs)
+        sims_of = start_simulate_sets(config, suite, sets, controllers=_longest_first(RUN_CONTROLLERS),
+                                      keep="runs", progress=note, jobs=jobs)
+        certify_sweeps = start_sweeps(config, suite, few, uncertainty=config.uncertainty(),
+                                      effects=config.effects.build(), cache=cache, jobs=jobs)
+        grid_of = start_design_grid(config, suite, box, jobs=jobs, progress=note)
+        sampled = certificates()
+        sweeps_of = certify_sweeps()
+        lap("sampled certificates")
+        measured, results = sims_of()
         results = {c: results[c] for c in RUN_CONTROLLERS}
         runs = run_rows({n: measured["runs"][n] for n in RUN_CONTROLLERS})
         populations = {n: Population(n, np.asarray(sets[n].values, dtype=np.float64),
                                      {c: measured[n][c] for c in RUN_CONTROLLERS}) for n in ("box", "outside")}
         lap("simulations")
-        grid = run_design_grid(config, suite, populations["box"], jobs=jobs, progress=note)
+        grid = grid_of(populations["box"])
         lap("design grid")
         note("sweeping boundary layer and membership density for the trend claims")
-        sweeps = run_sweeps(config, suite, few, uncertainty=config.uncertainty(), effects=config.effects.build(),
-                            cache=cache, jobs=jobs)
+        sweeps = sweeps_of()
         lap("sweeps")
         note(f"fpd and fp(i+d) on {few.size} plants with {config.claims.settle_hold:g}-s holds (the hold-error claim)")
         readouts = readouts_of()

@@ -38,7 +38,8 @@ from stablefuzzy.suite import ControllerSuite
 
 __all__ = ["POPULATION_LABELS", "STEER_ENCODER_RESOLUTION", "Population", "box_plants", "box_position",
            "drift_tolerances", "measure", "outside_plants",
-           "run_scenario", "select_members", "settle_readouts", "simulate_sets", "start_settle_readouts"]
+           "run_scenario", "select_members", "settle_readouts", "simulate_sets", "start_settle_readouts",
+           "start_simulate_sets"]
 
 #: Name → description of the two populations (module notes).
 POPULATION_LABELS = {
@@ -276,6 +277,22 @@ def simulate_sets(
     the trajectories). Each member's arithmetic is the same whether it runs alone or in the batch. ``jobs``: the
     run's :class:`~.jobs.Jobs` (its cache and worker processes; default: here, uncached).
     """
+    return start_simulate_sets(config, suite, sets, controllers=controllers, keep=keep, progress=progress,
+                               jobs=jobs)()
+
+
+def start_simulate_sets(
+    config: Config,
+    suite: ControllerSuite,
+    sets: Mapping[str, PlantBatch],
+    *,
+    controllers: Sequence[str],
+    keep: str,
+    progress: Callable[[str], None] | None = None,
+    jobs: Jobs | None = None,
+) -> Callable[[], tuple[dict[str, dict[str, dict[str, NDArray[np.float64]]]], dict[str, SimulationResult]]]:
+    """:func:`simulate_sets` queued to ``jobs``'s workers now; call the result for what it returns (``progress``
+    notes each controller as the one before is collected)."""
     names = list(sets)
     if keep not in sets:
         raise ParameterError(f"keep = {keep!r} is none of the sets {names}")
@@ -289,15 +306,20 @@ def simulate_sets(
             progress(f"simulating {controllers[i]} on {union.size} plants "
                      f"({', '.join(f'{sets[n].size} {n}' for n in names)})")
 
-    announce(0)
-    results = (jobs or Jobs()).map("simulate-sets", _simulate_sets_job, todo, done=lambda i: announce(i + 1))
-    metrics_out: dict[str, dict[str, dict[str, NDArray[np.float64]]]] = {n: {} for n in names}
-    kept: dict[str, SimulationResult] = {}
-    for c, (per_set, kept_result) in zip(controllers, results, strict=True):
-        for n in names:
-            metrics_out[n][c] = per_set[n]
-        kept[c] = kept_result
-    return metrics_out, kept
+    pending = (jobs or Jobs()).start("simulate-sets", _simulate_sets_job, todo)
+
+    def collect() -> tuple[dict[str, dict[str, dict[str, NDArray[np.float64]]]], dict[str, SimulationResult]]:
+        announce(0)
+        results = pending.results(done=lambda i: announce(i + 1))
+        metrics_out: dict[str, dict[str, dict[str, NDArray[np.float64]]]] = {n: {} for n in names}
+        kept: dict[str, SimulationResult] = {}
+        for c, (per_set, kept_result) in zip(controllers, results, strict=True):
+            for n in names:
+                metrics_out[n][c] = per_set[n]
+            kept[c] = kept_result
+        return metrics_out, kept
+
+    return collect
 
 
 SetsJob = tuple[Config, Any, PlantBatch, tuple[tuple[str, int, int], ...], str, float]

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, cast
 
@@ -38,10 +38,10 @@ from stablefuzzy.plant.effects import Effects
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
 from stablefuzzy.stability import certify_fsmc
-from stablefuzzy.suite import ControllerSuite, certify_controllers
+from stablefuzzy.suite import ControllerSuite, start_certify_controllers
 from stablefuzzy.synthesis import fsmc_law, output_centres
 
-__all__ = ["SWEEP_KEYS", "StackedLaw", "Sweep", "run_sweeps"]
+__all__ = ["SWEEP_KEYS", "StackedLaw", "Sweep", "run_sweeps", "start_sweeps"]
 
 #: Metrics kept per plant and point.
 SWEEP_KEYS = ("rms_error_deg", "hold_error_deg", "settled_hold_error_deg", "voltage_tv_per_s",
@@ -144,6 +144,16 @@ def run_sweeps(config: Config, suite: ControllerSuite, plants: PlantBatch, *, un
     and every point's sampled-data certificate over ``uncertainty``'s box read from ``cache`` where the same code
     certified the same controller before; ``workers`` processes certify the rest, or the processes of ``jobs``).
     The two stacked simulations are the run's ``jobs`` (:class:`~.jobs.Jobs`; default: here, uncached)."""
+    return start_sweeps(config, suite, plants, uncertainty=uncertainty, effects=effects, workers=workers,
+                        cache=cache, jobs=jobs)()()
+
+
+def start_sweeps(config: Config, suite: ControllerSuite, plants: PlantBatch, *, uncertainty: ParameterUncertainty,
+                 effects: Effects | None = None, workers: int = 1, cache: ResultCache | None = None,
+                 jobs: Jobs | None = None) -> Callable[[], Callable[[], dict[str, Sweep]]]:
+    """:func:`run_sweeps` begun: its two stacked simulations queued to ``jobs``'s workers now. Call the result to
+    queue the points' sampled-data certificates (once the run's own are in ``cache``: the design's own points
+    read theirs), and that call's result for the sweeps."""
     smc, fsmc = cast(SteerController, suite.controllers["smc"]), cast(SteerController, suite.controllers["fsmc"])
     widths = tuple(config.claims.boundary_layers)
     smc_law, base = cast(SwitchingLaw, smc.law), cast(FuzzySMCLaw, fsmc.law)
@@ -163,14 +173,22 @@ def run_sweeps(config: Config, suite: ControllerSuite, plants: PlantBatch, *, un
     phi = suite.spec.boundary_layer
     stacked = (jobs or Jobs()).start("sweep", _stacked_job, [(config, plants, smc, tuple(laws_bl), phi),
                                                             (config, plants, fsmc, tuple(laws_mf), phi)])
-    # (the two stacked simulations are the longest jobs here: queued first, the certificates fill in around them)
-    certs = certify_controllers(variants, spec=suite.spec, uncertainty=uncertainty, effects=effects,
-                                workers=workers, cache=cache, pool=None if jobs is None else jobs.pool)
-    sampled = {k: c.verdict.value for k, c in certs.items()}
-    runs = stacked.results()
-    bl = Sweep("boundary_layer", "smc", widths, runs[0], (None,) * len(widths),
-               tuple(sampled[f"bl{j}"] for j in range(len(widths))))
-    certified = tuple(verdict(law) for law in laws_mf)
-    mf = Sweep("input_spacing", "fsmc", spacings, runs[1], certified,
-               tuple(sampled[f"mf{j}"] for j in range(len(spacings))))
-    return {"boundary_layer": bl, "input_spacing": mf}
+
+    def certify() -> Callable[[], dict[str, Sweep]]:
+        # (queued behind the stacked simulations, the run's longest jobs here: the certificates fill in around them)
+        pending = start_certify_controllers(variants, spec=suite.spec, uncertainty=uncertainty, effects=effects,
+                                            workers=workers, cache=cache, pool=None if jobs is None else jobs.pool)
+
+        def collect() -> dict[str, Sweep]:
+            sampled = {k: c.verdict.value for k, c in pending().items()}
+            runs = stacked.results()
+            bl = Sweep("boundary_layer", "smc", widths, runs[0], (None,) * len(widths),
+                       tuple(sampled[f"bl{j}"] for j in range(len(widths))))
+            certified = tuple(verdict(law) for law in laws_mf)
+            mf = Sweep("input_spacing", "fsmc", spacings, runs[1], certified,
+                       tuple(sampled[f"mf{j}"] for j in range(len(spacings))))
+            return {"boundary_layer": bl, "input_spacing": mf}
+
+        return collect
+
+    return certify
