@@ -243,3 +243,26 @@ def test_the_laws_built_from_their_parts_are_the_laws_built_from_scratch(gaps: l
     np.testing.assert_array_equal(law1.system.evaluate(x[:, None]), fsmc.evaluate(x[:, None]))
     xy = np.stack(np.meshgrid(x, x), axis=-1).reshape(-1, 2)
     np.testing.assert_array_equal(law2.system.evaluate(xy), fpd.evaluate(xy))
+
+
+@pytest.mark.parametrize("kind", ["fsmc", "fpd"])
+def test_a_shape_optimisation_shared_across_margins_is_the_one_a_fresh_process_runs(kind: str) -> None:
+    """The design grid's laws that differ only in margin (or first target) share one shape optimisation per
+    process (its objective reads neither): each synthesis is the one computed with that memo empty."""
+    from stablefuzzy import synthesis
+
+    memo = synthesis._fsmc_shape if kind == "fsmc" else synthesis._fpd_shape
+
+    def design(margin: float, first: float):
+        if kind == "fsmc":
+            return synthesize_fsmc(SMC, domain=FSMC_DOMAIN, margin=margin, first_target=first, max_evaluations=120)
+        return synthesize_fpd(SMC, margin=margin, max_evaluations=150)
+
+    memo.cache_clear()
+    design(0.05, 0.1)
+    shared = design(0.02, 1.0)
+    assert memo.cache_info().hits == 1
+    memo.cache_clear()
+    fresh = design(0.02, 1.0)
+    assert repr(shared) == repr(fresh)
+    assert shared.law.design_margin == 0.02 and shared.certificate.certified_lower_bound >= 0.02

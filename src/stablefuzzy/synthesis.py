@@ -20,6 +20,7 @@ output centres; centres following a saturated SMC law crowd together and the gai
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -357,37 +358,57 @@ def synthesize_fsmc(
     if n_terms < 3 or n_terms % 2 == 0:
         raise ParameterError(f"synthesize_fsmc: n_terms must be odd and ≥ 3, got {n_terms}")
     check_margin(smc, margin, torque_limit, "synthesize_fsmc")
-    names = _names(n_terms)
-    inp = dense_partition("s_bar", n_terms, (-1.0, 1.0), spacing=spacing, names=names)
-    peaks = np.array([t.mf.peak for t in inp.terms]) * domain
-    half = n_terms // 2
-    tight_from = float(peaks[half + 1])
-    kink = [smc.boundary_layer] if smc.boundary_layer < domain else []  # where the ratio is least
-    s = np.unique(np.concatenate((np.geomspace(1e-4 * tight_from, tight_from, samples // 4),
-                                  np.linspace(tight_from, domain, samples), kink)))
-    tau = smc.torque(s)
-    outer = s >= tight_from
-
+    domain, spacing = float(domain), float(spacing)
+    s, tau, outer, tight_from = _fsmc_grid(smc, domain, n_terms, spacing, samples)
     parts = _fsmc_parts(n_terms, spacing, None)
 
     def law_for(c_pos: NDArray[np.float64], scale: float) -> FuzzySMCLaw:
         return _law_from(FuzzySMCLaw, parts, c_pos, input_scale=domain, output_scale=scale, design_margin=margin)
 
-    torque_at = _torque_at(parts, s.reshape(-1, 1) / float(domain), lambda c_pos: law_for(c_pos, 1.0).torque(s))
-
-    def ratio_of(c_pos: NDArray[np.float64]) -> tuple[float, float]:
-        r = torque_at(c_pos) / tau
-        return float(r.min()), float(r[outer].max())
-
-    theta, n_eval = _optimise_shape(ratio_of, _initial_theta(smc.torque(peaks[half + 1 :])), max_evaluations)
-    c_pos = _shape(theta)
-    r_min, _ = ratio_of(c_pos)
+    c_pos, n_eval = _fsmc_shape(smc, domain, n_terms, spacing, samples, max_evaluations)
+    r_min = float((law_for(c_pos, 1.0).torque(s) / tau).min())
     law, cert = prove_margin(lambda scale: law_for(c_pos, scale),
                        lambda law, m: certify_fsmc(smc, law, domain=domain, margin=m),
                        (1.0 + first_target * margin) / r_min, margin, "synthesize_fsmc")
     r = law.torque(s) / tau
     max_ratio = float(r[outer].max())
     return SynthesisResult(law, cert, margin, max_ratio, max_ratio - (1 + margin), tight_from, n_eval)
+
+
+def _fsmc_grid(smc: SwitchingLaw, domain: float, n_terms: int, spacing: float, samples: int):
+    """The fuzzy SMC's design grid of s̄ in (0, N] (:func:`synthesize_fsmc`): s̄, τ_smc(s̄), s̄ ≥ the first input
+    peak (where the largest ratio is measured) and that peak [rad/s]."""
+    inp = dense_partition("s_bar", n_terms, (-1.0, 1.0), spacing=spacing, names=_names(n_terms))
+    tight_from = float(inp.terms[n_terms // 2 + 1].mf.peak * domain)
+    kink = [smc.boundary_layer] if smc.boundary_layer < domain else []  # where the ratio is least
+    s = np.unique(np.concatenate((np.geomspace(1e-4 * tight_from, tight_from, samples // 4),
+                                  np.linspace(tight_from, domain, samples), kink)))
+    return s, smc.torque(s), s >= tight_from, tight_from
+
+
+# The shape optimisations are memoised per process: the objective reads neither the margin nor the first target,
+# so the design grid's fuzzy SMCs (and fuzzy PDs) that differ only there share one optimisation — the same
+# centres and evaluation count as their own (a test compares with a fresh optimisation).
+@functools.lru_cache(maxsize=16)
+def _fsmc_shape(smc: SwitchingLaw, domain: float, n_terms: int, spacing: float, samples: int,
+                max_evaluations: int) -> tuple[NDArray[np.float64], int]:
+    """The fuzzy SMC's output centres minimising the spread of its ratio to the SMC (:func:`_optimise_shape`),
+    and the objective's evaluations."""
+    s, tau, outer, _ = _fsmc_grid(smc, domain, n_terms, spacing, samples)
+    parts = _fsmc_parts(n_terms, spacing, None)
+    law_torque = lambda c_pos: _law_from(FuzzySMCLaw, parts, c_pos, input_scale=domain, output_scale=1.0,  # noqa: E731
+                                         design_margin=0.0).torque(s)
+    torque_at = _torque_at(parts, s.reshape(-1, 1) / domain, law_torque)
+
+    def ratio_of(c_pos: NDArray[np.float64]) -> tuple[float, float]:
+        r = torque_at(c_pos) / tau
+        return float(r.min()), float(r[outer].max())
+
+    peaks = np.array([t.mf.peak for t in parts.inputs[0].terms]) * domain
+    theta, n_eval = _optimise_shape(ratio_of, _initial_theta(smc.torque(peaks[n_terms // 2 + 1 :])), max_evaluations)
+    c_pos = _shape(theta)
+    c_pos.flags.writeable = False  # shared by the syntheses of this process
+    return c_pos, n_eval
 
 
 def synthesize_fpd(
@@ -432,39 +453,56 @@ def synthesize_fpd(
     if n_terms < 3 or n_terms % 2 == 0:
         raise ParameterError(f"synthesize_fpd: n_terms must be odd and ≥ 3, got {n_terms}")
     check_margin(smc, margin, torque_limit, "synthesize_fpd")
-    term_names = _names(n_terms)
-    in1 = dense_partition(names[0], n_terms, (-1.0, 1.0), spacing=spacing, names=term_names)
-    peaks = np.array([t.mf.peak for t in in1.terms])
-    half = n_terms // 2
-    ns = float(smc.boundary_layer / peaks[half + 1]) if input_scale is None else float(input_scale)
-    g = np.linspace(-1.0, 1.0, grid)
-    x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
-    # Both inputs share one partition and Table 1 is symmetric, so u(x₁, x₂) = u(x₂, x₁): half the grid.
-    x = x[(x.sum(axis=1) > 1e-9) & (x[:, 0] >= x[:, 1])]
-    s_hat = x.sum(axis=1)
-    tau = smc.torque(ns * s_hat)
-    tight_from = float(peaks[half + 1])
-    outer = s_hat >= tight_from
-
+    spacing = float(spacing)
+    ns, x, tau, outer, tight_from = _fpd_grid(smc, n_terms, spacing, input_scale, grid, names)
     parts = _fpd_parts(n_terms, spacing, None, names)
 
     def law_for(c_pos: NDArray[np.float64], scale: float) -> FuzzyPDLaw:
         return _law_from(FuzzyPDLaw, parts, c_pos, input_scale=ns, output_scale=scale, design_margin=margin,
                          wiring=wiring)
 
-    torque_at = _torque_at(parts, x, lambda c_pos: law_for(c_pos, 1.0).torque(x))
-
-    def ratio_of(c_pos: NDArray[np.float64]) -> tuple[float, float]:
-        r = torque_at(c_pos) / tau
-        return float(r.min()), float(r[outer].max())
-
-    s_of = np.concatenate((peaks[half + 1 : -1], [2.0]))  # output term k stands for ŝ = peak k; the last, ŝ = 2
-    theta, n_eval = _optimise_shape(ratio_of, _initial_theta(smc.torque(ns * s_of)), max_evaluations)
-    c_pos = _shape(theta)
-    r_min, _ = ratio_of(c_pos)
+    c_pos, n_eval = _fpd_shape(smc, n_terms, spacing, input_scale, grid, names, max_evaluations)
+    r_min = float((law_for(c_pos, 1.0).torque(x) / tau).min())
     law, cert = prove_margin(lambda scale: law_for(c_pos, scale),
                        lambda law, m: certify_fpd(smc, law, margin=m),
                        (1.0 + max(margin, FPD_FIRST_FLOOR)) / r_min, margin, "synthesize_fpd")
     r = law.torque(x) / tau
     max_ratio = float(r[outer].max())
     return SynthesisResult(law, cert, margin, max_ratio, max_ratio - (1 + margin), tight_from, n_eval)
+
+
+def _fpd_grid(smc: SwitchingLaw, n_terms: int, spacing: float, input_scale: float | None, grid: int,
+              names: tuple[str, str]):
+    """The Table-1 law's design grid (:func:`synthesize_fpd`): N_s, the grid's inputs (x₁ ≥ x₂, ŝ > 0),
+    τ_smc(N_s ŝ), ŝ ≥ the first input peak and that peak [-]."""
+    in1 = dense_partition(names[0], n_terms, (-1.0, 1.0), spacing=spacing, names=_names(n_terms))
+    peak = in1.terms[n_terms // 2 + 1].mf.peak
+    ns = float(smc.boundary_layer / peak) if input_scale is None else float(input_scale)
+    g = np.linspace(-1.0, 1.0, grid)
+    x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    # Both inputs share one partition and Table 1 is symmetric, so u(x₁, x₂) = u(x₂, x₁): half the grid.
+    x = x[(x.sum(axis=1) > 1e-9) & (x[:, 0] >= x[:, 1])]
+    s_hat = x.sum(axis=1)
+    return ns, x, smc.torque(ns * s_hat), s_hat >= peak, float(peak)
+
+
+@functools.lru_cache(maxsize=16)  # per process, as :func:`_fsmc_shape`
+def _fpd_shape(smc: SwitchingLaw, n_terms: int, spacing: float, input_scale: float | None, grid: int,
+               names: tuple[str, str], max_evaluations: int) -> tuple[NDArray[np.float64], int]:
+    """The Table-1 law's output centres minimising the spread of its ratio to the SMC, and the evaluations."""
+    ns, x, tau, outer, _ = _fpd_grid(smc, n_terms, spacing, input_scale, grid, names)
+    parts = _fpd_parts(n_terms, spacing, None, names)
+    law_torque = lambda c_pos: _law_from(FuzzyPDLaw, parts, c_pos, input_scale=ns, output_scale=1.0,  # noqa: E731
+                                         design_margin=0.0).torque(x)
+    torque_at = _torque_at(parts, x, law_torque)
+
+    def ratio_of(c_pos: NDArray[np.float64]) -> tuple[float, float]:
+        r = torque_at(c_pos) / tau
+        return float(r.min()), float(r[outer].max())
+
+    peaks = np.array([t.mf.peak for t in parts.inputs[0].terms])
+    s_of = np.concatenate((peaks[n_terms // 2 + 1 : -1], [2.0]))  # output term k stands for ŝ = peak k; the last 2
+    theta, n_eval = _optimise_shape(ratio_of, _initial_theta(smc.torque(ns * s_of)), max_evaluations)
+    c_pos = _shape(theta)
+    c_pos.flags.writeable = False  # shared by the syntheses of this process
+    return c_pos, n_eval
