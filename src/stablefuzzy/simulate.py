@@ -502,8 +502,8 @@ def _run(setup: _Setup, values: NDArray, x0: NDArray, part: slice, rec: _Record,
         u = np.ascontiguousarray(u, dtype=float)
         if u.shape != (batch, 2):
             raise ParameterError(f"controller returned voltages of shape {u.shape}, expected ({batch}, 2)")
-        bad_u = alive & ~np.all(np.isfinite(u), axis=1)
-        if bad_u.any():
+        bad_u = None if np.isfinite(u).all() else alive & ~np.all(np.isfinite(u), axis=1)  # (the usual case first)
+        if bad_u is not None and bad_u.any():
             all_alive = False
             status[bad_u] = NONFINITE
             _diverged(np.flatnonzero(bad_u), t, "controller output is not finite", offset=offset,
@@ -526,8 +526,8 @@ def _run(setup: _Setup, values: NDArray, x0: NDArray, part: slice, rec: _Record,
             u_prev = u  # with the delay, the first interval holds the first command (no earlier one exists)
         rk4_interval(state, u_prev if effects.delay else u, values, fx, dist, grade, shapes, t, dt, n_sub, bounds,
                      status, fail_time, work)
-        new = alive & (status != 0)
-        if new.any():
+        new = alive & (status != 0) if status.any() else None  # (no member failed: the usual case first)
+        if new is not None and new.any():
             all_alive = False
             idx = np.flatnonzero(new)
             first = idx[np.argmin(fail_time[idx])]  # the earliest failure (lowest index among equal times)
