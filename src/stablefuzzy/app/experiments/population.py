@@ -260,25 +260,21 @@ def select_members(result: SimulationResult, members: slice) -> SimulationResult
         voltage_limit=cut(result.voltage_limit))
 
 
-def simulate_sets(
-    config: Config,
-    suite: ControllerSuite,
-    sets: Mapping[str, PlantBatch],
-    *,
-    controllers: Sequence[str],
-    keep: str,
-    progress: Callable[[str], None] | None = None,
-    jobs: Jobs | None = None,
-) -> tuple[dict[str, dict[str, dict[str, NDArray[np.float64]]]], dict[str, SimulationResult]]:
-    """Every controller on the union of the plant ``sets`` in one batched simulation per controller.
+#: set → controller → :func:`measure`'s metrics (:func:`simulate_sets`).
+SetsMetrics = dict[str, dict[str, dict[str, NDArray[np.float64]]]]
+
+
+def simulate_sets(config: Config, suite: ControllerSuite, sets: Mapping[str, PlantBatch],
+                  **options: Any) -> tuple[SetsMetrics, dict[str, SimulationResult]]:
+    """Every controller on the union of the plant ``sets`` in one batched simulation per controller
+    (``options``: ``controllers``, ``keep`` and optionally ``progress``, ``jobs``, as :func:`start_simulate_sets`).
 
     Returns set → controller → :func:`measure`'s metrics of that set's members (NaN for a member that
     diverged), and controller → the recorded result of set ``keep`` only (``record="full"``: the figures and
     the trajectories). Each member's arithmetic is the same whether it runs alone or in the batch. ``jobs``: the
     run's :class:`~.jobs.Jobs` (its cache and worker processes; default: here, uncached).
     """
-    return start_simulate_sets(config, suite, sets, controllers=controllers, keep=keep, progress=progress,
-                               jobs=jobs)()
+    return start_simulate_sets(config, suite, sets, **options)()
 
 
 def start_simulate_sets(
@@ -290,7 +286,7 @@ def start_simulate_sets(
     keep: str,
     progress: Callable[[str], None] | None = None,
     jobs: Jobs | None = None,
-) -> Callable[[], tuple[dict[str, dict[str, dict[str, NDArray[np.float64]]]], dict[str, SimulationResult]]]:
+) -> Callable[[], tuple[SetsMetrics, dict[str, SimulationResult]]]:
     """:func:`simulate_sets` queued to ``jobs``'s workers now; call the result for what it returns (``progress``
     notes each controller as the one before is collected)."""
     names = list(sets)
@@ -308,10 +304,10 @@ def start_simulate_sets(
 
     pending = (jobs or Jobs()).start("simulate-sets", _simulate_sets_job, todo)
 
-    def collect() -> tuple[dict[str, dict[str, dict[str, NDArray[np.float64]]]], dict[str, SimulationResult]]:
+    def collect() -> tuple[SetsMetrics, dict[str, SimulationResult]]:
         announce(0)
         results = pending.results(done=lambda i: announce(i + 1))
-        metrics_out: dict[str, dict[str, dict[str, NDArray[np.float64]]]] = {n: {} for n in names}
+        metrics_out: SetsMetrics = {n: {} for n in names}
         kept: dict[str, SimulationResult] = {}
         for c, (per_set, kept_result) in zip(controllers, results, strict=True):
             for n in names:
