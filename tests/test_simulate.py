@@ -123,6 +123,23 @@ def test_same_seed_gives_identical_arrays() -> None:
     with pytest.raises(ParameterError, match="member_offset"):
         simulate(plants, PD, default_reference(), t_final=0.1, effects=effects, seed=42, member_offset=-1)
 
+    # the plants repeated in blocks with member_period: every block sees the run's own noise and roads
+    stacked = simulate(PlantBatch(np.tile(plants.values, (3, 1))), PD, default_reference(), t_final=3.0,
+                       effects=effects, seed=42, member_period=plants.size, chunk_size=4)
+    for k in range(3):
+        block = slice(k * plants.size, (k + 1) * plants.size)
+        np.testing.assert_array_equal(stacked.states[block], a.states)
+        np.testing.assert_array_equal(stacked.measurements.position[block], a.measurements.position)
+    shifted = simulate(PlantBatch(np.tile(plants.values, (2, 1))), PD, default_reference(), t_final=3.0,
+                       effects=effects, seed=42, member_period=plants.size, member_offset=1)
+    moved = simulate(plants, PD, default_reference(), t_final=3.0, effects=effects, seed=42, member_offset=1)
+    assert not np.array_equal(moved.states, a.states)
+    for k in range(2):  # each block: the plants numbered from member_offset
+        np.testing.assert_array_equal(shifted.states[k * plants.size:(k + 1) * plants.size], moved.states)
+    for bad in (0, 2.5, True):
+        with pytest.raises(ParameterError, match="member_period"):
+            simulate(plants, PD, default_reference(), t_final=0.1, effects=effects, seed=42, member_period=bad)
+
 
 def test_divergence_names_time_and_member() -> None:
     volts = np.zeros((4, 2))

@@ -337,6 +337,7 @@ def simulate(
     on_divergence: Literal["raise", "stop"] = "raise",
     chunk_size: int | None = None,
     member_offset: int = 0,
+    member_period: int | None = None,
 ) -> SimulationResult:
     """Simulate a batch of plants under a sampled-data controller.
 
@@ -377,6 +378,9 @@ def simulate(
     member_offset : int
         Number of the first member in the random effects' streams (≥ 0): member i draws the noise and road of
         member ``member_offset + i``, so a batch cut from a larger one at ``member_offset`` sees the same effects.
+    member_period : int, optional
+        Member i draws those of member ``member_offset + i mod member_period`` instead: a batch of the same
+        ``member_period`` plants repeated under several laws (blocks) gives every block the effects of one run.
 
     Returns
     -------
@@ -389,6 +393,9 @@ def simulate(
                    seed=seed, chunk_size=chunk_size)
     if isinstance(member_offset, bool) or not isinstance(member_offset, int | np.integer) or member_offset < 0:
         raise ParameterError(f"member_offset = {member_offset!r}: must be an integer >= 0")
+    if member_period is not None and (isinstance(member_period, bool) or not isinstance(member_period, int | np.integer)
+                                      or member_period < 1):
+        raise ParameterError(f"member_period = {member_period!r}: must be an integer >= 1 (or None)")
     if initial_state is not None and batch_plant.size == 1:
         rows = np.atleast_2d(np.asarray(initial_state, dtype=float)).shape[0]
         if rows > 1:  # one plant, several initial states: broadcast the plant
@@ -410,7 +417,7 @@ def simulate(
     messages: list[str] = []
     size = batch if chunk_size is None else int(chunk_size)
     setup = _Setup(controller, ref, effects, seed, n, n_sub, control_period, plant_dt, lam, bounds.array(),
-                   record_every, on_divergence, int(member_offset))
+                   record_every, on_divergence, int(member_offset), member_period)
     notice_first_compilation()
     for start in range(0, batch, size):
         part = slice(start, min(start + size, batch))
@@ -444,6 +451,7 @@ class _Setup:
     every: int
     on_divergence: str
     member_offset: int
+    member_period: int | None
 
 
 class _Record:
@@ -475,12 +483,13 @@ class _Record:
 def _run(setup: _Setup, values: NDArray, x0: NDArray, part: slice, rec: _Record, summary: RunningSummary,
          success: NDArray, messages: list[str]) -> None:
     """One chunk of members ``part`` (global indices); writes into ``rec``, ``summary``, ``success``."""
-    controller, ref, effects, seed, n, n_sub, period, dt, lam, bounds, every, on_divergence, first = (
+    controller, ref, effects, seed, n, n_sub, period, dt, lam, bounds, every, on_divergence, first, cycle = (
         getattr(setup, f.name) for f in fields(setup))
     offset = part.start
     batch = values.shape[0]
-    fx, dist, grade = plant_arrays(effects, values[:, P_MASS], values[:, P_R], seed, first + offset)
-    measure = MeasurementModel(effects, batch, seed, first + offset)
+    numbers = first + offset if cycle is None else first + np.arange(offset, offset + batch) % cycle
+    fx, dist, grade = plant_arrays(effects, values[:, P_MASS], values[:, P_R], seed, numbers)
+    measure = MeasurementModel(effects, batch, seed, numbers)
     shapes = shape_tables(values)
     state = np.array(x0, dtype=float, order="C")
     m = np.empty((batch, 2, 2))

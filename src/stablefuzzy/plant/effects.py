@@ -329,12 +329,18 @@ def _member_rng(seed: int, stream: int, member: int) -> np.random.Generator:
     return np.random.Generator(np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(stream, member))))
 
 
+def _number(member_offset: int | NDArray[np.int64], i: int) -> int:
+    """The number of member i (its random streams): ``member_offset + i``, or entry i of an array of numbers."""
+    return member_offset + i if isinstance(member_offset, int | np.integer) else int(member_offset[i])
+
+
 def plant_arrays(
-    effects: Effects, mass: NDArray, radius: NDArray, seed: int | None, member_offset: int = 0
+    effects: Effects, mass: NDArray, radius: NDArray, seed: int | None, member_offset: int | NDArray[np.int64] = 0
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Array form of the plant-side effects: ``fx`` (N_FX,), ``dist`` (batch, N_DIST), ``grade`` (batch, K, 3).
 
-    ``mass`` [kg] and ``radius`` [m] are per member (batch,); members are numbered from ``member_offset``.
+    ``mass`` [kg] and ``radius`` [m] are per member (batch,); members are numbered from ``member_offset`` (or
+    by its entries: an array of each member's number).
     """
     batch = mass.shape[0]
     fx = np.zeros(N_FX)
@@ -367,7 +373,7 @@ def plant_arrays(
         grade[:, :, G_AMP] = g.rms * math.sqrt(2.0 / k)
         lo, hi = math.log(g.min_wavelength), math.log(g.max_wavelength)
         for i in range(batch):
-            rng = _member_rng(seed, _GRADE_STREAM, member_offset + i)
+            rng = _member_rng(seed, _GRADE_STREAM, _number(member_offset, i))
             grade[i, :, G_WAVENUMBER] = 2.0 * math.pi / np.exp(rng.uniform(lo, hi, k))
             grade[i, :, G_PHASE] = rng.uniform(0.0, 2.0 * math.pi, k)
         dist[:, D_GRADE_GAIN] = radius * mass * GRAVITY
@@ -406,11 +412,12 @@ class MeasurementModel:
         Number of members.
     seed : int or None
         Required when noise is on.
-    member_offset : int
-        Global index of member 0 (for chunked runs).
+    member_offset : int or array of int
+        Global index of member 0 (for chunked runs), or each member's (batch,).
     """
 
-    def __init__(self, effects: Effects, batch: int, seed: int | None, member_offset: int = 0) -> None:
+    def __init__(self, effects: Effects, batch: int, seed: int | None,
+                 member_offset: int | NDArray[np.int64] = 0) -> None:
         self._noise = effects.noise
         self._quant = effects.quantisation
         self._batch = batch
@@ -418,7 +425,7 @@ class MeasurementModel:
             if seed is None:
                 raise ParameterError("MeasurementNoise needs an explicit seed")
             self._std = np.array([*self._noise.position, *self._noise.velocity])
-            self._rngs = [_member_rng(seed, _NOISE_STREAM, member_offset + i) for i in range(batch)]
+            self._rngs = [_member_rng(seed, _NOISE_STREAM, _number(member_offset, i)) for i in range(batch)]
             self._block = int(np.clip(2**18 // max(batch, 1), 8, 512))
             self._buffer = np.empty((batch, self._block, 4))
             self._next = self._block

@@ -107,3 +107,35 @@ def test_the_first_target_is_where_the_fuzzy_smc_synthesis_starts() -> None:
     with pytest.raises(ParameterError, match="first_target"):
         synthesize_fsmc(smc, domain=0.9, first_target=0.0)
     assert math.isfinite(scales[0])
+
+
+# A short scenario with the seeded random effects on (each block must draw the noise and road of a run alone).
+_NOISY = {"scenario": {"t_final": 1.6, "profile": {"start": 0.1, "ramp_time": 0.3, "amplitude": 0.05, "hold": 0.5,
+                                                   "return_time": 0.3, "final_hold": 0.4}},
+          "effects": {"noise": True, "road_grade": True, "quantisation": True, "seed": 7}}
+
+
+@pytest.mark.parametrize(("name", "changes"), [
+    ("smc", [{"boundary_layer": 0.3}, {"boundary_layer": 0.6}, {"boundary_layer": 0.15}]),
+    ("fsmc", [{"margin": 0.02}, {"margin": 0.1, "first_target": 0.5}]),
+])
+def test_the_grid_designs_simulated_side_by_side_are_their_runs_alone(name, changes) -> None:
+    """The grid simulates its SMC and fuzzy SMC designs in one batch per controller (_stacked_rms): every design's
+    RMS errors are those of its own run (_design_and_rms), bit for bit, with noise, road grade and quantisation
+    on."""
+    from stablefuzzy.app.experiments.design_grid import _design_and_rms, _designed, _stacked_rms
+
+    config = Config.model_validate(_NOISY)
+    unc, fx = config.uncertainty(), config.effects.build()
+    plants = unc.sample(4, seed=5)
+    bad = plants.values.copy()
+    bad[1] = plants.values[0]  # two equal plants: still each its own noise
+    plants = type(plants)(bad)
+    specs = [dataclasses.replace(config.design_spec(), **c) for c in changes]
+    controllers = [_designed((name, unc, spec, fx, None)) for spec in specs]
+    together = _stacked_rms((config, plants, tuple(controllers), tuple(s.boundary_layer for s in specs)))
+    assert together.shape == (len(specs), plants.size)
+    for k, spec in enumerate(specs):
+        alone = _design_and_rms((name, unc, spec, fx, None, config, plants))
+        assert np.array_equal(together[k], alone, equal_nan=True), spec
+    assert not np.array_equal(together[0, 0], together[0, 1])  # the noise is on: equal plants, other draws

@@ -23,20 +23,23 @@ import dataclasses
 import itertools
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
 
 from stablefuzzy.app.config import Config
 from stablefuzzy.app.experiments.claims import DOES_NOT_HOLD, HOLDS, INCONCLUSIVE
-from stablefuzzy.app.experiments.jobs import Jobs
-from stablefuzzy.app.experiments.population import Population, measure, run_scenario
-from stablefuzzy.cache import ResultCache
+from stablefuzzy.app.experiments.jobs import Jobs, Pending
+from stablefuzzy.app.experiments.population import Population, measure, run_scenario, select_members
+from stablefuzzy.app.experiments.sweeps import StackedLaw
+from stablefuzzy.cache import ResultCache, content_hash
+from stablefuzzy.controllers.steer import SteerController
 from stablefuzzy.errors import ParameterError, SynthesisError
 from stablefuzzy.plant.effects import Effects
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
+from stablefuzzy.simulate import SimulationResult
 from stablefuzzy.suite import ControllerSuite, DesignSpec, design_controllers
 
 __all__ = ["DEPENDS", "GRID_CONTROLLERS", "KNOBS", "GridPoint", "grid_rows", "grid_specs", "grid_verdict",
@@ -97,20 +100,55 @@ def grid_specs(config: Config) -> list[tuple[dict[str, float], DesignSpec]]:
 #: points differing only there share one design and one simulation).
 _DEPENDS_ON = {"smc": ("boundary_layer",), "fsmc": KNOBS, "fpd": ("margin", "boundary_layer", "spacing")}
 Job = tuple[str, ParameterUncertainty, DesignSpec, Effects | None, ResultCache | None, Config, PlantBatch]
+#: The controllers whose law takes s̄ alone (:data:`~stablefuzzy.controllers.wiring.SURFACE`): their designs are
+#: simulated side by side, one batch per controller (:func:`_stacked_rms`: a 50-plant run is mostly the
+#: simulator's per-sample overhead); the fuzzy PD's, each with its own N_s, are simulated one design at a time.
+_STACKED = ("smc", "fsmc")
+
+
+def _designed(job: tuple[str, ParameterUncertainty, DesignSpec, Effects | None, ResultCache | None],
+              ) -> SteerController | str:
+    """One controller of the grid designed at one spec, or the reason it cannot be (run in a worker process)."""
+    name, uncertainty, spec, effects, cache = job
+    try:
+        return cast(SteerController, design_controllers(uncertainty, spec, effects=effects, only=(name,),
+                                                        cache=cache).controllers[name])
+    except (SynthesisError, ParameterError) as err:
+        return str(err)
+
+
+def _rms(config: Config, res: SimulationResult, boundary_layer: float) -> NDArray[np.float64]:
+    """The RMS errors [deg] of a grid run (NaN where a member diverged)."""
+    with np.errstate(all="ignore"):
+        m = measure(config, res, boundary_layer=boundary_layer)
+    return np.asarray(np.where(res.success, m["rms_error_deg"], np.nan), dtype=np.float64)
 
 
 def _design_and_rms(job: Job) -> NDArray[np.float64] | str:
     """One controller of the grid designed at one spec and simulated on the grid's plants: their RMS errors
     [deg], or the reason it cannot be designed (run in a worker process)."""
     name, uncertainty, spec, effects, cache, config, plants = job
-    try:
-        suite = design_controllers(uncertainty, spec, effects=effects, only=(name,), cache=cache)
-    except (SynthesisError, ParameterError) as err:
-        return str(err)
-    res = run_scenario(config, plants, suite.controllers[name], record="metrics", on_divergence="stop")
-    with np.errstate(all="ignore"):
-        m = measure(config, res, boundary_layer=spec.boundary_layer)
-    return np.asarray(np.where(res.success, m["rms_error_deg"], np.nan), dtype=np.float64)
+    controller = _designed((name, uncertainty, spec, effects, cache))
+    if isinstance(controller, str):
+        return controller
+    res = run_scenario(config, plants, controller, record="metrics", on_divergence="stop")
+    return _rms(config, res, spec.boundary_layer)
+
+
+def _stacked_rms(job: tuple[Config, PlantBatch, tuple[SteerController, ...], tuple[float, ...]],
+                 ) -> NDArray[np.float64]:
+    """Controllers that differ in their one-input law only, on the same plants in one batch (run in a worker
+    process): (controllers, plants) RMS errors [deg], each block measured with its design's Φ. Each block's
+    members go through the operations they go through alone and draw the effects of a run of their own
+    (``member_period``): the errors of :func:`_design_and_rms`, bit for bit (a test compares)."""
+    config, plants, controllers, layers = job
+    n = plants.size
+    law = StackedLaw(tuple(cast(Any, c.law) for c in controllers), n)
+    res = run_scenario(config, PlantBatch(np.tile(plants.values, (len(controllers), 1))),
+                       dataclasses.replace(controllers[0], law=law), record="metrics",  # type: ignore[arg-type]
+                       on_divergence="stop", member_period=n)
+    return np.stack([_rms(config, select_members(res, slice(k * n, (k + 1) * n)), phi)
+                     for k, phi in enumerate(layers)])
 
 
 def run_design_grid(config: Config, suite: ControllerSuite, box: Population, *, jobs: Jobs | None = None,
@@ -123,13 +161,16 @@ def run_design_grid(config: Config, suite: ControllerSuite, box: Population, *, 
     run's ``jobs`` (:class:`~.jobs.Jobs`: read from its cache where computed before — syntheses too — the rest
     in its worker processes).
     """
-    return start_design_grid(config, suite, PlantBatch(np.asarray(box.values)), jobs=jobs, progress=progress)(box)
+    grid = start_design_grid(config, suite, PlantBatch(np.asarray(box.values)), jobs=jobs, progress=progress)
+    grid.simulate()
+    return grid.points(box)
 
 
 def start_design_grid(config: Config, suite: ControllerSuite, box: PlantBatch, *, jobs: Jobs | None = None,
-                      progress: Callable[[str], None] | None = None) -> Callable[[Population], list[GridPoint]]:
+                      progress: Callable[[str], None] | None = None) -> PendingGrid:
     """:func:`run_design_grid` queued to ``jobs``'s workers now, on the box population's plants ``box`` (before
-    they are simulated); call the result with the simulated population for the grid."""
+    they are simulated): the designs, and each fuzzy PD's simulation. :meth:`PendingGrid.simulate` queues the
+    side-by-side simulations once the designs are in; :meth:`PendingGrid.points` the grid."""
     jobs = jobs or Jobs()
     n = config.claims.grid_plants()
     plants = PlantBatch(np.asarray(box.values[:n]))
@@ -145,22 +186,66 @@ def start_design_grid(config: Config, suite: ControllerSuite, box: PlantBatch, *
     todo.sort(key=lambda job: job[0] != "fpd")  # the fuzzy PDs first: their proofs are the longest jobs
     if progress is not None and todo:
         progress(f"designing {len(todo)} controllers for the {len(specs) - 1} more designs of the design grid")
-    work = [(c, config.uncertainty(), spec, config.effects.build(), jobs.cache, config, plants) for c, spec in todo]
-    pending = jobs.start("design-grid-rms", _design_and_rms, work, keys=[(*w[:4], *w[5:]) for w in work])
+    design = [(c, config.uncertainty(), spec, config.effects.build(), jobs.cache) for c, spec in todo]
+    alone = [(*d, config, plants) for d in design if d[0] not in _STACKED]
+    stacked = [d for d in design if d[0] in _STACKED]
+    return PendingGrid(config, plants, specs, key, n, todo, jobs,
+                       jobs.start("design-grid-rms", _design_and_rms, alone, keys=[(*w[:4], *w[5:]) for w in alone]),
+                       jobs.start("design-grid-controller", _designed, stacked, keys=[d[:4] for d in stacked]))
 
-    def points(population: Population) -> list[GridPoint]:
+
+@dataclass
+class PendingGrid:
+    """The design grid begun (:func:`start_design_grid`)."""
+
+    config: Config
+    plants: PlantBatch
+    specs: list[tuple[dict[str, float], DesignSpec]]
+    key: Callable[[str, DesignSpec], DesignSpec]
+    n: int
+    todo: list[tuple[str, DesignSpec]]
+    jobs: Jobs
+    alone: Pending[NDArray[np.float64] | str]
+    designs: Pending[SteerController | str]
+    _found: list[SteerController | str] | None = None  # the designs of _STACKED, once in
+    _groups: list[list[int]] = dataclasses.field(default_factory=list)  # indices into them, one batch each
+    _runs: Pending[NDArray[np.float64]] | None = None
+
+    def simulate(self) -> None:
+        """Wait for the designs of :data:`_STACKED` and queue their simulations: one batch per controller (the
+        designs of one controller differ in their law only; any that differ otherwise get a batch of their own)."""
+        if self._runs is not None:
+            return
+        stacked = [job for job in self.todo if job[0] in _STACKED]
+        self._found = found = self.designs.results()
+        groups: dict[tuple[str, str], list[int]] = {}
+        for i, ((name, _), got) in enumerate(zip(stacked, found, strict=True)):
+            if not isinstance(got, str):
+                rest = content_hash(tuple(getattr(got, f.name) for f in dataclasses.fields(got) if f.name != "law"))
+                groups.setdefault((name, rest), []).append(i)
+        self._groups = list(groups.values())
+        work = [(self.config, self.plants, tuple(cast(SteerController, found[i]) for i in g),
+                 tuple(stacked[i][1].boundary_layer for i in g)) for g in self._groups]
+        self._runs = self.jobs.start("design-grid-stacked", _stacked_rms, work)
+
+    def points(self, population: Population) -> list[GridPoint]:
+        """The grid, the run's own design read off ``population`` (the box population, simulated)."""
+        self.simulate()
+        base = self.specs[0][1]
         rms: dict[tuple[str, DesignSpec], NDArray[np.float64] | str] = {
-            (c, base): np.asarray(population.metrics[c]["rms_error_deg"][:n]) for c in GRID_CONTROLLERS}
-        rms.update(zip(todo, pending.results(), strict=True))
+            (c, base): np.asarray(population.metrics[c]["rms_error_deg"][: self.n]) for c in GRID_CONTROLLERS}
+        stacked = [job for job in self.todo if job[0] in _STACKED]
+        rms.update(zip([job for job in self.todo if job[0] not in _STACKED], self.alone.results(), strict=True))
+        rms.update({job: got for job, got in zip(stacked, self._found or (), strict=True) if isinstance(got, str)})
+        for group, errors in zip(self._groups, cast(Pending, self._runs).results(), strict=True):
+            rms.update({stacked[i]: errors[k] for k, i in enumerate(group)})
         out = []
-        for knobs, spec in specs:
-            got = {c: rms[(c, key(c, spec))] for c in GRID_CONTROLLERS}
+        for knobs, spec in self.specs:
+            got = {c: rms[(c, self.key(c, spec))] for c in GRID_CONTROLLERS}
             failed = "; ".join(f"{c}: {v}" for c, v in got.items() if isinstance(v, str))
             out.append(GridPoint(knobs, not knobs, {c: v for c, v in got.items() if not isinstance(v, str)},
                                  failed or None))
         return out
-
-    return points
 
 
 def grid_verdict(verdicts: Sequence[str | None]) -> str:

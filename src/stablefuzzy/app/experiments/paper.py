@@ -257,6 +257,7 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None,
                                       effects=config.effects.build(), cache=cache, jobs=jobs)
         grid_of = start_design_grid(config, suite, box, jobs=jobs, progress=note)
         sampled = certificates()
+        grid_of.simulate()  # the grid's designs in: their side-by-side simulations queued before the sweeps' proofs
         sweeps_of = certify_sweeps()
         lap("sampled certificates")
         measured, results = sims_of()
@@ -265,7 +266,7 @@ def run_paper(config: Config, *, progress: Callable[[str], None] | None = None,
         populations = {n: Population(n, np.asarray(sets[n].values, dtype=np.float64),
                                      {c: measured[n][c] for c in RUN_CONTROLLERS}) for n in ("box", "outside")}
         lap("simulations")
-        grid = grid_of(populations["box"])
+        grid = grid_of.points(populations["box"])
         lap("design grid")
         note("sweeping boundary layer and membership density for the trend claims")
         sweeps = sweeps_of()

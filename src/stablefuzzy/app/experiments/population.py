@@ -93,7 +93,8 @@ class Population:
 
 
 def run_scenario(config: Config, plants: PlantBatch, controller: Any, *, record: str = "full",
-                 on_divergence: str = "raise", member_offset: int = 0) -> SimulationResult:
+                 on_divergence: str = "raise", member_offset: int = 0,
+                 member_period: int | None = None) -> SimulationResult:
     """Simulate ``controller`` on ``plants`` in the configured scenario (sampling, effects and their seed) — the
     one way the application runs a scenario (``member_offset``: the members' index in a larger population, for
     their seeded effects; a study's chunk)."""
@@ -101,7 +102,7 @@ def run_scenario(config: Config, plants: PlantBatch, controller: Any, *, record:
     return simulate(plants, controller, sc.reference(), t_final=sc.t_final, control_period=sc.control_period,
                     plant_dt=sc.plant_dt, effects=config.effects.build(), seed=config.effects.seed,
                     record=record, on_divergence=on_divergence,  # type: ignore[arg-type]  # checked by simulate
-                    member_offset=member_offset)
+                    member_offset=member_offset, member_period=member_period)
 
 
 def measure(config: Config, result: SimulationResult, *, boundary_layer: float,
