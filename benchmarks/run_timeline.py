@@ -5,8 +5,11 @@ none with ``--no-cache``: then a job the run repeats is computed again) hands it
 syntheses, certificates and simulations to one :class:`~stablefuzzy._pool.SharedPool`. This script wraps each
 job so that the worker records when it started and ended, then prints
 
-- per phase of the run (``timings_s``): its wall time, its jobs, the workers' busy time and their idle time
-  (workers × wall − busy: the phase's barrier and its imbalance), and the longest job;
+- per phase of the run (``timings_s``: a phase ends when the main process has its results): its wall time, the
+  jobs that started in it, their busy time and the workers' idle time (workers × wall − busy), and the longest
+  job. Since issue 23's eighth round the run queues every job before its first wait, so a phase's jobs are those
+  the workers ran meanwhile, whatever phase they belong to;
+- the whole run: every job's busy time and the workers' idle time;
 - per kind of job (the job function): how many, their total and their longest.
 
 A cold run is ``busy / workers`` plus the idle time plus what the main process does alone (imports, the plant
@@ -91,6 +94,9 @@ def main() -> None:
         longest = max((r[3] - r[2] for r in inside), default=0.0)
         print(f"{phase:<22}{length:>9.2f}{len(inside):>6}{busy:>10.2f}{idle:>10.2f}{longest:>13.2f}")
         start += length
+    busy = sum(r[3] - r[2] for r in records)
+    print(f"{'the whole run':<22}{wall:>9.2f}{len(records):>6}{busy:>10.2f}{max(0.0, workers * wall - busy):>10.2f}"
+          f"{max((r[3] - r[2] for r in records), default=0.0):>13.2f}")
     print(f"\n{'job':<22}{'count':>6}{'total [s]':>11}{'longest [s]':>13}{'in workers':>12}")
     kinds: dict[str, list[Record]] = collections.defaultdict(list)
     for r in records:
