@@ -132,7 +132,9 @@ def render(m: dict[str, object]) -> str:
         "|---|---|---|",
         *(f"| {k} | {w:.1f} | {'—' if c != c else f'{c:.1f}'} |" for k, (w, c) in rows.items()),
         "",
-        "`stablefuzzy run`'s phases (its own clock, `timings_s` in `metrics.json`; wall time):",
+        "`stablefuzzy run`'s phases (its own clock, `timings_s` in `metrics.json`; wall time until the run had each "
+        "phase's results: every job is queued once the design is in, so the workers run later phases' jobs while an "
+        "earlier one is awaited):",
         "",
         "| phase | wall [s] |",
         "|---|---|",
