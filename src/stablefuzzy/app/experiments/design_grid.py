@@ -189,7 +189,8 @@ def start_design_grid(config: Config, suite: ControllerSuite, box: PlantBatch, *
     design = [(c, config.uncertainty(), spec, config.effects.build(), jobs.cache) for c, spec in todo]
     alone = [(*d, config, plants) for d in design if d[0] not in _STACKED]
     stacked = [d for d in design if d[0] in _STACKED]
-    return PendingGrid(config, plants, specs, key, n, todo, jobs,
+    return PendingGrid(config, plants, specs, key, [t for t in todo if t[0] not in _STACKED],
+                       [t for t in todo if t[0] in _STACKED], jobs,
                        jobs.start("design-grid-rms", _design_and_rms, alone, keys=[(*w[:4], *w[5:]) for w in alone]),
                        jobs.start("design-grid-controller", _designed, stacked, keys=[d[:4] for d in stacked]))
 
@@ -202,8 +203,8 @@ class PendingGrid:
     plants: PlantBatch
     specs: list[tuple[dict[str, float], DesignSpec]]
     key: Callable[[str, DesignSpec], DesignSpec]
-    n: int
-    todo: list[tuple[str, DesignSpec]]
+    todo_alone: list[tuple[str, DesignSpec]]  # (controller, spec) of the designs simulated one at a time
+    todo_stacked: list[tuple[str, DesignSpec]]  # of those simulated side by side (:data:`_STACKED`)
     jobs: Jobs
     alone: Pending[NDArray[np.float64] | str]
     designs: Pending[SteerController | str]
@@ -216,7 +217,7 @@ class PendingGrid:
         designs of one controller differ in their law only; any that differ otherwise get a batch of their own)."""
         if self._runs is not None:
             return
-        stacked = [job for job in self.todo if job[0] in _STACKED]
+        stacked = self.todo_stacked
         self._found = found = self.designs.results()
         groups: dict[tuple[str, str], list[int]] = {}
         for i, ((name, _), got) in enumerate(zip(stacked, found, strict=True)):
@@ -233,9 +234,9 @@ class PendingGrid:
         self.simulate()
         base = self.specs[0][1]
         rms: dict[tuple[str, DesignSpec], NDArray[np.float64] | str] = {
-            (c, base): np.asarray(population.metrics[c]["rms_error_deg"][: self.n]) for c in GRID_CONTROLLERS}
-        stacked = [job for job in self.todo if job[0] in _STACKED]
-        rms.update(zip([job for job in self.todo if job[0] not in _STACKED], self.alone.results(), strict=True))
+            (c, base): np.asarray(population.metrics[c]["rms_error_deg"][: self.plants.size]) for c in GRID_CONTROLLERS}
+        stacked = self.todo_stacked
+        rms.update(zip(self.todo_alone, self.alone.results(), strict=True))
         rms.update({job: got for job, got in zip(stacked, self._found or (), strict=True) if isinstance(got, str)})
         for group, errors in zip(self._groups, cast(Pending, self._runs).results(), strict=True):
             rms.update({stacked[i]: errors[k] for k, i in enumerate(group)})
