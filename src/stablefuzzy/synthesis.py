@@ -359,8 +359,8 @@ def synthesize_fsmc(
         raise ParameterError(f"synthesize_fsmc: n_terms must be odd and ≥ 3, got {n_terms}")
     check_margin(smc, margin, torque_limit, "synthesize_fsmc")
     domain, spacing = float(domain), float(spacing)
-    s, tau, outer, tight_from = _fsmc_grid(smc, domain, n_terms, spacing, samples)
     parts = _fsmc_parts(n_terms, spacing, None)
+    s, tau, outer, tight_from = _fsmc_grid(smc, domain, parts, samples)
 
     def law_for(c_pos: NDArray[np.float64], scale: float) -> FuzzySMCLaw:
         return _law_from(FuzzySMCLaw, parts, c_pos, input_scale=domain, output_scale=scale, design_margin=margin)
@@ -375,11 +375,11 @@ def synthesize_fsmc(
     return SynthesisResult(law, cert, margin, max_ratio, max_ratio - (1 + margin), tight_from, n_eval)
 
 
-def _fsmc_grid(smc: SwitchingLaw, domain: float, n_terms: int, spacing: float, samples: int):
-    """The fuzzy SMC's design grid of s̄ in (0, N] (:func:`synthesize_fsmc`): s̄, τ_smc(s̄), s̄ ≥ the first input
-    peak (where the largest ratio is measured) and that peak [rad/s]."""
-    inp = dense_partition("s_bar", n_terms, (-1.0, 1.0), spacing=spacing, names=_names(n_terms))
-    tight_from = float(inp.terms[n_terms // 2 + 1].mf.peak * domain)
+def _fsmc_grid(smc: SwitchingLaw, domain: float, parts: FuzzySystem, samples: int):
+    """The fuzzy SMC's design grid of s̄ in (0, N] (:func:`synthesize_fsmc`; ``parts``: :func:`_fsmc_parts`): s̄,
+    τ_smc(s̄), s̄ ≥ the first input peak (where the largest ratio is measured) and that peak [rad/s]."""
+    terms = parts.inputs[0].terms
+    tight_from = float(terms[len(terms) // 2 + 1].mf.peak * domain)
     kink = [smc.boundary_layer] if smc.boundary_layer < domain else []  # where the ratio is least
     s = np.unique(np.concatenate((np.geomspace(1e-4 * tight_from, tight_from, samples // 4),
                                   np.linspace(tight_from, domain, samples), kink)))
@@ -394,8 +394,8 @@ def _fsmc_shape(smc: SwitchingLaw, domain: float, n_terms: int, spacing: float, 
                 max_evaluations: int) -> tuple[NDArray[np.float64], int]:
     """The fuzzy SMC's output centres minimising the spread of its ratio to the SMC (:func:`_optimise_shape`),
     and the objective's evaluations."""
-    s, tau, outer, _ = _fsmc_grid(smc, domain, n_terms, spacing, samples)
     parts = _fsmc_parts(n_terms, spacing, None)
+    s, tau, outer, _ = _fsmc_grid(smc, domain, parts, samples)
     law_torque = lambda c_pos: _law_from(FuzzySMCLaw, parts, c_pos, input_scale=domain, output_scale=1.0,  # noqa: E731
                                          design_margin=0.0).torque(s)
     torque_at = _torque_at(parts, s.reshape(-1, 1) / domain, law_torque)
@@ -454,8 +454,8 @@ def synthesize_fpd(
         raise ParameterError(f"synthesize_fpd: n_terms must be odd and ≥ 3, got {n_terms}")
     check_margin(smc, margin, torque_limit, "synthesize_fpd")
     spacing = float(spacing)
-    ns, x, tau, outer, tight_from = _fpd_grid(smc, n_terms, spacing, input_scale, grid, names)
     parts = _fpd_parts(n_terms, spacing, None, names)
+    ns, x, tau, outer, tight_from = _fpd_grid(smc, parts, input_scale, grid)
 
     def law_for(c_pos: NDArray[np.float64], scale: float) -> FuzzyPDLaw:
         return _law_from(FuzzyPDLaw, parts, c_pos, input_scale=ns, output_scale=scale, design_margin=margin,
@@ -471,12 +471,11 @@ def synthesize_fpd(
     return SynthesisResult(law, cert, margin, max_ratio, max_ratio - (1 + margin), tight_from, n_eval)
 
 
-def _fpd_grid(smc: SwitchingLaw, n_terms: int, spacing: float, input_scale: float | None, grid: int,
-              names: tuple[str, str]):
-    """The Table-1 law's design grid (:func:`synthesize_fpd`): N_s, the grid's inputs (x₁ ≥ x₂, ŝ > 0),
-    τ_smc(N_s ŝ), ŝ ≥ the first input peak and that peak [-]."""
-    in1 = dense_partition(names[0], n_terms, (-1.0, 1.0), spacing=spacing, names=_names(n_terms))
-    peak = in1.terms[n_terms // 2 + 1].mf.peak
+def _fpd_grid(smc: SwitchingLaw, parts: FuzzySystem, input_scale: float | None, grid: int):
+    """The Table-1 law's design grid (:func:`synthesize_fpd`; ``parts``: :func:`_fpd_parts`): N_s, the grid's
+    inputs (x₁ ≥ x₂, ŝ > 0), τ_smc(N_s ŝ), ŝ ≥ the first input peak and that peak [-]."""
+    terms = parts.inputs[0].terms
+    peak = terms[len(terms) // 2 + 1].mf.peak
     ns = float(smc.boundary_layer / peak) if input_scale is None else float(input_scale)
     g = np.linspace(-1.0, 1.0, grid)
     x = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
@@ -490,8 +489,8 @@ def _fpd_grid(smc: SwitchingLaw, n_terms: int, spacing: float, input_scale: floa
 def _fpd_shape(smc: SwitchingLaw, n_terms: int, spacing: float, input_scale: float | None, grid: int,
                names: tuple[str, str], max_evaluations: int) -> tuple[NDArray[np.float64], int]:
     """The Table-1 law's output centres minimising the spread of its ratio to the SMC, and the evaluations."""
-    ns, x, tau, outer, _ = _fpd_grid(smc, n_terms, spacing, input_scale, grid, names)
     parts = _fpd_parts(n_terms, spacing, None, names)
+    ns, x, tau, outer, _ = _fpd_grid(smc, parts, input_scale, grid)
     law_torque = lambda c_pos: _law_from(FuzzyPDLaw, parts, c_pos, input_scale=ns, output_scale=1.0,  # noqa: E731
                                          design_margin=0.0).torque(x)
     torque_at = _torque_at(parts, x, law_torque)

@@ -31,8 +31,8 @@ from numpy.typing import NDArray
 from stablefuzzy.app.config import Config
 from stablefuzzy.app.experiments.claims import DOES_NOT_HOLD, HOLDS, INCONCLUSIVE
 from stablefuzzy.app.experiments.jobs import Jobs, Pending
-from stablefuzzy.app.experiments.population import Population, measure, run_scenario, select_members
-from stablefuzzy.app.experiments.sweeps import StackedLaw
+from stablefuzzy.app.experiments.population import Population, measure, run_scenario
+from stablefuzzy.app.experiments.sweeps import stacked_runs
 from stablefuzzy.cache import ResultCache, content_hash
 from stablefuzzy.controllers.steer import SteerController
 from stablefuzzy.errors import ParameterError, SynthesisError
@@ -142,13 +142,9 @@ def _stacked_rms(job: tuple[Config, PlantBatch, tuple[SteerController, ...], tup
     members go through the operations they go through alone and draw the effects of a run of their own
     (``member_period``): the errors of :func:`_design_and_rms`, bit for bit (a test compares)."""
     config, plants, controllers, layers = job
-    n = plants.size
-    law = StackedLaw(tuple(cast(Any, c.law) for c in controllers), n)
-    res = run_scenario(config, PlantBatch(np.tile(plants.values, (len(controllers), 1))),
-                       dataclasses.replace(controllers[0], law=law), record="metrics",  # type: ignore[arg-type]
-                       on_divergence="stop", member_period=n)
-    return np.stack([_rms(config, select_members(res, slice(k * n, (k + 1) * n)), phi)
-                     for k, phi in enumerate(layers)])
+    runs = stacked_runs(config, plants, controllers[0], [c.law for c in controllers], on_divergence="stop",
+                        member_period=plants.size)
+    return np.stack([_rms(config, res, phi) for res, phi in zip(runs, layers, strict=True)])
 
 
 def run_design_grid(config: Config, suite: ControllerSuite, box: Population, *, jobs: Jobs | None = None,

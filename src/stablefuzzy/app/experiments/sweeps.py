@@ -37,11 +37,12 @@ from stablefuzzy.controllers.wiring import SURFACE, Wiring
 from stablefuzzy.plant.effects import Effects
 from stablefuzzy.plant.params import PlantBatch
 from stablefuzzy.plant.uncertainty import ParameterUncertainty
+from stablefuzzy.simulate import SimulationResult
 from stablefuzzy.stability import certify_fsmc
 from stablefuzzy.suite import ControllerSuite, start_certify_controllers
 from stablefuzzy.synthesis import fsmc_law, output_centres
 
-__all__ = ["SWEEP_KEYS", "StackedLaw", "Sweep", "run_sweeps", "start_sweeps"]
+__all__ = ["SWEEP_KEYS", "StackedLaw", "Sweep", "run_sweeps", "stacked_runs", "start_sweeps"]
 
 #: Metrics kept per plant and point.
 SWEEP_KEYS = ("rms_error_deg", "hold_error_deg", "settled_hold_error_deg", "voltage_tv_per_s",
@@ -121,13 +122,21 @@ def _stacked_job(job: tuple[Config, PlantBatch, SteerController, Sequence[Any], 
     """Every law on ``plants`` in one batch (run in a worker process); each block measured with its own law's Φ
     (an SMC point's swept layer; a fuzzy SMC has none of its own: ``boundary_layer``, the design's)."""
     config, plants, base, laws, boundary_layer = job
-    n = plants.size
-    stacked = PlantBatch(np.tile(plants.values, (len(laws), 1)))
-    ctrl = dataclasses.replace(base, law=StackedLaw(tuple(laws), n))  # type: ignore[arg-type]  # duck-typed law
-    res = run_scenario(config, stacked, ctrl, record="metrics")
-    blocks = [measure(config, select_members(res, slice(k * n, (k + 1) * n)),
-                      boundary_layer=getattr(law, "boundary_layer", boundary_layer)) for k, law in enumerate(laws)]
+    blocks = [measure(config, res, boundary_layer=getattr(law, "boundary_layer", boundary_layer))
+              for res, law in zip(stacked_runs(config, plants, base, laws), laws, strict=True)]
     return {key: np.stack([m[key] for m in blocks], axis=1) for key in SWEEP_KEYS}
+
+
+def stacked_runs(config: Config, plants: PlantBatch, base: SteerController, laws: Sequence[Any],
+                 **options: Any) -> list[SimulationResult]:
+    """``base`` with each of the one-input ``laws`` on ``plants``, simulated in one batch (:class:`StackedLaw`):
+    one result per law (its block of members). ``options``: :func:`~.population.run_scenario`'s (``record``
+    defaults to ``"metrics"``)."""
+    n = plants.size
+    ctrl = dataclasses.replace(base, law=StackedLaw(tuple(laws), n))  # type: ignore[arg-type]  # duck-typed law
+    res = run_scenario(config, PlantBatch(np.tile(plants.values, (len(laws), 1))), ctrl,
+                       **{"record": "metrics", **options})
+    return [select_members(res, slice(k * n, (k + 1) * n)) for k in range(len(laws))]
 
 
 def _same_as(base: FuzzySMCLaw, law: FuzzySMCLaw) -> FuzzySMCLaw:
